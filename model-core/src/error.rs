@@ -1,0 +1,86 @@
+//! Typed errors of the runtime.
+
+use thiserror::Error;
+
+/// A parameter could not be read or set.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum ParamError {
+    /// No parameter has this name.
+    #[error("unknown parameter `{name}`; valid: {valid}")]
+    Unknown {
+        /// The name asked for.
+        name: String,
+        /// The declared names, comma separated.
+        valid: String,
+    },
+    /// The value is NaN or infinite.
+    #[error("parameter `{name}` must be finite, got {value}")]
+    NonFinite {
+        /// Parameter name.
+        name: String,
+        /// The rejected value.
+        value: f64,
+    },
+    /// The value is outside the physically meaningful range.
+    #[error("parameter `{name}` = {value} is invalid: {reason}")]
+    Invalid {
+        /// Parameter name.
+        name: String,
+        /// The rejected value.
+        value: f64,
+        /// Why it is rejected.
+        reason: String,
+    },
+}
+
+impl ParamError {
+    /// An [`ParamError::Unknown`] error listing the valid names.
+    pub fn unknown(name: &str, valid: &[&str]) -> Self {
+        Self::Unknown {
+            name: name.to_owned(),
+            valid: valid.join(", "),
+        }
+    }
+}
+
+/// An integration could not be carried to its end.
+///
+/// Reaching `t_end` is a result, not an error; so is stopping at the step
+/// limit (see [`crate::integrate::Outcome`]).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum IntegrationError {
+    /// The state became NaN or infinite (the response diverged).
+    #[error("non-finite state at t = {t} s (component `{component}`)")]
+    NonFinite {
+        /// Time of the step that produced it (s).
+        t: f64,
+        /// Name of the first non-finite state component.
+        component: &'static str,
+    },
+    /// The adaptive step size fell below its minimum.
+    #[error("step size {h:e} s below the minimum at t = {t} s")]
+    StepSizeTooSmall {
+        /// Time at which the step failed (s).
+        t: f64,
+        /// The rejected step size (s).
+        h: f64,
+    },
+    /// A setting of the integration is invalid.
+    #[error("invalid integration setting `{name}` = {value}: {reason}")]
+    InvalidSetting {
+        /// Setting name.
+        name: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// Why it is rejected.
+        reason: &'static str,
+    },
+    /// A linear solve inside an implicit method failed.
+    #[error("singular iteration matrix at t = {t} s")]
+    SingularMatrix {
+        /// Time of the failed step (s).
+        t: f64,
+    },
+}

@@ -1,0 +1,1 @@
+//! Time integrators generic over any [`crate::Model`].

@@ -1,0 +1,1 @@
+//! The `vehicle_model!` procedural macro.

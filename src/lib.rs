@@ -1,0 +1,3 @@
+//! carbody facade.
+pub use model_core;
+pub use model_macros;
