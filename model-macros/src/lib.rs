@@ -1,1 +1,63 @@
-//! The `vehicle_model!` procedural macro.
+//! The `vehicle_model!` procedural macro of carbody.
+//!
+//! A model is declared once: parameters with defaults, inputs, degrees of
+//! freedom with their inertia, and force elements acting on deflections.
+//! The macro works in passes, each a module:
+//!
+//! 1. [`parse`]: syntax only (`syn::Parse`);
+//! 2. [`validate`]: names resolved, every mistake collected with its span;
+//! 3. [`ir`]: the resolved model, references as typed indices;
+//! 4. [`sym`] and [`equations`]: the symbolic equations of motion from
+//!    virtual work, simplified and differentiated;
+//! 5. [`codegen`]: monomorphized `impl Model` on nalgebra fixed sizes.
+//!
+//! The macro is normally used through `carbody::vehicle_model!`, which
+//! points the generated code at carbody's re-export of the runtime; used
+//! directly, the generated code refers to `::model_core`, or to the path
+//! given as `crate = some::path;` before the model.
+
+mod codegen;
+mod equations;
+mod ir;
+mod parse;
+mod suggest;
+mod sym;
+mod validate;
+
+use proc_macro::TokenStream;
+
+/// Declares a vehicle model and generates its equations.
+///
+/// See the carbody crate documentation for the language.
+#[proc_macro]
+pub fn vehicle_model(input: TokenStream) -> TokenStream {
+    expand(input.into()).into()
+}
+
+fn expand(input: proc_macro2::TokenStream) -> proc_macro2::TokenStream {
+    let decl: parse::ModelDecl = match syn::parse2(input) {
+        Ok(d) => d,
+        Err(e) => return codegen::fallback(None, None, e),
+    };
+    match validate::resolve(&decl) {
+        Ok(model) => {
+            let eq = equations::build(&model);
+            codegen::generate(&model, &eq)
+        }
+        Err(e) => codegen::fallback(Some(&decl.name), Some(&decl.vis), e),
+    }
+}
+
+/// Expansion of a declaration as formatted Rust source (for snapshots).
+#[allow(dead_code)]
+#[cfg(test)]
+fn expand_pretty(input: proc_macro2::TokenStream) -> String {
+    let out = expand(input);
+    match syn::parse2::<syn::File>(out.clone()) {
+        Ok(f) => prettyplease::unparse(&f),
+        Err(_) => out.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod snapshot;

@@ -1,0 +1,600 @@
+//! Code generation: the parameter struct, the model struct and its
+//! `impl Model`, from the symbolic equations.
+//!
+//! Each generated function loads the variables it uses, binds every node
+//! that is used more than once to a `let` (the arena already shares common
+//! subexpressions), and writes the outputs into a fixed-size nalgebra
+//! value. Nothing allocates; every size is a const generic.
+
+use std::collections::HashSet;
+
+use proc_macro2::{Ident, Literal, TokenStream};
+use quote::{format_ident, quote};
+
+use crate::equations::Equations;
+use crate::ir;
+use crate::sym::{Arena, Func, Id, Node, Var};
+
+struct Names<'a> {
+    m: &'a ir::Model,
+}
+
+impl Names<'_> {
+    fn var(&self, v: Var) -> Ident {
+        match v {
+            Var::Q(i) => format_ident!("q_{}", self.m.dofs[i].name),
+            Var::Qd(i) => format_ident!("qd_{}", self.m.dofs[i].name),
+            Var::U(j) => format_ident!("u_{}", self.m.inputs[j].name),
+            Var::Ud(j) => format_ident!("ud_{}", self.m.inputs[j].name),
+            Var::P(k) => format_ident!("p_{}", self.m.params[k].name),
+            Var::Free(k) => format_ident!("free_{}", k),
+        }
+    }
+
+    fn load(&self, v: Var) -> TokenStream {
+        let nq = self.m.dofs.len();
+        let name = self.var(v);
+        match v {
+            Var::Q(i) => quote!(let #name: f64 = x[#i];),
+            Var::Qd(i) => {
+                let k = nq + i;
+                quote!(let #name: f64 = x[#k];)
+            }
+            Var::U(j) => quote!(let #name: f64 = u.value[#j];),
+            Var::Ud(j) => quote!(let #name: f64 = u.rate[#j];),
+            Var::P(k) => {
+                let f = &self.m.params[k].name;
+                quote!(let #name: f64 = self.params.#f;)
+            }
+            Var::Free(_) => quote!(),
+        }
+    }
+}
+
+fn number(x: f64) -> TokenStream {
+    if x.is_nan() {
+        quote!(f64::NAN)
+    } else if x.is_infinite() {
+        if x > 0.0 {
+            quote!(f64::INFINITY)
+        } else {
+            quote!(f64::NEG_INFINITY)
+        }
+    } else if x < 0.0 {
+        let l = Literal::f64_suffixed(-x);
+        quote!((-#l))
+    } else {
+        let l = Literal::f64_suffixed(x);
+        quote!(#l)
+    }
+}
+
+struct Emitter<'a> {
+    a: &'a Arena,
+    names: &'a Names<'a>,
+    bound: HashSet<Id>,
+}
+
+impl Emitter<'_> {
+    /// Reference to a node: its binding, its variable, or its expression.
+    fn refer(&self, id: Id) -> TokenStream {
+        if self.bound.contains(&id) {
+            let t = format_ident!("t_{}", id.0);
+            return quote!(#t);
+        }
+        self.expr(id)
+    }
+
+    fn expr(&self, id: Id) -> TokenStream {
+        match self.a.node(id) {
+            Node::Const(b) => number(f64::from_bits(*b)),
+            Node::Var(v) => {
+                let n = self.names.var(*v);
+                quote!(#n)
+            }
+            Node::Add(ts) => {
+                let mut out = TokenStream::new();
+                for (k, t) in ts.iter().enumerate() {
+                    let (neg, body) = self.signed_term(*t);
+                    match (k, neg) {
+                        (0, false) => out.extend(body),
+                        (0, true) => out.extend(quote!(-#body)),
+                        (_, false) => out.extend(quote!(+ #body)),
+                        (_, true) => out.extend(quote!(- #body)),
+                    }
+                }
+                quote!((#out))
+            }
+            Node::Mul(fs) => {
+                let parts: Vec<TokenStream> = fs.iter().map(|f| self.refer(*f)).collect();
+                join_mul(parts)
+            }
+            Node::Pow(b, e) => {
+                let b = self.refer(*b);
+                match *e {
+                    2 => quote!((#b * #b)),
+                    3 => quote!((#b * #b * #b)),
+                    -1 => quote!((1.0f64 / #b)),
+                    -2 => quote!((1.0f64 / (#b * #b))),
+                    e => quote!(#b.powi(#e)),
+                }
+            }
+            Node::PowF(b, e) => {
+                let b = self.refer(*b);
+                let e = self.refer(*e);
+                quote!(#b.powf(#e))
+            }
+            Node::Func(Func::Signum, x) => {
+                let x = self.refer(*x);
+                quote!((if #x > 0.0f64 { 1.0f64 } else if #x < 0.0f64 { -1.0f64 } else { 0.0f64 }))
+            }
+            Node::Func(f, x) => {
+                let x = self.refer(*x);
+                let m = format_ident!("{}", f.name());
+                quote!(#x.#m())
+            }
+        }
+    }
+
+    /// A sum's term as (is negative, magnitude expression).
+    fn signed_term(&self, t: Id) -> (bool, TokenStream) {
+        if self.bound.contains(&t) {
+            return (false, self.refer(t));
+        }
+        match self.a.node(t) {
+            Node::Const(b) if f64::from_bits(*b) < 0.0 => (true, number(-f64::from_bits(*b))),
+            Node::Mul(fs) => match self.a.as_const(fs[0]) {
+                Some(c) if c < 0.0 => {
+                    let mut parts: Vec<TokenStream> = Vec::new();
+                    if c != -1.0 {
+                        parts.push(number(-c));
+                    }
+                    parts.extend(fs[1..].iter().map(|f| self.refer(*f)));
+                    (true, join_mul(parts))
+                }
+                _ => (false, self.expr(t)),
+            },
+            _ => (false, self.expr(t)),
+        }
+    }
+}
+
+fn join_mul(parts: Vec<TokenStream>) -> TokenStream {
+    if parts.len() == 1 {
+        return parts.into_iter().next().unwrap_or_default();
+    }
+    let mut out = TokenStream::new();
+    for (k, p) in parts.into_iter().enumerate() {
+        if k > 0 {
+            out.extend(quote!(*));
+        }
+        out.extend(p);
+    }
+    quote!((#out))
+}
+
+/// Loads and bindings for `outputs`, and the expression of each output.
+fn block(a: &Arena, names: &Names<'_>, outputs: &[Id]) -> (TokenStream, Vec<TokenStream>) {
+    let reach = a.reachable(outputs);
+    let mut uses = vec![0u32; a.len()];
+    for &n in &reach {
+        for c in a.children(n) {
+            uses[c.0 as usize] += 1;
+        }
+    }
+    for &o in outputs {
+        uses[o.0 as usize] += 1;
+    }
+    let mut bound = HashSet::new();
+    let mut loads = TokenStream::new();
+    let mut vars: Vec<Var> = Vec::new();
+    for &n in &reach {
+        match a.node(n) {
+            Node::Var(v) => vars.push(*v),
+            Node::Const(_) => {}
+            _ => {
+                if uses[n.0 as usize] >= 2 {
+                    bound.insert(n);
+                }
+            }
+        }
+    }
+    vars.sort();
+    for v in vars {
+        loads.extend(names.load(v));
+    }
+    let em = Emitter { a, names, bound };
+    let mut lets = TokenStream::new();
+    for &n in &reach {
+        if em.bound.contains(&n) {
+            let t = format_ident!("t_{}", n.0);
+            let e = em.expr(n);
+            lets.extend(quote!(let #t: f64 = #e;));
+        }
+    }
+    let outs = outputs.iter().map(|o| em.refer(*o)).collect();
+    (quote!(#loads #lets), outs)
+}
+
+fn str_array(items: &[String]) -> TokenStream {
+    quote!([#(#items),*])
+}
+
+/// The whole generated code of a model.
+pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
+    let cr = &m.crate_path;
+    let name = &m.name;
+    let vis = &m.vis;
+    let params_name = format_ident!("{}Params", name);
+    let serde_alias = format_ident!("__carbody_serde_{}", name.to_string().to_lowercase());
+    let serde_alias_str = serde_alias.to_string();
+    let names = Names { m };
+    let a = &eq.arena;
+    let nq = eq.nq;
+    let nx = 2 * nq;
+    let nu = eq.nu;
+    let np = m.params.len();
+    let ne = m.elements.len();
+
+    // Parameter struct.
+    let fields = m.params.iter().map(|p| {
+        let n = &p.name;
+        let doc = if p.unit.is_empty() {
+            format!(" {}", p.doc)
+        } else {
+            format!(" {} [{}]", p.doc, p.unit)
+        };
+        quote!(#[doc = #doc] pub #n: f64,)
+    });
+    let defaults = m.params.iter().map(|p| {
+        let n = &p.name;
+        let v = number(p.default);
+        quote!(#n: #v,)
+    });
+    let pnames: Vec<String> = m.params.iter().map(|p| p.name.to_string()).collect();
+    let pidents: Vec<&Ident> = m.params.iter().map(|p| &p.name).collect();
+    let param_infos = m.params.iter().map(|p| {
+        let n = p.name.to_string();
+        let (u, d) = (&p.unit, &p.doc);
+        let v = number(p.default);
+        quote!(#cr::ParamInfo { name: #n, unit: #u, doc: #d, default: #v })
+    });
+
+    let dof_names: Vec<String> = m.dofs.iter().map(|d| d.name.to_string()).collect();
+    let mut state_names = dof_names.clone();
+    state_names.extend(dof_names.iter().map(|d| format!("{d}_dot")));
+    let input_names: Vec<String> = m.inputs.iter().map(|i| i.name.to_string()).collect();
+    let element_names: Vec<String> = m.elements.iter().map(|e| e.name.clone()).collect();
+    let dof_arr = str_array(&dof_names);
+    let state_arr = str_array(&state_names);
+    let input_arr = str_array(&input_names);
+    let element_arr = str_array(&element_names);
+    let dof_units = str_array(&m.dofs.iter().map(|d| d.unit.clone()).collect::<Vec<_>>());
+    let dof_docs = str_array(&m.dofs.iter().map(|d| d.doc.clone()).collect::<Vec<_>>());
+    let input_units = str_array(&m.inputs.iter().map(|d| d.unit.clone()).collect::<Vec<_>>());
+    let input_docs = str_array(&m.inputs.iter().map(|d| d.doc.clone()).collect::<Vec<_>>());
+    let element_docs = str_array(&m.elements.iter().map(|d| d.doc.clone()).collect::<Vec<_>>());
+
+    // Function bodies.
+    let (rhs_pre, rhs_out) = block(a, &names, &eq.rhs);
+
+    let jac_flat: Vec<Id> = eq.jac.iter().flatten().copied().collect();
+    let (jac_body, jac_set) = matrix_body(a, &names, &jac_flat, nx, nx, quote!(j));
+
+    let ju_flat: Vec<Id> = eq.jac_u.iter().flatten().copied().collect();
+    let jud_flat: Vec<Id> = eq.jac_ud.iter().flatten().copied().collect();
+    let mut both = ju_flat.clone();
+    both.extend(&jud_flat);
+    let (ju_pre, ju_outs) = block(a, &names, &both);
+    let mut ju_set = TokenStream::new();
+    for (k, id) in both.iter().enumerate() {
+        if a.is_zero(*id) {
+            continue;
+        }
+        let e = &ju_outs[k];
+        let (which, kk) = if k < ju_flat.len() {
+            (quote!(jv), k)
+        } else {
+            (quote!(jr), k - ju_flat.len())
+        };
+        let (r, c) = (kk / nu.max(1), kk % nu.max(1));
+        ju_set.extend(quote!(#which[(#r, #c)] = #e;));
+    }
+
+    let mass_diag: Vec<Id> = eq.mass.clone();
+    let (mass_pre, mass_out) = block(a, &names, &mass_diag);
+    let mass_set = (0..nq).map(|i| {
+        let e = &mass_out[i];
+        quote!(mm[(#i, #i)] = #e;)
+    });
+
+    let k_flat: Vec<Id> = eq.stiffness.iter().flatten().copied().collect();
+    let c_flat: Vec<Id> = eq.damping.iter().flatten().copied().collect();
+    let mut mck_ids = mass_diag.clone();
+    mck_ids.extend(&k_flat);
+    mck_ids.extend(&c_flat);
+    let (mck_pre, mck_outs) = block(a, &names, &mck_ids);
+    let mut mck_set = TokenStream::new();
+    for (k, id) in mck_ids.iter().enumerate() {
+        if a.is_zero(*id) {
+            continue;
+        }
+        let e = &mck_outs[k];
+        if k < nq {
+            mck_set.extend(quote!(mm[(#k, #k)] = #e;));
+        } else if k < nq + nq * nq {
+            let kk = k - nq;
+            let (r, c) = (kk / nq, kk % nq);
+            mck_set.extend(quote!(kk[(#r, #c)] = #e;));
+        } else {
+            let kk = k - nq - nq * nq;
+            let (r, c) = (kk / nq, kk % nq);
+            mck_set.extend(quote!(cc[(#r, #c)] = #e;));
+        }
+    }
+
+    let (en_pre, en_out) = block(a, &names, &[eq.energy]);
+    let en = &en_out[0];
+    let (ef_pre, ef_out) = block(a, &names, &eq.element_forces);
+    let (gf_pre, gf_out) = block(a, &names, &eq.forces);
+
+    let doc = if m.doc.is_empty() {
+        format!(" Generated model `{name}`.")
+    } else {
+        format!(" {}", m.doc)
+    };
+    let pdoc = format!(" Parameters of [`{name}`], SI units; defaults as declared.");
+    let allow = quote!(#[allow(unused_variables, unused_parens, unused_mut, non_snake_case, clippy::all, clippy::pedantic)]);
+
+    quote! {
+        #[allow(unused_imports)]
+        use #cr::__private::serde as #serde_alias;
+
+        #[doc = #pdoc]
+        #[derive(Debug, Clone, Copy, PartialEq, #serde_alias::Serialize, #serde_alias::Deserialize)]
+        #[serde(crate = #serde_alias_str, deny_unknown_fields, default)]
+        #vis struct #params_name {
+            #(#fields)*
+        }
+
+        impl ::core::default::Default for #params_name {
+            fn default() -> Self {
+                Self { #(#defaults)* }
+            }
+        }
+
+        impl #params_name {
+            /// Parameter names in declaration order.
+            pub const NAMES: [&'static str; #np] = [#(#pnames),*];
+
+            /// The value of the parameter called `name`.
+            pub fn get(&self, name: &str) -> ::core::option::Option<f64> {
+                match name {
+                    #(#pnames => ::core::option::Option::Some(self.#pidents),)*
+                    _ => ::core::option::Option::None,
+                }
+            }
+
+            /// Mutable access to the parameter called `name`.
+            pub fn get_mut(&mut self, name: &str) -> ::core::option::Option<&mut f64> {
+                match name {
+                    #(#pnames => ::core::option::Option::Some(&mut self.#pidents),)*
+                    _ => ::core::option::Option::None,
+                }
+            }
+
+            /// All values in declaration order.
+            pub fn values(&self) -> [f64; #np] {
+                [#(self.#pidents),*]
+            }
+        }
+
+        #[doc = #doc]
+        #[derive(Debug, Clone, Copy, PartialEq, Default)]
+        #vis struct #name {
+            /// The parameter set.
+            pub params: #params_name,
+        }
+
+        #allow
+        impl #name {
+            /// Number of degrees of freedom.
+            pub const NQ: usize = #nq;
+            /// Number of state components.
+            pub const NX: usize = #nx;
+            /// Number of inputs.
+            pub const NU: usize = #nu;
+            /// Number of parameters.
+            pub const NP: usize = #np;
+            /// Number of element instances.
+            pub const NE: usize = #ne;
+            /// Names of the element instances (index values in brackets).
+            pub const ELEMENT_NAMES: [&'static str; #ne] = #element_arr;
+            /// Doc text of each element instance's declaration.
+            pub const ELEMENT_DOCS: [&'static str; #ne] = #element_docs;
+            /// SI unit of each degree of freedom.
+            pub const DOF_UNITS: [&'static str; #nq] = #dof_units;
+            /// Doc text of each degree of freedom.
+            pub const DOF_DOCS: [&'static str; #nq] = #dof_docs;
+            /// SI unit of each input.
+            pub const INPUT_UNITS: [&'static str; #nu] = #input_units;
+            /// Doc text of each input.
+            pub const INPUT_DOCS: [&'static str; #nu] = #input_docs;
+
+            /// A model with the given parameters.
+            pub fn new(params: #params_name) -> Self {
+                Self { params }
+            }
+
+            /// The force of one element of each instance (N or N m),
+            /// multiplicity not applied.
+            pub fn element_forces(
+                &self,
+                x: &#cr::nalgebra::SVector<f64, #nx>,
+                u: &#cr::InputSample<#nu>,
+            ) -> [f64; #ne] {
+                #ef_pre
+                [#(#ef_out),*]
+            }
+
+            /// Generalized forces `Q` of all elements (N or N m).
+            pub fn generalized_forces(
+                &self,
+                x: &#cr::nalgebra::SVector<f64, #nx>,
+                u: &#cr::InputSample<#nu>,
+            ) -> #cr::nalgebra::SVector<f64, #nq> {
+                #gf_pre
+                #cr::nalgebra::SVector::<f64, #nq>::from([#(#gf_out),*])
+            }
+        }
+
+        #allow
+        impl #cr::Model<#nq, #nx, #nu> for #name {
+            type Params = #params_name;
+            const NAME: &'static str = stringify!(#name);
+            const DOF_NAMES: [&'static str; #nq] = #dof_arr;
+            const STATE_NAMES: [&'static str; #nx] = #state_arr;
+            const INPUT_NAMES: [&'static str; #nu] = #input_arr;
+            const PARAMS: &'static [#cr::ParamInfo] = &[#(#param_infos),*];
+
+            fn params(&self) -> &#params_name {
+                &self.params
+            }
+
+            fn params_mut(&mut self) -> &mut #params_name {
+                &mut self.params
+            }
+
+            fn param(&self, name: &str) -> ::core::result::Result<f64, #cr::ParamError> {
+                self.params
+                    .get(name)
+                    .ok_or_else(|| #cr::ParamError::unknown(name, &#params_name::NAMES))
+            }
+
+            fn set_param(&mut self, name: &str, value: f64) -> ::core::result::Result<(), #cr::ParamError> {
+                match self.params.get_mut(name) {
+                    ::core::option::Option::Some(slot) => {
+                        if !value.is_finite() {
+                            return ::core::result::Result::Err(#cr::ParamError::NonFinite {
+                                name: name.into(),
+                                value,
+                            });
+                        }
+                        *slot = value;
+                        ::core::result::Result::Ok(())
+                    }
+                    ::core::option::Option::None => ::core::result::Result::Err(
+                        #cr::ParamError::unknown(name, &#params_name::NAMES),
+                    ),
+                }
+            }
+
+            #[inline]
+            fn rhs(
+                &self,
+                x: &#cr::nalgebra::SVector<f64, #nx>,
+                u: &#cr::InputSample<#nu>,
+            ) -> #cr::nalgebra::SVector<f64, #nx> {
+                #rhs_pre
+                #cr::nalgebra::SVector::<f64, #nx>::from([#(#rhs_out),*])
+            }
+
+            #[inline]
+            fn jacobian(
+                &self,
+                x: &#cr::nalgebra::SVector<f64, #nx>,
+                u: &#cr::InputSample<#nu>,
+            ) -> #cr::nalgebra::SMatrix<f64, #nx, #nx> {
+                #jac_body
+                let mut j = #cr::nalgebra::SMatrix::<f64, #nx, #nx>::zeros();
+                #jac_set
+                j
+            }
+
+            fn input_jacobian(
+                &self,
+                x: &#cr::nalgebra::SVector<f64, #nx>,
+                u: &#cr::InputSample<#nu>,
+            ) -> #cr::InputJacobian<#nx, #nu> {
+                #ju_pre
+                let mut jv = #cr::nalgebra::SMatrix::<f64, #nx, #nu>::zeros();
+                let mut jr = #cr::nalgebra::SMatrix::<f64, #nx, #nu>::zeros();
+                #ju_set
+                #cr::InputJacobian { value: jv, rate: jr }
+            }
+
+            fn mass_matrix(
+                &self,
+                x: &#cr::nalgebra::SVector<f64, #nx>,
+            ) -> #cr::nalgebra::SMatrix<f64, #nq, #nq> {
+                #mass_pre
+                let mut mm = #cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros();
+                #(#mass_set)*
+                mm
+            }
+
+            fn linear_mck(
+                &self,
+                x: &#cr::nalgebra::SVector<f64, #nx>,
+                u: &#cr::InputSample<#nu>,
+            ) -> #cr::LinearMck<#nq> {
+                #mck_pre
+                let mut mm = #cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros();
+                let mut kk = #cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros();
+                let mut cc = #cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros();
+                #mck_set
+                #cr::LinearMck { M: mm, C: cc, K: kk }
+            }
+
+            fn energy(
+                &self,
+                x: &#cr::nalgebra::SVector<f64, #nx>,
+                u: &#cr::InputSample<#nu>,
+            ) -> f64 {
+                #en_pre
+                #en
+            }
+        }
+    }
+}
+
+/// Body and element assignments of a `rows x cols` matrix output.
+fn matrix_body(
+    a: &Arena,
+    names: &Names<'_>,
+    flat: &[Id],
+    _rows: usize,
+    cols: usize,
+    target: TokenStream,
+) -> (TokenStream, TokenStream) {
+    let (pre, outs) = block(a, names, flat);
+    let mut set = TokenStream::new();
+    for (k, id) in flat.iter().enumerate() {
+        if a.is_zero(*id) {
+            continue;
+        }
+        let e = &outs[k];
+        let (r, c) = (k / cols, k % cols);
+        set.extend(quote!(#target[(#r, #c)] = #e;));
+    }
+    (pre, set)
+}
+
+/// Output on error: the compile errors and a placeholder struct so that
+/// uses of the model do not pile up further errors.
+pub fn fallback(
+    name: Option<&Ident>,
+    vis: Option<&syn::Visibility>,
+    err: syn::Error,
+) -> TokenStream {
+    let errors = err.to_compile_error();
+    match name {
+        Some(n) => {
+            quote! {
+                #errors
+                #vis struct #n;
+            }
+        }
+        None => errors,
+    }
+}

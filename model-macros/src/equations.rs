@@ -1,0 +1,230 @@
+//! From the IR to the symbolic equations of motion.
+//!
+//! For element `e` with deflection `d_e(q, u, p)`, multiplicity `n_e` and
+//! force law `f_e(d, d')`:
+//!
+//! ```text
+//! d_e'  = sum_i (d d_e / d q_i) q_i' + sum_j (d d_e / d u_j) u_j'
+//! Q_i   = - sum_e n_e f_e(d_e, d_e') d d_e / d q_i        (virtual work)
+//! q_i'' = Q_i / m_i
+//! ```
+//! The first-order state is `x = [q, q']`; the Jacobians, the linear
+//! `M, C, K` (`K = -dQ/dq`, `C = -dQ/dq'`) and the energy follow by
+//! symbolic differentiation of the same graph.
+
+use crate::ir::{self, BinOp, Expr, Law};
+use crate::sym::{Arena, Id, Var};
+
+/// All generated quantities as nodes of one arena.
+pub struct Equations {
+    pub arena: Arena,
+    pub nq: usize,
+    pub nu: usize,
+    /// `rhs[r]`, `r < 2 nq`.
+    pub rhs: Vec<Id>,
+    /// `jac[r][c] = d rhs[r] / d x[c]`.
+    pub jac: Vec<Vec<Id>>,
+    /// `d rhs / d u`.
+    pub jac_u: Vec<Vec<Id>>,
+    /// `d rhs / d u'`.
+    pub jac_ud: Vec<Vec<Id>>,
+    /// Diagonal of the mass matrix.
+    pub mass: Vec<Id>,
+    /// `K[i][j] = -d Q_i / d q_j`.
+    pub stiffness: Vec<Vec<Id>>,
+    /// `C[i][j] = -d Q_i / d q_j'`.
+    pub damping: Vec<Vec<Id>>,
+    /// Generalized forces `Q_i`.
+    pub forces: Vec<Id>,
+    /// Force of one element of each instance (multiplicity not applied).
+    pub element_forces: Vec<Id>,
+    /// Kinetic plus potential energy.
+    pub energy: Id,
+}
+
+const DEFLECTION: Var = Var::Free(0);
+const RATE: Var = Var::Free(1);
+
+fn lower(a: &mut Arena, e: &Expr) -> Id {
+    match e {
+        Expr::Num(x) => a.num(*x),
+        Expr::Param(p) => a.var(Var::P(p.0)),
+        Expr::Input(u) => a.var(Var::U(u.0)),
+        Expr::Dof(q) => a.var(Var::Q(q.0)),
+        Expr::Deflection => a.var(DEFLECTION),
+        Expr::Rate => a.var(RATE),
+        Expr::Neg(x) => {
+            let x = lower(a, x);
+            a.neg(x)
+        }
+        Expr::Bin(op, l, r) => {
+            let l = lower(a, l);
+            let r = lower(a, r);
+            match op {
+                BinOp::Add => a.add(&[l, r]),
+                BinOp::Sub => a.sub(l, r),
+                BinOp::Mul => a.mul(&[l, r]),
+                BinOp::Div => a.div(l, r),
+            }
+        }
+        Expr::Func(f, x) => {
+            let x = lower(a, x);
+            a.func(*f, x)
+        }
+        Expr::Powi(x, k) => {
+            let x = lower(a, x);
+            a.pow(x, *k)
+        }
+        Expr::Powf(x, y) => {
+            let x = lower(a, x);
+            let y = lower(a, y);
+            a.powf(x, y)
+        }
+    }
+}
+
+/// Force `f(d, d')` and potential `V(d)` of a law.
+fn law(a: &mut Arena, law: &Law, d: Id, v: Id) -> (Id, Id) {
+    let half = a.num(0.5);
+    let d2 = a.pow(d, 2);
+    let spring = |a: &mut Arena, k: Id| {
+        let f = a.mul(&[k, d]);
+        let e = a.mul(&[half, k, d2]);
+        (f, e)
+    };
+    match law {
+        Law::Spring { k } | Law::Torsion { k } => {
+            let k = lower(a, k);
+            spring(a, k)
+        }
+        Law::QuadraticSpring { k, a: q } => {
+            let k = lower(a, k);
+            let q = lower(a, q);
+            let (fk, ek) = spring(a, k);
+            let fq = a.mul(&[q, d2]);
+            let f = a.add(&[fk, fq]);
+            let third = a.num(1.0 / 3.0);
+            let d3 = a.pow(d, 3);
+            let eq = a.mul(&[third, q, d3]);
+            let e = a.add(&[ek, eq]);
+            (f, e)
+        }
+        Law::Damper { c } => {
+            let c = lower(a, c);
+            let f = a.mul(&[c, v]);
+            (f, a.num(0.0))
+        }
+        Law::SpringDamper { k, c } => {
+            let k = lower(a, k);
+            let c = lower(a, c);
+            let (fk, e) = spring(a, k);
+            let fc = a.mul(&[c, v]);
+            (a.add(&[fk, fc]), e)
+        }
+        Law::User { force } => {
+            let f = lower(a, force);
+            let f = a.substitute(f, &|var| match var {
+                DEFLECTION => Some(d),
+                RATE => Some(v),
+                _ => None,
+            });
+            (f, a.num(0.0))
+        }
+    }
+}
+
+/// Builds the equations of a resolved model.
+pub fn build(m: &ir::Model) -> Equations {
+    let mut a = Arena::new();
+    let nq = m.dofs.len();
+    let nu = m.inputs.len();
+    let zero = a.num(0.0);
+    let mut forces = vec![zero; nq];
+    let mut potential = Vec::new();
+    let mut element_forces = Vec::new();
+    for el in &m.elements {
+        let d = lower(&mut a, &el.deflection);
+        let grad_q: Vec<Id> = (0..nq).map(|i| a.diff(d, Var::Q(i))).collect();
+        let grad_u: Vec<Id> = (0..nu).map(|j| a.diff(d, Var::U(j))).collect();
+        let mut rate_terms = Vec::new();
+        for (i, g) in grad_q.iter().enumerate() {
+            let qd = a.var(Var::Qd(i));
+            rate_terms.push(a.mul(&[*g, qd]));
+        }
+        for (j, g) in grad_u.iter().enumerate() {
+            let ud = a.var(Var::Ud(j));
+            rate_terms.push(a.mul(&[*g, ud]));
+        }
+        let v = a.add(&rate_terms);
+        let (f, e) = law(&mut a, &el.law, d, v);
+        element_forces.push(f);
+        let n = a.num(el.multiplicity);
+        potential.push(a.mul(&[n, e]));
+        let nf = a.num(-el.multiplicity);
+        for (i, g) in grad_q.iter().enumerate() {
+            let contrib = a.mul(&[nf, f, *g]);
+            forces[i] = a.add(&[forces[i], contrib]);
+        }
+    }
+    let mass: Vec<Id> = m.dofs.iter().map(|d| lower(&mut a, &d.inertia)).collect();
+    let mut rhs = Vec::with_capacity(2 * nq);
+    for i in 0..nq {
+        rhs.push(a.var(Var::Qd(i)));
+    }
+    for i in 0..nq {
+        rhs.push(a.div(forces[i], mass[i]));
+    }
+    let state_var = |c: usize| if c < nq { Var::Q(c) } else { Var::Qd(c - nq) };
+    let jac: Vec<Vec<Id>> = rhs
+        .clone()
+        .iter()
+        .map(|&r| (0..2 * nq).map(|c| a.diff(r, state_var(c))).collect())
+        .collect();
+    let jac_u: Vec<Vec<Id>> = rhs
+        .clone()
+        .iter()
+        .map(|&r| (0..nu).map(|j| a.diff(r, Var::U(j))).collect())
+        .collect();
+    let jac_ud: Vec<Vec<Id>> = rhs
+        .clone()
+        .iter()
+        .map(|&r| (0..nu).map(|j| a.diff(r, Var::Ud(j))).collect())
+        .collect();
+    let mut stiffness = Vec::with_capacity(nq);
+    let mut damping = Vec::with_capacity(nq);
+    for f in forces.clone() {
+        let mut krow = Vec::with_capacity(nq);
+        let mut crow = Vec::with_capacity(nq);
+        for j in 0..nq {
+            let dk = a.diff(f, Var::Q(j));
+            krow.push(a.neg(dk));
+            let dc = a.diff(f, Var::Qd(j));
+            crow.push(a.neg(dc));
+        }
+        stiffness.push(krow);
+        damping.push(crow);
+    }
+    let mut energy_terms = potential;
+    let half = a.num(0.5);
+    for (i, mi) in mass.iter().enumerate() {
+        let qd = a.var(Var::Qd(i));
+        let qd2 = a.pow(qd, 2);
+        energy_terms.push(a.mul(&[half, *mi, qd2]));
+    }
+    let energy = a.add(&energy_terms);
+    Equations {
+        arena: a,
+        nq,
+        nu,
+        rhs,
+        jac,
+        jac_u,
+        jac_ud,
+        mass,
+        stiffness,
+        damping,
+        forces,
+        element_forces,
+        energy,
+    }
+}

@@ -1,0 +1,113 @@
+//! The resolved model: owned, every reference a typed index, spans kept
+//! for the names. No `syn::Expr` past this point.
+
+use proc_macro2::{Ident, TokenStream};
+
+use crate::sym::Func;
+
+/// Index of a parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ParamId(pub usize);
+/// Index of an input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct InputId(pub usize);
+/// Index of a degree of freedom.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DofId(pub usize);
+
+/// Binary operators of the expression language.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+}
+
+/// A resolved expression. Derived quantities are inlined and index
+/// variables replaced by their value of the element instance.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Expr {
+    Num(f64),
+    Param(ParamId),
+    Input(InputId),
+    Dof(DofId),
+    /// The deflection, inside a user force law.
+    Deflection,
+    /// The deflection rate, inside a user force law.
+    Rate,
+    Neg(Box<Expr>),
+    Bin(BinOp, Box<Expr>, Box<Expr>),
+    Func(Func, Box<Expr>),
+    Powi(Box<Expr>, i32),
+    Powf(Box<Expr>, Box<Expr>),
+}
+
+/// A declared parameter.
+#[derive(Debug)]
+pub struct Param {
+    pub name: Ident,
+    pub default: f64,
+    pub doc: String,
+    pub unit: String,
+}
+
+/// A declared input.
+#[derive(Debug)]
+pub struct Input {
+    pub name: Ident,
+    pub doc: String,
+    pub unit: String,
+}
+
+/// A degree of freedom with its inertia.
+#[derive(Debug)]
+pub struct Dof {
+    pub name: Ident,
+    pub doc: String,
+    pub unit: String,
+    pub inertia: Expr,
+}
+
+/// The force law of an element, `f(d, d')`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Law {
+    /// `k d`
+    Spring { k: Expr },
+    /// `k d + a d^2`
+    QuadraticSpring { k: Expr, a: Expr },
+    /// `c d'`
+    Damper { c: Expr },
+    /// `k d + c d'`
+    SpringDamper { k: Expr, c: Expr },
+    /// `k phi` (a moment; same algebra as a spring)
+    Torsion { k: Expr },
+    /// A user law in `Expr::Deflection` and `Expr::Rate`.
+    User { force: Expr },
+}
+
+/// One instance of a declared element (index values substituted).
+#[derive(Debug)]
+pub struct Element {
+    /// Instance name, e.g. `air_spring[side=-1]`.
+    pub name: String,
+    /// Doc text of the declaration.
+    pub doc: String,
+    pub law: Law,
+    /// How many identical elements act in parallel.
+    pub multiplicity: f64,
+    pub deflection: Expr,
+}
+
+/// A whole resolved model.
+#[derive(Debug)]
+pub struct Model {
+    pub crate_path: TokenStream,
+    pub name: Ident,
+    pub vis: syn::Visibility,
+    pub doc: String,
+    pub params: Vec<Param>,
+    pub inputs: Vec<Input>,
+    pub dofs: Vec<Dof>,
+    pub elements: Vec<Element>,
+}

@@ -1,0 +1,864 @@
+//! Resolution and validation: the parsed declaration becomes the IR.
+//!
+//! Every problem found is pushed into one [`Errors`] accumulator, with the
+//! span of the offending tokens; independent mistakes are all reported.
+
+use std::collections::HashMap;
+
+use proc_macro2::Span;
+use quote::{quote, ToTokens};
+use syn::spanned::Spanned;
+use syn::{Expr as SExpr, Ident};
+
+use crate::ir::{self, BinOp, DofId, Expr, InputId, Law, ParamId};
+use crate::parse::{doc_text, split_unit, ElementDecl, ModelDecl, Section};
+use crate::suggest::closest;
+use crate::sym::Func;
+
+/// Collects errors; converts into one combined `syn::Error`.
+#[derive(Default)]
+pub struct Errors {
+    first: Option<syn::Error>,
+}
+
+impl Errors {
+    pub fn push(&mut self, span: Span, msg: impl std::fmt::Display) {
+        let e = syn::Error::new(span, msg);
+        match &mut self.first {
+            Some(f) => f.combine(e),
+            None => self.first = Some(e),
+        }
+    }
+
+    pub fn push_spanned(&mut self, tokens: &dyn ToTokens, msg: impl std::fmt::Display) {
+        let e = syn::Error::new_spanned(tokens, msg);
+        match &mut self.first {
+            Some(f) => f.combine(e),
+            None => self.first = Some(e),
+        }
+    }
+
+    pub fn finish(self) -> syn::Result<()> {
+        match self.first {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+}
+
+/// What a name refers to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Sym {
+    Param(usize),
+    Derived(usize),
+    Input(usize),
+    Dof(usize),
+    Index(usize),
+}
+
+impl Sym {
+    fn describe(self) -> &'static str {
+        match self {
+            Sym::Param(_) => "a parameter",
+            Sym::Derived(_) => "a derived quantity",
+            Sym::Input(_) => "an input",
+            Sym::Dof(_) => "a degree of freedom",
+            Sym::Index(_) => "an index variable",
+        }
+    }
+
+    fn short(self) -> &'static str {
+        match self {
+            Sym::Param(_) => "parameter",
+            Sym::Derived(_) => "derived quantity",
+            Sym::Input(_) => "input",
+            Sym::Dof(_) => "degree of freedom",
+            Sym::Index(_) => "index variable",
+        }
+    }
+}
+
+/// Where an expression stands, which decides the names it may use.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Ctx {
+    /// Derived quantities, inertias, coefficients: parameters and numbers
+    /// (and index variables for element coefficients).
+    Coefficient { what: &'static str },
+    /// A deflection: DOFs, inputs, parameters, numbers.
+    Deflection,
+    /// A user force law: its two closure arguments, parameters, numbers.
+    Law,
+}
+
+struct Scope<'a> {
+    names: HashMap<String, Sym>,
+    derived: Vec<Expr>,
+    /// Values of the index variables for the instance being lowered.
+    index_values: &'a [f64],
+    /// Closure argument names of a user law: deflection and rate.
+    law_args: Option<(String, String)>,
+}
+
+impl Scope<'_> {
+    fn candidates(&self, ctx: Ctx) -> Vec<(&str, Sym)> {
+        let mut v: Vec<(&str, Sym)> = self
+            .names
+            .iter()
+            .filter(|(_, s)| allowed(**s, ctx))
+            .map(|(n, s)| (n.as_str(), *s))
+            .collect();
+        v.sort_by(|a, b| a.0.cmp(b.0));
+        v
+    }
+}
+
+fn allowed(s: Sym, ctx: Ctx) -> bool {
+    match ctx {
+        Ctx::Coefficient { .. } | Ctx::Law => {
+            matches!(s, Sym::Param(_) | Sym::Derived(_) | Sym::Index(_))
+        }
+        Ctx::Deflection => true,
+    }
+}
+
+/// Element kinds: name, argument names.
+pub const KINDS: &[(&str, &[&str])] = &[
+    ("spring", &["stiffness", "deflection"]),
+    (
+        "quadratic_spring",
+        &["stiffness", "quadratic coefficient", "deflection"],
+    ),
+    ("damper", &["damping", "deflection"]),
+    ("spring_damper", &["stiffness", "damping", "deflection"]),
+    ("torsion", &["torsional stiffness", "angle"]),
+    ("law", &["force law `|d, v| ...`", "deflection"]),
+];
+
+fn lit_number(e: &SExpr) -> Option<f64> {
+    match e {
+        SExpr::Lit(l) => match &l.lit {
+            syn::Lit::Float(f) => f.base10_parse::<f64>().ok(),
+            syn::Lit::Int(i) => i.base10_parse::<f64>().ok(),
+            _ => None,
+        },
+        SExpr::Unary(u) if matches!(u.op, syn::UnOp::Neg(_)) => lit_number(&u.expr).map(|x| -x),
+        SExpr::Paren(p) => lit_number(&p.expr),
+        SExpr::Group(g) => lit_number(&g.expr),
+        _ => None,
+    }
+}
+
+fn lit_int(e: &SExpr) -> Option<i64> {
+    match e {
+        SExpr::Lit(l) => match &l.lit {
+            syn::Lit::Int(i) => i.base10_parse::<i64>().ok(),
+            _ => None,
+        },
+        SExpr::Unary(u) if matches!(u.op, syn::UnOp::Neg(_)) => lit_int(&u.expr).map(|x| -x),
+        SExpr::Paren(p) => lit_int(&p.expr),
+        _ => None,
+    }
+}
+
+fn func_by_name(name: &str) -> Option<Func> {
+    Func::ALL.iter().copied().find(|f| f.name() == name)
+}
+
+fn func_list() -> String {
+    let mut names: Vec<&str> = Func::ALL.iter().map(|f| f.name()).collect();
+    names.extend(["powi", "powf"]);
+    names
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Lowers one expression. Returns `None` after reporting an error.
+fn lower(e: &SExpr, scope: &Scope<'_>, ctx: Ctx, errs: &mut Errors) -> Option<Expr> {
+    match e {
+        SExpr::Lit(_) => match lit_number(e) {
+            Some(x) => Some(Expr::Num(x)),
+            None => {
+                errs.push_spanned(e, "expected a number");
+                None
+            }
+        },
+        SExpr::Paren(p) => lower(&p.expr, scope, ctx, errs),
+        SExpr::Group(g) => lower(&g.expr, scope, ctx, errs),
+        SExpr::Unary(u) => match u.op {
+            syn::UnOp::Neg(_) => Some(Expr::Neg(Box::new(lower(&u.expr, scope, ctx, errs)?))),
+            _ => {
+                errs.push_spanned(
+                    e,
+                    "unsupported operator; expressions use `+ - * /` and functions",
+                );
+                None
+            }
+        },
+        SExpr::Binary(b) => {
+            let op = match b.op {
+                syn::BinOp::Add(_) => BinOp::Add,
+                syn::BinOp::Sub(_) => BinOp::Sub,
+                syn::BinOp::Mul(_) => BinOp::Mul,
+                syn::BinOp::Div(_) => BinOp::Div,
+                _ => {
+                    errs.push_spanned(
+                        &b.op,
+                        "unsupported operator; expressions use `+ - * /` and functions",
+                    );
+                    return None;
+                }
+            };
+            // Lower both sides before giving up so both report.
+            let l = lower(&b.left, scope, ctx, errs);
+            let r = lower(&b.right, scope, ctx, errs);
+            Some(Expr::Bin(op, Box::new(l?), Box::new(r?)))
+        }
+        SExpr::Path(p) => {
+            let Some(ident) = p.path.get_ident() else {
+                errs.push_spanned(e, "expected a name declared in the model");
+                return None;
+            };
+            lower_name(ident, scope, ctx, errs)
+        }
+        SExpr::MethodCall(m) => {
+            let name = m.method.to_string();
+            let recv = lower(&m.receiver, scope, ctx, errs);
+            lower_call(
+                &m.method,
+                &name,
+                recv,
+                &m.args.iter().collect::<Vec<_>>(),
+                m.span(),
+                scope,
+                ctx,
+                errs,
+            )
+        }
+        SExpr::Call(c) => {
+            let SExpr::Path(fp) = &*c.func else {
+                errs.push_spanned(&c.func, "expected a function name");
+                return None;
+            };
+            let Some(fname) = fp.path.get_ident() else {
+                errs.push_spanned(&c.func, "expected a function name");
+                return None;
+            };
+            let args: Vec<&SExpr> = c.args.iter().collect();
+            if args.is_empty() {
+                errs.push(c.span(), format!("`{fname}` needs an argument"));
+                return None;
+            }
+            let first = lower(args[0], scope, ctx, errs);
+            lower_call(
+                fname,
+                &fname.to_string(),
+                first,
+                &args[1..],
+                c.span(),
+                scope,
+                ctx,
+                errs,
+            )
+        }
+        _ => {
+            errs.push_spanned(
+                e,
+                "unsupported expression; use numbers, declared names, `+ - * /`, and functions such as `sin(x)` or `x.powi(2)`",
+            );
+            None
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn lower_call(
+    fident: &Ident,
+    name: &str,
+    first: Option<Expr>,
+    rest: &[&SExpr],
+    span: Span,
+    scope: &Scope<'_>,
+    ctx: Ctx,
+    errs: &mut Errors,
+) -> Option<Expr> {
+    match name {
+        "powi" => {
+            let [n] = rest else {
+                errs.push(span, "`powi` takes one integer exponent");
+                return None;
+            };
+            match lit_int(n).and_then(|v| i32::try_from(v).ok()) {
+                Some(k) => Some(Expr::Powi(Box::new(first?), k)),
+                None => {
+                    errs.push_spanned(*n, "the exponent of `powi` must be an integer literal");
+                    None
+                }
+            }
+        }
+        "powf" => {
+            let [n] = rest else {
+                errs.push(span, "`powf` takes one exponent");
+                return None;
+            };
+            let ex = lower(n, scope, ctx, errs);
+            Some(Expr::Powf(Box::new(first?), Box::new(ex?)))
+        }
+        _ => match func_by_name(name) {
+            Some(f) => {
+                if !rest.is_empty() {
+                    errs.push(span, format!("`{name}` takes no further argument"));
+                    return None;
+                }
+                Some(Expr::Func(f, Box::new(first?)))
+            }
+            None => {
+                let all: Vec<&str> = Func::ALL
+                    .iter()
+                    .map(|f| f.name())
+                    .chain(["powi", "powf"])
+                    .collect();
+                let hint = closest(name, all.iter().copied())
+                    .map(|c| format!("; did you mean `{c}`?"))
+                    .unwrap_or_default();
+                errs.push(
+                    fident.span(),
+                    format!("unknown function `{name}`{hint} available: {}", func_list()),
+                );
+                None
+            }
+        },
+    }
+}
+
+fn lower_name(ident: &Ident, scope: &Scope<'_>, ctx: Ctx, errs: &mut Errors) -> Option<Expr> {
+    let name = ident.to_string();
+    if ctx == Ctx::Law {
+        if let Some((d, v)) = &scope.law_args {
+            if &name == d {
+                return Some(Expr::Deflection);
+            }
+            if &name == v {
+                return Some(Expr::Rate);
+            }
+        }
+    }
+    match scope.names.get(&name) {
+        Some(&s) if allowed(s, ctx) => Some(match s {
+            Sym::Param(i) => Expr::Param(ParamId(i)),
+            Sym::Derived(i) => scope.derived[i].clone(),
+            Sym::Input(i) => Expr::Input(InputId(i)),
+            Sym::Dof(i) => Expr::Dof(DofId(i)),
+            Sym::Index(i) => Expr::Num(scope.index_values.get(i).copied().unwrap_or(0.0)),
+        }),
+        Some(&s) => {
+            let where_ = match ctx {
+                Ctx::Coefficient { what } => what,
+                Ctx::Law => {
+                    "a force law (use its arguments `|d, v|` for the deflection and its rate)"
+                }
+                Ctx::Deflection => "a deflection",
+            };
+            errs.push(
+                ident.span(),
+                format!("`{name}` is {}, which cannot appear in {where_}; allowed here: parameters, derived quantities and numbers", s.describe()),
+            );
+            None
+        }
+        None => {
+            let cands = scope.candidates(ctx);
+            let hint = closest(&name, cands.iter().map(|(n, _)| *n))
+                .and_then(|c| cands.iter().find(|(n, _)| *n == c))
+                .map(|(c, s)| format!("; did you mean the {} `{c}`?", s.short()))
+                .unwrap_or_default();
+            let msg = match ctx {
+                Ctx::Deflection => {
+                    let dofs: Vec<String> = cands
+                        .iter()
+                        .filter(|(_, s)| matches!(s, Sym::Dof(_)))
+                        .map(|(n, _)| format!("`{n}`"))
+                        .collect();
+                    format!(
+                        "unknown name `{name}`: not a degree of freedom, input, parameter or derived quantity{hint} declared degrees of freedom: {}",
+                        dofs.join(", ")
+                    )
+                }
+                _ => {
+                    let ps: Vec<String> = cands
+                        .iter()
+                        .filter(|(_, s)| matches!(s, Sym::Param(_)))
+                        .map(|(n, _)| format!("`{n}`"))
+                        .collect();
+                    format!(
+                        "unknown parameter `{name}`{hint} declared parameters: {}",
+                        ps.join(", ")
+                    )
+                }
+            };
+            errs.push(ident.span(), msg);
+            None
+        }
+    }
+}
+
+fn contains_dof(e: &Expr) -> bool {
+    match e {
+        Expr::Dof(_) => true,
+        Expr::Num(_) | Expr::Param(_) | Expr::Input(_) | Expr::Deflection | Expr::Rate => false,
+        Expr::Neg(a) | Expr::Func(_, a) | Expr::Powi(a, _) => contains_dof(a),
+        Expr::Bin(_, a, b) | Expr::Powf(a, b) => contains_dof(a) || contains_dof(b),
+    }
+}
+
+/// Resolves and validates a parsed declaration.
+pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
+    let mut errs = Errors::default();
+    let mut names: HashMap<String, (Sym, Span)> = HashMap::new();
+
+    let mut declare = |ident: &Ident, s: Sym, errs: &mut Errors| {
+        let n = ident.to_string();
+        if let Some((prev, _)) = names.get(&n) {
+            errs.push(
+                ident.span(),
+                format!(
+                    "duplicate name `{n}`: already declared as {}",
+                    prev.describe()
+                ),
+            );
+        } else {
+            names.insert(n, (s, ident.span()));
+        }
+    };
+
+    let mut params_d = Vec::new();
+    let mut derived_d = Vec::new();
+    let mut inputs_d = Vec::new();
+    let mut dofs_d = Vec::new();
+    let mut elements_d: Vec<&ElementDecl> = Vec::new();
+    let mut seen_sections: HashMap<&'static str, ()> = HashMap::new();
+    for s in &decl.sections {
+        let (key, ident) = match s {
+            Section::Params(i, v) => {
+                params_d.extend(v.iter());
+                ("params", i)
+            }
+            Section::Derived(i, v) => {
+                derived_d.extend(v.iter());
+                ("derived", i)
+            }
+            Section::Inputs(i, v) => {
+                inputs_d.extend(v.iter());
+                ("inputs", i)
+            }
+            Section::Dofs(i, v) => {
+                dofs_d.extend(v.iter());
+                ("dofs", i)
+            }
+            Section::Elements(i, v) => {
+                elements_d.extend(v.iter());
+                ("elements", i)
+            }
+        };
+        if seen_sections.insert(key, ()).is_some() {
+            errs.push(
+                ident.span(),
+                format!("duplicate section `{key}`; declare all of them in one block"),
+            );
+        }
+    }
+
+    // Parameters.
+    let mut params = Vec::new();
+    for p in &params_d {
+        declare(&p.name, Sym::Param(params.len()), &mut errs);
+        let ty = p.ty.to_token_stream().to_string();
+        if ty != "f64" {
+            errs.push_spanned(&p.ty, format!("parameters are `f64`, found `{ty}`"));
+        }
+        let default = match lit_number(&p.default) {
+            Some(x) if x.is_finite() => x,
+            _ => {
+                errs.push_spanned(
+                    &p.default,
+                    format!(
+                        "the default of parameter `{}` must be a number literal, found `{}`",
+                        p.name,
+                        p.default.to_token_stream()
+                    ),
+                );
+                0.0
+            }
+        };
+        let (doc, unit) = split_unit(&doc_text(&p.attrs));
+        params.push(ir::Param {
+            name: p.name.clone(),
+            default,
+            doc,
+            unit,
+        });
+    }
+    // Inputs and DOFs are declared before derived quantities are lowered
+    // so that a misuse is reported as such, not as an unknown name.
+    let mut inputs = Vec::new();
+    for i in &inputs_d {
+        declare(&i.name, Sym::Input(inputs.len()), &mut errs);
+        let (doc, unit) = split_unit(&doc_text(&i.attrs));
+        inputs.push(ir::Input {
+            name: i.name.clone(),
+            doc,
+            unit,
+        });
+    }
+    for (k, d) in dofs_d.iter().enumerate() {
+        declare(&d.name, Sym::Dof(k), &mut errs);
+    }
+    for (k, d) in derived_d.iter().enumerate() {
+        declare(&d.name, Sym::Derived(k), &mut errs);
+    }
+    let mut scope = Scope {
+        names: names.iter().map(|(n, (s, _))| (n.clone(), *s)).collect(),
+        derived: Vec::new(),
+        index_values: &[],
+        law_args: None,
+    };
+    for (k, d) in derived_d.iter().enumerate() {
+        // A derived quantity sees the parameters and the earlier derived ones.
+        let later: Vec<String> = derived_d[k..].iter().map(|x| x.name.to_string()).collect();
+        let saved: Vec<(String, Sym)> = later
+            .iter()
+            .filter_map(|n| scope.names.remove(n).map(|s| (n.clone(), s)))
+            .collect();
+        let e = lower(
+            &d.value,
+            &scope,
+            Ctx::Coefficient {
+                what: "a derived quantity",
+            },
+            &mut errs,
+        );
+        scope.names.extend(saved);
+        scope.derived.push(e.unwrap_or(Expr::Num(0.0)));
+    }
+
+    let mut dofs = Vec::new();
+    for d in &dofs_d {
+        let inertia = lower(
+            &d.inertia,
+            &scope,
+            Ctx::Coefficient { what: "an inertia" },
+            &mut errs,
+        )
+        .unwrap_or(Expr::Num(1.0));
+        let (doc, unit) = split_unit(&doc_text(&d.attrs));
+        dofs.push(ir::Dof {
+            name: d.name.clone(),
+            doc,
+            unit,
+            inertia,
+        });
+    }
+    if dofs.is_empty() {
+        errs.push(decl.name.span(), format!("model `{}` declares no degree of freedom; add a `dofs {{ name: inertia, ... }}` section", decl.name));
+    }
+
+    let mut elements = Vec::new();
+    let mut element_names: HashMap<String, ()> = HashMap::new();
+    for el in &elements_d {
+        if element_names.insert(el.name.to_string(), ()).is_some() {
+            errs.push(
+                el.name.span(),
+                format!("duplicate element name `{}`", el.name),
+            );
+        }
+        elements.extend(resolve_element(el, &mut scope, &mut errs));
+    }
+
+    errs.finish()?;
+    let crate_path = decl
+        .crate_path
+        .clone()
+        .unwrap_or_else(|| quote!(::model_core));
+    Ok(ir::Model {
+        crate_path,
+        name: decl.name.clone(),
+        vis: decl.vis.clone(),
+        doc: doc_text(&decl.attrs),
+        params,
+        inputs,
+        dofs,
+        elements,
+    })
+}
+
+fn resolve_element(el: &ElementDecl, scope: &mut Scope<'_>, errs: &mut Errors) -> Vec<ir::Element> {
+    let kind = el.kind.to_string();
+    let Some((_, arg_names)) = KINDS.iter().find(|(k, _)| *k == kind) else {
+        let hint = closest(&kind, KINDS.iter().map(|(k, _)| *k))
+            .map(|c| format!("; did you mean `{c}`?"))
+            .unwrap_or_default();
+        let all: Vec<String> = KINDS.iter().map(|(k, _)| format!("`{k}`")).collect();
+        errs.push(
+            el.kind.span(),
+            format!(
+                "unknown element kind `{kind}`{hint} available: {}",
+                all.join(", ")
+            ),
+        );
+        return Vec::new();
+    };
+    if el.args.len() != arg_names.len() {
+        errs.push(
+            el.args_span,
+            format!(
+                "`{kind}` takes {} arguments ({}), found {}",
+                arg_names.len(),
+                arg_names.join(", "),
+                el.args.len()
+            ),
+        );
+        return Vec::new();
+    }
+    let multiplicity = match &el.multiplicity {
+        None => 1.0,
+        Some(m) => match lit_int(m) {
+            Some(k) if k >= 1 => k as f64,
+            _ => {
+                errs.push_spanned(
+                    m,
+                    "the multiplicity after `*` must be a positive integer literal",
+                );
+                1.0
+            }
+        },
+    };
+
+    // Index variables: names local to this element.
+    let mut index_names = Vec::new();
+    let mut index_values: Vec<Vec<f64>> = Vec::new();
+    for (k, idx) in el.indices.iter().enumerate() {
+        let n = idx.var.to_string();
+        if let Some(s) = scope.names.get(&n) {
+            errs.push(
+                idx.var.span(),
+                format!(
+                    "index variable `{n}` shadows {} of the same name",
+                    s.describe()
+                ),
+            );
+        }
+        if index_names.contains(&n) {
+            errs.push(idx.var.span(), format!("duplicate index variable `{n}`"));
+        }
+        let mut vals = Vec::new();
+        for v in &idx.values {
+            match lit_number(v) {
+                Some(x) => vals.push(x),
+                None => errs.push_spanned(
+                    v,
+                    format!("values of index variable `{n}` must be number literals"),
+                ),
+            }
+        }
+        index_names.push(n);
+        index_values.push(vals);
+        let _ = k;
+    }
+    for (k, n) in index_names.iter().enumerate() {
+        scope.names.entry(n.clone()).or_insert(Sym::Index(k));
+    }
+
+    // Cartesian product of the index values.
+    let mut combos: Vec<Vec<f64>> = vec![Vec::new()];
+    for vals in &index_values {
+        let mut next = Vec::new();
+        for c in &combos {
+            for v in vals {
+                let mut c2 = c.clone();
+                c2.push(*v);
+                next.push(c2);
+            }
+        }
+        combos = next;
+    }
+
+    let user_law = kind == "law";
+    let mut law_args = None;
+    if user_law {
+        match &el.args[0] {
+            SExpr::Closure(c) if c.inputs.len() == 2 => {
+                let mut ns = Vec::new();
+                for p in &c.inputs {
+                    match p {
+                        syn::Pat::Ident(pi) => ns.push(pi.ident.to_string()),
+                        other => errs.push_spanned(other, "expected an argument name"),
+                    }
+                }
+                if ns.len() == 2 {
+                    law_args = Some((ns[0].clone(), ns[1].clone()));
+                }
+            }
+            other => errs.push_spanned(
+                other,
+                "the force law must be a closure of the deflection and its rate, e.g. `|d, v| k * d + c * v.powi(3)`",
+            ),
+        }
+    }
+
+    let mut out = Vec::new();
+    let doc = doc_text(&el.attrs);
+    let mut silent = Errors::default();
+    for (ci, combo) in combos.iter().enumerate() {
+        // Report errors once, for the first instance only.
+        let sink: &mut Errors = if ci == 0 { &mut *errs } else { &mut silent };
+        let sc = Scope {
+            names: scope.names.clone(),
+            derived: scope.derived.clone(),
+            index_values: combo,
+            law_args: law_args.clone(),
+        };
+        let coef = |i: usize, sink: &mut Errors| {
+            lower(
+                &el.args[i],
+                &sc,
+                Ctx::Coefficient {
+                    what: "an element coefficient",
+                },
+                sink,
+            )
+        };
+        let defl_arg = &el.args[el.args.len() - 1];
+        let deflection = lower(defl_arg, &sc, Ctx::Deflection, sink);
+        if let Some(d) = &deflection {
+            if !contains_dof(d) && ci == 0 {
+                sink.push_spanned(
+                    defl_arg,
+                    format!(
+                        "the deflection of element `{}` involves no degree of freedom",
+                        el.name
+                    ),
+                );
+            }
+        }
+        let law = match kind.as_str() {
+            "spring" => coef(0, sink).map(|k| Law::Spring { k }),
+            "torsion" => coef(0, sink).map(|k| Law::Torsion { k }),
+            "damper" => coef(0, sink).map(|c| Law::Damper { c }),
+            "quadratic_spring" => {
+                let k = coef(0, sink);
+                let a = coef(1, sink);
+                k.zip(a).map(|(k, a)| Law::QuadraticSpring { k, a })
+            }
+            "spring_damper" => {
+                let k = coef(0, sink);
+                let c = coef(1, sink);
+                k.zip(c).map(|(k, c)| Law::SpringDamper { k, c })
+            }
+            _ => match (&el.args[0], &law_args) {
+                (SExpr::Closure(c), Some(_)) => {
+                    lower(&c.body, &sc, Ctx::Law, sink).map(|force| Law::User { force })
+                }
+                _ => None,
+            },
+        };
+        if let (Some(law), Some(deflection)) = (law, deflection) {
+            let label = if combo.is_empty() {
+                el.name.to_string()
+            } else {
+                let parts: Vec<String> = index_names
+                    .iter()
+                    .zip(combo)
+                    .map(|(n, v)| format!("{n}={v}"))
+                    .collect();
+                format!("{}[{}]", el.name, parts.join(","))
+            };
+            out.push(ir::Element {
+                name: label,
+                doc: doc.clone(),
+                law,
+                multiplicity,
+                deflection,
+            });
+        }
+    }
+    for n in &index_names {
+        if matches!(scope.names.get(n), Some(Sym::Index(_))) {
+            scope.names.remove(n);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quote::quote;
+
+    fn errors_of(ts: proc_macro2::TokenStream) -> Vec<String> {
+        let decl: ModelDecl = match syn::parse2(ts) {
+            Ok(d) => d,
+            Err(e) => return vec![e.to_string()],
+        };
+        match resolve(&decl) {
+            Ok(_) => Vec::new(),
+            Err(e) => e.into_iter().map(|e| e.to_string()).collect(),
+        }
+    }
+
+    #[test]
+    fn a_valid_model_resolves() {
+        let errs = errors_of(quote! {
+            struct M {
+                params { m: f64 = 2.0, k: f64 = 3.0, b: f64 = 1 }
+                derived { kk = 2.0 * k }
+                inputs { u }
+                dofs { x: m, th: m * b }
+                elements {
+                    s[side = -1.0, 1.0] * 2: spring(kk, x - u + side * b * th),
+                    l: law(|d, v| k * d + v.powi(3), x.sin()),
+                }
+            }
+        });
+        assert!(errs.is_empty(), "{errs:?}");
+    }
+
+    #[test]
+    fn independent_mistakes_are_all_reported() {
+        let errs = errors_of(quote! {
+            struct M {
+                params { m: f64 = 2.0, k: f64 = abc, m: f64 = 1.0 }
+                dofs { x: mm }
+                elements {
+                    a: sprung(k, x),
+                    b: spring(k, x, x),
+                    c: spring(k, 1.0 + m),
+                    d: damper(k, xx),
+                }
+            }
+        });
+        let all = errs.join("\n");
+        assert_eq!(errs.len(), 7, "{all}");
+        assert!(all.contains("must be a number literal"), "{all}");
+        assert!(all.contains("duplicate name `m`"), "{all}");
+        assert!(
+            all.contains("unknown parameter `mm`; did you mean the parameter `m`?"),
+            "{all}"
+        );
+        assert!(
+            all.contains("unknown element kind `sprung`; did you mean `spring`?"),
+            "{all}"
+        );
+        assert!(all.contains("`spring` takes 2 arguments"), "{all}");
+        assert!(all.contains("involves no degree of freedom"), "{all}");
+        assert!(all.contains("unknown name `xx`"), "{all}");
+    }
+
+    #[test]
+    fn a_dof_in_a_coefficient_is_rejected() {
+        let errs = errors_of(quote! {
+            struct M { params { m: f64 = 1.0 } dofs { x: m } elements { s: spring(x, x) } }
+        });
+        assert_eq!(errs.len(), 1);
+        assert!(errs[0].contains("`x` is a degree of freedom"), "{errs:?}");
+    }
+}
