@@ -1,0 +1,371 @@
+//! The classic fixed-step fourth-order Runge-Kutta method.
+//!
+//! Kutta (1901); Hairer, Norsett & Wanner, *Solving Ordinary Differential
+//! Equations I*, 2nd ed., Springer 1993, Sec. II.1. Butcher tableau:
+//!
+//! ```text
+//!   0   |
+//!   1/2 | 1/2
+//!   1/2 | 0    1/2
+//!   1   | 0    0    1
+//!  -----+--------------------
+//!       | 1/6  1/3  1/3  1/6
+//! ```
+//!
+//! One step of size `h` from `(t, x)`, with `u(t)` the excitation:
+//!
+//! ```text
+//! k1 = f(x,            u(t))
+//! k2 = f(x + h/2 k1,   u(t + h/2))
+//! k3 = f(x + h/2 k2,   u(t + h/2))
+//! k4 = f(x + h k3,     u(t + h))
+//! x' = x + h/6 (k1 + 2 k2 + 2 k3 + k4)
+//! ```
+//!
+//! The global error is `O(h^4)`: halving `h` divides it by about 16.
+
+use nalgebra::SVector;
+
+use super::trajectory::{Outcome, Stats, Trajectory};
+use crate::error::IntegrationError;
+use crate::excitation::Excitation;
+use crate::model::Model;
+
+/// Right-hand-side evaluations of one RK4 step.
+const RHS_PER_STEP: usize = 4;
+
+/// Slack, in steps, that keeps a rounding error in `(t_end - t0) / dt`
+/// from adding a sliver step at the end.
+const GRID_SLACK: f64 = 1e-9;
+
+/// The state at the end of an integration that stored no samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FinalState<const NX: usize> {
+    /// Time the integration stopped at (s): `t_end`, or earlier when a
+    /// step limit was reached.
+    pub t: f64,
+    /// State at `t`.
+    pub x: SVector<f64, NX>,
+    /// How the integration ended.
+    pub outcome: Outcome,
+    /// Work counters.
+    pub stats: Stats,
+}
+
+/// Fixed-step classic RK4 integrator.
+///
+/// ```
+/// # use model_core::integrate::Rk4;
+/// let rk4 = Rk4::new(1e-3).with_every(10); // 1 ms steps, a sample every 10 ms
+/// assert_eq!(rk4.dt, 1e-3);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rk4 {
+    /// Step size (s). The last step is shortened to land on `t_end`.
+    pub dt: f64,
+    /// Store a sample every `every` steps (the first sample is the initial
+    /// state, the last one the state at `t_end`). `usize::MAX` stores only
+    /// those two.
+    pub every: usize,
+}
+
+impl Default for Rk4 {
+    /// 1 ms steps, a sample after every step.
+    fn default() -> Self {
+        Self { dt: 1e-3, every: 1 }
+    }
+}
+
+impl Rk4 {
+    /// RK4 with step size `dt` (s), storing every step.
+    pub fn new(dt: f64) -> Self {
+        Self { dt, every: 1 }
+    }
+
+    /// Sets the step size (s).
+    #[must_use]
+    pub fn with_dt(mut self, dt: f64) -> Self {
+        self.dt = dt;
+        self
+    }
+
+    /// Stores a sample every `every` steps.
+    #[must_use]
+    pub fn with_every(mut self, every: usize) -> Self {
+        self.every = every;
+        self
+    }
+
+    /// Integrates `model` driven by `excitation` from `x0` at `t0` to
+    /// `t_end` (s) and returns the sampled trajectory.
+    ///
+    /// Samples are the initial state, the state after every `every`-th
+    /// step, and always the state at `t_end`. Sample times are
+    /// `t0 + i dt` (not accumulated sums), and exactly `t_end` for the last.
+    ///
+    /// # Errors
+    /// [`IntegrationError::InvalidSetting`] when `dt` is not finite and
+    /// positive, `every` is zero, `t0` or `t_end` is not finite, or
+    /// `t_end < t0`; [`IntegrationError::NonFinite`] when the state becomes
+    /// NaN or infinite (checked for `x0` and after each step).
+    pub fn integrate<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t0: f64,
+        x0: SVector<f64, NX>,
+        t_end: f64,
+    ) -> Result<Trajectory<NX>, IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        if self.every == 0 {
+            return Err(IntegrationError::InvalidSetting {
+                name: "every",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        let n = self.step_count(t0, t_end)?;
+        let every = self.every;
+        let mut traj = Trajectory::new(M::STATE_NAMES);
+        // Bounded so a huge step count cannot request a huge buffer up front.
+        let expected = (n / every).saturating_add(2).min(1 << 20);
+        traj.t.reserve(expected);
+        traj.x.reserve(expected);
+        let end = self.run(model, excitation, t0, x0, t_end, n, |i, t, x| {
+            if i % every == 0 || i == n {
+                traj.push(t, *x);
+            }
+        })?;
+        traj.outcome = end.outcome;
+        traj.stats = end.stats;
+        Ok(traj)
+    }
+
+    /// Like [`Rk4::integrate`] but stores nothing and returns only the
+    /// state at `t_end`; never allocates.
+    ///
+    /// # Errors
+    /// As [`Rk4::integrate`] (`every` is ignored).
+    pub fn integrate_final<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t0: f64,
+        x0: SVector<f64, NX>,
+        t_end: f64,
+    ) -> Result<FinalState<NX>, IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        let n = self.step_count(t0, t_end)?;
+        self.run(model, excitation, t0, x0, t_end, n, |_, _, _| {})
+    }
+
+    /// Like [`Rk4::integrate_final`], calling `observe(t, &x)` with the
+    /// initial state and the state after every step (`every` is ignored).
+    /// For sweeps that reduce the response on the fly (peak amplitude over
+    /// the last periods, ...) without storing it.
+    ///
+    /// # Errors
+    /// As [`Rk4::integrate`].
+    pub fn integrate_observe<M, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t0: f64,
+        x0: SVector<f64, NX>,
+        t_end: f64,
+        mut observe: F,
+    ) -> Result<FinalState<NX>, IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+        F: FnMut(f64, &SVector<f64, NX>),
+    {
+        let n = self.step_count(t0, t_end)?;
+        self.run(model, excitation, t0, x0, t_end, n, |_, t, x| observe(t, x))
+    }
+
+    /// Validates the settings and the time span and returns the number of
+    /// steps from `t0` to `t_end`.
+    fn step_count(&self, t0: f64, t_end: f64) -> Result<usize, IntegrationError> {
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(IntegrationError::InvalidSetting {
+                name: "dt",
+                value: self.dt,
+                reason: "must be finite and positive",
+            });
+        }
+        check_span(t0, t_end)?;
+        grid_intervals(t0, t_end, self.dt, "dt")
+    }
+
+    /// The stepping loop: `n` steps, `on_sample(i, t, x)` after step `i`
+    /// (and for `i = 0` with the initial state).
+    #[allow(clippy::too_many_arguments)]
+    fn run<M, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t0: f64,
+        x0: SVector<f64, NX>,
+        t_end: f64,
+        n: usize,
+        mut on_sample: F,
+    ) -> Result<FinalState<NX>, IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+        F: FnMut(usize, f64, &SVector<f64, NX>),
+    {
+        check_finite(&M::STATE_NAMES, t0, &x0)?;
+        let mut x = x0;
+        let mut t = t0;
+        on_sample(0, t, &x);
+        for i in 1..=n {
+            // Times from the index, not by summation, so they do not drift.
+            let t_next = grid_time(t0, t_end, self.dt, i, n);
+            rk4_step_inplace(model, excitation, t, &mut x, t_next - t);
+            t = t_next;
+            check_finite(&M::STATE_NAMES, t, &x)?;
+            on_sample(i, t, &x);
+        }
+        Ok(FinalState {
+            t,
+            x,
+            outcome: Outcome::Reached,
+            stats: Stats {
+                steps: n,
+                rhs_evals: n.saturating_mul(RHS_PER_STEP),
+                ..Stats::default()
+            },
+        })
+    }
+}
+
+/// One classic RK4 step of size `h` (s) from state `x` at time `t` (s);
+/// returns the state at `t + h`.
+///
+/// Evaluates the right-hand side four times and the excitation three times
+/// (the two midpoint stages share one sample). Allocation-free; does not
+/// check the result for finiteness.
+pub fn rk4_step<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    excitation: &E,
+    t: f64,
+    x: &SVector<f64, NX>,
+    h: f64,
+) -> SVector<f64, NX>
+where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    let mut y = *x;
+    rk4_step_inplace(model, excitation, t, &mut y, h);
+    y
+}
+
+/// One classic RK4 step of size `h` (s) from time `t` (s), overwriting `x`
+/// with the state at `t + h`. See [`rk4_step`].
+pub fn rk4_step_inplace<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    excitation: &E,
+    t: f64,
+    x: &mut SVector<f64, NX>,
+    h: f64,
+) where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    let half = 0.5 * h;
+    let u0 = excitation.sample(t);
+    let u_mid = excitation.sample(t + half);
+    let u1 = excitation.sample(t + h);
+    let k1 = model.rhs(x, &u0);
+    let k2 = model.rhs(&(*x + k1 * half), &u_mid);
+    let k3 = model.rhs(&(*x + k2 * half), &u_mid);
+    let k4 = model.rhs(&(*x + k3 * h), &u1);
+    *x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+}
+
+/// `NonFinite` at time `t` naming the first non-finite component of `v`.
+pub(super) fn check_finite<const NX: usize>(
+    names: &[&'static str; NX],
+    t: f64,
+    v: &SVector<f64, NX>,
+) -> Result<(), IntegrationError> {
+    match v.iter().position(|c| !c.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(IntegrationError::NonFinite {
+            t,
+            component: names[i],
+        }),
+    }
+}
+
+/// Checks that `t0` and `t_end` are finite and `t_end >= t0`.
+pub(super) fn check_span(t0: f64, t_end: f64) -> Result<(), IntegrationError> {
+    if !t0.is_finite() {
+        return Err(IntegrationError::InvalidSetting {
+            name: "t0",
+            value: t0,
+            reason: "must be finite",
+        });
+    }
+    if !t_end.is_finite() {
+        return Err(IntegrationError::InvalidSetting {
+            name: "t_end",
+            value: t_end,
+            reason: "must be finite",
+        });
+    }
+    if t_end < t0 {
+        return Err(IntegrationError::InvalidSetting {
+            name: "t_end",
+            value: t_end,
+            reason: "must not be before t0",
+        });
+    }
+    Ok(())
+}
+
+/// Number of intervals of a grid of spacing `dt` from `t0` to `t_end`
+/// (validated): `ceil((t_end - t0) / dt - 1e-9)`, at least 1 for a
+/// non-empty span. `name` is the setting reported when `dt` is too small
+/// for the span.
+pub(super) fn grid_intervals(
+    t0: f64,
+    t_end: f64,
+    dt: f64,
+    name: &'static str,
+) -> Result<usize, IntegrationError> {
+    if t_end == t0 {
+        return Ok(0);
+    }
+    let ratio = (t_end - t0) / dt;
+    // Beyond 2^53 intervals the grid times are no longer distinct.
+    if ratio.is_nan() || ratio >= 9.007_199_254_740_992e15 {
+        return Err(IntegrationError::InvalidSetting {
+            name,
+            value: dt,
+            reason: "too small for the time span",
+        });
+    }
+    // In range by the check above; the cast cannot truncate.
+    Ok(((ratio - GRID_SLACK).ceil() as usize).max(1))
+}
+
+/// Time of point `i` of a grid of `n` intervals: `t0 + i dt`, and exactly
+/// `t_end` for `i = n`.
+pub(super) fn grid_time(t0: f64, t_end: f64, dt: f64, i: usize, n: usize) -> f64 {
+    if i >= n {
+        t_end
+    } else {
+        // i < 2^53, so the conversion is exact.
+        t0 + i as f64 * dt
+    }
+}

@@ -1,0 +1,1014 @@
+//! The explicit integrators against closed-form solutions, their order,
+//! their work counts, and their error paths.
+
+use approx::{assert_abs_diff_eq, assert_relative_eq};
+use model_core::integrate::{
+    rk4_step, rk4_step_inplace, Dopri5, DopriOutput, Outcome, Rk4, Stats, Tolerances, Trajectory,
+};
+use model_core::nalgebra::{Complex, SMatrix, SVector};
+use model_core::{
+    Excitation, Harmonic, InputJacobian, InputSample, IntegrationError, LinearMck, Model,
+    ParamError, ParamInfo, Rest,
+};
+
+// ---------------------------------------------------------------------------
+// Test models
+// ---------------------------------------------------------------------------
+
+/// Exponential decay `s' = -lambda s` of one internal state (no DOF).
+#[derive(Debug, Clone)]
+struct Decay {
+    lambda: f64,
+}
+
+impl Model<0, 1, 0> for Decay {
+    type Params = Self;
+    const NAME: &'static str = "Decay";
+    const DOF_NAMES: [&'static str; 0] = [];
+    const STATE_NAMES: [&'static str; 1] = ["s"];
+    const INPUT_NAMES: [&'static str; 0] = [];
+    const PARAMS: &'static [ParamInfo] = &[ParamInfo {
+        name: "lambda",
+        unit: "1/s",
+        doc: "decay rate",
+        default: 1.0,
+    }];
+
+    fn params(&self) -> &Self {
+        self
+    }
+    fn params_mut(&mut self) -> &mut Self {
+        self
+    }
+    fn param(&self, name: &str) -> Result<f64, ParamError> {
+        match name {
+            "lambda" => Ok(self.lambda),
+            _ => Err(ParamError::unknown(name, &["lambda"])),
+        }
+    }
+    fn set_param(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
+        match name {
+            "lambda" => {
+                self.lambda = value;
+                Ok(())
+            }
+            _ => Err(ParamError::unknown(name, &["lambda"])),
+        }
+    }
+    fn rhs(&self, x: &SVector<f64, 1>, _u: &InputSample<0>) -> SVector<f64, 1> {
+        SVector::from([-self.lambda * x[0]])
+    }
+    fn jacobian(&self, _x: &SVector<f64, 1>, _u: &InputSample<0>) -> SMatrix<f64, 1, 1> {
+        SMatrix::from([[-self.lambda]])
+    }
+    fn input_jacobian(&self, _x: &SVector<f64, 1>, _u: &InputSample<0>) -> InputJacobian<1, 0> {
+        InputJacobian {
+            value: SMatrix::zeros(),
+            rate: SMatrix::zeros(),
+        }
+    }
+    fn mass_matrix(&self, _x: &SVector<f64, 1>) -> SMatrix<f64, 0, 0> {
+        SMatrix::zeros()
+    }
+    fn linear_mck(&self, _x: &SVector<f64, 1>, _u: &InputSample<0>) -> LinearMck<0> {
+        LinearMck {
+            M: SMatrix::zeros(),
+            C: SMatrix::zeros(),
+            K: SMatrix::zeros(),
+        }
+    }
+    fn energy(&self, _x: &SVector<f64, 1>, _u: &InputSample<0>) -> f64 {
+        0.0
+    }
+}
+
+/// A mass on a spring and a damper over a base that moves with the input:
+/// `m z'' + c (z' - u') + k (z - u) = 0`.
+#[derive(Debug, Clone)]
+struct BaseOscillator {
+    m: f64,
+    c: f64,
+    k: f64,
+}
+
+const OSC_PARAMS: [&str; 3] = ["m", "c", "k"];
+
+impl Model<1, 2, 1> for BaseOscillator {
+    type Params = Self;
+    const NAME: &'static str = "BaseOscillator";
+    const DOF_NAMES: [&'static str; 1] = ["z"];
+    const STATE_NAMES: [&'static str; 2] = ["z", "z_dot"];
+    const INPUT_NAMES: [&'static str; 1] = ["u"];
+    const PARAMS: &'static [ParamInfo] = &[
+        ParamInfo {
+            name: "m",
+            unit: "kg",
+            doc: "mass",
+            default: 1.0,
+        },
+        ParamInfo {
+            name: "c",
+            unit: "N s/m",
+            doc: "damping",
+            default: 0.0,
+        },
+        ParamInfo {
+            name: "k",
+            unit: "N/m",
+            doc: "stiffness",
+            default: 1.0,
+        },
+    ];
+
+    fn params(&self) -> &Self {
+        self
+    }
+    fn params_mut(&mut self) -> &mut Self {
+        self
+    }
+    fn param(&self, name: &str) -> Result<f64, ParamError> {
+        match name {
+            "m" => Ok(self.m),
+            "c" => Ok(self.c),
+            "k" => Ok(self.k),
+            _ => Err(ParamError::unknown(name, &OSC_PARAMS)),
+        }
+    }
+    fn set_param(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
+        let slot = match name {
+            "m" => &mut self.m,
+            "c" => &mut self.c,
+            "k" => &mut self.k,
+            _ => return Err(ParamError::unknown(name, &OSC_PARAMS)),
+        };
+        *slot = value;
+        Ok(())
+    }
+    fn rhs(&self, x: &SVector<f64, 2>, u: &InputSample<1>) -> SVector<f64, 2> {
+        let force = -self.c * (x[1] - u.rate[0]) - self.k * (x[0] - u.value[0]);
+        SVector::from([x[1], force / self.m])
+    }
+    fn jacobian(&self, _x: &SVector<f64, 2>, _u: &InputSample<1>) -> SMatrix<f64, 2, 2> {
+        // Column-major arrays: columns d/dz and d/dz_dot.
+        SMatrix::from([[0.0, -self.k / self.m], [1.0, -self.c / self.m]])
+    }
+    fn input_jacobian(&self, _x: &SVector<f64, 2>, _u: &InputSample<1>) -> InputJacobian<2, 1> {
+        InputJacobian {
+            value: SMatrix::from([[0.0, self.k / self.m]]),
+            rate: SMatrix::from([[0.0, self.c / self.m]]),
+        }
+    }
+    fn mass_matrix(&self, _x: &SVector<f64, 2>) -> SMatrix<f64, 1, 1> {
+        SMatrix::from([[self.m]])
+    }
+    fn linear_mck(&self, _x: &SVector<f64, 2>, _u: &InputSample<1>) -> LinearMck<1> {
+        LinearMck {
+            M: SMatrix::from([[self.m]]),
+            C: SMatrix::from([[self.c]]),
+            K: SMatrix::from([[self.k]]),
+        }
+    }
+    fn energy(&self, x: &SVector<f64, 2>, u: &InputSample<1>) -> f64 {
+        let stretch = x[0] - u.value[0];
+        0.5 * self.m * x[1] * x[1] + 0.5 * self.k * stretch * stretch
+    }
+}
+
+/// `s' = s^2`: from `s(0) = 1` the solution `1 / (1 - t)` blows up at 1 s.
+#[derive(Debug, Clone)]
+struct Blowup;
+
+impl Model<0, 1, 0> for Blowup {
+    type Params = Self;
+    const NAME: &'static str = "Blowup";
+    const DOF_NAMES: [&'static str; 0] = [];
+    const STATE_NAMES: [&'static str; 1] = ["s"];
+    const INPUT_NAMES: [&'static str; 0] = [];
+    const PARAMS: &'static [ParamInfo] = &[];
+
+    fn params(&self) -> &Self {
+        self
+    }
+    fn params_mut(&mut self) -> &mut Self {
+        self
+    }
+    fn param(&self, name: &str) -> Result<f64, ParamError> {
+        Err(ParamError::unknown(name, &[]))
+    }
+    fn set_param(&mut self, name: &str, _value: f64) -> Result<(), ParamError> {
+        Err(ParamError::unknown(name, &[]))
+    }
+    fn rhs(&self, x: &SVector<f64, 1>, _u: &InputSample<0>) -> SVector<f64, 1> {
+        SVector::from([x[0] * x[0]])
+    }
+    fn jacobian(&self, x: &SVector<f64, 1>, _u: &InputSample<0>) -> SMatrix<f64, 1, 1> {
+        SMatrix::from([[2.0 * x[0]]])
+    }
+    fn input_jacobian(&self, _x: &SVector<f64, 1>, _u: &InputSample<0>) -> InputJacobian<1, 0> {
+        InputJacobian {
+            value: SMatrix::zeros(),
+            rate: SMatrix::zeros(),
+        }
+    }
+    fn mass_matrix(&self, _x: &SVector<f64, 1>) -> SMatrix<f64, 0, 0> {
+        SMatrix::zeros()
+    }
+    fn linear_mck(&self, _x: &SVector<f64, 1>, _u: &InputSample<0>) -> LinearMck<0> {
+        LinearMck {
+            M: SMatrix::zeros(),
+            C: SMatrix::zeros(),
+            K: SMatrix::zeros(),
+        }
+    }
+    fn energy(&self, _x: &SVector<f64, 1>, _u: &InputSample<0>) -> f64 {
+        0.0
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Closed-form problems
+// ---------------------------------------------------------------------------
+
+/// An initial value problem with its exact solution.
+struct Problem<M, E, const NX: usize> {
+    name: &'static str,
+    model: M,
+    excitation: E,
+    x0: SVector<f64, NX>,
+    t_end: f64,
+    exact: Box<dyn Fn(f64) -> SVector<f64, NX>>,
+}
+
+/// Free response of `m z'' + c z' + k z = 0` (underdamped or undamped)
+/// from `z(0) = z0`, `z'(0) = v0`.
+fn free_response(o: &BaseOscillator, z0: f64, v0: f64, t: f64) -> SVector<f64, 2> {
+    let w0 = (o.k / o.m).sqrt();
+    let zeta = o.c / (2.0 * (o.k * o.m).sqrt());
+    assert!(zeta < 1.0, "closed form is for the underdamped case");
+    let sigma = zeta * w0;
+    let wd = w0 * (1.0 - zeta * zeta).sqrt();
+    let a = z0;
+    let b = (v0 + sigma * z0) / wd;
+    let (s, c) = (wd * t).sin_cos();
+    let decay = (-sigma * t).exp();
+    SVector::from([
+        decay * (a * c + b * s),
+        decay * ((wd * b - sigma * a) * c - (wd * a + sigma * b) * s),
+    ])
+}
+
+/// Steady-state response to the base motion `u = A cos(w t + phi)`:
+/// `z_p = Re(H A e^{i(w t + phi)})`, `H = (k + i c w) / (k - m w^2 + i c w)`.
+fn steady_response(o: &BaseOscillator, h: &Harmonic, t: f64) -> SVector<f64, 2> {
+    let w = h.omega;
+    let transfer = Complex::new(o.k, o.c * w) / Complex::new(o.k - o.m * w * w, o.c * w);
+    let z = transfer * h.amplitude * Complex::new(0.0, w * t + h.phase).exp();
+    let v = Complex::new(0.0, w) * z;
+    SVector::from([z.re, v.re])
+}
+
+fn undamped() -> Problem<BaseOscillator, Rest, 2> {
+    let o = BaseOscillator {
+        m: 1.0,
+        c: 0.0,
+        k: 4.0,
+    };
+    let x0 = SVector::from([1.0, 0.0]);
+    let model = o.clone();
+    Problem {
+        name: "undamped oscillator",
+        model,
+        excitation: Rest,
+        x0,
+        t_end: 10.0,
+        exact: Box::new(move |t| free_response(&o, x0[0], x0[1], t)),
+    }
+}
+
+fn damped() -> Problem<BaseOscillator, Rest, 2> {
+    let o = BaseOscillator {
+        m: 1.0,
+        c: 0.4,
+        k: 4.0,
+    };
+    let x0 = SVector::from([1.0, 0.5]);
+    let model = o.clone();
+    Problem {
+        name: "damped oscillator",
+        model,
+        excitation: Rest,
+        x0,
+        t_end: 10.0,
+        exact: Box::new(move |t| free_response(&o, x0[0], x0[1], t)),
+    }
+}
+
+fn decay() -> Problem<Decay, Rest, 1> {
+    let lambda = 1.5;
+    let s0 = 2.0;
+    Problem {
+        name: "exponential decay",
+        model: Decay { lambda },
+        excitation: Rest,
+        x0: SVector::from([s0]),
+        t_end: 5.0,
+        exact: Box::new(move |t| SVector::from([s0 * (-lambda * t).exp()])),
+    }
+}
+
+fn forced() -> Problem<BaseOscillator, Harmonic, 2> {
+    let o = BaseOscillator {
+        m: 1.0,
+        c: 0.4,
+        k: 4.0,
+    };
+    let h = Harmonic {
+        amplitude: 0.5,
+        omega: 3.0,
+        phase: 0.3,
+    };
+    let x0 = SVector::from([0.2, -0.1]);
+    let model = o.clone();
+    Problem {
+        name: "harmonically forced oscillator",
+        model,
+        excitation: h,
+        x0,
+        t_end: 10.0,
+        exact: Box::new(move |t| {
+            // Particular solution plus the free response that fixes x0.
+            let p0 = steady_response(&o, &h, 0.0);
+            steady_response(&o, &h, t) + free_response(&o, x0[0] - p0[0], x0[1] - p0[1], t)
+        }),
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The harness
+// ---------------------------------------------------------------------------
+
+/// An integrator under test.
+#[derive(Debug, Clone)]
+enum Method {
+    Rk4(Rk4),
+    Dopri5(Dopri5),
+}
+
+impl Method {
+    fn integrate<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+        &self,
+        p: &Problem<M, E, NX>,
+    ) -> Trajectory<NX>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        let result = match self {
+            Method::Rk4(m) => m.integrate(&p.model, &p.excitation, 0.0, p.x0, p.t_end),
+            Method::Dopri5(m) => m.integrate(&p.model, &p.excitation, 0.0, p.x0, p.t_end),
+        };
+        match result {
+            Ok(traj) => traj,
+            Err(e) => panic!("{} with {self:?}: {e}", p.name),
+        }
+    }
+}
+
+/// The largest error over all samples and components, each component's
+/// error divided by `atol + rtol * peak`, `peak` the largest magnitude of
+/// that component of the exact solution at the samples.
+fn scaled_error<const NX: usize>(
+    traj: &Trajectory<NX>,
+    exact: &dyn Fn(f64) -> SVector<f64, NX>,
+    tol: Tolerances,
+) -> f64 {
+    let exact_x: Vec<_> = traj.t.iter().map(|&t| exact(t)).collect();
+    let mut peak = [0.0f64; NX];
+    for x in &exact_x {
+        for i in 0..NX {
+            peak[i] = peak[i].max(x[i].abs());
+        }
+    }
+    let mut worst = 0.0f64;
+    for (x, xe) in traj.x.iter().zip(&exact_x) {
+        for i in 0..NX {
+            worst = worst.max((x[i] - xe[i]).abs() / (tol.atol + tol.rtol * peak[i]));
+        }
+    }
+    worst
+}
+
+/// RK4 step of the harness (s); about 30 steps per period of the
+/// oscillators (2 rad/s and 3 rad/s).
+const RK4_DT: f64 = 1e-2;
+/// RK4 error bound relative to each component's peak. For an oscillator
+/// of `w` rad/s RK4's phase error is `w t (w dt)^4 / 120`: 2.7e-8 for the
+/// undamped one over 10 s (measured 2.5e-8, the largest of the problems).
+const RK4_BOUND: f64 = 1e-7;
+
+/// DP5's global error over the measure of `scaled_error`, in units of the
+/// tolerance. The controller keeps the *local* error estimate of the
+/// embedded 4th-order pair below the tolerance per step; the propagated
+/// 5th-order solution is more accurate than that estimate, and over the few
+/// periods of these problems (35 to 510 steps) the local errors
+/// accumulate to about the tolerance (measured 0.04 to 1.8). 20 leaves
+/// room for the undamped oscillator's linear error growth and round-off
+/// at rtol 1e-9 without hiding a wrong coefficient, which costs orders of
+/// magnitude.
+const DP5_BOUND: f64 = 20.0;
+
+/// Off-step sample spacing for dense output (s); 0.0137 s is commensurate
+/// with no step.
+const DENSE_DT: f64 = 0.0137;
+
+/// Runs every method over one closed-form problem and checks each against
+/// its stated bound; checks the order of RK4 on it too.
+fn check_problem<M, E, const NQ: usize, const NX: usize, const NU: usize>(p: &Problem<M, E, NX>)
+where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    let relative = Tolerances::new(1.0, 0.0);
+    let rk4 = Method::Rk4(Rk4::new(RK4_DT));
+    let traj = rk4.integrate(p);
+    assert_eq!(traj.names, M::STATE_NAMES);
+    assert_eq!(traj.outcome, Outcome::Reached);
+    assert_eq!(traj.last().map(|(t, _)| t), Some(p.t_end));
+    let e = scaled_error(&traj, &*p.exact, relative);
+    eprintln!("{}: RK4 dt = {RK4_DT}: error/peak {e:.3e}", p.name);
+    assert!(e <= RK4_BOUND, "{}: RK4 error {e:.3e}", p.name);
+
+    for rtol in [1e-6, 1e-9] {
+        let tol = Tolerances::new(rtol, rtol * 1e-3);
+        let outputs = [
+            ("steps", DopriOutput::Steps),
+            ("dense grid", DopriOutput::Grid { dt: DENSE_DT }),
+        ];
+        for (label, output) in outputs {
+            let method = Method::Dopri5(Dopri5::new(tol).with_output(output));
+            let traj = method.integrate(p);
+            assert_eq!(traj.outcome, Outcome::Reached);
+            assert_eq!(traj.last().map(|(t, _)| t), Some(p.t_end));
+            let e = scaled_error(&traj, &*p.exact, tol);
+            eprintln!(
+                "{}: DP5 rtol {rtol:e} {label}: error {e:.2} x tol ({} steps, {} rejected)",
+                p.name, traj.stats.steps, traj.stats.rejected
+            );
+            assert!(e <= DP5_BOUND, "{}: DP5 {rtol:e} {label}: {e:.3e}", p.name);
+        }
+    }
+
+    // Order: error at t_end for dt and dt/2, coarse enough to stay far
+    // above round-off.
+    let end_error = |dt: f64| {
+        let traj = Method::Rk4(Rk4::new(dt).with_every(usize::MAX)).integrate(p);
+        let Some((t, x)) = traj.last() else {
+            panic!("{}: empty trajectory", p.name)
+        };
+        assert_eq!(t, p.t_end);
+        (x - (p.exact)(t)).norm()
+    };
+    let ratio = end_error(0.04) / end_error(0.02);
+    eprintln!(
+        "{}: RK4 error ratio for dt 0.04 -> 0.02: {ratio:.2}",
+        p.name
+    );
+    assert!(
+        (14.0..=18.0).contains(&ratio),
+        "{}: RK4 order ratio {ratio}",
+        p.name
+    );
+}
+
+#[test]
+fn closed_form_undamped_oscillator() {
+    check_problem(&undamped());
+}
+
+#[test]
+fn closed_form_damped_oscillator() {
+    check_problem(&damped());
+}
+
+#[test]
+fn closed_form_exponential_decay() {
+    check_problem(&decay());
+}
+
+#[test]
+fn closed_form_forced_oscillator() {
+    check_problem(&forced());
+}
+
+#[test]
+fn closed_forms_solve_their_equations() {
+    // The harness is only as good as its exact solutions: check that each
+    // satisfies x' = f(x, u) by central differences.
+    fn residual<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+        p: &Problem<M, E, NX>,
+    ) -> f64
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        let h = 1e-5;
+        let mut worst = ((p.exact)(0.0) - p.x0).norm();
+        for i in 1..50 {
+            let t = p.t_end * f64::from(i) / 50.0;
+            let fd = ((p.exact)(t + h) - (p.exact)(t - h)) / (2.0 * h);
+            let f = p.model.rhs(&(p.exact)(t), &p.excitation.sample(t));
+            worst = worst.max((fd - f).norm());
+        }
+        worst
+    }
+    assert!(residual(&undamped()) < 1e-8);
+    assert!(residual(&damped()) < 1e-8);
+    assert!(residual(&decay()) < 1e-8);
+    assert!(residual(&forced()) < 1e-8);
+}
+
+#[test]
+fn test_models_jacobians_match_finite_differences() {
+    let o = damped().model;
+    let x = SVector::from([0.3, -0.7]);
+    let u = InputSample::new(SVector::from([0.1]), SVector::from([0.2]));
+    let h = 1e-6;
+    let j = o.jacobian(&x, &u);
+    for col in 0..2 {
+        let mut dx = SVector::zeros();
+        dx[col] = h;
+        let fd = (o.rhs(&(x + dx), &u) - o.rhs(&(x - dx), &u)) / (2.0 * h);
+        assert_abs_diff_eq!(j.column(col).into_owned(), fd, epsilon = 1e-8);
+    }
+    let ju = o.input_jacobian(&x, &u);
+    let du = InputSample::new(SVector::from([0.1 + h]), SVector::from([0.2]));
+    let fd = (o.rhs(&x, &du) - o.rhs(&x, &u)) / h;
+    assert_abs_diff_eq!(ju.value.column(0).into_owned(), fd, epsilon = 1e-6);
+    let du = InputSample::new(SVector::from([0.1]), SVector::from([0.2 + h]));
+    let fd = (o.rhs(&x, &du) - o.rhs(&x, &u)) / h;
+    assert_abs_diff_eq!(ju.rate.column(0).into_owned(), fd, epsilon = 1e-6);
+}
+
+// ---------------------------------------------------------------------------
+// RK4 specifics
+// ---------------------------------------------------------------------------
+
+#[test]
+fn rk4_samples_every_n_steps_and_always_t_end() {
+    let p = decay();
+    let traj = Rk4::new(0.1)
+        .with_every(3)
+        .integrate(&p.model, &p.excitation, 0.0, p.x0, 1.05)
+        .unwrap_or_else(|e| panic!("{e}"));
+    // 10.5 steps -> 11, the last one half as long.
+    let expected = [0.0, 0.3, 0.6, 0.9, 1.05];
+    assert_eq!(traj.len(), expected.len());
+    for (t, e) in traj.t.iter().zip(expected) {
+        assert_relative_eq!(*t, e, max_relative = 1e-15);
+    }
+    assert_eq!(traj.t[4], 1.05);
+    assert_eq!(
+        traj.stats,
+        Stats {
+            steps: 11,
+            rhs_evals: 44,
+            ..Stats::default()
+        }
+    );
+    assert_eq!(traj.names, ["s"]);
+}
+
+#[test]
+fn rk4_leaves_no_sliver_step_from_rounding() {
+    // 2.1 / 0.3 rounds to just above 7; a plain ceil would take 8 steps.
+    let (t_end, dt) = (2.1_f64, 0.3);
+    assert!(t_end / dt > 7.0);
+    let p = decay();
+    let traj = Rk4::new(dt)
+        .integrate(&p.model, &p.excitation, 0.0, p.x0, t_end)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(traj.stats.steps, 7);
+    assert_eq!(traj.len(), 8);
+    assert_eq!(traj.t[7], 2.1);
+    // Times from the index, not a running sum.
+    for (i, t) in traj.t[..7].iter().enumerate() {
+        assert_eq!(*t, i as f64 * 0.3);
+    }
+}
+
+#[test]
+fn rk4_final_observe_and_single_steps_agree_bitwise() {
+    let p = forced();
+    let rk4 = Rk4::new(0.01).with_every(7);
+    let traj = rk4
+        .integrate(&p.model, &p.excitation, 0.5, p.x0, 2.345)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let fin = rk4
+        .integrate_final(&p.model, &p.excitation, 0.5, p.x0, 2.345)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut seen = 0;
+    let obs = rk4
+        .integrate_observe(&p.model, &p.excitation, 0.5, p.x0, 2.345, |_, _| seen += 1)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(traj.last(), Some((2.345, &fin.x)));
+    assert_eq!(fin, obs);
+    assert_eq!(fin.t, 2.345);
+    assert_eq!(fin.outcome, Outcome::Reached);
+    assert_eq!(seen, fin.stats.steps + 1);
+    assert_eq!(traj.stats, fin.stats);
+
+    // The same grid stepped by hand.
+    let n = fin.stats.steps;
+    let mut x = p.x0;
+    let mut y = p.x0;
+    let mut t = 0.5;
+    for i in 1..=n {
+        let t_next = if i == n { 2.345 } else { 0.5 + i as f64 * 0.01 };
+        y = rk4_step(&p.model, &p.excitation, t, &y, t_next - t);
+        rk4_step_inplace(&p.model, &p.excitation, t, &mut x, t_next - t);
+        t = t_next;
+    }
+    assert_eq!(x, fin.x);
+    assert_eq!(y, fin.x);
+}
+
+#[test]
+fn rk4_empty_span_gives_the_initial_state() {
+    let p = damped();
+    let traj = Rk4::default()
+        .integrate(&p.model, &p.excitation, 3.0, p.x0, 3.0)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(traj.t, vec![3.0]);
+    assert_eq!(traj.x, vec![p.x0]);
+    assert_eq!(traj.stats, Stats::default());
+}
+
+#[test]
+fn rk4_rejects_invalid_settings() {
+    let p = damped();
+    for dt in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
+        let rk4 = Rk4::new(dt);
+        let full = rk4.integrate(&p.model, &p.excitation, 0.0, p.x0, 1.0);
+        let fin = rk4.integrate_final(&p.model, &p.excitation, 0.0, p.x0, 1.0);
+        for err in [full.err(), fin.err()] {
+            assert!(
+                matches!(
+                    err,
+                    Some(IntegrationError::InvalidSetting { name: "dt", .. })
+                ),
+                "dt = {dt}: {err:?}"
+            );
+        }
+    }
+    let every0 = Rk4::new(0.01).with_every(0);
+    assert!(matches!(
+        every0.integrate(&p.model, &p.excitation, 0.0, p.x0, 1.0),
+        Err(IntegrationError::InvalidSetting { name: "every", .. })
+    ));
+    for (t0, t_end) in [
+        (1.0, 0.5),
+        (0.0, f64::NAN),
+        (0.0, f64::INFINITY),
+        (f64::NAN, 1.0),
+    ] {
+        let r = Rk4::new(0.01).integrate(&p.model, &p.excitation, t0, p.x0, t_end);
+        assert!(
+            matches!(r, Err(IntegrationError::InvalidSetting { .. })),
+            "[{t0}, {t_end}]: {r:?}"
+        );
+    }
+    // A dt too small to count the steps of the span.
+    let r = Rk4::new(1e-300).integrate_final(&p.model, &p.excitation, 0.0, p.x0, 1e10);
+    assert!(matches!(
+        r,
+        Err(IntegrationError::InvalidSetting { name: "dt", .. })
+    ));
+}
+
+#[test]
+fn non_finite_initial_state_names_the_component() {
+    let p = damped();
+    let x0 = SVector::from([0.0, f64::NAN]);
+    let expected = IntegrationError::NonFinite {
+        t: 0.25,
+        component: "z_dot",
+    };
+    let rk4 = Rk4::new(0.01).integrate(&p.model, &p.excitation, 0.25, x0, 1.0);
+    assert_eq!(rk4.err(), Some(expected.clone()));
+    let dp5 = Dopri5::default().integrate(&p.model, &p.excitation, 0.25, x0, 1.0);
+    assert_eq!(dp5.err(), Some(expected));
+}
+
+// ---------------------------------------------------------------------------
+// DP5 specifics
+// ---------------------------------------------------------------------------
+
+#[test]
+fn dp5_work_counts_snapshot() {
+    // Regression snapshot of the work done, not a correctness check
+    // (accuracy is checked by the harness): the counts are deterministic,
+    // and a change shows that the controller, the initial step or the
+    // counting changed. Every attempt costs 6 evaluations (FSAL), plus one
+    // for f(t0, x0) and one for the initial step estimate.
+    let p = damped();
+    let traj = Dopri5::default()
+        .integrate(&p.model, &p.excitation, 0.0, p.x0, p.t_end)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let s = traj.stats;
+    eprintln!("damped oscillator, default DP5: {s:?}");
+    assert_eq!(s.rhs_evals, 2 + 6 * (s.steps + s.rejected));
+    assert_eq!(
+        s,
+        Stats {
+            steps: 104,
+            rejected: 11,
+            rhs_evals: 692,
+            ..Stats::default()
+        }
+    );
+}
+
+#[test]
+fn dp5_dense_output_at_off_step_times() {
+    // The continuous extension is 4th order, one below the steps: inside a
+    // step it must still meet the tolerance to the harness's factor.
+    let p = forced();
+    for rtol in [1e-6, 1e-9] {
+        let tol = Tolerances::new(rtol, rtol * 1e-3);
+        let dense = Dopri5::new(tol)
+            .integrate_dense(&p.model, &p.excitation, 0.0, p.x0, p.t_end)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(dense.outcome, Outcome::Reached);
+        assert_eq!(dense.t_last(), p.t_end);
+        assert_eq!(dense.names, ["z", "z_dot"]);
+        // Midpoints and quarter points of every step.
+        let mut traj = Trajectory::new(dense.names);
+        for s in &dense.steps {
+            for f in [0.25, 0.5, 0.75] {
+                let t = s.t_start() + f * s.h();
+                traj.push(t, dense.at(t).unwrap_or_else(|| panic!("{t} uncovered")));
+            }
+        }
+        let e = scaled_error(&traj, &*p.exact, tol);
+        eprintln!("forced oscillator: DP5 rtol {rtol:e} dense at step fractions: {e:.2} x tol");
+        assert!(e <= DP5_BOUND, "dense error {e}");
+
+        // Ends of steps are the step states exactly.
+        for s in &dense.steps {
+            assert_eq!(dense.at(s.t_end()), Some(*s.x_end()));
+            assert_eq!(s.at(s.t_start()), *s.x_start());
+        }
+        assert_eq!(dense.at(0.0), Some(p.x0));
+        assert_eq!(dense.at(-1e-9), None);
+        assert_eq!(dense.at(p.t_end + 1e-9), None);
+        assert_eq!(dense.at(f64::NAN), None);
+
+        // The same run as stored steps.
+        let steps = Dopri5::new(tol)
+            .integrate(&p.model, &p.excitation, 0.0, p.x0, p.t_end)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(steps.stats, dense.stats);
+        assert_eq!(steps.len(), dense.steps.len() + 1);
+    }
+}
+
+#[test]
+fn dp5_dense_interpolant_is_fourth_order() {
+    // With fixed, unrejected steps of h and h/2 (tolerances so loose that
+    // every step is accepted, and h_max forcing the size), the midpoint
+    // interpolation error of the first step falls by about 2^5 = 32 (local
+    // error of the 4th-order interpolant is O(h^5)).
+    let p = damped();
+    let mid_error = |h: f64| {
+        let dense = Dopri5::new(Tolerances::new(1e3, 1e3))
+            .with_h0(h)
+            .with_h_max(h)
+            .integrate_dense(&p.model, &p.excitation, 0.0, p.x0, 4.0 * h)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(dense.stats.rejected, 0);
+        let t = 0.5 * h;
+        let x = dense.at(t).unwrap_or_default();
+        (x - (p.exact)(t)).norm()
+    };
+    let ratio = mid_error(0.2) / mid_error(0.1);
+    eprintln!("damped oscillator: DP5 dense midpoint error ratio h 0.2 -> 0.1: {ratio:.1}");
+    assert!((26.0..=38.0).contains(&ratio), "ratio {ratio}");
+}
+
+#[test]
+fn dp5_given_sample_times() {
+    let p = damped();
+    let times = vec![0.0, 0.0, 0.123, 1.0, 4.56789, 9.999, 10.0];
+    let traj = Dopri5::default()
+        .with_output(DopriOutput::Times(times.clone()))
+        .integrate(&p.model, &p.excitation, 0.0, p.x0, p.t_end)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(traj.t, times);
+    for (t, x) in traj.t.iter().zip(&traj.x) {
+        assert_abs_diff_eq!(*x, (p.exact)(*t), epsilon = 2e-6);
+    }
+    assert_eq!(traj.x[0], p.x0);
+
+    let fin = Dopri5::default()
+        .integrate_final(&p.model, &p.excitation, 0.0, p.x0, p.t_end)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(traj.x.last(), Some(&fin.x));
+    assert_eq!(traj.stats, fin.stats);
+}
+
+#[test]
+fn dp5_uniform_grid_has_no_sliver_and_ends_on_t_end() {
+    let p = decay();
+    let traj = Dopri5::default()
+        .with_output(DopriOutput::Grid { dt: 0.3 })
+        .integrate(&p.model, &p.excitation, 0.0, p.x0, 2.1)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(traj.len(), 8);
+    assert_eq!(traj.t[7], 2.1);
+    for (i, t) in traj.t[..7].iter().enumerate() {
+        assert_eq!(*t, i as f64 * 0.3);
+    }
+    for (t, x) in traj.t.iter().zip(&traj.x) {
+        assert_relative_eq!(*x, (p.exact)(*t), max_relative = 1e-5);
+    }
+}
+
+#[test]
+fn dp5_step_limit_is_an_outcome() {
+    let p = undamped();
+    let dp = Dopri5::default().with_max_steps(5);
+    let traj = dp
+        .integrate(&p.model, &p.excitation, 0.0, p.x0, p.t_end)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(traj.outcome, Outcome::StepLimit);
+    assert_eq!(traj.stats.steps + traj.stats.rejected, 5);
+    let t_last = traj.last().map(|(t, _)| t).unwrap_or_default();
+    assert!(t_last < p.t_end);
+
+    let fin = dp
+        .integrate_final(&p.model, &p.excitation, 0.0, p.x0, p.t_end)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(fin.outcome, Outcome::StepLimit);
+    assert_eq!(fin.t, t_last);
+
+    // Grid samples beyond the last accepted step are left out.
+    let grid = dp
+        .clone()
+        .with_output(DopriOutput::Grid { dt: 0.01 })
+        .integrate(&p.model, &p.excitation, 0.0, p.x0, p.t_end)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(grid.outcome, Outcome::StepLimit);
+    assert!(grid.t.iter().all(|&t| t <= t_last));
+}
+
+#[test]
+fn dp5_step_size_bounds() {
+    let p = damped();
+    // h_min far above what rtol 1e-9 needs.
+    let r = Dopri5::new(Tolerances::new(1e-9, 1e-12))
+        .with_h_min(0.5)
+        .integrate_final(&p.model, &p.excitation, 0.0, p.x0, p.t_end);
+    assert!(
+        matches!(r, Err(IntegrationError::StepSizeTooSmall { .. })),
+        "{r:?}"
+    );
+
+    // A span shorter than h_min is one (cut) step, not an error.
+    let r = Dopri5::default()
+        .with_h_min(0.01)
+        .integrate_final(&p.model, &p.excitation, 0.0, p.x0, 1e-3)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(r.t, 1e-3);
+
+    // h_max bounds every step.
+    let traj = Dopri5::default()
+        .with_h_max(0.05)
+        .integrate(&p.model, &p.excitation, 0.0, p.x0, p.t_end)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(traj
+        .t
+        .windows(2)
+        .all(|w| w[1] - w[0] <= 0.05 * (1.0 + 1e-12)));
+    assert!(traj.stats.steps >= 200);
+}
+
+#[test]
+fn dp5_rejects_invalid_settings() {
+    let p = damped();
+    let cases: Vec<(Dopri5, &str)> = vec![
+        (Dopri5::default().with_rtol(f64::NAN), "rtol"),
+        (Dopri5::default().with_rtol(-1e-6), "rtol"),
+        (Dopri5::default().with_atol(0.0), "atol"),
+        (Dopri5::default().with_atol(f64::INFINITY), "atol"),
+        (Dopri5::default().with_h0(0.0), "h0"),
+        (Dopri5::default().with_h0(-1e-3), "h0"),
+        (Dopri5::default().with_h0(f64::NAN), "h0"),
+        (Dopri5::default().with_h_min(-1.0), "h_min"),
+        (Dopri5::default().with_h_min(1.0).with_h_max(0.1), "h_min"),
+        (Dopri5::default().with_h_max(0.0), "h_max"),
+        (Dopri5::default().with_h_max(f64::NAN), "h_max"),
+        (
+            Dopri5::default().with_output(DopriOutput::Grid { dt: 0.0 }),
+            "output.dt",
+        ),
+        (
+            Dopri5::default().with_output(DopriOutput::Grid { dt: f64::NAN }),
+            "output.dt",
+        ),
+        (
+            Dopri5::default().with_output(DopriOutput::Times(vec![0.5, 0.2])),
+            "output.times",
+        ),
+        (
+            Dopri5::default().with_output(DopriOutput::Times(vec![0.5, 11.0])),
+            "output.times",
+        ),
+        (
+            Dopri5::default().with_output(DopriOutput::Times(vec![f64::NAN])),
+            "output.times",
+        ),
+    ];
+    for (dp, setting) in cases {
+        let r = dp.integrate(&p.model, &p.excitation, 0.0, p.x0, p.t_end);
+        match r {
+            Err(IntegrationError::InvalidSetting { name, .. }) if name == setting => {}
+            other => panic!("{setting}: expected InvalidSetting, got {other:?}"),
+        }
+    }
+    let r = Dopri5::default().integrate_final(&p.model, &p.excitation, 1.0, p.x0, 0.0);
+    assert!(matches!(
+        r,
+        Err(IntegrationError::InvalidSetting { name: "t_end", .. })
+    ));
+}
+
+// ---------------------------------------------------------------------------
+// Divergence
+// ---------------------------------------------------------------------------
+
+#[test]
+fn blowup_is_an_error_not_a_panic() {
+    let x0 = SVector::from([1.0]);
+    let rk4 = Rk4::new(0.01).integrate(&Blowup, &Rest, 0.0, x0, 2.0);
+    eprintln!("x' = x^2, RK4: {rk4:?}");
+    assert!(
+        matches!(
+            rk4,
+            Err(IntegrationError::NonFinite { component: "s", .. })
+                | Err(IntegrationError::StepSizeTooSmall { .. })
+        ),
+        "{rk4:?}"
+    );
+    let dp5 = Dopri5::default().integrate(&Blowup, &Rest, 0.0, x0, 2.0);
+    eprintln!("x' = x^2, DP5: {:?}", dp5.as_ref().err());
+    match dp5 {
+        Err(IntegrationError::NonFinite { t, .. })
+        | Err(IntegrationError::StepSizeTooSmall { t, .. }) => {
+            // It gets stuck at the singularity, not before.
+            assert_relative_eq!(t, 1.0, max_relative = 1e-3);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn every_output_ends_exactly_on_t_end() {
+    // `t + (t_end - t)` is not always `t_end` in floating point (it is
+    // when `t >= t_end / 2`), so short spans far from 0 that one step
+    // covers: the last sample and the dense solution must still end on
+    // `t_end` exactly.
+    let p = damped();
+    let mut inexact = 0;
+    for k in 1..200 {
+        let t0 = 0.1 * f64::from(k) / 7.0;
+        let t_end = 3.3 * t0;
+        if t0 + (t_end - t0) != t_end {
+            inexact += 1;
+        }
+        let one_step = Dopri5::default().with_h0(1.0);
+        let steps = one_step
+            .integrate(&p.model, &p.excitation, t0, p.x0, t_end)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(steps.t.last(), Some(&t_end));
+        let steps = Dopri5::default()
+            .integrate(&p.model, &p.excitation, t0, p.x0, t_end)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(steps.t.last(), Some(&t_end));
+        let times = Dopri5::default()
+            .with_output(DopriOutput::Times(vec![t0, t_end]))
+            .integrate(&p.model, &p.excitation, t0, p.x0, t_end)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(times.t, vec![t0, t_end]);
+        assert_eq!(times.x.last(), steps.x.last());
+        let dense = Dopri5::default()
+            .integrate_dense(&p.model, &p.excitation, t0, p.x0, t_end)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(dense.t_last(), t_end);
+        assert_eq!(dense.at(t_end).as_ref(), steps.x.last());
+        let rk4 = Rk4::new(0.01)
+            .integrate(&p.model, &p.excitation, t0, p.x0, t_end)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(rk4.t.last(), Some(&t_end));
+    }
+    assert!(inexact > 10, "the loop must exercise the rounding");
+}
