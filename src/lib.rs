@@ -36,7 +36,10 @@
 pub use model_core;
 pub use model_macros;
 
+pub mod cli;
 pub mod models;
+pub mod output;
+pub mod presets;
 
 /// Declares a vehicle model; see the crate documentation and
 /// `ARCHITECTURE.md` for the language.

@@ -106,17 +106,19 @@ impl Emitter<'_> {
                 quote!((#out))
             }
             Node::Mul(fs) => {
-                let parts: Vec<TokenStream> = fs.iter().map(|f| self.refer(*f)).collect();
-                join_mul(parts)
+                let (neg, mag) = self.product(fs);
+                if neg {
+                    quote!((-#mag))
+                } else {
+                    mag
+                }
             }
             Node::Pow(b, e) => {
-                let b = self.refer(*b);
-                match *e {
-                    2 => quote!((#b * #b)),
-                    3 => quote!((#b * #b * #b)),
-                    -1 => quote!((1.0f64 / #b)),
-                    -2 => quote!((1.0f64 / (#b * #b))),
-                    e => quote!(#b.powi(#e)),
+                if *e < 0 {
+                    let d = self.power(*b, -*e);
+                    quote!((1.0f64 / #d))
+                } else {
+                    self.power(*b, *e)
                 }
             }
             Node::PowF(b, e) => {
@@ -136,6 +138,43 @@ impl Emitter<'_> {
         }
     }
 
+    /// `b^k` for `k >= 1` as multiplications or `powi`.
+    fn power(&self, b: Id, k: i32) -> TokenStream {
+        let b = self.refer(b);
+        match k {
+            1 => b,
+            2 => quote!((#b * #b)),
+            3 => quote!((#b * #b * #b)),
+            k => quote!(#b.powi(#k)),
+        }
+    }
+
+    /// A product as (is negative, magnitude): the constant's sign pulled
+    /// out, factors with negative powers written as one division.
+    fn product(&self, fs: &[Id]) -> (bool, TokenStream) {
+        let mut coef = 1.0;
+        let mut num = Vec::new();
+        let mut den = Vec::new();
+        for &f in fs {
+            match self.a.node(f) {
+                Node::Const(b) => coef *= f64::from_bits(*b),
+                Node::Pow(b, e) if *e < 0 && !self.bound.contains(&f) => den.push(self.power(*b, -*e)),
+                _ => num.push(self.refer(f)),
+            }
+        }
+        let neg = coef < 0.0;
+        if coef.abs() != 1.0 || num.is_empty() {
+            num.insert(0, number(coef.abs()));
+        }
+        let numerator = join_mul(num);
+        if den.is_empty() {
+            (neg, numerator)
+        } else {
+            let d = join_mul(den);
+            (neg, quote!((#numerator / #d)))
+        }
+    }
+
     /// A sum's term as (is negative, magnitude expression).
     fn signed_term(&self, t: Id) -> (bool, TokenStream) {
         if self.bound.contains(&t) {
@@ -143,17 +182,7 @@ impl Emitter<'_> {
         }
         match self.a.node(t) {
             Node::Const(b) if f64::from_bits(*b) < 0.0 => (true, number(-f64::from_bits(*b))),
-            Node::Mul(fs) => match self.a.as_const(fs[0]) {
-                Some(c) if c < 0.0 => {
-                    let mut parts: Vec<TokenStream> = Vec::new();
-                    if c != -1.0 {
-                        parts.push(number(-c));
-                    }
-                    parts.extend(fs[1..].iter().map(|f| self.refer(*f)));
-                    (true, join_mul(parts))
-                }
-                _ => (false, self.expr(t)),
-            },
+            Node::Mul(fs) => self.product(fs),
             _ => (false, self.expr(t)),
         }
     }

@@ -41,3 +41,31 @@ pub fn eq8_12_rhs(p: &ThreeDofParams, x: &[f64; 6], z0: f64, z0d: f64) -> [f64; 
         -(-2.0 * f_zl * b + 2.0 * f_zr * b - 4.0 * f_y * h - mc * g * th * h + 2.0 * k * th) / j;
     [zcd, ycd, thd, zdd, ydd, thdd]
 }
+
+/// Hand-written Jacobian of Eq. 13, `d rhs / d x`, row-major 6 x 6.
+pub fn eq13_jacobian(p: &ThreeDofParams, x: &[f64; 6], z0: f64) -> [[f64; 6]; 6] {
+    let [zc, _yc, th, _zcd, _ycd, _thd] = *x;
+    let (mc, j, h, b) = (p.m_c, p.j_cx, p.h, p.b);
+    let (kz, a, cz, ky, cy, k, g) = (p.k_z, p.a, p.c_z, p.k_y, p.c_y, p.k_arb, p.g);
+    let z = zc - z0;
+    let mut jac = [[0.0; 6]; 6];
+    jac[0][3] = 1.0;
+    jac[1][4] = 1.0;
+    jac[2][5] = 1.0;
+    // z'' row
+    jac[3][0] = -(4.0 * kz + 8.0 * a * z) / mc;
+    jac[3][2] = -(8.0 * a * b * b * th) / mc;
+    jac[3][3] = -(4.0 * cz) / mc;
+    // y'' row
+    jac[4][1] = -(4.0 * ky) / mc;
+    jac[4][2] = (4.0 * ky * h) / mc;
+    jac[4][4] = -(4.0 * cy) / mc;
+    jac[4][5] = (4.0 * cy * h) / mc;
+    // theta'' row
+    jac[5][0] = -(8.0 * a * b * b * th) / j;
+    jac[5][1] = (4.0 * ky * h) / j;
+    jac[5][2] = -(4.0 * kz * b * b + 4.0 * ky * h * h - mc * g * h + 2.0 * k + 8.0 * a * b * b * z) / j;
+    jac[5][4] = (4.0 * cy * h) / j;
+    jac[5][5] = -(4.0 * cz * b * b + 4.0 * cy * h * h) / j;
+    jac
+}
