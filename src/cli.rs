@@ -115,16 +115,16 @@ struct SimulateArgs {
     #[command(flatten)]
     model: ModelArgs,
     /// Amplitude A0 of the bogie frame bounce z0 = A0 cos(2 pi f t) [m].
-    #[arg(long, value_name = "A", allow_negative_numbers = true)]
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
     amplitude_m: f64,
     /// Excitation frequency f [Hz].
-    #[arg(long, value_name = "F", allow_negative_numbers = true)]
+    #[arg(long, value_name = "F", allow_hyphen_values = true)]
     frequency_hz: f64,
     /// Simulated time [s].
-    #[arg(long, value_name = "T", allow_negative_numbers = true)]
+    #[arg(long, value_name = "T", allow_hyphen_values = true)]
     duration_s: f64,
     /// Time step (RK4) or output interval (dopri5) [s].
-    #[arg(long, value_name = "H", default_value_t = 1e-3, allow_negative_numbers = true)]
+    #[arg(long, value_name = "H", default_value_t = 1e-3, allow_hyphen_values = true)]
     dt_s: f64,
     /// Integration method.
     #[arg(long, value_enum, default_value = "rk4")]
