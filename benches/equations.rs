@@ -28,7 +28,14 @@ fn bench(c: &mut Criterion) {
         b.iter(|| black_box(&model).rhs(black_box(&x), black_box(&u)))
     });
     g.bench_function("hand_written", |b| {
-        b.iter(|| common::eq13_rhs(black_box(&p), black_box(&xs), black_box(0.004), black_box(0.03)))
+        b.iter(|| {
+            common::eq13_rhs(
+                black_box(&p),
+                black_box(&xs),
+                black_box(0.004),
+                black_box(0.03),
+            )
+        })
     });
     g.finish();
 

@@ -124,7 +124,12 @@ struct SimulateArgs {
     #[arg(long, value_name = "T", allow_hyphen_values = true)]
     duration_s: f64,
     /// Time step (RK4) or output interval (dopri5) [s].
-    #[arg(long, value_name = "H", default_value_t = 1e-3, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "H",
+        default_value_t = 1e-3,
+        allow_hyphen_values = true
+    )]
     dt_s: f64,
     /// Integration method.
     #[arg(long, value_enum, default_value = "rk4")]
@@ -318,7 +323,11 @@ where
         .collect();
     eprintln!(
         "initial state: {} (all others 0)",
-        if init.is_empty() { "all 0".to_owned() } else { init.join(", ") }
+        if init.is_empty() {
+            "all 0".to_owned()
+        } else {
+            init.join(", ")
+        }
     );
     let exc = Harmonic::from_hz(amplitude, frequency);
     let traj = match a.integrator {
@@ -337,13 +346,15 @@ where
     Ok(traj)
 }
 
-fn write_trajectory<const NX: usize>(traj: &Trajectory<NX>, path: &PathBuf) -> Result<(), CliError> {
+fn write_trajectory<const NX: usize>(
+    traj: &Trajectory<NX>,
+    path: &PathBuf,
+) -> Result<(), CliError> {
     let mut buf = Vec::new();
     traj.write_csv(&mut buf)
         .map_err(|e| CliError::Failed(format!("cannot format CSV: {e}")))?;
-    write_atomic(path, &buf).map_err(|e| {
-        CliError::Failed(format!("cannot write `{}`: {e}", path.display()))
-    })
+    write_atomic(path, &buf)
+        .map_err(|e| CliError::Failed(format!("cannot write `{}`: {e}", path.display())))
 }
 
 fn params(a: &ParamsArgs) -> Result<(), CliError> {

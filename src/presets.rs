@@ -95,7 +95,9 @@ pub fn solve_two_to_one_kz(mut model: ThreeDof) -> Result<f64, PresetError> {
     let r_hi = residual(hi.exp())?;
     if r_lo.signum() == r_hi.signum() {
         return Err(PresetError::Tuning {
-            reason: format!("w_bounce - 2 w_sway keeps its sign over k_z in [1e3, 1e9] N/m ({r_lo}, {r_hi})"),
+            reason: format!(
+                "w_bounce - 2 w_sway keeps its sign over k_z in [1e3, 1e9] N/m ({r_lo}, {r_hi})"
+            ),
         });
     }
     for _ in 0..200 {

@@ -60,9 +60,15 @@ fn simulate_writes_the_documented_csv() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("run.csv");
     let out_s = out.to_str().expect("utf8");
-    let (code, _, err) = run(&simulate_args(out_s, &["--every", "10", "--init", "y_c=0.001"]));
+    let (code, _, err) = run(&simulate_args(
+        out_s,
+        &["--every", "10", "--init", "y_c=0.001"],
+    ));
     assert_eq!(code, 0, "{err}");
-    assert!(err.contains("theta_c=0.0001"), "initial state stated: {err}");
+    assert!(
+        err.contains("theta_c=0.0001"),
+        "initial state stated: {err}"
+    );
     let text = std::fs::read_to_string(&out).expect("csv");
     let mut lines = text.lines();
     assert_eq!(
@@ -109,7 +115,15 @@ fn simulate_with_dopri5_agrees_with_rk4() {
 
 #[test]
 fn params_prints_the_solved_tuned_kz() {
-    let (code, out, err) = run(&["params", "--model", "three-dof", "--preset", "tuned", "--format", "json"]);
+    let (code, out, err) = run(&[
+        "params",
+        "--model",
+        "three-dof",
+        "--preset",
+        "tuned",
+        "--format",
+        "json",
+    ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
     let kz = v["k_z"].as_f64().expect("k_z");
@@ -126,7 +140,13 @@ fn a_params_file_overrides_some_parameters() {
     let dir = tempfile::tempdir().expect("tempdir");
     let f = dir.path().join("p.toml");
     std::fs::write(&f, "c_y = 15000.0\nk_arb = 1e6\n").expect("write");
-    let (code, out, err) = run(&["params", "--params", f.to_str().expect("utf8"), "--set", "b=1.1"]);
+    let (code, out, err) = run(&[
+        "params",
+        "--params",
+        f.to_str().expect("utf8"),
+        "--set",
+        "b=1.1",
+    ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).expect("json");
     assert_eq!(v["c_y"].as_f64(), Some(15000.0));
@@ -142,7 +162,13 @@ fn the_toml_template_reads_back() {
     assert_eq!(code, 0);
     let f = dir.path().join("tuned.toml");
     std::fs::write(&f, &toml_text).expect("write");
-    let (code, a, err) = run(&["params", "--preset", "paper", "--params", f.to_str().expect("utf8")]);
+    let (code, a, err) = run(&[
+        "params",
+        "--preset",
+        "paper",
+        "--params",
+        f.to_str().expect("utf8"),
+    ]);
     assert_eq!(code, 0, "{err}");
     let (_, b, _) = run(&["params", "--preset", "tuned"]);
     assert_eq!(a, b);
@@ -161,21 +187,63 @@ fn bad_input_exits_2_and_writes_nothing() {
     std::fs::write(&unknown_key, "k_zz = 1.0").expect("write");
     let missing = dir.path().join("missing.toml");
     let cases: Vec<(Vec<&str>, &str)> = vec![
-        (simulate_args(out_s, &["--preset", "tunde"]), "unknown preset `tunde`"),
-        (simulate_args(out_s, &["--set", "k_zz=1"]), "unknown parameter `k_zz`"),
-        (simulate_args(out_s, &["--set", "k_z"]), "expected NAME=VALUE"),
+        (
+            simulate_args(out_s, &["--preset", "tunde"]),
+            "unknown preset `tunde`",
+        ),
+        (
+            simulate_args(out_s, &["--set", "k_zz=1"]),
+            "unknown parameter `k_zz`",
+        ),
+        (
+            simulate_args(out_s, &["--set", "k_z"]),
+            "expected NAME=VALUE",
+        ),
         (simulate_args(out_s, &["--set", "k_z=abc"]), "not a number"),
-        (simulate_args(out_s, &["--dt-s", "0"]), "`--dt-s` must be finite and positive"),
-        (simulate_args(out_s, &["--dt-s", "-1e-3"]), "`--dt-s` must be finite and positive"),
-        (simulate_args(out_s, &["--dt-s", "NaN"]), "`--dt-s` must be finite and positive"),
-        (simulate_args(out_s, &["--duration-s", "-1"]), "`--duration-s` must be finite and positive"),
-        (simulate_args(out_s, &["--amplitude-m", "0"]), "`--amplitude-m` must be finite and positive"),
-        (simulate_args(out_s, &["--amplitude-m", "inf"]), "`--amplitude-m` must be finite and positive"),
-        (simulate_args(out_s, &["--init", "theta=1"]), "unknown state `theta`"),
-        (simulate_args(out_s, &["--params", bad_toml.to_str().expect("utf8")]), "malformed TOML"),
-        (simulate_args(out_s, &["--params", unknown_key.to_str().expect("utf8")]), "unknown parameter `k_zz`"),
-        (simulate_args(out_s, &["--params", missing.to_str().expect("utf8")]), "cannot read"),
-        (simulate_args(out_s, &["--model", "nine-dof"]), "invalid value 'nine-dof'"),
+        (
+            simulate_args(out_s, &["--dt-s", "0"]),
+            "`--dt-s` must be finite and positive",
+        ),
+        (
+            simulate_args(out_s, &["--dt-s", "-1e-3"]),
+            "`--dt-s` must be finite and positive",
+        ),
+        (
+            simulate_args(out_s, &["--dt-s", "NaN"]),
+            "`--dt-s` must be finite and positive",
+        ),
+        (
+            simulate_args(out_s, &["--duration-s", "-1"]),
+            "`--duration-s` must be finite and positive",
+        ),
+        (
+            simulate_args(out_s, &["--amplitude-m", "0"]),
+            "`--amplitude-m` must be finite and positive",
+        ),
+        (
+            simulate_args(out_s, &["--amplitude-m", "inf"]),
+            "`--amplitude-m` must be finite and positive",
+        ),
+        (
+            simulate_args(out_s, &["--init", "theta=1"]),
+            "unknown state `theta`",
+        ),
+        (
+            simulate_args(out_s, &["--params", bad_toml.to_str().expect("utf8")]),
+            "malformed TOML",
+        ),
+        (
+            simulate_args(out_s, &["--params", unknown_key.to_str().expect("utf8")]),
+            "unknown parameter `k_zz`",
+        ),
+        (
+            simulate_args(out_s, &["--params", missing.to_str().expect("utf8")]),
+            "cannot read",
+        ),
+        (
+            simulate_args(out_s, &["--model", "nine-dof"]),
+            "invalid value 'nine-dof'",
+        ),
     ];
     for (args, want) in cases {
         let (code, _, err) = run(&args);
@@ -195,8 +263,19 @@ fn a_diverging_run_fails_without_output() {
     // A negative roll stiffness large enough to make the roll unstable:
     // the response grows without bound.
     let (code, _, err) = run(&[
-        "simulate", "--amplitude-m", "0.01", "--frequency-hz", "1", "--duration-s", "200",
-        "--dt-s", "0.01", "--set", "g=2000", "--output", out.to_str().expect("utf8"),
+        "simulate",
+        "--amplitude-m",
+        "0.01",
+        "--frequency-hz",
+        "1",
+        "--duration-s",
+        "200",
+        "--dt-s",
+        "0.01",
+        "--set",
+        "g=2000",
+        "--output",
+        out.to_str().expect("utf8"),
     ]);
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("non-finite state"), "{err}");

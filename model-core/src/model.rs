@@ -122,8 +122,7 @@ pub trait Model<const NQ: usize, const NX: usize, const NU: usize>: Sync {
 
     /// Analytic Jacobians of the right-hand side with respect to the inputs
     /// and their rates.
-    fn input_jacobian(&self, x: &SVector<f64, NX>, u: &InputSample<NU>)
-        -> InputJacobian<NX, NU>;
+    fn input_jacobian(&self, x: &SVector<f64, NX>, u: &InputSample<NU>) -> InputJacobian<NX, NU>;
 
     /// Mass matrix of the generalized coordinates.
     fn mass_matrix(&self, x: &SVector<f64, NX>) -> SMatrix<f64, NQ, NQ>;

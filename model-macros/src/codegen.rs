@@ -158,7 +158,9 @@ impl Emitter<'_> {
         for &f in fs {
             match self.a.node(f) {
                 Node::Const(b) => coef *= f64::from_bits(*b),
-                Node::Pow(b, e) if *e < 0 && !self.bound.contains(&f) => den.push(self.power(*b, -*e)),
+                Node::Pow(b, e) if *e < 0 && !self.bound.contains(&f) => {
+                    den.push(self.power(*b, -*e))
+                }
                 _ => num.push(self.refer(f)),
             }
         }

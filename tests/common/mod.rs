@@ -64,7 +64,8 @@ pub fn eq13_jacobian(p: &ThreeDofParams, x: &[f64; 6], z0: f64) -> [[f64; 6]; 6]
     // theta'' row
     jac[5][0] = -(8.0 * a * b * b * th) / j;
     jac[5][1] = (4.0 * ky * h) / j;
-    jac[5][2] = -(4.0 * kz * b * b + 4.0 * ky * h * h - mc * g * h + 2.0 * k + 8.0 * a * b * b * z) / j;
+    jac[5][2] =
+        -(4.0 * kz * b * b + 4.0 * ky * h * h - mc * g * h + 2.0 * k + 8.0 * a * b * b * z) / j;
     jac[5][4] = (4.0 * cy * h) / j;
     jac[5][5] = -(4.0 * cz * b * b + 4.0 * cy * h * h) / j;
     jac

@@ -1,0 +1,1413 @@
+//! Periodic steady states under a periodic excitation and their Floquet
+//! stability.
+//!
+//! # Method
+//! For `x' = f(x, u(t))` with `u` of period `T`, a periodic response is a
+//! fixed point of the period map `x(0) -> x(T)`. It is found by shooting
+//! (Nayfeh & Balachandran, *Applied Nonlinear Dynamics*, 1995, Sec. 6.2;
+//! Seydel, *Practical Bifurcation and Stability Analysis*, 3rd ed.,
+//! Sec. 7.3): after a few periods of plain integration from the guess,
+//! Newton's method on `G(x0) = x(T; x0) - x0 = 0` with
+//! `dG/dx0 = X(T) - I`, where the monodromy matrix `X(T)` solves the
+//! variational equations `X' = J(x(t), u(t)) X`, `X(0) = I`, with the
+//! model's analytic Jacobian `J` ([`crate::Model::jacobian`]). The
+//! eigenvalues of `X(T)` at the periodic orbit are its Floquet
+//! multipliers; the orbit is asymptotically stable when all have modulus
+//! below 1. Liouville's formula `det X(T) = exp(int_0^T tr J dt)` is a
+//! check of the integration.
+//!
+//! The state and the variational equations are integrated together by the
+//! classical fixed-step Runge-Kutta method of order 4 (Hairer, Norsett &
+//! Wanner, *Solving ODEs I*, Sec. II.1), the augmented state `(x, X)`
+//! kept in `SVector<f64, NX>` and `SMatrix<f64, NX, NX>` stages:
+//!
+//! ```text
+//!   0   |
+//!  1/2  | 1/2
+//!  1/2  |  0   1/2
+//!   1   |  0    0    1
+//! ------+--------------------
+//!       | 1/6  1/3  1/3  1/6
+//! ```
+//!
+//! Because the stages of `X` use `J` at the stages of `x`, `X(T)` is the
+//! exact derivative of the discrete period map, so Newton converges
+//! quadratically to the discrete fixed point.
+//!
+//! # Step count
+//! A period is cut into `N` equal steps, with
+//! `N = max(steps_per_period, ceil(T rho / max_h_lambda))` and `rho` the
+//! largest eigenvalue modulus of `J` at the start of the orbit: RK4 is
+//! stable for `h |lambda| < 2.78` on the imaginary and negative real axes,
+//! and `h |lambda| <= 0.5` keeps the relative error of each multiplier
+//! near `(h |lambda|)^4 / 120` per step. The default 256 steps per period
+//! resolve the excitation itself to about `1e-8` per period.
+//!
+//! # Invariant manifolds
+//! Nothing here special-cases the car body: when `theta = y = 0` is
+//! invariant (the sway DOFs are excited only parametrically), a guess on
+//! it gives a periodic orbit with bounce only, and the multipliers of the
+//! sway block of `X(T)` tell whether a small sway grows. Start such
+//! analyses on the manifold; a guess off it is pulled back by Newton.
+
+use nalgebra::{DMatrix, SMatrix, SVector};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::{dense_eigenvalues, to_dynamic, AnalysisError};
+use crate::error::IntegrationError;
+use crate::excitation::Excitation;
+use crate::model::Model;
+
+/// Context of the errors of the shooting iteration (see
+/// [`AnalysisError::is_escape`]).
+pub(crate) const SHOOTING: &str = "shooting";
+
+/// Settings of the shooting method and of its fixed-step RK4.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloquetOptions {
+    /// Minimum RK4 steps per period (default 256).
+    pub steps_per_period: usize,
+    /// Largest `h |lambda|` allowed for the fastest eigenvalue of the
+    /// Jacobian at the start (default 0.5).
+    pub max_h_lambda: f64,
+    /// Limit on the steps per period (default 200 000); more is an error.
+    pub max_steps_per_period: usize,
+    /// Periods of plain integration before shooting (default 3).
+    pub transient_periods: usize,
+    /// Maximum Newton iterations of the shooting (default 25).
+    pub max_newton_iterations: usize,
+    /// Converged when `|x(T) - x(0)|max <= tolerance (1 + |x(0)|max)`
+    /// (default `1e-10`).
+    pub tolerance: f64,
+}
+
+impl Default for FloquetOptions {
+    fn default() -> Self {
+        Self {
+            steps_per_period: 256,
+            max_h_lambda: 0.5,
+            max_steps_per_period: 200_000,
+            transient_periods: 3,
+            max_newton_iterations: 25,
+            tolerance: 1e-10,
+        }
+    }
+}
+
+impl FloquetOptions {
+    /// Sets [`Self::steps_per_period`].
+    #[must_use]
+    pub fn steps_per_period(mut self, n: usize) -> Self {
+        self.steps_per_period = n;
+        self
+    }
+
+    /// Sets [`Self::max_h_lambda`].
+    #[must_use]
+    pub fn max_h_lambda(mut self, v: f64) -> Self {
+        self.max_h_lambda = v;
+        self
+    }
+
+    /// Sets [`Self::max_steps_per_period`].
+    #[must_use]
+    pub fn max_steps_per_period(mut self, n: usize) -> Self {
+        self.max_steps_per_period = n;
+        self
+    }
+
+    /// Sets [`Self::transient_periods`].
+    #[must_use]
+    pub fn transient_periods(mut self, n: usize) -> Self {
+        self.transient_periods = n;
+        self
+    }
+
+    /// Sets [`Self::max_newton_iterations`].
+    #[must_use]
+    pub fn max_newton_iterations(mut self, n: usize) -> Self {
+        self.max_newton_iterations = n;
+        self
+    }
+
+    /// Sets [`Self::tolerance`].
+    #[must_use]
+    pub fn tolerance(mut self, tol: f64) -> Self {
+        self.tolerance = tol;
+        self
+    }
+
+    fn validate(&self) -> Result<(), AnalysisError> {
+        if self.steps_per_period == 0 {
+            return Err(AnalysisError::InvalidSetting {
+                name: "steps_per_period",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        if !(self.max_h_lambda.is_finite() && self.max_h_lambda > 0.0) {
+            return Err(AnalysisError::InvalidSetting {
+                name: "max_h_lambda",
+                value: self.max_h_lambda,
+                reason: "must be finite and positive",
+            });
+        }
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(AnalysisError::InvalidSetting {
+                name: "tolerance",
+                value: self.tolerance,
+                reason: "must be finite and positive",
+            });
+        }
+        Ok(())
+    }
+}
+
+fn check_period(period: f64) -> Result<(), AnalysisError> {
+    if period.is_finite() && period > 0.0 {
+        Ok(())
+    } else {
+        Err(AnalysisError::InvalidSetting {
+            name: "period",
+            value: period,
+            reason: "must be finite and positive (s)",
+        })
+    }
+}
+
+/// The state at `t0 + period` and the monodromy matrix `X(t0 + period)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Monodromy<const NX: usize> {
+    /// State after one period.
+    pub x_end: SVector<f64, NX>,
+    /// `dx(t0 + T) / dx(t0)`.
+    pub matrix: SMatrix<f64, NX, NX>,
+}
+
+fn non_finite<Mo, const NQ: usize, const NX: usize, const NU: usize>(
+    t: f64,
+    x: &SVector<f64, NX>,
+    phi: Option<&SMatrix<f64, NX, NX>>,
+) -> Option<AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+{
+    let bad_state = x.iter().position(|v| !v.is_finite());
+    let bad_column = phi.and_then(|p| {
+        p.column_iter()
+            .position(|c| c.iter().any(|v| !v.is_finite()))
+    });
+    let index = bad_state.or(bad_column)?;
+    Some(AnalysisError::Integration(IntegrationError::NonFinite {
+        t,
+        component: Mo::STATE_NAMES.get(index).copied().unwrap_or("?"),
+    }))
+}
+
+/// RK4 over `steps` steps of size `h` from `t0`, state only.
+fn rk4_state<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    t0: f64,
+    h: f64,
+    steps: usize,
+    x0: &SVector<f64, NX>,
+) -> Result<SVector<f64, NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    let mut x = *x0;
+    for n in 0..steps {
+        // Times from the step index, not accumulated: no drift of the phase.
+        let t = t0 + n as f64 * h;
+        let u1 = excitation.sample(t);
+        let u2 = excitation.sample(t + 0.5 * h);
+        let u4 = excitation.sample(t + h);
+        let k1 = model.rhs(&x, &u1);
+        let k2 = model.rhs(&(x + k1 * (0.5 * h)), &u2);
+        let k3 = model.rhs(&(x + k2 * (0.5 * h)), &u2);
+        let k4 = model.rhs(&(x + k3 * h), &u4);
+        x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+        if let Some(e) = non_finite::<Mo, NQ, NX, NU>(t + h, &x, None) {
+            return Err(e);
+        }
+    }
+    Ok(x)
+}
+
+/// Integrates the state and the variational equations `X' = J X`,
+/// `X(t0) = I`, over one period by fixed-step RK4 (see the module docs),
+/// `steps` steps of `period / steps`.
+///
+/// # Errors
+/// [`AnalysisError::Integration`] with [`IntegrationError::NonFinite`]
+/// when the state or `X` becomes NaN or infinite (the response diverged);
+/// [`AnalysisError::InvalidSetting`] for a non-positive period or zero
+/// steps.
+pub fn monodromy<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    t0: f64,
+    period: f64,
+    x0: &SVector<f64, NX>,
+    steps: usize,
+) -> Result<Monodromy<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    check_period(period)?;
+    if steps == 0 {
+        return Err(AnalysisError::InvalidSetting {
+            name: "steps",
+            value: 0.0,
+            reason: "must be at least 1",
+        });
+    }
+    let h = period / steps as f64;
+    let mut x = *x0;
+    let mut phi = SMatrix::<f64, NX, NX>::identity();
+    for n in 0..steps {
+        let t = t0 + n as f64 * h;
+        let u1 = excitation.sample(t);
+        let u2 = excitation.sample(t + 0.5 * h);
+        let u4 = excitation.sample(t + h);
+
+        let k1 = model.rhs(&x, &u1);
+        let p1 = model.jacobian(&x, &u1) * phi;
+        let x2 = x + k1 * (0.5 * h);
+        let k2 = model.rhs(&x2, &u2);
+        let p2 = model.jacobian(&x2, &u2) * (phi + p1 * (0.5 * h));
+        let x3 = x + k2 * (0.5 * h);
+        let k3 = model.rhs(&x3, &u2);
+        let p3 = model.jacobian(&x3, &u2) * (phi + p2 * (0.5 * h));
+        let x4 = x + k3 * h;
+        let k4 = model.rhs(&x4, &u4);
+        let p4 = model.jacobian(&x4, &u4) * (phi + p3 * h);
+
+        x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+        phi += (p1 + (p2 + p3) * 2.0 + p4) * (h / 6.0);
+        if let Some(e) = non_finite::<Mo, NQ, NX, NU>(t + h, &x, Some(&phi)) {
+            return Err(e);
+        }
+    }
+    Ok(Monodromy {
+        x_end: x,
+        matrix: phi,
+    })
+}
+
+/// RK4 steps per period for `options` at the state `x0` (see the module
+/// docs, "Step count").
+fn steps_per_period<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    period: f64,
+    x0: &SVector<f64, NX>,
+    options: &FloquetOptions,
+) -> Result<usize, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    let j = model.jacobian(x0, &excitation.sample(0.0));
+    let rho = dense_eigenvalues(&to_dynamic(&j), "jacobian at the start of the orbit")?
+        .iter()
+        .map(|l| l.norm())
+        .fold(0.0, f64::max);
+    let needed = (period * rho / options.max_h_lambda).ceil();
+    let limit = options.max_steps_per_period;
+    if needed > limit as f64 || options.steps_per_period > limit {
+        return Err(AnalysisError::TooManySteps {
+            required: if needed.is_finite() && needed < usize::MAX as f64 {
+                (needed as usize).max(options.steps_per_period)
+            } else {
+                usize::MAX
+            },
+            limit,
+            spectral_radius: rho,
+        });
+    }
+    Ok(options.steps_per_period.max(needed as usize))
+}
+
+/// A periodic steady state found by [`periodic_orbit`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PeriodicOrbit<const NX: usize> {
+    /// The state at `t = 0` (and every multiple of the period).
+    pub x0: SVector<f64, NX>,
+    /// The period (s).
+    pub period: f64,
+    /// The monodromy matrix at `x0`.
+    pub monodromy: SMatrix<f64, NX, NX>,
+    /// Newton iterations of the shooting.
+    pub iterations: usize,
+    /// `|x(T) - x(0)|max` at the result (state units).
+    pub residual: f64,
+    /// RK4 steps per period used.
+    pub steps_per_period: usize,
+}
+
+fn shoot<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    period: f64,
+    start: &SVector<f64, NX>,
+    steps: usize,
+    options: &FloquetOptions,
+) -> Result<PeriodicOrbit<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    let mut x = *start;
+    let mut mono = monodromy(model, excitation, 0.0, period, &x, steps)?;
+    let mut residual = (mono.x_end - x).amax();
+    for iteration in 0..=options.max_newton_iterations {
+        if residual <= options.tolerance * (1.0 + x.amax()) {
+            return Ok(PeriodicOrbit {
+                x0: x,
+                period,
+                monodromy: mono.matrix,
+                iterations: iteration,
+                residual,
+                steps_per_period: steps,
+            });
+        }
+        if iteration == options.max_newton_iterations {
+            break;
+        }
+        let g = mono.x_end - x;
+        let newton = to_dynamic(&(mono.matrix - SMatrix::<f64, NX, NX>::identity()));
+        let step = newton
+            .lu()
+            .solve(&DMatrix::from_column_slice(NX, 1, (-g).as_slice()))
+            .filter(|s| s.iter().all(|v| v.is_finite()))
+            .ok_or(AnalysisError::SingularMatrix { context: SHOOTING })?;
+        let step = SVector::<f64, NX>::from_column_slice(step.as_slice());
+        // Halve the step until |G| decreases; a trial that diverges counts
+        // as no decrease.
+        let mut alpha = 1.0;
+        let mut accepted = false;
+        for _ in 0..12 {
+            let trial = x + step * alpha;
+            if let Ok(m) = monodromy(model, excitation, 0.0, period, &trial, steps) {
+                let r = (m.x_end - trial).amax();
+                if r < residual {
+                    x = trial;
+                    mono = m;
+                    residual = r;
+                    accepted = true;
+                    break;
+                }
+            }
+            alpha *= 0.5;
+        }
+        if !accepted {
+            return Err(AnalysisError::ShootingNotConverged {
+                iterations: iteration + 1,
+                residual,
+                tolerance: options.tolerance,
+            });
+        }
+    }
+    Err(AnalysisError::ShootingNotConverged {
+        iterations: options.max_newton_iterations,
+        residual,
+        tolerance: options.tolerance,
+    })
+}
+
+/// The periodic steady state of `model` under `excitation` of period
+/// `period` (s) near `guess`, by shooting (see the module docs).
+///
+/// Shooting starts from the state after
+/// [`FloquetOptions::transient_periods`] periods of integration from
+/// `guess`; if that integration diverges or Newton fails from there, it
+/// starts again from `guess` itself (an unstable orbit is not reached by
+/// integrating, but Newton finds it from a nearby guess).
+///
+/// # Errors
+/// [`AnalysisError::ShootingNotConverged`],
+/// [`AnalysisError::SingularMatrix`] (a multiplier exactly 1) or
+/// [`AnalysisError::Integration`] (the response diverged) when no start
+/// leads to an orbit, the error of the first start reported;
+/// [`AnalysisError::TooManySteps`] when the Jacobian is too stiff for the
+/// step limit; [`AnalysisError::InvalidSetting`] for invalid options or
+/// period; [`AnalysisError::NonFinite`] for a non-finite guess.
+pub fn periodic_orbit<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    period: f64,
+    guess: &SVector<f64, NX>,
+    options: &FloquetOptions,
+) -> Result<PeriodicOrbit<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    options.validate()?;
+    check_period(period)?;
+    if guess.iter().any(|v| !v.is_finite()) {
+        return Err(AnalysisError::NonFinite {
+            context: "periodic orbit guess",
+        });
+    }
+    let steps = steps_per_period(model, excitation, period, guess, options)?;
+    let h = period / steps as f64;
+    let mut first_error = None;
+    let mut starts = Vec::with_capacity(2);
+    if options.transient_periods > 0 {
+        match rk4_state(
+            model,
+            excitation,
+            0.0,
+            h,
+            steps * options.transient_periods,
+            guess,
+        ) {
+            Ok(x) => starts.push(x),
+            Err(e) => first_error = Some(e),
+        }
+    }
+    starts.push(*guess);
+    for start in &starts {
+        match shoot(model, excitation, period, start, steps, options) {
+            Ok(orbit) => return Ok(orbit),
+            Err(e) if e.is_escape() => {
+                first_error.get_or_insert(e);
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Err(first_error.unwrap_or(AnalysisError::ShootingNotConverged {
+        iterations: 0,
+        residual: f64::NAN,
+        tolerance: options.tolerance,
+    }))
+}
+
+/// A Floquet multiplier, an eigenvalue of the monodromy matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Multiplier {
+    /// Real part.
+    pub re: f64,
+    /// Imaginary part.
+    pub im: f64,
+    /// Modulus; above 1 a perturbation along it grows by this factor per
+    /// period.
+    pub modulus: f64,
+}
+
+/// The eigenvalues of a monodromy matrix, by decreasing modulus.
+///
+/// # Errors
+/// [`AnalysisError::NonFinite`] for a NaN or infinite entry,
+/// [`AnalysisError::EigenNotConverged`] when the QR iteration fails.
+pub fn floquet_multipliers<const NX: usize>(
+    monodromy: &SMatrix<f64, NX, NX>,
+) -> Result<Vec<Multiplier>, AnalysisError> {
+    let mut m: Vec<Multiplier> = dense_eigenvalues(&to_dynamic(monodromy), "monodromy matrix")?
+        .into_iter()
+        .map(|l| Multiplier {
+            re: l.re,
+            im: l.im,
+            modulus: l.norm(),
+        })
+        .collect();
+    m.sort_by(|a, b| b.modulus.total_cmp(&a.modulus).then(b.im.total_cmp(&a.im)));
+    Ok(m)
+}
+
+/// A periodic orbit with its Floquet multipliers.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FloquetAnalysis<const NX: usize> {
+    /// The periodic steady state.
+    pub orbit: PeriodicOrbit<NX>,
+    /// Floquet multipliers by decreasing modulus.
+    pub multipliers: Vec<Multiplier>,
+    /// The largest modulus: the orbit is asymptotically stable below 1.
+    pub max_modulus: f64,
+    /// `ln(max_modulus) / T` (1/s): the growth rate of the least stable
+    /// perturbation.
+    pub growth_rate: f64,
+}
+
+impl<const NX: usize> FloquetAnalysis<NX> {
+    /// True when every multiplier has modulus below 1.
+    pub fn is_stable(&self) -> bool {
+        self.max_modulus < 1.0
+    }
+}
+
+/// [`periodic_orbit`], then [`floquet_multipliers`] of its monodromy.
+///
+/// # Errors
+/// Those of [`periodic_orbit`] and [`floquet_multipliers`].
+pub fn floquet<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    period: f64,
+    guess: &SVector<f64, NX>,
+    options: &FloquetOptions,
+) -> Result<FloquetAnalysis<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    let orbit = periodic_orbit(model, excitation, period, guess, options)?;
+    let multipliers = floquet_multipliers(&orbit.monodromy)?;
+    let max_modulus = multipliers.first().map_or(0.0, |m| m.modulus);
+    Ok(FloquetAnalysis {
+        orbit,
+        multipliers,
+        max_modulus,
+        growth_rate: max_modulus.ln() / period,
+    })
+}
+
+/// Settings of [`threshold_amplitude`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThresholdOptions {
+    /// Settings of each Floquet analysis.
+    pub floquet: FloquetOptions,
+    /// Equally spaced amplitudes, bounds included, scanned for the first
+    /// loss of stability before bisecting (default 9, at least 2).
+    pub scan_points: usize,
+    /// Bisection stops when `upper - lower <= relative_tolerance * upper`
+    /// (default `1e-4`).
+    pub relative_tolerance: f64,
+    /// Limit on bisection steps (default 100).
+    pub max_bisections: usize,
+}
+
+impl Default for ThresholdOptions {
+    fn default() -> Self {
+        Self {
+            floquet: FloquetOptions::default(),
+            scan_points: 9,
+            relative_tolerance: 1e-4,
+            max_bisections: 100,
+        }
+    }
+}
+
+impl ThresholdOptions {
+    /// Sets [`Self::floquet`].
+    #[must_use]
+    pub fn floquet(mut self, options: FloquetOptions) -> Self {
+        self.floquet = options;
+        self
+    }
+
+    /// Sets [`Self::scan_points`].
+    #[must_use]
+    pub fn scan_points(mut self, n: usize) -> Self {
+        self.scan_points = n;
+        self
+    }
+
+    /// Sets [`Self::relative_tolerance`].
+    #[must_use]
+    pub fn relative_tolerance(mut self, tol: f64) -> Self {
+        self.relative_tolerance = tol;
+        self
+    }
+
+    /// Sets [`Self::max_bisections`].
+    #[must_use]
+    pub fn max_bisections(mut self, n: usize) -> Self {
+        self.max_bisections = n;
+        self
+    }
+}
+
+/// Outcome of [`threshold_amplitude`]. Every variant is a measured fact;
+/// none is an extrapolation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
+pub enum Threshold {
+    /// The periodic response loses stability between `lower` (stable)
+    /// and `upper` (unstable).
+    Found {
+        /// Midpoint of the final bracket.
+        amplitude: f64,
+        /// Largest amplitude found stable.
+        lower: f64,
+        /// Smallest amplitude found unstable.
+        upper: f64,
+        /// Largest multiplier modulus at `lower`.
+        max_modulus_lower: f64,
+        /// Largest multiplier modulus at `upper`.
+        max_modulus_upper: f64,
+        /// Floquet analyses performed.
+        evaluations: usize,
+    },
+    /// Already unstable at the smallest amplitude.
+    UnstableAtMin {
+        /// The smallest amplitude.
+        amplitude: f64,
+        /// Largest multiplier modulus there.
+        max_modulus: f64,
+    },
+    /// Stable at every amplitude evaluated up to the largest.
+    NoneBelow {
+        /// The largest amplitude.
+        max_amplitude: f64,
+        /// Largest multiplier modulus there.
+        max_modulus: f64,
+    },
+    /// The forced response itself escapes (the integration diverges or no
+    /// periodic orbit is found) at `amplitude`, before any loss of
+    /// stability was seen.
+    ResponseEscapes {
+        /// The amplitude at which it escaped.
+        amplitude: f64,
+        /// Largest amplitude found stable below it, if any.
+        last_stable: Option<f64>,
+        /// The failure, as text.
+        reason: String,
+    },
+}
+
+enum Evaluation<const NX: usize> {
+    Done {
+        max_modulus: f64,
+        x0: SVector<f64, NX>,
+    },
+    Escaped(String),
+}
+
+fn evaluate<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    period: f64,
+    guess: &SVector<f64, NX>,
+    options: &FloquetOptions,
+) -> Result<Evaluation<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    match floquet(model, excitation, period, guess, options) {
+        Ok(f) => Ok(Evaluation::Done {
+            max_modulus: f.max_modulus,
+            x0: f.orbit.x0,
+        }),
+        Err(e) if e.is_escape() => Ok(Evaluation::Escaped(e.to_string())),
+        Err(e) => Err(e),
+    }
+}
+
+/// The smallest excitation amplitude in `[min_amplitude, max_amplitude]`
+/// at which the periodic response loses stability (largest Floquet
+/// multiplier modulus crosses 1).
+///
+/// `family` builds the excitation of period `period` (s) for an amplitude
+/// (in the units of the input). The amplitudes of an equally spaced scan
+/// ([`ThresholdOptions::scan_points`]) are analysed in increasing order
+/// until one is unstable; the crossing is then bisected on
+/// `max_modulus - 1` to the relative tolerance. Each analysis starts from
+/// the orbit of the last stable amplitude (`guess` for the first), so the
+/// search follows one branch of periodic responses. The first crossing
+/// found by the scan is reported: a narrower unstable window between two
+/// scan points can be missed.
+///
+/// # Errors
+/// [`AnalysisError::InvalidSetting`] for bounds that are not
+/// `0 <= min < max` and finite, fewer than 2 scan points or a
+/// non-positive tolerance; the errors of [`floquet`] that do not mean an
+/// escaping response (those are [`Threshold::ResponseEscapes`]).
+#[allow(clippy::too_many_arguments)]
+pub fn threshold_amplitude<Mo, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    family: F,
+    period: f64,
+    guess: &SVector<f64, NX>,
+    min_amplitude: f64,
+    max_amplitude: f64,
+    options: &ThresholdOptions,
+) -> Result<Threshold, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64) -> E,
+{
+    if !(min_amplitude.is_finite() && min_amplitude >= 0.0) {
+        return Err(AnalysisError::InvalidSetting {
+            name: "min_amplitude",
+            value: min_amplitude,
+            reason: "must be finite and non-negative",
+        });
+    }
+    if !(max_amplitude.is_finite() && max_amplitude > min_amplitude) {
+        return Err(AnalysisError::InvalidSetting {
+            name: "max_amplitude",
+            value: max_amplitude,
+            reason: "must be finite and above min_amplitude",
+        });
+    }
+    if options.scan_points < 2 {
+        return Err(AnalysisError::InvalidSetting {
+            name: "scan_points",
+            value: options.scan_points as f64,
+            reason: "must be at least 2",
+        });
+    }
+    if !(options.relative_tolerance.is_finite() && options.relative_tolerance > 0.0) {
+        return Err(AnalysisError::InvalidSetting {
+            name: "relative_tolerance",
+            value: options.relative_tolerance,
+            reason: "must be finite and positive",
+        });
+    }
+    let fo = &options.floquet;
+    let mut evaluations = 0;
+    let mut warm = *guess;
+    let mut stable: Option<(f64, f64)> = None;
+    let mut unstable: Option<(f64, f64)> = None;
+    let n = options.scan_points;
+    for k in 0..n {
+        let a = if k + 1 == n {
+            max_amplitude
+        } else {
+            min_amplitude + (max_amplitude - min_amplitude) * k as f64 / (n - 1) as f64
+        };
+        evaluations += 1;
+        match evaluate(model, &family(a), period, &warm, fo)? {
+            Evaluation::Escaped(reason) => {
+                return Ok(Threshold::ResponseEscapes {
+                    amplitude: a,
+                    last_stable: stable.map(|s| s.0),
+                    reason,
+                })
+            }
+            Evaluation::Done { max_modulus, x0 } => {
+                if max_modulus > 1.0 {
+                    unstable = Some((a, max_modulus));
+                    break;
+                }
+                stable = Some((a, max_modulus));
+                warm = x0;
+            }
+        }
+    }
+    let (mut hi, mut mod_hi) = match unstable {
+        Some(u) => u,
+        None => {
+            let max_modulus = stable.map_or(f64::NAN, |s| s.1);
+            return Ok(Threshold::NoneBelow {
+                max_amplitude,
+                max_modulus,
+            });
+        }
+    };
+    let Some((mut lo, mut mod_lo)) = stable else {
+        return Ok(Threshold::UnstableAtMin {
+            amplitude: hi,
+            max_modulus: mod_hi,
+        });
+    };
+    for _ in 0..options.max_bisections {
+        if hi - lo <= options.relative_tolerance * hi {
+            break;
+        }
+        let mid = 0.5 * (lo + hi);
+        evaluations += 1;
+        match evaluate(model, &family(mid), period, &warm, fo)? {
+            Evaluation::Escaped(reason) => {
+                return Ok(Threshold::ResponseEscapes {
+                    amplitude: mid,
+                    last_stable: Some(lo),
+                    reason,
+                })
+            }
+            Evaluation::Done { max_modulus, x0 } => {
+                if max_modulus > 1.0 {
+                    hi = mid;
+                    mod_hi = max_modulus;
+                } else {
+                    lo = mid;
+                    mod_lo = max_modulus;
+                    warm = x0;
+                }
+            }
+        }
+    }
+    Ok(Threshold::Found {
+        amplitude: 0.5 * (lo + hi),
+        lower: lo,
+        upper: hi,
+        max_modulus_lower: mod_lo,
+        max_modulus_upper: mod_hi,
+        evaluations,
+    })
+}
+
+/// What a stability chart found at one grid point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
+pub enum CellOutcome {
+    /// A periodic response with these multipliers.
+    Evaluated {
+        /// Largest multiplier modulus (stable below 1).
+        max_modulus: f64,
+    },
+    /// The forced response escaped (see [`Threshold::ResponseEscapes`]).
+    Escapes {
+        /// The failure, as text.
+        reason: String,
+    },
+}
+
+/// One grid point of a [`StabilityChart`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChartCell {
+    /// Excitation frequency (Hz).
+    pub frequency_hz: f64,
+    /// Excitation amplitude (input units).
+    pub amplitude: f64,
+    /// The result there.
+    pub outcome: CellOutcome,
+}
+
+impl ChartCell {
+    /// The largest multiplier modulus, when a periodic response was found.
+    pub fn max_modulus(&self) -> Option<f64> {
+        match self.outcome {
+            CellOutcome::Evaluated { max_modulus } => Some(max_modulus),
+            CellOutcome::Escapes { .. } => None,
+        }
+    }
+}
+
+/// Largest Floquet multiplier modulus over a frequency x amplitude grid.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StabilityChart {
+    /// Grid frequencies (Hz).
+    pub frequencies_hz: Vec<f64>,
+    /// Grid amplitudes (input units).
+    pub amplitudes: Vec<f64>,
+    /// Cells, frequency-major: cell `(i, j)` at `i * amplitudes.len() + j`.
+    pub cells: Vec<ChartCell>,
+}
+
+impl StabilityChart {
+    /// The cell at frequency index `i`, amplitude index `j`.
+    pub fn cell(&self, i: usize, j: usize) -> Option<&ChartCell> {
+        if j >= self.amplitudes.len() {
+            return None;
+        }
+        self.cells.get(i * self.amplitudes.len() + j)
+    }
+}
+
+/// Evaluates the largest Floquet multiplier modulus of the periodic
+/// response over a grid: `excitation(f, a)` builds the excitation of
+/// fundamental frequency `f` (Hz, period `1 / f`) and amplitude `a`.
+///
+/// Frequencies are processed in parallel (rayon), each one's amplitudes in
+/// the given order, each analysis starting from the orbit of the previous
+/// amplitude of the same frequency (`guess` for the first, and after an
+/// escape). Results are collected by index, so the chart is the same
+/// whatever the number of threads.
+///
+/// # Errors
+/// [`AnalysisError::InvalidSetting`] for a non-positive or non-finite
+/// frequency; the errors of [`floquet`] that do not mean an escaping
+/// response, that of the first frequency (in grid order) reported.
+pub fn stability_chart<Mo, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    frequencies_hz: &[f64],
+    amplitudes: &[f64],
+    excitation: F,
+    guess: &SVector<f64, NX>,
+    options: &FloquetOptions,
+) -> Result<StabilityChart, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64, f64) -> E + Sync,
+{
+    for &f in frequencies_hz {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(AnalysisError::InvalidSetting {
+                name: "frequency_hz",
+                value: f,
+                reason: "must be finite and positive",
+            });
+        }
+    }
+    let rows: Vec<Result<Vec<ChartCell>, AnalysisError>> = frequencies_hz
+        .par_iter()
+        .map(|&f| {
+            let mut warm = *guess;
+            let mut row = Vec::with_capacity(amplitudes.len());
+            for &a in amplitudes {
+                let outcome = match evaluate(model, &excitation(f, a), 1.0 / f, &warm, options)? {
+                    Evaluation::Done { max_modulus, x0 } => {
+                        warm = x0;
+                        CellOutcome::Evaluated { max_modulus }
+                    }
+                    Evaluation::Escaped(reason) => {
+                        warm = *guess;
+                        CellOutcome::Escapes { reason }
+                    }
+                };
+                row.push(ChartCell {
+                    frequency_hz: f,
+                    amplitude: a,
+                    outcome,
+                });
+            }
+            Ok(row)
+        })
+        .collect();
+    let mut cells = Vec::with_capacity(frequencies_hz.len() * amplitudes.len());
+    for row in rows {
+        cells.extend(row?);
+    }
+    Ok(StabilityChart {
+        frequencies_hz: frequencies_hz.to_vec(),
+        amplitudes: amplitudes.to_vec(),
+        cells,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::PI;
+
+    use nalgebra::Complex;
+
+    use super::*;
+    use crate::analysis::test_models::{Fragile, Mathieu, ParametricPair, ThreeDof};
+    use crate::excitation::Harmonic;
+    use crate::model::InputSample;
+
+    fn ok<T>(r: Result<T, AnalysisError>) -> T {
+        match r {
+            Ok(v) => v,
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    fn modulation(eps: f64, omega: f64) -> Harmonic {
+        Harmonic {
+            amplitude: eps,
+            omega,
+            phase: 0.0,
+        }
+    }
+
+    /// First-order averaging of `x'' + 2 mu x' + w0^2 (1 + eps cos w t) x = 0`
+    /// near `w = 2 w0` (Nayfeh & Mook, *Nonlinear Oscillations*, 1979,
+    /// Sec. 5.4): with `x = A cos(nu t) + B sin(nu t)`, `nu = w / 2`,
+    /// `A' = -mu A + (delta - q) B`, `B' = -(delta + q) A - mu B`, where
+    /// `delta = (w0^2 - nu^2) / (2 nu)` and `q = eps w0^2 / (4 nu)`. The
+    /// exponents are `-mu +- sqrt(q^2 - delta^2)`: unstable iff
+    /// `q^2 > mu^2 + delta^2`, i.e.
+    /// `eps > eps_c = (4 nu / w0^2) sqrt(mu^2 + delta^2)` (`= 4 zeta` at
+    /// `w = 2 w0`), and undamped transition curves `w = 2 w0 -+ eps w0 / 2`.
+    fn first_order_threshold(w0: f64, zeta: f64, omega: f64) -> f64 {
+        let nu = omega / 2.0;
+        let mu = zeta * w0;
+        let delta = (w0 * w0 - nu * nu) / (2.0 * nu);
+        4.0 * nu / (w0 * w0) * (mu * mu + delta * delta).sqrt()
+    }
+
+    #[test]
+    fn undamped_mathieu_conserves_phase_volume_and_grows_at_the_tongue() {
+        let w0 = 2.0 * PI;
+        let model = Mathieu { w0, zeta: 0.0 };
+        let eps = 0.05;
+        let omega = 2.0 * w0;
+        let period = 2.0 * PI / omega;
+        let f = ok(floquet(
+            &model,
+            &modulation(eps, omega),
+            period,
+            &SVector::zeros(),
+            &FloquetOptions::default(),
+        ));
+        // Liouville: tr J = 0, so det X(T) = 1.
+        let det = f.orbit.monodromy.determinant();
+        assert!((det - 1.0).abs() < 1e-8, "det = {det}");
+        let product = f.multipliers[0].modulus * f.multipliers[1].modulus;
+        assert!((product - 1.0).abs() < 1e-8);
+        // At the tongue centre the first-order growth rate is q = eps w0 / 4.
+        let expected = (eps * w0 / 4.0 * period).exp();
+        println!(
+            "undamped mathieu eps = {eps}: max |mu| = {:.8}, first order {expected:.8}",
+            f.max_modulus
+        );
+        assert!((f.growth_rate - eps * w0 / 4.0).abs() < 0.02 * eps * w0 / 4.0);
+        // The orbit is the trivial one.
+        assert!(f.orbit.x0.amax() == 0.0);
+    }
+
+    #[test]
+    fn damped_mathieu_determinant_is_exp_of_trace() {
+        let (w0, zeta) = (3.0, 0.02);
+        let model = Mathieu { w0, zeta };
+        let omega = 1.7 * w0;
+        let period = 2.0 * PI / omega;
+        let m = ok(monodromy(
+            &model,
+            &modulation(0.3, omega),
+            0.0,
+            period,
+            &SVector::from([0.1, -0.2]),
+            512,
+        ));
+        let det = m.matrix.determinant();
+        let expected = (-2.0 * zeta * w0 * period).exp();
+        assert!((det - expected).abs() < 1e-9, "{det} vs {expected}");
+    }
+
+    /// Edges of the principal tongue, undamped: bisection in `w` on
+    /// `max |mu| > 1`, against the first-order curves `2 w0 -+ eps w0 / 2`
+    /// (error O(eps^2 w0)) and the classical expansion of the Mathieu
+    /// characteristic values `a = 1 -+ q - q^2/8 +- q^3/64 - q^4/1536`
+    /// (Abramowitz & Stegun 20.2.25) with `a = 4 w0^2 / w^2`,
+    /// `q = a eps / 2` (error O(q^5)).
+    #[test]
+    fn undamped_transition_curves_match_theory() {
+        let w0 = 1.0;
+        let eps = 0.05;
+        let model = Mathieu { w0, zeta: 0.0 };
+        let options = FloquetOptions::default().transient_periods(0);
+        let unstable = |omega: f64| -> bool {
+            let f = ok(floquet(
+                &model,
+                &modulation(eps, omega),
+                2.0 * PI / omega,
+                &SVector::zeros(),
+                &options,
+            ));
+            f.max_modulus > 1.0 + 1e-10
+        };
+        let edge = |mut inside: f64, mut outside: f64| {
+            assert!(unstable(inside) && !unstable(outside));
+            while (inside - outside).abs() > 1e-7 {
+                let mid = 0.5 * (inside + outside);
+                if unstable(mid) {
+                    inside = mid;
+                } else {
+                    outside = mid;
+                }
+            }
+            0.5 * (inside + outside)
+        };
+        let lower = edge(2.0 * w0, 2.0 * w0 - eps * w0);
+        let upper = edge(2.0 * w0, 2.0 * w0 + eps * w0);
+        // Classical expansion: solve a = a_edge(a eps / 2) by fixed point.
+        let classical = |sign: f64| {
+            let mut a: f64 = 1.0;
+            for _ in 0..100 {
+                let q = a * eps / 2.0;
+                a = 1.0 + sign * q - q * q / 8.0 - sign * q.powi(3) / 64.0 - q.powi(4) / 1536.0;
+            }
+            2.0 * w0 / a.sqrt()
+        };
+        // a = 4 w0^2 / w^2 is larger on the lower edge in w.
+        let (c_lower, c_upper) = (classical(1.0), classical(-1.0));
+        let (f_lower, f_upper) = (2.0 * w0 - eps * w0 / 2.0, 2.0 * w0 + eps * w0 / 2.0);
+        println!(
+            "tongue eps = {eps}: computed [{lower:.7}, {upper:.7}], first order \
+             [{f_lower:.7}, {f_upper:.7}], A&S 20.2.25 [{c_lower:.7}, {c_upper:.7}]"
+        );
+        assert!((lower - f_lower).abs() < eps * eps * w0);
+        assert!((upper - f_upper).abs() < eps * eps * w0);
+        assert!((lower - c_lower).abs() < 1e-5);
+        assert!((upper - c_upper).abs() < 1e-5);
+    }
+
+    #[test]
+    fn damped_threshold_matches_first_order_formula() {
+        let w0 = 2.0 * PI;
+        let zeta = 0.005;
+        let model = Mathieu { w0, zeta };
+        for omega in [2.0 * w0, 2.0 * w0 * 1.004] {
+            let expected = first_order_threshold(w0, zeta, omega);
+            let t = ok(threshold_amplitude(
+                &model,
+                |eps| modulation(eps, omega),
+                2.0 * PI / omega,
+                &SVector::zeros(),
+                0.0,
+                0.1,
+                &ThresholdOptions::default(),
+            ));
+            let Threshold::Found {
+                amplitude,
+                lower,
+                upper,
+                max_modulus_lower,
+                max_modulus_upper,
+                ..
+            } = t
+            else {
+                panic!("{t:?}");
+            };
+            println!(
+                "damped mathieu zeta = {zeta}, w / 2 w0 = {:.4}: eps_c computed {amplitude:.6}, \
+                 first order {expected:.6}",
+                omega / (2.0 * w0)
+            );
+            assert!(max_modulus_lower <= 1.0 && max_modulus_upper > 1.0);
+            assert!(upper - lower <= 1e-4 * upper);
+            assert!((amplitude - expected).abs() < 0.01 * expected);
+        }
+        // At w = 2 w0 the formula is eps_c = 4 zeta.
+        assert!((first_order_threshold(w0, zeta, 2.0 * w0) - 4.0 * zeta).abs() < 1e-15);
+    }
+
+    #[test]
+    fn threshold_outcomes_without_a_crossing() {
+        let w0 = 2.0 * PI;
+        let model = Mathieu { w0, zeta: 0.005 };
+        let omega = 2.0 * w0;
+        let options = ThresholdOptions::default().scan_points(3);
+        let below = ok(threshold_amplitude(
+            &model,
+            |eps| modulation(eps, omega),
+            2.0 * PI / omega,
+            &SVector::zeros(),
+            0.0,
+            0.015,
+            &options,
+        ));
+        assert!(
+            matches!(below, Threshold::NoneBelow { max_amplitude, max_modulus }
+                if max_amplitude == 0.015 && max_modulus < 1.0),
+            "{below:?}"
+        );
+        let above = ok(threshold_amplitude(
+            &model,
+            |eps| modulation(eps, omega),
+            2.0 * PI / omega,
+            &SVector::zeros(),
+            0.03,
+            0.05,
+            &options,
+        ));
+        assert!(
+            matches!(above, Threshold::UnstableAtMin { amplitude, .. } if amplitude == 0.03),
+            "{above:?}"
+        );
+    }
+
+    #[test]
+    fn escaping_response_is_reported_not_extrapolated() {
+        // The input leaves the model's range (|u| > 1) before anything
+        // becomes unstable: the multipliers stay at exp(-0.1 T).
+        let t = ok(threshold_amplitude(
+            &Fragile,
+            |a| modulation(a, 1.0),
+            2.0 * PI,
+            &SVector::zeros(),
+            0.1,
+            2.0,
+            &ThresholdOptions::default(),
+        ));
+        match t {
+            Threshold::ResponseEscapes {
+                amplitude,
+                last_stable,
+                reason,
+            } => {
+                assert!((amplitude - 1.05).abs() < 1e-12, "{amplitude}");
+                assert_eq!(last_stable.map(|a| (a * 1e4).round()), Some(8125.0));
+                assert!(reason.contains("non-finite"), "{reason}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    /// Eq. 16-like pair: on the invariant manifold `theta = 0` the bounce
+    /// is the linear harmonic response `Z = F / |w1^2 - w^2 + 2 i zeta1 w1 w|`,
+    /// and the roll block is a damped Mathieu equation with
+    /// `eps = alpha3 Z / w2^2`; so the threshold force is
+    /// `F_c = eps_c w2^2 / alpha3 |w1^2 - w^2 + 2 i zeta1 w1 w|`.
+    #[test]
+    fn sway_threshold_on_the_invariant_manifold() {
+        let w2 = 2.0 * PI * 0.5;
+        let model = ParametricPair {
+            w1: 2.0 * w2,
+            zeta1: 0.05,
+            w2,
+            zeta2: 0.01,
+            alpha1: 0.0,
+            alpha2: 3.0,
+            alpha3: 20.0,
+        };
+        let omega = 2.0 * w2;
+        let period = 2.0 * PI / omega;
+        let force = |f: f64| modulation(f, omega);
+        let eps_c = first_order_threshold(w2, model.zeta2, omega);
+        let dyn_stiffness = Complex::new(
+            model.w1 * model.w1 - omega * omega,
+            2.0 * model.zeta1 * model.w1 * omega,
+        )
+        .norm();
+        let expected = eps_c * w2 * w2 / model.alpha3 * dyn_stiffness;
+        let t = ok(threshold_amplitude(
+            &model,
+            force,
+            period,
+            &SVector::zeros(),
+            0.0,
+            0.3,
+            &ThresholdOptions::default(),
+        ));
+        let Threshold::Found { amplitude, .. } = t else {
+            panic!("{t:?}");
+        };
+        println!("parametric pair: F_c computed {amplitude:.6}, first order {expected:.6} m/s^2");
+        assert!((amplitude - expected).abs() < 0.01 * expected);
+
+        // A guess off the manifold is pulled back onto it by Newton, also
+        // where the sway is unstable.
+        let guess = SVector::from([0.0, 1e-3, 0.0, 0.0]);
+        let fl = ok(floquet(
+            &model,
+            &force(1.5 * expected),
+            period,
+            &guess,
+            &FloquetOptions::default(),
+        ));
+        // To the shooting tolerance (1e-10 (1 + |x0|)).
+        assert!(fl.orbit.x0[1].abs() < 1e-9 && fl.orbit.x0[3].abs() < 1e-9);
+        assert!(fl.max_modulus > 1.0);
+        // The bounce block is block-diagonal in X(T): its multipliers are
+        // those of the damped bounce, exp((-zeta1 w1 +- i w1 sqrt(1-zeta1^2)) T).
+        let bounce = (-model.zeta1 * model.w1 * period).exp();
+        let m = &fl.multipliers;
+        assert!(
+            m.iter()
+                .filter(|m| (m.modulus - bounce).abs() < 1e-6)
+                .count()
+                == 2
+        );
+    }
+
+    /// A linear time-invariant model has multipliers `exp(lambda T)`
+    /// whatever the forcing; the forced orbit is the harmonic response.
+    #[test]
+    fn lti_multipliers_are_exponentials_of_eigenvalues() {
+        let model = ThreeDof::paper();
+        let (amp, f_hz) = (0.01, 1.5);
+        let excitation = Harmonic::from_hz(amp, f_hz);
+        let period = 1.0 / f_hz;
+        let fl = ok(floquet(
+            &model,
+            &excitation,
+            period,
+            &SVector::zeros(),
+            &FloquetOptions::default(),
+        ));
+        let a = model.jacobian(&SVector::zeros(), &InputSample::zero());
+        let lambdas = ok(super::super::state_space_eigenvalues(&a));
+        for l in &lambdas {
+            let expected = (l * period).exp();
+            let nearest = fl
+                .multipliers
+                .iter()
+                .map(|m| (Complex::new(m.re, m.im) - expected).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(nearest < 1e-7, "{l}: {nearest:e}");
+        }
+        // Bounce: z(0) = Re(H(i w) A), H = (4kz + 4cz i w) / (4kz - Mc w^2 + 4cz i w).
+        let w = 2.0 * PI * f_hz;
+        let num = Complex::new(4.0 * model.kz, 4.0 * model.cz * w);
+        let den = Complex::new(4.0 * model.kz - model.mc * w * w, 4.0 * model.cz * w);
+        let z0 = (num / den).re * amp;
+        assert!(
+            (fl.orbit.x0[0] - z0).abs() < 1e-8 * amp,
+            "{} vs {z0}",
+            fl.orbit.x0[0]
+        );
+        assert!(fl.orbit.x0[1].abs() < 1e-15 && fl.orbit.x0[2].abs() < 1e-15);
+        assert!(fl.is_stable());
+        assert!(fl.orbit.iterations <= 2);
+    }
+
+    #[test]
+    fn stiffness_beyond_step_limit_is_an_error() {
+        let model = ThreeDof::paper();
+        let r = floquet(
+            &model,
+            &Harmonic::from_hz(0.01, 0.01),
+            100.0,
+            &SVector::zeros(),
+            &FloquetOptions::default().max_steps_per_period(1000),
+        );
+        assert!(
+            matches!(r, Err(AnalysisError::TooManySteps { limit: 1000, required, .. }) if required > 1000),
+            "{r:?}"
+        );
+        let r = floquet(
+            &model,
+            &Harmonic::from_hz(0.01, 1.0),
+            -1.0,
+            &SVector::zeros(),
+            &FloquetOptions::default(),
+        );
+        assert!(matches!(
+            r,
+            Err(AnalysisError::InvalidSetting { name: "period", .. })
+        ));
+    }
+
+    #[test]
+    fn stability_chart_is_deterministic_and_matches_single_runs() {
+        let w0 = 2.0 * PI;
+        let model = Mathieu { w0, zeta: 0.005 };
+        let freqs = [1.9, 2.0, 2.1];
+        let amps = [0.01, 0.05, 0.15, 0.3];
+        let options = FloquetOptions::default().steps_per_period(128);
+        let run = |threads: usize| -> StabilityChart {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build();
+            let pool = match pool {
+                Ok(p) => p,
+                Err(e) => panic!("{e}"),
+            };
+            ok(pool.install(|| {
+                stability_chart(
+                    &model,
+                    &freqs,
+                    &amps,
+                    |f, a| modulation(a, 2.0 * PI * f),
+                    &SVector::zeros(),
+                    &options,
+                )
+            }))
+        };
+        let one = run(1);
+        let three = run(3);
+        assert_eq!(one, three);
+        assert_eq!(one.cells.len(), 12);
+        for (i, f) in freqs.iter().enumerate() {
+            for (j, a) in amps.iter().enumerate() {
+                let cell = one.cell(i, j).cloned();
+                let single = ok(floquet(
+                    &model,
+                    &modulation(*a, 2.0 * PI * f),
+                    1.0 / f,
+                    &SVector::zeros(),
+                    &options,
+                ));
+                assert_eq!(cell.and_then(|c| c.max_modulus()), Some(single.max_modulus));
+                let eps_c = first_order_threshold(w0, 0.005, 2.0 * PI * f);
+                // Away from the boundary, the classification follows eps_c.
+                if (a - eps_c).abs() > 0.3 * eps_c {
+                    assert_eq!(single.max_modulus > 1.0, *a > eps_c, "f = {f}, eps = {a}");
+                }
+            }
+        }
+        assert!(one.cell(3, 0).is_none() && one.cell(0, 4).is_none());
+    }
+}

@@ -1,0 +1,238 @@
+//! Linear and stability analyses of any [`crate::Model`].
+//!
+//! - [`linear`](mod@linear): static equilibrium under constant inputs (Newton), the
+//!   state-space matrices `A = d rhs / d x`, `B = d rhs / d u` at a point,
+//!   and the second-order `M, C, K`.
+//! - [`modes`](mod@modes): undamped natural frequencies and mass-normalized mode
+//!   shapes from `(M, K)`, damped frequencies and damping ratios from the
+//!   eigenvalues of `A`, mode labels built from DOF names, and the sway
+//!   radius of a lateral-roll mode.
+//! - [`floquet`](mod@floquet): periodic steady states under a periodic excitation
+//!   (shooting), the monodromy matrix and its eigenvalues (the Floquet
+//!   multipliers), the excitation amplitude at which a periodic response
+//!   loses stability, and stability charts over a frequency x amplitude
+//!   grid.
+//!
+//! Everything is generic over the model; sizes stay the model's const
+//! generics on the hot paths (time stepping), and the dense eigenvalue
+//! problems, off the hot path, use dynamically sized `nalgebra` matrices.
+
+use nalgebra::{Complex, DMatrix, DVector, Schur, SVD};
+use thiserror::Error;
+
+use crate::error::IntegrationError;
+
+pub mod floquet;
+pub mod linear;
+pub mod modes;
+
+#[cfg(test)]
+mod test_models;
+
+pub use floquet::{
+    floquet, floquet_multipliers, monodromy, periodic_orbit, stability_chart, threshold_amplitude,
+    CellOutcome, ChartCell, FloquetAnalysis, FloquetOptions, Monodromy, Multiplier, PeriodicOrbit,
+    StabilityChart, Threshold, ThresholdOptions,
+};
+pub use linear::{
+    linearize, second_order, state_space, static_equilibrium, Equilibrium, EquilibriumOptions,
+    Linearization, StateSpace,
+};
+pub use modes::{
+    modal_analysis, modal_analysis_of, state_space_eigenvalues, undamped_modes, DofRole, LabelRule,
+    ModalAnalysis, ModalOptions, Mode, Motion, RailwayNames, Sway, SwayKind, SwayPair,
+    UndampedMode,
+};
+
+/// An analysis could not produce its result.
+///
+/// A periodic response that becomes unstable, or escapes, while an
+/// amplitude is varied is a result (see [`Threshold`]), not an error.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum AnalysisError {
+    /// Newton's method found no static equilibrium.
+    #[error(
+        "static equilibrium not found after {iterations} newton iterations \
+         (residual {residual:e}, tolerance {tolerance:e})"
+    )]
+    EquilibriumNotConverged {
+        /// Newton iterations performed.
+        iterations: usize,
+        /// Final max-norm of the residual (units of the state rates).
+        residual: f64,
+        /// The residual tolerance asked for.
+        tolerance: f64,
+    },
+    /// The shooting method found no periodic steady state.
+    #[error(
+        "periodic steady state not found after {iterations} shooting iterations \
+         (residual {residual:e}, tolerance {tolerance:e})"
+    )]
+    ShootingNotConverged {
+        /// Newton iterations performed.
+        iterations: usize,
+        /// Final max-norm of `x(T) - x(0)` (state units).
+        residual: f64,
+        /// The tolerance asked for (scaled by `1 + |x(0)|`).
+        tolerance: f64,
+    },
+    /// A linear system that the method must solve is singular.
+    #[error("singular matrix in {context}")]
+    SingularMatrix {
+        /// Which solve failed (e.g. `"shooting"`).
+        context: &'static str,
+    },
+    /// A matrix or vector that the method needs is NaN or infinite.
+    #[error("non-finite value in {context}")]
+    NonFinite {
+        /// Where it appeared (e.g. `"mass matrix"`).
+        context: &'static str,
+    },
+    /// The mass matrix is not symmetric positive definite.
+    #[error("mass matrix is not symmetric positive definite (asymmetry {asymmetry:e})")]
+    MassNotPositiveDefinite {
+        /// Largest `|M_ij - M_ji|` relative to the largest `|M_ij|`.
+        asymmetry: f64,
+    },
+    /// An eigenvalue or singular value iteration did not converge.
+    #[error("eigenvalue iteration for {context} did not converge")]
+    EigenNotConverged {
+        /// Which matrix (e.g. `"state matrix"`).
+        context: &'static str,
+    },
+    /// A DOF name given in the options is not a DOF of the model.
+    #[error("unknown degree of freedom `{name}`; declared: {valid}")]
+    UnknownDof {
+        /// The name asked for.
+        name: String,
+        /// The declared DOF names, comma separated.
+        valid: String,
+    },
+    /// A setting of the analysis is invalid.
+    #[error("invalid analysis setting `{name}` = {value}: {reason}")]
+    InvalidSetting {
+        /// Setting name.
+        name: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// Why it is rejected.
+        reason: &'static str,
+    },
+    /// The fixed-step integrator would need more steps per period than
+    /// allowed to resolve the fastest eigenvalue of the Jacobian.
+    #[error(
+        "{required} rk4 steps per period needed to resolve the fastest eigenvalue \
+         ({spectral_radius:e} 1/s), more than the limit {limit}; raise \
+         `max_steps_per_period` or use a larger `max_h_lambda`"
+    )]
+    TooManySteps {
+        /// Steps per period the rule `h |lambda|max <= max_h_lambda` asks for.
+        required: usize,
+        /// The configured limit.
+        limit: usize,
+        /// Largest eigenvalue modulus of the Jacobian at the start (1/s).
+        spectral_radius: f64,
+    },
+    /// The time integration failed (typically: the response diverged).
+    #[error(transparent)]
+    Integration(#[from] IntegrationError),
+}
+
+impl AnalysisError {
+    /// True when the error means that the forced response left every
+    /// neighbourhood of a periodic orbit: the integration produced a
+    /// non-finite state, or shooting failed to converge or met a singular
+    /// Jacobian.
+    pub fn is_escape(&self) -> bool {
+        matches!(
+            self,
+            Self::Integration(IntegrationError::NonFinite { .. })
+                | Self::ShootingNotConverged { .. }
+                | Self::SingularMatrix {
+                    context: floquet::SHOOTING
+                }
+                | Self::NonFinite {
+                    context: floquet::SHOOTING
+                }
+        )
+    }
+}
+
+/// Iteration cap of the dense eigenvalue and singular value iterations,
+/// per unit of matrix dimension squared.
+const EIGEN_ITERATIONS_PER_N2: usize = 100;
+
+/// Eigenvalues of a dense real matrix: Parlett-Reinsch balancing, then the
+/// real Schur form by Francis' double-shift QR (Golub & Van Loan, *Matrix
+/// Computations*, 4th ed., Alg. 7.5.2), as nalgebra implements it.
+pub(crate) fn dense_eigenvalues(
+    a: &DMatrix<f64>,
+    context: &'static str,
+) -> Result<Vec<Complex<f64>>, AnalysisError> {
+    let n = a.nrows();
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(AnalysisError::NonFinite { context });
+    }
+    if n == 1 {
+        return Ok(vec![Complex::new(a[(0, 0)], 0.0)]);
+    }
+    let mut balanced = a.clone();
+    // Balancing is a diagonal similarity: eigenvalues unchanged, rounding
+    // errors of badly scaled models (stiffness/mass ratios of 1e3 next to
+    // the identity block) much smaller.
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut balanced);
+    let schur = Schur::try_new(
+        balanced,
+        f64::EPSILON,
+        EIGEN_ITERATIONS_PER_N2 * n * n + 1000,
+    )
+    .ok_or(AnalysisError::EigenNotConverged { context })?;
+    Ok(schur.complex_eigenvalues().iter().copied().collect())
+}
+
+/// A unit vector spanning (approximately) the null space of `a - lambda I`:
+/// the right singular vector of the smallest singular value, by complex
+/// SVD (Golub & Van Loan, Sec. 8.6). For a simple eigenvalue this is its
+/// eigenvector.
+pub(crate) fn null_vector(
+    a: &DMatrix<f64>,
+    lambda: Complex<f64>,
+    context: &'static str,
+) -> Result<DVector<Complex<f64>>, AnalysisError> {
+    let n = a.nrows();
+    let mut shifted: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));
+    for i in 0..n {
+        shifted[(i, i)] -= lambda;
+    }
+    let svd = SVD::try_new(
+        shifted,
+        false,
+        true,
+        f64::EPSILON,
+        EIGEN_ITERATIONS_PER_N2 * n * n + 1000,
+    )
+    .ok_or(AnalysisError::EigenNotConverged { context })?;
+    let v_t = svd
+        .v_t
+        .as_ref()
+        .ok_or(AnalysisError::EigenNotConverged { context })?;
+    let mut smallest = 0;
+    for (i, s) in svd.singular_values.iter().enumerate() {
+        if *s < svd.singular_values[smallest] {
+            smallest = i;
+        }
+    }
+    // Rows of `V^H` are the conjugated right singular vectors.
+    Ok(v_t.row(smallest).transpose().map(|c| c.conj()))
+}
+
+/// Copies a statically sized matrix into a dynamic one.
+pub(crate) fn to_dynamic<const R: usize, const C: usize>(
+    m: &nalgebra::SMatrix<f64, R, C>,
+) -> DMatrix<f64> {
+    DMatrix::from_column_slice(R, C, m.as_slice())
+}
