@@ -1,0 +1,65 @@
+//! `carbody params`: the resolved parameters of a model and preset.
+
+use clap::{Args, ValueEnum};
+use model_core::Model;
+
+use super::common::{three_dof, ModelArgs, ModelName};
+use super::CliError;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ParamsFormat {
+    /// One JSON object, name -> SI value.
+    Json,
+    /// A TOML parameter file with each parameter's doc and unit.
+    Toml,
+}
+
+#[derive(Debug, Args)]
+pub struct ParamsArgs {
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "json")]
+    format: ParamsFormat,
+}
+pub fn run(a: &ParamsArgs) -> Result<(), CliError> {
+    match a.model.model {
+        ModelName::ThreeDof => {
+            let model = three_dof(&a.model)?;
+            print_params(&model, &a.model.preset, a.format)
+        }
+    }
+}
+
+fn print_params<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    preset: &str,
+    format: ParamsFormat,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    match format {
+        ParamsFormat::Json => {
+            let mut map = serde_json::Map::new();
+            for p in M::PARAMS {
+                let v = model.param(p.name)?;
+                map.insert(p.name.to_owned(), serde_json::json!(v));
+            }
+            let s = serde_json::to_string_pretty(&serde_json::Value::Object(map))
+                .map_err(|e| CliError::Failed(e.to_string()))?;
+            println!("{s}");
+        }
+        ParamsFormat::Toml => {
+            println!("# Parameters of {} (preset `{preset}`), SI units.", M::NAME);
+            println!("# Pass with --params FILE.toml; keys may be left out.");
+            for p in M::PARAMS {
+                let v = model.param(p.name)?;
+                println!();
+                println!("# {} [{}]", p.doc, p.unit);
+                println!("{} = {:?}", p.name, v);
+            }
+        }
+    }
+    Ok(())
+}
