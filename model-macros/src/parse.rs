@@ -17,6 +17,8 @@ use syn::parse::{Parse, ParseStream};
 use syn::punctuated::Punctuated;
 use syn::{braced, bracketed, parenthesized, Attribute, Expr, Ident, Token, Type, Visibility};
 
+use crate::suggest::closest;
+
 /// Custom keywords of the language.
 pub mod kw {
     syn::custom_keyword!(params);
@@ -25,6 +27,9 @@ pub mod kw {
     syn::custom_keyword!(dofs);
     syn::custom_keyword!(elements);
 }
+
+/// The section names, in the order a model usually declares them.
+const SECTIONS: [&str; 5] = ["params", "derived", "inputs", "dofs", "elements"];
 
 /// A whole `vehicle_model!` invocation.
 pub struct ModelDecl {
@@ -165,6 +170,21 @@ impl Parse for Section {
                 Ident::new("elements", k.span),
                 entries(input)?,
             ))
+        } else if input.peek(Ident) {
+            let found: Ident = input.parse()?;
+            let name = found.to_string();
+            let hint = match closest(&name, SECTIONS.iter().copied()) {
+                Some(c) => format!("; did you mean `{c}`? "),
+                None => "; ".to_owned(),
+            };
+            let all: Vec<String> = SECTIONS.iter().map(|s| format!("`{s}`")).collect();
+            Err(syn::Error::new(
+                found.span(),
+                format!(
+                    "unknown section `{name}`{hint}sections are {}",
+                    all.join(", ")
+                ),
+            ))
         } else {
             Err(look.error())
         }
@@ -249,7 +269,16 @@ impl Parse for ElementDecl {
         }
         let multiplicity = if input.peek(Token![*]) {
             input.parse::<Token![*]>()?;
-            // A bare literal or a parenthesized expression; `:` ends it.
+            // A bare literal: anything longer would swallow the `:` after it.
+            if !input.peek(syn::Lit) {
+                let found: proc_macro2::TokenTree = input.parse()?;
+                return Err(syn::Error::new_spanned(
+                    &found,
+                    format!(
+                        "the multiplicity after `*` must be a positive integer literal, found `{found}`"
+                    ),
+                ));
+            }
             Some(Expr::Lit(input.parse()?))
         } else {
             None
@@ -345,8 +374,26 @@ mod tests {
     }
 
     #[test]
+    fn a_multiplicity_must_be_a_literal() {
+        let r = syn::parse2::<ModelDecl>(quote! {
+            struct A { elements { s * n: spring(k, x) } }
+        });
+        let msg = r.err().map(|e| e.to_string()).unwrap_or_default();
+        assert_eq!(
+            msg,
+            "the multiplicity after `*` must be a positive integer literal, found `n`"
+        );
+    }
+
+    #[test]
     fn unknown_section_is_an_error() {
         let r = syn::parse2::<ModelDecl>(quote! { struct A { parms { } } });
+        let msg = r.err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(
+            msg.contains("unknown section `parms`; did you mean `params`?"),
+            "{msg}"
+        );
+        let r = syn::parse2::<ModelDecl>(quote! { struct A { 3 { } } });
         let msg = r.err().map(|e| e.to_string()).unwrap_or_default();
         assert!(msg.contains("expected one of"), "{msg}");
     }

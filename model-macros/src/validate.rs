@@ -3,7 +3,7 @@
 //! Every problem found is pushed into one [`Errors`] accumulator, with the
 //! span of the offending tokens; independent mistakes are all reported.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use proc_macro2::Span;
 use quote::{quote, ToTokens};
@@ -12,7 +12,7 @@ use syn::{Expr as SExpr, Ident};
 
 use crate::ir::{self, BinOp, DofId, Expr, InputId, Law, ParamId};
 use crate::parse::{doc_text, split_unit, ElementDecl, ModelDecl, Section};
-use crate::suggest::closest;
+use crate::suggest::{closest, distance};
 use crate::sym::Func;
 
 /// Collects errors; converts into one combined `syn::Error`.
@@ -76,22 +76,94 @@ impl Sym {
             Sym::Index(_) => "index variable",
         }
     }
+
+    fn plural(self) -> &'static str {
+        match self {
+            Sym::Param(_) => "parameters",
+            Sym::Derived(_) => "derived quantities",
+            Sym::Input(_) => "inputs",
+            Sym::Dof(_) => "degrees of freedom",
+            Sym::Index(_) => "index variables",
+        }
+    }
+
+    /// Kind first, then declaration order: lists read as the model does.
+    fn order(self) -> (u8, usize) {
+        match self {
+            Sym::Dof(i) => (0, i),
+            Sym::Input(i) => (1, i),
+            Sym::Param(i) => (2, i),
+            Sym::Derived(i) => (3, i),
+            Sym::Index(i) => (4, i),
+        }
+    }
+
+    fn same_kind(self, other: Sym) -> bool {
+        self.order().0 == other.order().0
+    }
+}
+
+/// The closest candidate by edit distance, for a "did you mean". A
+/// candidate that shares nothing with the name (`c` for `j`) is no hint.
+fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let len = name.chars().count();
+    closest(
+        name,
+        candidates
+            .into_iter()
+            .filter(|c| distance(name, c) < len.max(c.chars().count())),
+    )
+}
+
+/// `"; did you mean `x`? "` or `"; "`, to go before the list of what exists.
+fn did_you_mean(hint: Option<&str>) -> String {
+    match hint {
+        Some(c) => format!("; did you mean `{c}`? "),
+        None => "; ".to_owned(),
+    }
+}
+
+fn backticked<'a>(names: impl IntoIterator<Item = &'a str>) -> String {
+    names
+        .into_iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Where an expression stands, which decides the names it may use.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Ctx {
-    /// Derived quantities, inertias, coefficients: parameters and numbers
-    /// (and index variables for element coefficients).
-    Coefficient { what: &'static str },
+    /// A derived quantity: parameters, earlier derived quantities, numbers.
+    Derived,
+    /// An inertia: parameters, derived quantities, numbers.
+    Inertia,
+    /// An element coefficient: also its index variables.
+    Coefficient,
     /// A deflection: DOFs, inputs, parameters, numbers.
     Deflection,
     /// A user force law: its two closure arguments, parameters, numbers.
     Law,
 }
 
+impl Ctx {
+    fn place(self) -> &'static str {
+        match self {
+            Ctx::Derived => "a derived quantity",
+            Ctx::Inertia => "an inertia",
+            Ctx::Coefficient => "an element coefficient",
+            Ctx::Deflection => "a deflection",
+            Ctx::Law => "a force law",
+        }
+    }
+}
+
 struct Scope<'a> {
     names: HashMap<String, Sym>,
+    /// Names already reported (declared twice with different kinds, or an
+    /// index variable shadowing a name): their uses are not reported again.
+    ambiguous: HashSet<String>,
+    /// Values of the derived quantities lowered so far, by index.
     derived: Vec<Expr>,
     /// Values of the index variables for the instance being lowered.
     index_values: &'a [f64],
@@ -100,21 +172,23 @@ struct Scope<'a> {
 }
 
 impl Scope<'_> {
+    /// Names usable in `ctx`, in declaration order.
     fn candidates(&self, ctx: Ctx) -> Vec<(&str, Sym)> {
         let mut v: Vec<(&str, Sym)> = self
             .names
             .iter()
             .filter(|(_, s)| allowed(**s, ctx))
+            .filter(|(_, s)| !matches!(s, Sym::Derived(i) if *i >= self.derived.len()))
             .map(|(n, s)| (n.as_str(), *s))
             .collect();
-        v.sort_by(|a, b| a.0.cmp(b.0));
+        v.sort_by_key(|(_, s)| s.order());
         v
     }
 }
 
 fn allowed(s: Sym, ctx: Ctx) -> bool {
     match ctx {
-        Ctx::Coefficient { .. } | Ctx::Law => {
+        Ctx::Derived | Ctx::Inertia | Ctx::Coefficient | Ctx::Law => {
             matches!(s, Sym::Param(_) | Sym::Derived(_) | Sym::Index(_))
         }
         Ctx::Deflection => true,
@@ -180,7 +254,10 @@ fn lower(e: &SExpr, scope: &Scope<'_>, ctx: Ctx, errs: &mut Errors) -> Option<Ex
         SExpr::Lit(_) => match lit_number(e) {
             Some(x) => Some(Expr::Num(x)),
             None => {
-                errs.push_spanned(e, "expected a number");
+                errs.push_spanned(
+                    e,
+                    format!("expected a number, found `{}`", e.to_token_stream()),
+                );
                 None
             }
         },
@@ -292,7 +369,13 @@ fn lower_call(
             match lit_int(n).and_then(|v| i32::try_from(v).ok()) {
                 Some(k) => Some(Expr::Powi(Box::new(first?), k)),
                 None => {
-                    errs.push_spanned(*n, "the exponent of `powi` must be an integer literal");
+                    errs.push_spanned(
+                        *n,
+                        format!(
+                            "the exponent of `powi` must be an integer literal, found `{}`; use `powf` for a real exponent",
+                            n.to_token_stream()
+                        ),
+                    );
                     None
                 }
             }
@@ -319,12 +402,13 @@ fn lower_call(
                     .map(|f| f.name())
                     .chain(["powi", "powf"])
                     .collect();
-                let hint = closest(name, all.iter().copied())
-                    .map(|c| format!("; did you mean `{c}`?"))
-                    .unwrap_or_default();
+                let hint = did_you_mean(suggest(name, all.iter().copied()));
                 errs.push(
                     fident.span(),
-                    format!("unknown function `{name}`{hint} available: {}", func_list()),
+                    format!(
+                        "unknown function `{name}`{hint}available functions: {}",
+                        func_list()
+                    ),
                 );
                 None
             }
@@ -344,7 +428,19 @@ fn lower_name(ident: &Ident, scope: &Scope<'_>, ctx: Ctx, errs: &mut Errors) -> 
             }
         }
     }
+    if scope.ambiguous.contains(&name) {
+        return None;
+    }
     match scope.names.get(&name) {
+        Some(&Sym::Derived(i)) if allowed(Sym::Derived(i), ctx) && i >= scope.derived.len() => {
+            let msg = if i == scope.derived.len() {
+                format!("derived quantity `{name}` refers to itself")
+            } else {
+                format!("derived quantity `{name}` is used before its declaration; a derived quantity can use only those declared above it")
+            };
+            errs.push(ident.span(), msg);
+            None
+        }
         Some(&s) if allowed(s, ctx) => Some(match s {
             Sym::Param(i) => Expr::Param(ParamId(i)),
             Sym::Derived(i) => scope.derived[i].clone(),
@@ -353,53 +449,86 @@ fn lower_name(ident: &Ident, scope: &Scope<'_>, ctx: Ctx, errs: &mut Errors) -> 
             Sym::Index(i) => Expr::Num(scope.index_values.get(i).copied().unwrap_or(0.0)),
         }),
         Some(&s) => {
-            let where_ = match ctx {
-                Ctx::Coefficient { what } => what,
-                Ctx::Law => {
-                    "a force law (use its arguments `|d, v|` for the deflection and its rate)"
+            let allowed_here = match ctx {
+                Ctx::Derived => {
+                    "parameters, derived quantities declared above and numbers".to_owned()
                 }
-                Ctx::Deflection => "a deflection",
+                Ctx::Inertia => "parameters, derived quantities and numbers".to_owned(),
+                Ctx::Coefficient => "parameters, derived quantities, index variables and numbers; for a force that depends on the state, use `law(|d, v| ...)`".to_owned(),
+                Ctx::Law => {
+                    let args = scope
+                        .law_args
+                        .as_ref()
+                        .map(|(d, v)| format!("the closure arguments `{d}` (deflection) and `{v}` (its rate), "))
+                        .unwrap_or_default();
+                    format!("{args}parameters, derived quantities, index variables and numbers")
+                }
+                Ctx::Deflection => String::new(),
             };
             errs.push(
                 ident.span(),
-                format!("`{name}` is {}, which cannot appear in {where_}; allowed here: parameters, derived quantities and numbers", s.describe()),
+                format!(
+                    "`{name}` is {}, which cannot appear in {}; allowed here: {allowed_here}",
+                    s.describe(),
+                    ctx.place()
+                ),
             );
             None
         }
         None => {
-            let cands = scope.candidates(ctx);
-            let hint = closest(&name, cands.iter().map(|(n, _)| *n))
-                .and_then(|c| cands.iter().find(|(n, _)| *n == c))
-                .map(|(c, s)| format!("; did you mean the {} `{c}`?", s.short()))
-                .unwrap_or_default();
-            let msg = match ctx {
-                Ctx::Deflection => {
-                    let dofs: Vec<String> = cands
-                        .iter()
-                        .filter(|(_, s)| matches!(s, Sym::Dof(_)))
-                        .map(|(n, _)| format!("`{n}`"))
-                        .collect();
-                    format!(
-                        "unknown name `{name}`: not a degree of freedom, input, parameter or derived quantity{hint} declared degrees of freedom: {}",
-                        dofs.join(", ")
-                    )
-                }
-                _ => {
-                    let ps: Vec<String> = cands
-                        .iter()
-                        .filter(|(_, s)| matches!(s, Sym::Param(_)))
-                        .map(|(n, _)| format!("`{n}`"))
-                        .collect();
-                    format!(
-                        "unknown parameter `{name}`{hint} declared parameters: {}",
-                        ps.join(", ")
-                    )
-                }
-            };
-            errs.push(ident.span(), msg);
+            errs.push(ident.span(), unknown_name(&name, scope, ctx));
             None
         }
     }
+}
+
+/// The message for a name that resolves to nothing usable in `ctx`.
+fn unknown_name(name: &str, scope: &Scope<'_>, ctx: Ctx) -> String {
+    if let (Ctx::Law, Some((d, v))) = (ctx, &scope.law_args) {
+        if let Some(c) = suggest(name, [d.as_str(), v.as_str()]) {
+            return format!(
+                "unknown name `{name}` in the force law; did you mean `{c}`? the closure arguments are `{d}` (deflection) and `{v}` (its rate)"
+            );
+        }
+    }
+    let cands = scope.candidates(ctx);
+    let declared = |kind: Sym| -> Option<String> {
+        let names: Vec<&str> = cands
+            .iter()
+            .filter(|(_, s)| s.same_kind(kind))
+            .map(|(n, _)| *n)
+            .collect();
+        (!names.is_empty()).then(|| format!("{}: {}", kind.plural(), backticked(names)))
+    };
+    if let Some((c, s)) = suggest(name, cands.iter().map(|(n, _)| *n))
+        .and_then(|c| cands.iter().find(|(n, _)| *n == c))
+    {
+        let list = declared(*s).unwrap_or_default();
+        return format!(
+            "unknown {} `{name}`; did you mean `{c}`? declared {list}",
+            s.short()
+        );
+    }
+    let (noun, what, kinds): (&str, &str, &[Sym]) = match ctx {
+        Ctx::Deflection => (
+            "name",
+            ": not a degree of freedom, input, parameter or derived quantity",
+            &[Sym::Dof(0), Sym::Input(0)],
+        ),
+        Ctx::Derived | Ctx::Inertia => ("parameter", "", &[Sym::Param(0), Sym::Derived(0)]),
+        Ctx::Coefficient | Ctx::Law => (
+            "parameter",
+            "",
+            &[Sym::Param(0), Sym::Derived(0), Sym::Index(0)],
+        ),
+    };
+    let lists: Vec<String> = kinds.iter().filter_map(|k| declared(*k)).collect();
+    let lists = if lists.is_empty() {
+        format!("; the model declares no {}", kinds[0].plural())
+    } else {
+        format!("; declared {}", lists.join("; "))
+    };
+    format!("unknown {noun} `{name}`{what}{lists}")
 }
 
 fn contains_dof(e: &Expr) -> bool {
@@ -414,20 +543,34 @@ fn contains_dof(e: &Expr) -> bool {
 /// Resolves and validates a parsed declaration.
 pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
     let mut errs = Errors::default();
-    let mut names: HashMap<String, (Sym, Span)> = HashMap::new();
+    let mut names: HashMap<String, Sym> = HashMap::new();
+    let mut ambiguous: HashSet<String> = HashSet::new();
 
     let mut declare = |ident: &Ident, s: Sym, errs: &mut Errors| {
         let n = ident.to_string();
-        if let Some((prev, _)) = names.get(&n) {
-            errs.push(
+        match names.get(&n) {
+            Some(prev) if prev.same_kind(s) => errs.push(
                 ident.span(),
                 format!(
-                    "duplicate name `{n}`: already declared as {}",
+                    "duplicate name `{n}`: already declared as {}; rename or remove one of them",
                     prev.describe()
                 ),
-            );
-        } else {
-            names.insert(n, (s, ident.span()));
+            ),
+            Some(prev) => {
+                errs.push(
+                    ident.span(),
+                    format!(
+                        "duplicate name `{n}`: already declared as {}, declared here as {}; parameters, derived quantities, inputs and degrees of freedom share one namespace, rename one of them",
+                        prev.describe(),
+                        s.describe()
+                    ),
+                );
+                // Either meaning would report its uses wrongly.
+                ambiguous.insert(n);
+            }
+            None => {
+                names.insert(n, s);
+            }
         }
     };
 
@@ -474,7 +617,10 @@ pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
         declare(&p.name, Sym::Param(params.len()), &mut errs);
         let ty = p.ty.to_token_stream().to_string();
         if ty != "f64" {
-            errs.push_spanned(&p.ty, format!("parameters are `f64`, found `{ty}`"));
+            errs.push_spanned(
+                &p.ty,
+                format!("parameter `{}` must be `f64`, found `{ty}`", p.name),
+            );
         }
         let default = match lit_number(&p.default) {
             Some(x) if x.is_finite() => x,
@@ -482,7 +628,7 @@ pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
                 errs.push_spanned(
                     &p.default,
                     format!(
-                        "the default of parameter `{}` must be a number literal, found `{}`",
+                        "the default of parameter `{}` must be a number literal, found `{}`; a computed value belongs in `derived {{ name = expression }}`",
                         p.name,
                         p.default.to_token_stream()
                     ),
@@ -517,39 +663,22 @@ pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
         declare(&d.name, Sym::Derived(k), &mut errs);
     }
     let mut scope = Scope {
-        names: names.iter().map(|(n, (s, _))| (n.clone(), *s)).collect(),
+        names,
+        ambiguous,
         derived: Vec::new(),
         index_values: &[],
         law_args: None,
     };
-    for (k, d) in derived_d.iter().enumerate() {
-        // A derived quantity sees the parameters and the earlier derived ones.
-        let later: Vec<String> = derived_d[k..].iter().map(|x| x.name.to_string()).collect();
-        let saved: Vec<(String, Sym)> = later
-            .iter()
-            .filter_map(|n| scope.names.remove(n).map(|s| (n.clone(), s)))
-            .collect();
-        let e = lower(
-            &d.value,
-            &scope,
-            Ctx::Coefficient {
-                what: "a derived quantity",
-            },
-            &mut errs,
-        );
-        scope.names.extend(saved);
+    for d in &derived_d {
+        // Only the derived quantities above are lowered yet; a use of a
+        // later one is reported by `lower_name`.
+        let e = lower(&d.value, &scope, Ctx::Derived, &mut errs);
         scope.derived.push(e.unwrap_or(Expr::Num(0.0)));
     }
 
     let mut dofs = Vec::new();
     for d in &dofs_d {
-        let inertia = lower(
-            &d.inertia,
-            &scope,
-            Ctx::Coefficient { what: "an inertia" },
-            &mut errs,
-        )
-        .unwrap_or(Expr::Num(1.0));
+        let inertia = lower(&d.inertia, &scope, Ctx::Inertia, &mut errs).unwrap_or(Expr::Num(1.0));
         let (doc, unit) = split_unit(&doc_text(&d.attrs));
         dofs.push(ir::Dof {
             name: d.name.clone(),
@@ -568,7 +697,10 @@ pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
         if element_names.insert(el.name.to_string(), ()).is_some() {
             errs.push(
                 el.name.span(),
-                format!("duplicate element name `{}`", el.name),
+                format!(
+                    "duplicate element name `{}`; element names must be unique",
+                    el.name
+                ),
             );
         }
         elements.extend(resolve_element(el, &mut scope, &mut errs));
@@ -594,24 +726,43 @@ pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
 fn resolve_element(el: &ElementDecl, scope: &mut Scope<'_>, errs: &mut Errors) -> Vec<ir::Element> {
     let kind = el.kind.to_string();
     let Some((_, arg_names)) = KINDS.iter().find(|(k, _)| *k == kind) else {
-        let hint = closest(&kind, KINDS.iter().map(|(k, _)| *k))
-            .map(|c| format!("; did you mean `{c}`?"))
-            .unwrap_or_default();
-        let all: Vec<String> = KINDS.iter().map(|(k, _)| format!("`{k}`")).collect();
+        let hint = did_you_mean(suggest(&kind, KINDS.iter().map(|(k, _)| *k)));
         errs.push(
             el.kind.span(),
             format!(
-                "unknown element kind `{kind}`{hint} available: {}",
-                all.join(", ")
+                "unknown element kind `{kind}`{hint}available kinds: {}",
+                backticked(KINDS.iter().map(|(k, _)| *k))
             ),
         );
         return Vec::new();
     };
     if el.args.len() != arg_names.len() {
+        // A related kind that takes as many arguments: `spring(k, c, x)`
+        // is probably a `spring_damper`.
+        let mut related: Vec<&str> = KINDS
+            .iter()
+            .filter(|(k, a)| {
+                a.len() == el.args.len() && (k.contains(kind.as_str()) || kind.contains(k))
+            })
+            .map(|(k, _)| *k)
+            .collect();
+        related.sort_by_key(|k| distance(&kind, k));
+        let hint = if related.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; did you mean {}?",
+                related
+                    .iter()
+                    .map(|k| format!("`{k}`"))
+                    .collect::<Vec<_>>()
+                    .join(" or ")
+            )
+        };
         errs.push(
             el.args_span,
             format!(
-                "`{kind}` takes {} arguments ({}), found {}",
+                "`{kind}` takes {} arguments ({}), found {}{hint}",
                 arg_names.len(),
                 arg_names.join(", "),
                 el.args.len()
@@ -626,7 +777,10 @@ fn resolve_element(el: &ElementDecl, scope: &mut Scope<'_>, errs: &mut Errors) -
             _ => {
                 errs.push_spanned(
                     m,
-                    "the multiplicity after `*` must be a positive integer literal",
+                    format!(
+                        "the multiplicity after `*` must be a positive integer literal, found `{}`",
+                        m.to_token_stream()
+                    ),
                 );
                 1.0
             }
@@ -636,19 +790,24 @@ fn resolve_element(el: &ElementDecl, scope: &mut Scope<'_>, errs: &mut Errors) -
     // Index variables: names local to this element.
     let mut index_names = Vec::new();
     let mut index_values: Vec<Vec<f64>> = Vec::new();
-    for (k, idx) in el.indices.iter().enumerate() {
+    let mut ambiguous = scope.ambiguous.clone();
+    for idx in &el.indices {
         let n = idx.var.to_string();
         if let Some(s) = scope.names.get(&n) {
             errs.push(
                 idx.var.span(),
                 format!(
-                    "index variable `{n}` shadows {} of the same name",
+                    "index variable `{n}` shadows {} of the same name; rename the index variable",
                     s.describe()
                 ),
             );
+            ambiguous.insert(n.clone());
         }
         if index_names.contains(&n) {
-            errs.push(idx.var.span(), format!("duplicate index variable `{n}`"));
+            errs.push(
+                idx.var.span(),
+                format!("duplicate index variable `{n}`; each index set needs its own name"),
+            );
         }
         let mut vals = Vec::new();
         for v in &idx.values {
@@ -662,7 +821,6 @@ fn resolve_element(el: &ElementDecl, scope: &mut Scope<'_>, errs: &mut Errors) -
         }
         index_names.push(n);
         index_values.push(vals);
-        let _ = k;
     }
     for (k, n) in index_names.iter().enumerate() {
         scope.names.entry(n.clone()).or_insert(Sym::Index(k));
@@ -691,16 +849,35 @@ fn resolve_element(el: &ElementDecl, scope: &mut Scope<'_>, errs: &mut Errors) -
                 for p in &c.inputs {
                     match p {
                         syn::Pat::Ident(pi) => ns.push(pi.ident.to_string()),
-                        other => errs.push_spanned(other, "expected an argument name"),
+                        other => errs.push_spanned(
+                            other,
+                            format!(
+                                "expected an argument name, found `{}`",
+                                other.to_token_stream()
+                            ),
+                        ),
                     }
                 }
                 if ns.len() == 2 {
                     law_args = Some((ns[0].clone(), ns[1].clone()));
                 }
             }
+            SExpr::Closure(c) => {
+                let (or1, inputs, or2) = (&c.or1_token, &c.inputs, &c.or2_token);
+                errs.push_spanned(
+                    &quote!(#or1 #inputs #or2),
+                    format!(
+                        "the force law takes 2 arguments (the deflection and its rate), found {}; write it as `|d, v| ...`",
+                        c.inputs.len()
+                    ),
+                );
+            }
             other => errs.push_spanned(
                 other,
-                "the force law must be a closure of the deflection and its rate, e.g. `|d, v| k * d + c * v.powi(3)`",
+                format!(
+                    "the first argument of `law` must be a closure of the deflection and its rate, found `{}`; e.g. `|d, v| k * d + c * v.powi(3)`",
+                    other.to_token_stream()
+                ),
             ),
         }
     }
@@ -713,29 +890,28 @@ fn resolve_element(el: &ElementDecl, scope: &mut Scope<'_>, errs: &mut Errors) -
         let sink: &mut Errors = if ci == 0 { &mut *errs } else { &mut silent };
         let sc = Scope {
             names: scope.names.clone(),
+            ambiguous: ambiguous.clone(),
             derived: scope.derived.clone(),
             index_values: combo,
             law_args: law_args.clone(),
         };
-        let coef = |i: usize, sink: &mut Errors| {
-            lower(
-                &el.args[i],
-                &sc,
-                Ctx::Coefficient {
-                    what: "an element coefficient",
-                },
-                sink,
-            )
-        };
+        let coef = |i: usize, sink: &mut Errors| lower(&el.args[i], &sc, Ctx::Coefficient, sink);
         let defl_arg = &el.args[el.args.len() - 1];
         let deflection = lower(defl_arg, &sc, Ctx::Deflection, sink);
         if let Some(d) = &deflection {
             if !contains_dof(d) && ci == 0 {
+                let dofs: Vec<&str> = sc
+                    .candidates(Ctx::Deflection)
+                    .into_iter()
+                    .filter(|(_, s)| matches!(s, Sym::Dof(_)))
+                    .map(|(n, _)| n)
+                    .collect();
                 sink.push_spanned(
                     defl_arg,
                     format!(
-                        "the deflection of element `{}` involves no degree of freedom",
-                        el.name
+                        "the deflection of element `{}` involves no degree of freedom; it must depend on at least one of {}",
+                        el.name,
+                        backticked(dofs)
                     ),
                 );
             }
@@ -841,7 +1017,7 @@ mod tests {
         assert!(all.contains("must be a number literal"), "{all}");
         assert!(all.contains("duplicate name `m`"), "{all}");
         assert!(
-            all.contains("unknown parameter `mm`; did you mean the parameter `m`?"),
+            all.contains("unknown parameter `mm`; did you mean `m`? declared parameters: `m`, `k`"),
             "{all}"
         );
         assert!(
@@ -850,7 +1026,10 @@ mod tests {
         );
         assert!(all.contains("`spring` takes 2 arguments"), "{all}");
         assert!(all.contains("involves no degree of freedom"), "{all}");
-        assert!(all.contains("unknown name `xx`"), "{all}");
+        assert!(
+            all.contains("unknown degree of freedom `xx`; did you mean `x`?"),
+            "{all}"
+        );
     }
 
     #[test]
@@ -860,5 +1039,86 @@ mod tests {
         });
         assert_eq!(errs.len(), 1);
         assert!(errs[0].contains("`x` is a degree of freedom"), "{errs:?}");
+    }
+
+    #[test]
+    fn a_name_declared_with_two_kinds_is_reported_once() {
+        let errs = errors_of(quote! {
+            struct M {
+                params { m: f64 = 1.0, k: f64 = 1.0, z: f64 = 0.5 }
+                dofs { z: m }
+                elements { s: spring(k * z, z) }
+            }
+        });
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        assert!(
+            errs[0].contains("duplicate name `z`: already declared as a parameter, declared here as a degree of freedom"),
+            "{errs:?}"
+        );
+    }
+
+    #[test]
+    fn derived_quantities_see_only_those_above() {
+        let errs = errors_of(quote! {
+            struct M {
+                params { m: f64 = 1.0 }
+                derived { a = 2.0 * b, b = m, c = c + 1.0 }
+                dofs { x: m }
+                elements { s: spring(a + b, x) }
+            }
+        });
+        assert_eq!(errs.len(), 2, "{errs:?}");
+        assert!(
+            errs[0].contains("derived quantity `b` is used before its declaration"),
+            "{errs:?}"
+        );
+        assert!(
+            errs[1].contains("derived quantity `c` refers to itself"),
+            "{errs:?}"
+        );
+    }
+
+    #[test]
+    fn hints_name_the_kind_found_and_skip_unrelated_names() {
+        let errs = errors_of(quote! {
+            struct M {
+                params { m: f64 = 1.0, k: f64 = 1.0, c: f64 = 1.0 }
+                inputs { z0 }
+                dofs { z: m, th: j }
+                elements {
+                    a: spring(k, z - z00),
+                    b: spring(k, c, z),
+                }
+            }
+        });
+        assert_eq!(errs.len(), 3, "{errs:?}");
+        assert_eq!(
+            errs[0],
+            "unknown parameter `j`; declared parameters: `m`, `k`, `c`"
+        );
+        assert_eq!(
+            errs[1],
+            "unknown input `z00`; did you mean `z0`? declared inputs: `z0`"
+        );
+        assert!(
+            errs[2].ends_with("found 3; did you mean `spring_damper` or `quadratic_spring`?"),
+            "{errs:?}"
+        );
+    }
+
+    #[test]
+    fn an_index_variable_shadowing_a_name_is_reported_once() {
+        let errs = errors_of(quote! {
+            struct M {
+                params { m: f64 = 1.0, k: f64 = 1.0 }
+                dofs { x: m }
+                elements { s[k = -1.0, 1.0]: spring(k, x) }
+            }
+        });
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        assert!(
+            errs[0].contains("index variable `k` shadows a parameter"),
+            "{errs:?}"
+        );
     }
 }
