@@ -3,6 +3,7 @@
 //! built on them. model-core never knows which models exist; everything
 //! here is generic over [`Model`].
 
+pub mod airspring;
 pub mod analysis;
 pub mod error;
 pub mod excitation;
