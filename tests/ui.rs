@@ -11,6 +11,7 @@ fn ui() {
         "expressions",
         "sections",
         "multiple",
+        "indices",
     ] {
         t.compile_fail(format!("tests/ui/{category}/*.rs"));
     }

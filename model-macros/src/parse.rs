@@ -76,9 +76,12 @@ pub struct DofDecl {
     pub inertia: Expr,
 }
 
+/// `var = v1, v2, ...` or `(a, b) = (a1, b1), (a2, b2), ...`: each value
+/// (tuple) gives one instance of the element.
 pub struct IndexDecl {
-    pub var: Ident,
-    pub values: Vec<Expr>,
+    pub vars: Vec<Ident>,
+    /// One entry per instance, each with one expression per variable.
+    pub values: Vec<Vec<Expr>>,
 }
 
 pub struct ElementDecl {
@@ -242,17 +245,38 @@ impl Parse for DofDecl {
 
 impl Parse for IndexDecl {
     fn parse(input: ParseStream<'_>) -> syn::Result<Self> {
-        let var = input.parse()?;
+        let tuple = input.peek(syn::token::Paren);
+        let vars: Vec<Ident> = if tuple {
+            let content;
+            parenthesized!(content in input);
+            Punctuated::<Ident, Token![,]>::parse_terminated(&content)?
+                .into_iter()
+                .collect()
+        } else {
+            vec![input.parse()?]
+        };
         input.parse::<Token![=]>()?;
-        let mut values = vec![input.parse()?];
-        while input.peek(Token![,]) {
+        let mut values = Vec::new();
+        loop {
+            if tuple {
+                let content;
+                parenthesized!(content in input);
+                let vs: Vec<Expr> = Punctuated::<Expr, Token![,]>::parse_terminated(&content)?
+                    .into_iter()
+                    .collect();
+                values.push(vs);
+            } else {
+                values.push(vec![input.parse()?]);
+            }
+            if !input.peek(Token![,]) {
+                break;
+            }
             input.parse::<Token![,]>()?;
             if input.is_empty() || input.peek(Token![;]) {
                 break;
             }
-            values.push(input.parse()?);
         }
-        Ok(Self { var, values })
+        Ok(Self { vars, values })
     }
 }
 

@@ -166,7 +166,7 @@ struct Scope<'a> {
     /// Values of the derived quantities lowered so far, by index.
     derived: Vec<Expr>,
     /// Values of the index variables for the instance being lowered.
-    index_values: &'a [f64],
+    index_values: &'a [Expr],
     /// Closure argument names of a user law: deflection and rate.
     law_args: Option<(String, String)>,
 }
@@ -446,7 +446,20 @@ fn lower_name(ident: &Ident, scope: &Scope<'_>, ctx: Ctx, errs: &mut Errors) -> 
             Sym::Derived(i) => scope.derived[i].clone(),
             Sym::Input(i) => Expr::Input(InputId(i)),
             Sym::Dof(i) => Expr::Dof(DofId(i)),
-            Sym::Index(i) => Expr::Num(scope.index_values.get(i).copied().unwrap_or(0.0)),
+            Sym::Index(i) => {
+                let value = scope.index_values.get(i).cloned().unwrap_or(Expr::Num(0.0));
+                if ctx != Ctx::Deflection && (contains_dof(&value) || contains_input(&value)) {
+                    errs.push(
+                        ident.span(),
+                        format!(
+                            "index variable `{name}` stands for an expression with a degree of freedom or an input, which cannot appear in {}",
+                            ctx.place()
+                        ),
+                    );
+                    return None;
+                }
+                value
+            }
         }),
         Some(&s) => {
             let allowed_here = match ctx {
@@ -529,6 +542,15 @@ fn unknown_name(name: &str, scope: &Scope<'_>, ctx: Ctx) -> String {
         format!("; declared {}", lists.join("; "))
     };
     format!("unknown {noun} `{name}`{what}{lists}")
+}
+
+fn contains_input(e: &Expr) -> bool {
+    match e {
+        Expr::Input(_) => true,
+        Expr::Num(_) | Expr::Param(_) | Expr::Dof(_) | Expr::Deflection | Expr::Rate => false,
+        Expr::Neg(a) | Expr::Func(_, a) | Expr::Powi(a, _) => contains_input(a),
+        Expr::Bin(_, a, b) | Expr::Powf(a, b) => contains_input(a) || contains_input(b),
+    }
 }
 
 fn contains_dof(e: &Expr) -> bool {
@@ -787,54 +809,87 @@ fn resolve_element(el: &ElementDecl, scope: &mut Scope<'_>, errs: &mut Errors) -
         },
     };
 
-    // Index variables: names local to this element.
-    let mut index_names = Vec::new();
-    let mut index_values: Vec<Vec<f64>> = Vec::new();
+    // Index variables: names local to this element. Their values are
+    // lowered once each, in the element's outer scope (an index value
+    // cannot name another index variable), then substituted per instance.
+    let mut index_names: Vec<String> = Vec::new();
+    // Per declaration, per instance: (lowered values, label text).
+    let mut index_sets: Vec<Vec<(Vec<Expr>, String)>> = Vec::new();
     let mut ambiguous = scope.ambiguous.clone();
+    let outer = Scope {
+        names: scope.names.clone(),
+        ambiguous: scope.ambiguous.clone(),
+        derived: scope.derived.clone(),
+        index_values: &[],
+        law_args: None,
+    };
     for idx in &el.indices {
-        let n = idx.var.to_string();
-        if let Some(s) = scope.names.get(&n) {
-            errs.push(
-                idx.var.span(),
-                format!(
-                    "index variable `{n}` shadows {} of the same name; rename the index variable",
-                    s.describe()
-                ),
-            );
-            ambiguous.insert(n.clone());
-        }
-        if index_names.contains(&n) {
-            errs.push(
-                idx.var.span(),
-                format!("duplicate index variable `{n}`; each index set needs its own name"),
-            );
-        }
-        let mut vals = Vec::new();
-        for v in &idx.values {
-            match lit_number(v) {
-                Some(x) => vals.push(x),
-                None => errs.push_spanned(
-                    v,
-                    format!("values of index variable `{n}` must be number literals"),
-                ),
+        for var in &idx.vars {
+            let n = var.to_string();
+            if let Some(s) = scope.names.get(&n) {
+                errs.push(
+                    var.span(),
+                    format!(
+                        "index variable `{n}` shadows {} of the same name; rename the index variable",
+                        s.describe()
+                    ),
+                );
+                ambiguous.insert(n.clone());
             }
+            if index_names.contains(&n) {
+                errs.push(
+                    var.span(),
+                    format!("duplicate index variable `{n}`; each index set needs its own name"),
+                );
+            }
+            index_names.push(n);
         }
-        index_names.push(n);
-        index_values.push(vals);
+        let mut set = Vec::new();
+        for tuple in &idx.values {
+            if tuple.len() != idx.vars.len() {
+                let vars: Vec<String> = idx.vars.iter().map(|v| v.to_string()).collect();
+                errs.push_spanned(
+                    &quote!(#(#tuple),*),
+                    format!(
+                        "this index value has {} {} but the index variables `({})` are {}",
+                        tuple.len(),
+                        if tuple.len() == 1 { "entry" } else { "entries" },
+                        vars.join(", "),
+                        idx.vars.len()
+                    ),
+                );
+                continue;
+            }
+            let mut vals = Vec::new();
+            let mut labels = Vec::new();
+            for (var, v) in idx.vars.iter().zip(tuple) {
+                let lowered = lower(v, &outer, Ctx::Deflection, errs).unwrap_or(Expr::Num(0.0));
+                let text = match lit_number(v) {
+                    Some(x) => format!("{x}"),
+                    None => v.to_token_stream().to_string().replace(' ', ""),
+                };
+                labels.push(format!("{var}={text}"));
+                vals.push(lowered);
+            }
+            set.push((vals, labels.join(",")));
+        }
+        index_sets.push(set);
     }
     for (k, n) in index_names.iter().enumerate() {
         scope.names.entry(n.clone()).or_insert(Sym::Index(k));
     }
 
-    // Cartesian product of the index values.
-    let mut combos: Vec<Vec<f64>> = vec![Vec::new()];
-    for vals in &index_values {
+    // Cartesian product over the declarations; tuples zip within one.
+    let mut combos: Vec<(Vec<Expr>, Vec<String>)> = vec![(Vec::new(), Vec::new())];
+    for set in &index_sets {
         let mut next = Vec::new();
-        for c in &combos {
-            for v in vals {
-                let mut c2 = c.clone();
-                c2.push(*v);
-                next.push(c2);
+        for (vals, labels) in &combos {
+            for (v, l) in set {
+                let mut vals2 = vals.clone();
+                vals2.extend(v.iter().cloned());
+                let mut labels2 = labels.clone();
+                labels2.push(l.clone());
+                next.push((vals2, labels2));
             }
         }
         combos = next;
@@ -885,7 +940,7 @@ fn resolve_element(el: &ElementDecl, scope: &mut Scope<'_>, errs: &mut Errors) -
     let mut out = Vec::new();
     let doc = doc_text(&el.attrs);
     let mut silent = Errors::default();
-    for (ci, combo) in combos.iter().enumerate() {
+    for (ci, (combo, combo_labels)) in combos.iter().enumerate() {
         // Report errors once, for the first instance only.
         let sink: &mut Errors = if ci == 0 { &mut *errs } else { &mut silent };
         let sc = Scope {
@@ -938,15 +993,10 @@ fn resolve_element(el: &ElementDecl, scope: &mut Scope<'_>, errs: &mut Errors) -
             },
         };
         if let (Some(law), Some(deflection)) = (law, deflection) {
-            let label = if combo.is_empty() {
+            let label = if combo_labels.is_empty() {
                 el.name.to_string()
             } else {
-                let parts: Vec<String> = index_names
-                    .iter()
-                    .zip(combo)
-                    .map(|(n, v)| format!("{n}={v}"))
-                    .collect();
-                format!("{}[{}]", el.name, parts.join(","))
+                format!("{}[{}]", el.name, combo_labels.join(";"))
             };
             out.push(ir::Element {
                 name: label,

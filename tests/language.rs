@@ -1,0 +1,169 @@
+//! Features of the model language, each checked against hand-written
+//! equations.
+
+use carbody::model_core::nalgebra::SVector;
+use carbody::model_core::{InputSample, Model};
+
+carbody::vehicle_model! {
+    /// Two bogies (bounce, pitch) under one beam, on four wheel inputs:
+    /// exercises tuple index variables that stand for DOFs and inputs,
+    /// a cartesian product with a numeric index, and derived quantities.
+    pub struct TwoBogies {
+        params {
+            /// bogie mass [kg]
+            m_b: f64 = 3000.0,
+            /// bogie pitch inertia [kg m^2]
+            j_b: f64 = 2500.0,
+            /// beam mass [kg]
+            m_c: f64 = 40000.0,
+            /// primary stiffness per wheel [N/m]
+            k_p: f64 = 1.2e6,
+            /// primary damping per wheel [N s/m]
+            c_p: f64 = 1.5e4,
+            /// secondary stiffness per bogie [N/m]
+            k_s: f64 = 4e5,
+            /// half wheelbase [m]
+            l_b: f64 = 1.25,
+        }
+        derived {
+            /// twice the secondary stiffness, split over two springs
+            k_half = 0.5 * k_s,
+        }
+        inputs { z_t1, z_t2, z_t3, z_t4 }
+        dofs { z_b1: m_b, phi_b1: j_b, z_b2: m_b, phi_b2: j_b, z_c: m_c }
+        elements {
+            primary[(zb, pb, zf, zr) = (z_b1, phi_b1, z_t1, z_t2), (z_b2, phi_b2, z_t3, z_t4); end = -1.0, 1.0]:
+                spring_damper(k_p, c_p, zb + end * l_b * pb - (0.5 - 0.5 * end) * zf - (0.5 + 0.5 * end) * zr),
+            secondary[zb = z_b1, z_b2] * 2: spring(k_half, z_c - zb),
+        }
+    }
+}
+
+/// The same equations by hand.
+fn hand(p: &TwoBogiesParams, x: &[f64; 10], u: &[f64; 4], ud: &[f64; 4]) -> [f64; 10] {
+    let (zb, pb, zc) = ([x[0], x[2]], [x[1], x[3]], x[4]);
+    let (zbd, pbd, _zcd) = ([x[5], x[7]], [x[6], x[8]], x[9]);
+    let mut acc = [0.0; 5];
+    let mut fc = 0.0;
+    for i in 0..2 {
+        let (front, rear) = (2 * i, 2 * i + 1);
+        // end = -1 uses the front input, end = +1 the rear one.
+        let d_f = zb[i] - p.l_b * pb[i] - u[front];
+        let v_f = zbd[i] - p.l_b * pbd[i] - ud[front];
+        let d_r = zb[i] + p.l_b * pb[i] - u[rear];
+        let v_r = zbd[i] + p.l_b * pbd[i] - ud[rear];
+        let f_f = p.k_p * d_f + p.c_p * v_f;
+        let f_r = p.k_p * d_r + p.c_p * v_r;
+        let f_s = p.k_s * (zc - zb[i]);
+        acc[2 * i] = (-f_f - f_r + f_s) / p.m_b;
+        acc[2 * i + 1] = (p.l_b * f_f - p.l_b * f_r) / p.j_b;
+        fc -= f_s;
+    }
+    acc[4] = fc / p.m_c;
+    [
+        x[5], x[6], x[7], x[8], x[9], acc[0], acc[1], acc[2], acc[3], acc[4],
+    ]
+}
+
+#[test]
+fn tuple_indices_expand_to_the_hand_written_equations() {
+    let m = TwoBogies::default();
+    assert_eq!(TwoBogies::NE, 6);
+    assert_eq!(
+        TwoBogies::ELEMENT_NAMES[0],
+        "primary[zb=z_b1,pb=phi_b1,zf=z_t1,zr=z_t2;end=-1]"
+    );
+    for k in 0..20 {
+        let s = f64::from(k);
+        let x: [f64; 10] = std::array::from_fn(|i| 0.01 * (0.7 * s + i as f64).sin());
+        let u: [f64; 4] = std::array::from_fn(|i| 0.005 * (1.3 * s + i as f64).cos());
+        let ud: [f64; 4] = std::array::from_fn(|i| 0.05 * (0.4 * s - i as f64).sin());
+        let got = m.rhs(
+            &SVector::from(x),
+            &InputSample::new(SVector::from(u), SVector::from(ud)),
+        );
+        let want = hand(&m.params, &x, &u, &ud);
+        for i in 0..10 {
+            assert!(
+                (got[i] - want[i]).abs() <= 1e-12 * want[i].abs().max(1e-3),
+                "row {i}: {} vs {}",
+                got[i],
+                want[i]
+            );
+        }
+    }
+}
+
+#[test]
+fn the_stiffness_matrix_of_a_conservative_model_is_symmetric() {
+    let m = TwoBogies::default();
+    let mck = m.linear_mck(&SVector::zeros(), &InputSample::zero());
+    assert!((mck.K - mck.K.transpose()).abs().max() < 1e-9 * mck.K.abs().max());
+    assert!((mck.C - mck.C.transpose()).abs().max() < 1e-9 * mck.C.abs().max());
+}
+
+carbody::vehicle_model! {
+    /// A pendulum: nonlinear deflections (sin, cos) and a user force law.
+    pub struct Pendulum {
+        params {
+            /// mass [kg]
+            m: f64 = 2.0,
+            /// length [m]
+            l: f64 = 0.5,
+            /// gravity [m/s^2]
+            g: f64 = 9.81,
+            /// cubic damping coefficient [N s^3/m^3]
+            c3: f64 = 0.3,
+            /// spring stiffness at the bob [N/m]
+            k: f64 = 40.0,
+        }
+        inputs {}
+        dofs { /// angle [rad]
+            phi: m * l * l }
+        elements {
+            /// gravity: a constant force m g along the bob's height
+            gravity: law(|d, v| m * g + 0.0 * d * v, l * (1.0 - phi.cos())),
+            /// horizontal spring at the bob
+            spring: spring(k, l * phi.sin()),
+            /// cubic damper on the horizontal velocity
+            damper: law(|d, v| c3 * v.powi(3) + 0.0 * d, l * phi.sin()),
+        }
+    }
+}
+
+#[test]
+fn nonlinear_deflections_differentiate_correctly() {
+    let m = Pendulum::default();
+    let p = m.params;
+    for k in 0..20 {
+        let phi = -1.2 + 0.12 * f64::from(k);
+        let phid = 0.8 - 0.1 * f64::from(k);
+        let x = SVector::from([phi, phid]);
+        let got = m.rhs(&x, &InputSample::zero());
+        // Virtual work, Q = -f dd/dphi: gravity f = m g on h = l (1 - cos phi)
+        // restores, Q = -m g l sin(phi).
+        let q_gravity = -p.m * p.g * p.l * phi.sin();
+        let xs = p.l * phi.sin();
+        let vs = p.l * phi.cos() * phid;
+        let q_spring = -p.k * xs * p.l * phi.cos();
+        let q_damper = -p.c3 * vs.powi(3) * p.l * phi.cos();
+        let want = (q_gravity + q_spring + q_damper) / (p.m * p.l * p.l);
+        assert!(
+            (got[1] - want).abs() <= 1e-12 * want.abs().max(1.0),
+            "{} vs {want}",
+            got[1]
+        );
+        // And the Jacobian against central differences.
+        let j = m.jacobian(&x, &InputSample::zero());
+        for c in 0..2 {
+            let h = 1e-6;
+            let mut xp = x;
+            xp[c] += h;
+            let mut xm = x;
+            xm[c] -= h;
+            let fd =
+                (m.rhs(&xp, &InputSample::zero()) - m.rhs(&xm, &InputSample::zero())) / (2.0 * h);
+            assert!((j.column(c) - fd).abs().max() < 1e-6 * fd.abs().max().max(1.0));
+        }
+    }
+}
