@@ -53,3 +53,8 @@ macro_rules! vehicle_model {
         $crate::model_macros::vehicle_model! { crate = $crate::model_core; $($body)* }
     };
 }
+
+/// The README's examples, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

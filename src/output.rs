@@ -5,7 +5,8 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Writes `bytes` to `path` atomically.
+/// Writes `bytes` to `path` atomically, creating the parent directory
+/// if it does not exist.
 ///
 /// # Errors
 /// Any I/O error; the temporary file is removed on failure.
@@ -14,6 +15,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
+    std::fs::create_dir_all(&dir)?;
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -47,9 +49,21 @@ mod tests {
     }
 
     #[test]
-    fn a_missing_directory_is_an_error_and_leaves_nothing() {
+    fn a_missing_directory_is_created() {
         let dir = tempfile::tempdir().expect("tempdir");
-        let p = dir.path().join("no/such/dir/a.csv");
-        assert!(write_atomic(&p, b"x").is_err());
+        let p = dir.path().join("new/dir/a.csv");
+        write_atomic(&p, b"x").expect("write");
+        assert_eq!(std::fs::read(&p).expect("read"), b"x");
+    }
+
+    #[test]
+    fn an_unwritable_target_is_an_error_and_leaves_nothing() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        // The target's parent is a file, so no directory can be made.
+        let blocker = dir.path().join("file");
+        std::fs::write(&blocker, b"x").expect("write");
+        assert!(write_atomic(&blocker.join("a.csv"), b"y").is_err());
+        let left: Vec<_> = std::fs::read_dir(dir.path()).expect("ls").collect();
+        assert_eq!(left.len(), 1);
     }
 }
