@@ -182,3 +182,34 @@ fn params_by_name() {
     );
     assert!(m.set_param("a", f64::NAN).is_err());
 }
+
+#[test]
+fn stiffness_gradient_is_the_quadratic_coupling_of_eq13() {
+    // From Eq. 13: K_zz = 4 k_z + 8 a z, K_z theta = K_theta z = 8 a b^2 theta,
+    // K_theta theta = ... + 8 a b^2 z (z = z_c - z0).
+    let p = ThreeDofParams {
+        a: 4.13e6,
+        ..ThreeDofParams::default()
+    };
+    let m = ThreeDof::new(p);
+    let x = SVector::from([0.01, -0.02, 0.003, 0.1, 0.2, -0.3]);
+    let u = InputSample::new(SVector::from([0.002]), SVector::from([0.01]));
+    let dk = m.stiffness_gradient(&x, &u);
+    let c = 8.0 * p.a * p.b * p.b;
+    let mut want = [SMatrix::<f64, 3, 3>::zeros(); 3];
+    want[0][(0, 0)] = 8.0 * p.a;
+    want[0][(2, 2)] = c;
+    want[2][(0, 2)] = c;
+    want[2][(2, 0)] = c;
+    for k in 0..3 {
+        assert_relative_eq!(dk[k], want[k], max_relative = 1e-13);
+        // And central differences of the generated K.
+        let h = 1e-6;
+        let mut xp = x;
+        xp[k] += h;
+        let mut xm = x;
+        xm[k] -= h;
+        let fd = (m.linear_mck(&xp, &u).K - m.linear_mck(&xm, &u).K) / (2.0 * h);
+        assert!((dk[k] - fd).abs().max() <= 1e-6 * c);
+    }
+}

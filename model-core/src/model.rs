@@ -136,6 +136,29 @@ pub trait Model<const NQ: usize, const NX: usize, const NU: usize>: Sync {
     /// not contribute.
     fn energy(&self, x: &SVector<f64, NX>, u: &InputSample<NU>) -> f64;
 
+    /// Derivatives of the stiffness matrix with respect to the
+    /// coordinates: entry `k` is `dK/dq_k`, so that
+    /// `d^2 Q_i / dq_j dq_k = -(dK/dq_k)[(i, j)]`. These are the quadratic
+    /// couplings of the generalized forces (multiple-scales analyses).
+    ///
+    /// Generated models return the analytic second derivatives. This
+    /// default takes central differences of [`Model::linear_mck`] with a
+    /// step of `1e-6 max(1, |q_k|)`.
+    fn stiffness_gradient(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &InputSample<NU>,
+    ) -> [SMatrix<f64, NQ, NQ>; NQ] {
+        core::array::from_fn(|k| {
+            let h = 1e-6 * x[k].abs().max(1.0);
+            let mut xp = *x;
+            xp[k] += h;
+            let mut xm = *x;
+            xm[k] -= h;
+            (self.linear_mck(&xp, u).K - self.linear_mck(&xm, u).K) / (2.0 * h)
+        })
+    }
+
     /// Index of a state component by name.
     fn state_index(name: &str) -> Option<usize> {
         Self::STATE_NAMES.iter().position(|n| *n == name)

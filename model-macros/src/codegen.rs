@@ -364,6 +364,19 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
         }
     }
 
+    let dk_flat: Vec<Id> = eq.stiffness_gradient.iter().flatten().flatten().copied().collect();
+    let (dk_pre, dk_outs) = block(a, &names, &dk_flat);
+    let mut dk_set = TokenStream::new();
+    for (n, id) in dk_flat.iter().enumerate() {
+        if a.is_zero(*id) {
+            continue;
+        }
+        let e = &dk_outs[n];
+        let k = n / (nq * nq);
+        let r = (n / nq) % nq;
+        let c = n % nq;
+        dk_set.extend(quote!(dk[#k][(#r, #c)] = #e;));
+    }
     let (en_pre, en_out) = block(a, &names, &[eq.energy]);
     let en = &en_out[0];
     let (ef_pre, ef_out) = block(a, &names, &eq.element_forces);
@@ -575,6 +588,17 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
                 let mut cc = #cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros();
                 #mck_set
                 #cr::LinearMck { M: mm, C: cc, K: kk }
+            }
+
+            fn stiffness_gradient(
+                &self,
+                x: &#cr::nalgebra::SVector<f64, #nx>,
+                u: &#cr::InputSample<#nu>,
+            ) -> [#cr::nalgebra::SMatrix<f64, #nq, #nq>; #nq] {
+                #dk_pre
+                let mut dk = [#cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros(); #nq];
+                #dk_set
+                dk
             }
 
             fn energy(

@@ -34,6 +34,8 @@ pub struct Equations {
     pub stiffness: Vec<Vec<Id>>,
     /// `C[i][j] = -d Q_i / d q_j'`.
     pub damping: Vec<Vec<Id>>,
+    /// `dK[k][i][j] = d K[i][j] / d q_k`.
+    pub stiffness_gradient: Vec<Vec<Vec<Id>>>,
     /// Generalized forces `Q_i`.
     pub forces: Vec<Id>,
     /// Force of one element of each instance (multiplicity not applied).
@@ -204,6 +206,14 @@ pub fn build(m: &ir::Model) -> Equations {
         stiffness.push(krow);
         damping.push(crow);
     }
+    let stiffness_gradient: Vec<Vec<Vec<Id>>> = (0..nq)
+        .map(|k| {
+            stiffness
+                .iter()
+                .map(|row| row.iter().map(|&kij| a.diff(kij, Var::Q(k))).collect())
+                .collect()
+        })
+        .collect();
     let mut energy_terms = potential;
     let half = a.num(0.5);
     for (i, mi) in mass.iter().enumerate() {
@@ -223,6 +233,7 @@ pub fn build(m: &ir::Model) -> Equations {
         mass,
         stiffness,
         damping,
+        stiffness_gradient,
         forces,
         element_forces,
         energy,

@@ -1,6 +1,6 @@
 //! Expansion snapshot of a small model: shows in review what a change to
 //! the code generator does to the generated code. Refresh with
-//! `UPDATE_EXPECT=1 cargo test -p model-macros snapshot`.
+//! `UPDATE_SNAPSHOTS=1 cargo test -p model-macros snapshot`.
 
 use quote::quote;
 
@@ -35,5 +35,23 @@ fn expansion_of_a_two_dof_model() {
             }
         }
     });
-    expect_test::expect_file!["snapshots/two_mass.expanded.txt"].assert_eq(&out);
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/src/snapshots/two_mass.expanded.txt");
+    if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
+        std::fs::write(path, &out).expect("writes the snapshot");
+        return;
+    }
+    let want = std::fs::read_to_string(path).expect("reads the snapshot");
+    if want != out {
+        let first = want
+            .lines()
+            .zip(out.lines())
+            .position(|(a, b)| a != b)
+            .unwrap_or(want.lines().count().min(out.lines().count()));
+        panic!(
+            "the expansion differs from {path} from line {}; review and refresh with UPDATE_SNAPSHOTS=1\n--- expected: {:?}\n+++ actual:   {:?}",
+            first + 1,
+            want.lines().nth(first),
+            out.lines().nth(first)
+        );
+    }
 }
