@@ -167,3 +167,148 @@ fn nonlinear_deflections_differentiate_correctly() {
         }
     }
 }
+
+/// A Maxwell element (spring `k` in series with damper `c`) as a stateful
+/// element: the internal state `s` is the damper's stroke.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Maxwell {
+    k: f64,
+    c: f64,
+}
+
+impl Default for Maxwell {
+    fn default() -> Self {
+        Self { k: 5e4, c: 2e3 }
+    }
+}
+
+impl carbody::model_core::StatefulElement<1> for Maxwell {
+    fn rest_state(&self) -> SVector<f64, 1> {
+        SVector::from([0.0])
+    }
+    fn force(&self, s: &SVector<f64, 1>, d: f64, _v: f64) -> f64 {
+        self.k * (d - s[0])
+    }
+    fn force_partials(
+        &self,
+        _s: &SVector<f64, 1>,
+        _d: f64,
+        _v: f64,
+    ) -> carbody::model_core::ForcePartials<1> {
+        carbody::model_core::ForcePartials {
+            ds: SVector::from([-self.k]),
+            dd: self.k,
+            dv: 0.0,
+        }
+    }
+    fn state_rate(&self, s: &SVector<f64, 1>, d: f64, _v: f64) -> SVector<f64, 1> {
+        SVector::from([self.k * (d - s[0]) / self.c])
+    }
+    fn state_partials(
+        &self,
+        _s: &SVector<f64, 1>,
+        _d: f64,
+        _v: f64,
+    ) -> carbody::model_core::StatePartials<1> {
+        carbody::model_core::StatePartials {
+            ds: carbody::model_core::nalgebra::SMatrix::from([[-self.k / self.c]]),
+            dd: SVector::from([self.k / self.c]),
+            dv: SVector::from([0.0]),
+        }
+    }
+}
+
+carbody::vehicle_model! {
+    /// A beam on two Maxwell mounts (bounce and pitch), base-excited.
+    pub struct MaxwellBeam {
+        params {
+            /// mass [kg]
+            m: f64 = 1000.0,
+            /// pitch inertia [kg m^2]
+            j: f64 = 800.0,
+            /// half span [m]
+            l: f64 = 1.5,
+            /// parallel spring per mount [N/m]
+            k: f64 = 2e4,
+        }
+        inputs { /// base [m]
+            base }
+        dofs { z: m, phi: j }
+        externals {
+            /// the series spring-damper of each mount
+            mount_model: Maxwell { stroke },
+        }
+        elements {
+            mount[side = -1.0, 1.0]: stateful(mount_model, z + side * l * phi - base),
+            spring[side = -1.0, 1.0]: spring(k, z + side * l * phi - base),
+        }
+    }
+}
+
+#[test]
+fn stateful_elements_carry_internal_states_and_their_jacobian() {
+    let m = MaxwellBeam::default();
+    assert_eq!(MaxwellBeam::NX, 6);
+    assert_eq!(
+        MaxwellBeam::STATE_NAMES,
+        [
+            "z",
+            "phi",
+            "z_dot",
+            "phi_dot",
+            "mount.0.stroke",
+            "mount.1.stroke"
+        ]
+    );
+    let (mk, mc) = (m.mount_model.k, m.mount_model.c);
+    let p = m.params;
+    let x = SVector::from([0.01, -0.004, 0.1, 0.05, 0.002, -0.001]);
+    let u = InputSample::new(SVector::from([0.003]), SVector::from([0.02]));
+    let f = m.rhs(&x, &u);
+    // By hand.
+    let mut fz = 0.0;
+    let mut fphi = 0.0;
+    let mut srate = [0.0; 2];
+    for (i, side) in [-1.0, 1.0].iter().enumerate() {
+        let d = x[0] + side * p.l * x[1] - 0.003;
+        let fm = mk * (d - x[4 + i]);
+        let fs = p.k * d;
+        fz -= fm + fs;
+        fphi -= (fm + fs) * side * p.l;
+        srate[i] = fm / mc;
+    }
+    let want = [x[2], x[3], fz / p.m, fphi / p.j, srate[0], srate[1]];
+    for i in 0..6 {
+        assert!(
+            (f[i] - want[i]).abs() <= 1e-12 * want[i].abs().max(1e-6),
+            "row {i}: {} vs {}",
+            f[i],
+            want[i]
+        );
+    }
+    // Jacobian and input Jacobian against central differences.
+    let j = m.jacobian(&x, &u);
+    for c in 0..6 {
+        let h = 1e-7;
+        let mut xp = x;
+        xp[c] += h;
+        let mut xm = x;
+        xm[c] -= h;
+        let fd = (m.rhs(&xp, &u) - m.rhs(&xm, &u)) / (2.0 * h);
+        assert!(
+            (j.column(c) - fd).abs().max() <= 1e-6 * fd.abs().max().max(1.0),
+            "column {c}"
+        );
+    }
+    let ju = m.input_jacobian(&x, &u);
+    let h = 1e-7;
+    let up = InputSample::new(SVector::from([0.003 + h]), SVector::from([0.02]));
+    let um = InputSample::new(SVector::from([0.003 - h]), SVector::from([0.02]));
+    let fd = (m.rhs(&x, &up) - m.rhs(&x, &um)) / (2.0 * h);
+    assert!((ju.value.column(0) - fd).abs().max() <= 1e-6 * fd.abs().max());
+    // At rest the internal states take the element's rest values.
+    assert_eq!(m.rest_state(), SVector::<f64, 6>::zeros());
+    // The stiffness with the strokes held: both springs of each mount.
+    let mck = m.linear_mck(&x, &u);
+    assert!((mck.K[(0, 0)] - 2.0 * (mk + p.k)).abs() < 1e-6);
+}

@@ -33,11 +33,13 @@
 
 pub mod airspring;
 pub mod analysis;
+pub mod element;
 pub mod error;
 pub mod excitation;
 pub mod integrate;
 pub mod model;
 
+pub use element::{ForcePartials, StatePartials, StatefulElement};
 pub use error::{IntegrationError, ParamError};
 pub use excitation::{Excitation, FnExcitation, Harmonic, PhasedHarmonic, Rest};
 pub use model::{InputJacobian, InputSample, LinearMck, Model, ParamInfo};

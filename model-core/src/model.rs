@@ -159,6 +159,12 @@ pub trait Model<const NQ: usize, const NX: usize, const NU: usize>: Sync {
         })
     }
 
+    /// The state at rest: coordinates and rates zero, internal states of
+    /// stateful elements at their rest values.
+    fn rest_state(&self) -> SVector<f64, NX> {
+        SVector::zeros()
+    }
+
     /// Index of a state component by name.
     fn state_index(name: &str) -> Option<usize> {
         Self::STATE_NAMES.iter().position(|n| *n == name)

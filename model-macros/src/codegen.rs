@@ -11,12 +11,13 @@ use std::collections::HashSet;
 use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
 
-use crate::equations::Equations;
+use crate::equations::{Equations, StatefulInstance};
 use crate::ir;
-use crate::sym::{Arena, Func, Id, Node, Var};
+use crate::sym::{Arena, Func, Id, Node, Slot, Var};
 
 struct Names<'a> {
     m: &'a ir::Model,
+    stateful: &'a [StatefulInstance],
 }
 
 impl Names<'_> {
@@ -28,7 +29,77 @@ impl Names<'_> {
             Var::Ud(j) => format_ident!("ud_{}", self.m.inputs[j].name),
             Var::P(k) => format_ident!("p_{}", self.m.params[k].name),
             Var::Free(k) => format_ident!("free_{}", k),
+            Var::S(j) => format_ident!("s_{}", j),
+            Var::Ext(e, slot) => match slot {
+                Slot::F => format_ident!("ext_{}_f", e),
+                Slot::Fd => format_ident!("ext_{}_fd", e),
+                Slot::Fv => format_ident!("ext_{}_fv", e),
+                Slot::Fs(k) => format_ident!("ext_{}_fs{}", e, k),
+                Slot::R(k) => format_ident!("ext_{}_r{}", e, k),
+                Slot::Rd(k) => format_ident!("ext_{}_rd{}", e, k),
+                Slot::Rv(k) => format_ident!("ext_{}_rv{}", e, k),
+                Slot::Rs(k, j) => format_ident!("ext_{}_rs{}_{}", e, k, j),
+            },
         }
+    }
+
+    /// Code computing a stateful element's value `slot`, given the names
+    /// of its deflection and rate; `done` records the calls already made.
+    fn ext_load(
+        &self,
+        e: usize,
+        slot: Slot,
+        d: &TokenStream,
+        v: &TokenStream,
+        done: &mut HashSet<(usize, u8)>,
+    ) -> TokenStream {
+        let cr = &self.m.crate_path;
+        let inst = &self.stateful[e];
+        let ext = &self.m.externals[inst.ext];
+        let (field, ty, ns) = (&ext.name, &ext.ty, inst.ns);
+        let base = 2 * self.m.dofs.len() + inst.s0;
+        let tr = quote!(<#ty as #cr::StatefulElement<#ns>>);
+        let s = format_ident!("ext_{}_s", e);
+        let mut out = TokenStream::new();
+        if done.insert((e, 0)) {
+            out.extend(quote!(
+                let #s = #cr::nalgebra::SVector::<f64, #ns>::from_fn(|k, _| x[#base + k]);
+            ));
+        }
+        let fp = format_ident!("ext_{}_fp", e);
+        let g = format_ident!("ext_{}_g", e);
+        let gp = format_ident!("ext_{}_gp", e);
+        let (call, key): (TokenStream, u8) = match slot {
+            Slot::F => (quote!(), 1),
+            Slot::Fd | Slot::Fv | Slot::Fs(_) => (
+                quote!(let #fp = #tr::force_partials(&self.#field, &#s, #d, #v);),
+                2,
+            ),
+            Slot::R(_) => (
+                quote!(let #g = #tr::state_rate(&self.#field, &#s, #d, #v);),
+                3,
+            ),
+            _ => (
+                quote!(let #gp = #tr::state_partials(&self.#field, &#s, #d, #v);),
+                4,
+            ),
+        };
+        if key > 1 && done.insert((e, key)) {
+            out.extend(call);
+        }
+        let name = self.var(Var::Ext(e, slot));
+        let value = match slot {
+            Slot::F => quote!(#tr::force(&self.#field, &#s, #d, #v)),
+            Slot::Fd => quote!(#fp.dd),
+            Slot::Fv => quote!(#fp.dv),
+            Slot::Fs(k) => quote!(#fp.ds[#k]),
+            Slot::R(k) => quote!(#g[#k]),
+            Slot::Rd(k) => quote!(#gp.dd[#k]),
+            Slot::Rv(k) => quote!(#gp.dv[#k]),
+            Slot::Rs(k, j) => quote!(#gp.ds[(#k, #j)]),
+        };
+        out.extend(quote!(let #name: f64 = #value;));
+        out
     }
 
     fn load(&self, v: Var) -> TokenStream {
@@ -46,7 +117,11 @@ impl Names<'_> {
                 let f = &self.m.params[k].name;
                 quote!(let #name: f64 = self.params.#f;)
             }
-            Var::Free(_) => quote!(),
+            Var::S(j) => {
+                let k = 2 * nq + j;
+                quote!(let #name: f64 = x[#k];)
+            }
+            Var::Free(_) | Var::Ext(..) => quote!(),
         }
     }
 }
@@ -206,7 +281,19 @@ fn join_mul(parts: Vec<TokenStream>) -> TokenStream {
 
 /// Loads and bindings for `outputs`, and the expression of each output.
 fn block(a: &Arena, names: &Names<'_>, outputs: &[Id]) -> (TokenStream, Vec<TokenStream>) {
-    let reach = a.reachable(outputs);
+    // A stateful element's values depend on its deflection and rate
+    // nodes, which the graph does not link: add them as roots.
+    let mut roots = outputs.to_vec();
+    let mut ext_args: Vec<Id> = Vec::new();
+    for n in a.reachable(outputs) {
+        if let Node::Var(Var::Ext(e, _)) = a.node(n) {
+            if let Some(info) = a.ext.get(*e) {
+                ext_args.extend([info.d, info.v]);
+            }
+        }
+    }
+    roots.extend(&ext_args);
+    let reach = a.reachable(&roots);
     let mut uses = vec![0u32; a.len()];
     for &n in &reach {
         for c in a.children(n) {
@@ -215,6 +302,9 @@ fn block(a: &Arena, names: &Names<'_>, outputs: &[Id]) -> (TokenStream, Vec<Toke
     }
     for &o in outputs {
         uses[o.0 as usize] += 1;
+    }
+    for &d in &ext_args {
+        uses[d.0 as usize] += 2;
     }
     let mut bound = HashSet::new();
     let mut loads = TokenStream::new();
@@ -236,7 +326,14 @@ fn block(a: &Arena, names: &Names<'_>, outputs: &[Id]) -> (TokenStream, Vec<Toke
     }
     let em = Emitter { a, names, bound };
     let mut lets = TokenStream::new();
+    let mut done = HashSet::new();
     for &n in &reach {
+        if let Node::Var(Var::Ext(e, slot)) = a.node(n) {
+            let info = a.ext[*e];
+            let (d, v) = (em.refer(info.d), em.refer(info.v));
+            lets.extend(names.ext_load(*e, *slot, &d, &v, &mut done));
+            continue;
+        }
         if em.bound.contains(&n) {
             let t = format_ident!("t_{}", n.0);
             let e = em.expr(n);
@@ -259,10 +356,13 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
     let params_name = format_ident!("{}Params", name);
     let serde_alias = format_ident!("__carbody_serde_{}", name.to_string().to_lowercase());
     let serde_alias_str = serde_alias.to_string();
-    let names = Names { m };
+    let names = Names {
+        m,
+        stateful: &eq.stateful,
+    };
     let a = &eq.arena;
     let nq = eq.nq;
-    let nx = 2 * nq;
+    let nx = 2 * nq + eq.ni;
     let nu = eq.nu;
     let np = m.params.len();
     let ne = m.elements.len();
@@ -294,6 +394,11 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
     let dof_names: Vec<String> = m.dofs.iter().map(|d| d.name.to_string()).collect();
     let mut state_names = dof_names.clone();
     state_names.extend(dof_names.iter().map(|d| format!("{d}_dot")));
+    for inst in &eq.stateful {
+        for s in &m.externals[inst.ext].states {
+            state_names.push(format!("{}.{}.{}", inst.base, inst.instance, s));
+        }
+    }
     let input_names: Vec<String> = m.inputs.iter().map(|i| i.name.to_string()).collect();
     let element_names: Vec<String> = m.elements.iter().map(|e| e.name.clone()).collect();
     let dof_arr = str_array(&dof_names);
@@ -364,7 +469,13 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
         }
     }
 
-    let dk_flat: Vec<Id> = eq.stiffness_gradient.iter().flatten().flatten().copied().collect();
+    let dk_flat: Vec<Id> = eq
+        .stiffness_gradient
+        .iter()
+        .flatten()
+        .flatten()
+        .copied()
+        .collect();
     let (dk_pre, dk_outs) = block(a, &names, &dk_flat);
     let mut dk_set = TokenStream::new();
     for (n, id) in dk_flat.iter().enumerate() {
@@ -377,6 +488,64 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
         let c = n % nq;
         dk_set.extend(quote!(dk[#k][(#r, #c)] = #e;));
     }
+    // Second derivatives through stateful elements are not available:
+    // such models keep the trait's finite-difference default.
+    let stiffness_gradient_fn = if a.opaque_second_order {
+        quote!()
+    } else {
+        quote! {
+            fn stiffness_gradient(
+                &self,
+                x: &#cr::nalgebra::SVector<f64, #nx>,
+                u: &#cr::InputSample<#nu>,
+            ) -> [#cr::nalgebra::SMatrix<f64, #nq, #nq>; #nq] {
+                #dk_pre
+                let mut dk = [#cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros(); #nq];
+                #dk_set
+                dk
+            }
+        }
+    };
+    let rest_state_fn = if eq.stateful.is_empty() {
+        quote!()
+    } else {
+        let blocks = eq.stateful.iter().map(|inst| {
+            let ext = &m.externals[inst.ext];
+            let (field, ty, ns) = (&ext.name, &ext.ty, inst.ns);
+            let base = 2 * nq + inst.s0;
+            quote! {
+                let s = <#ty as #cr::StatefulElement<#ns>>::rest_state(&self.#field);
+                for k in 0..#ns {
+                    x[#base + k] = s[k];
+                }
+            }
+        });
+        quote! {
+            fn rest_state(&self) -> #cr::nalgebra::SVector<f64, #nx> {
+                let mut x = #cr::nalgebra::SVector::<f64, #nx>::zeros();
+                #(#blocks)*
+                x
+            }
+        }
+    };
+    let ext_fields = m.externals.iter().map(|e| {
+        let (n, ty) = (&e.name, &e.ty);
+        let doc = format!(" {}", e.doc);
+        quote!(#[doc = #doc] pub #n: #ty,)
+    });
+    let ext_inits: Vec<TokenStream> = m
+        .externals
+        .iter()
+        .map(|e| {
+            let n = &e.name;
+            quote!(#n: ::core::default::Default::default(),)
+        })
+        .collect();
+    let model_derive = if m.externals.is_empty() {
+        quote!(#[derive(Debug, Clone, Copy, PartialEq, Default)])
+    } else {
+        quote!(#[derive(Debug, Clone, Default)])
+    };
     let (en_pre, en_out) = block(a, &names, &[eq.energy]);
     let en = &en_out[0];
     let (ef_pre, ef_out) = block(a, &names, &eq.element_forces);
@@ -434,10 +603,11 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
         }
 
         #[doc = #doc]
-        #[derive(Debug, Clone, Copy, PartialEq, Default)]
+        #model_derive
         #vis struct #name {
             /// The parameter set.
             pub params: #params_name,
+            #(#ext_fields)*
         }
 
         #allow
@@ -467,7 +637,7 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
 
             /// A model with the given parameters.
             pub fn new(params: #params_name) -> Self {
-                Self { params }
+                Self { params, #(#ext_inits)* }
             }
 
             /// The force of one element of each instance (N or N m),
@@ -590,16 +760,9 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
                 #cr::LinearMck { M: mm, C: cc, K: kk }
             }
 
-            fn stiffness_gradient(
-                &self,
-                x: &#cr::nalgebra::SVector<f64, #nx>,
-                u: &#cr::InputSample<#nu>,
-            ) -> [#cr::nalgebra::SMatrix<f64, #nq, #nq>; #nq] {
-                #dk_pre
-                let mut dk = [#cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros(); #nq];
-                #dk_set
-                dk
-            }
+            #stiffness_gradient_fn
+
+            #rest_state_fn
 
             fn energy(
                 &self,

@@ -13,13 +13,17 @@
 //! symbolic differentiation of the same graph.
 
 use crate::ir::{self, BinOp, Expr, Law};
-use crate::sym::{Arena, Id, Var};
+use crate::sym::{Arena, ExtInfo, Id, Slot, Var};
 
 /// All generated quantities as nodes of one arena.
 pub struct Equations {
     pub arena: Arena,
     pub nq: usize,
     pub nu: usize,
+    /// Number of internal states.
+    pub ni: usize,
+    /// Stateful element instances, in the order of their state blocks.
+    pub stateful: Vec<StatefulInstance>,
     /// `rhs[r]`, `r < 2 nq`.
     pub rhs: Vec<Id>,
     /// `jac[r][c] = d rhs[r] / d x[c]`.
@@ -42,6 +46,20 @@ pub struct Equations {
     pub element_forces: Vec<Id>,
     /// Kinetic plus potential energy.
     pub energy: Id,
+}
+
+/// One stateful element instance and its block of internal states.
+pub struct StatefulInstance {
+    /// Index into the model's externals.
+    pub ext: usize,
+    /// First internal state (0-based within the internal block).
+    pub s0: usize,
+    /// Number of internal states.
+    pub ns: usize,
+    /// Instance number within its element declaration.
+    pub instance: usize,
+    /// Declared element name.
+    pub base: String,
 }
 
 const DEFLECTION: Var = Var::Free(0);
@@ -123,6 +141,7 @@ fn law(a: &mut Arena, law: &Law, d: Id, v: Id) -> (Id, Id) {
             let fc = a.mul(&[c, v]);
             (a.add(&[fk, fc]), e)
         }
+        Law::Stateful { .. } => (a.num(0.0), a.num(0.0)),
         Law::User { force } => {
             let f = lower(a, force);
             let f = a.substitute(f, &|var| match var {
@@ -144,6 +163,9 @@ pub fn build(m: &ir::Model) -> Equations {
     let mut forces = vec![zero; nq];
     let mut potential = Vec::new();
     let mut element_forces = Vec::new();
+    let mut stateful: Vec<StatefulInstance> = Vec::new();
+    let mut internal_rows: Vec<Id> = Vec::new();
+    let mut ni = 0;
     for el in &m.elements {
         let d = lower(&mut a, &el.deflection);
         let grad_q: Vec<Id> = (0..nq).map(|i| a.diff(d, Var::Q(i))).collect();
@@ -158,7 +180,27 @@ pub fn build(m: &ir::Model) -> Equations {
             rate_terms.push(a.mul(&[*g, ud]));
         }
         let v = a.add(&rate_terms);
-        let (f, e) = law(&mut a, &el.law, d, v);
+        let (f, e) = match el.law {
+            Law::Stateful { ext } => {
+                let ns = m.externals[ext].states.len();
+                let idx = a.ext.len();
+                a.ext.push(ExtInfo { d, v, s0: ni, ns });
+                let instance = stateful.iter().filter(|s| s.base == el.base).count();
+                stateful.push(StatefulInstance {
+                    ext,
+                    s0: ni,
+                    ns,
+                    instance,
+                    base: el.base.clone(),
+                });
+                for k in 0..ns {
+                    internal_rows.push(a.var(Var::Ext(idx, Slot::R(k))));
+                }
+                ni += ns;
+                (a.var(Var::Ext(idx, Slot::F)), a.num(0.0))
+            }
+            _ => law(&mut a, &el.law, d, v),
+        };
         element_forces.push(f);
         let n = a.num(el.multiplicity);
         potential.push(a.mul(&[n, e]));
@@ -176,11 +218,20 @@ pub fn build(m: &ir::Model) -> Equations {
     for i in 0..nq {
         rhs.push(a.div(forces[i], mass[i]));
     }
-    let state_var = |c: usize| if c < nq { Var::Q(c) } else { Var::Qd(c - nq) };
+    rhs.extend(internal_rows);
+    let state_var = |c: usize| {
+        if c < nq {
+            Var::Q(c)
+        } else if c < 2 * nq {
+            Var::Qd(c - nq)
+        } else {
+            Var::S(c - 2 * nq)
+        }
+    };
     let jac: Vec<Vec<Id>> = rhs
         .clone()
         .iter()
-        .map(|&r| (0..2 * nq).map(|c| a.diff(r, state_var(c))).collect())
+        .map(|&r| (0..2 * nq + ni).map(|c| a.diff(r, state_var(c))).collect())
         .collect();
     let jac_u: Vec<Vec<Id>> = rhs
         .clone()
@@ -226,6 +277,8 @@ pub fn build(m: &ir::Model) -> Equations {
         arena: a,
         nq,
         nu,
+        ni,
+        stateful,
         rhs,
         jac,
         jac_u,

@@ -84,6 +84,19 @@ pub enum Law {
     Torsion { k: Expr },
     /// A user law in `Expr::Deflection` and `Expr::Rate`.
     User { force: Expr },
+    /// A stateful element implemented by the external `ext` (index into
+    /// [`Model::externals`]).
+    Stateful { ext: usize },
+}
+
+/// A stateful element implementation: a field of the model struct whose
+/// type implements `StatefulElement<NS>`, `NS` = the number of states.
+#[derive(Debug)]
+pub struct External {
+    pub name: Ident,
+    pub ty: syn::Type,
+    pub states: Vec<Ident>,
+    pub doc: String,
 }
 
 /// One instance of a declared element (index values substituted).
@@ -91,6 +104,8 @@ pub enum Law {
 pub struct Element {
     /// Instance name, e.g. `air_spring[side=-1]`.
     pub name: String,
+    /// Declared name, e.g. `air_spring`.
+    pub base: String,
     /// Doc text of the declaration.
     pub doc: String,
     pub law: Law,
@@ -109,5 +124,6 @@ pub struct Model {
     pub params: Vec<Param>,
     pub inputs: Vec<Input>,
     pub dofs: Vec<Dof>,
+    pub externals: Vec<External>,
     pub elements: Vec<Element>,
 }

@@ -26,10 +26,18 @@ pub mod kw {
     syn::custom_keyword!(inputs);
     syn::custom_keyword!(dofs);
     syn::custom_keyword!(elements);
+    syn::custom_keyword!(externals);
 }
 
 /// The section names, in the order a model usually declares them.
-const SECTIONS: [&str; 5] = ["params", "derived", "inputs", "dofs", "elements"];
+const SECTIONS: [&str; 6] = [
+    "params",
+    "derived",
+    "inputs",
+    "dofs",
+    "externals",
+    "elements",
+];
 
 /// A whole `vehicle_model!` invocation.
 pub struct ModelDecl {
@@ -48,6 +56,18 @@ pub enum Section {
     Inputs(Ident, Vec<InputDecl>),
     Dofs(Ident, Vec<DofDecl>),
     Elements(Ident, Vec<ElementDecl>),
+    Externals(Ident, Vec<ExternalDecl>),
+}
+
+/// `name: Type { state, ... }`: a stateful element implementation (a field
+/// of the model) and the names of its internal states.
+pub struct ExternalDecl {
+    pub attrs: Vec<Attribute>,
+    pub name: Ident,
+    pub ty: Type,
+    pub states: Vec<Ident>,
+    /// Span of the state list braces.
+    pub states_span: Span,
 }
 
 pub struct ParamDecl {
@@ -173,6 +193,12 @@ impl Parse for Section {
                 Ident::new("elements", k.span),
                 entries(input)?,
             ))
+        } else if look.peek(kw::externals) {
+            let k: kw::externals = input.parse()?;
+            Ok(Section::Externals(
+                Ident::new("externals", k.span),
+                entries(input)?,
+            ))
         } else if input.peek(Ident) {
             let found: Ident = input.parse()?;
             let name = found.to_string();
@@ -191,6 +217,27 @@ impl Parse for Section {
         } else {
             Err(look.error())
         }
+    }
+}
+
+impl Parse for ExternalDecl {
+    fn parse(input: ParseStream<'_>) -> syn::Result<Self> {
+        let attrs = input.call(Attribute::parse_outer)?;
+        let name = input.parse()?;
+        input.parse::<Token![:]>()?;
+        let ty = input.parse()?;
+        let content;
+        let brace = braced!(content in input);
+        let states = Punctuated::<Ident, Token![,]>::parse_terminated(&content)?
+            .into_iter()
+            .collect();
+        Ok(Self {
+            attrs,
+            name,
+            ty,
+            states,
+            states_span: brace.span.join(),
+        })
     }
 }
 

@@ -35,7 +35,10 @@ fn expansion_of_a_two_dof_model() {
             }
         }
     });
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/src/snapshots/two_mass.expanded.txt");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/src/snapshots/two_mass.expanded.txt"
+    );
     if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
         std::fs::write(path, &out).expect("writes the snapshot");
         return;

@@ -206,6 +206,7 @@ pub const KINDS: &[(&str, &[&str])] = &[
     ("spring_damper", &["stiffness", "damping", "deflection"]),
     ("torsion", &["torsional stiffness", "angle"]),
     ("law", &["force law `|d, v| ...`", "deflection"]),
+    ("stateful", &["external element", "deflection"]),
 ];
 
 fn lit_number(e: &SExpr) -> Option<f64> {
@@ -601,6 +602,7 @@ pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
     let mut inputs_d = Vec::new();
     let mut dofs_d = Vec::new();
     let mut elements_d: Vec<&ElementDecl> = Vec::new();
+    let mut externals_d = Vec::new();
     let mut seen_sections: HashMap<&'static str, ()> = HashMap::new();
     for s in &decl.sections {
         let (key, ident) = match s {
@@ -623,6 +625,10 @@ pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
             Section::Elements(i, v) => {
                 elements_d.extend(v.iter());
                 ("elements", i)
+            }
+            Section::Externals(i, v) => {
+                externals_d.extend(v.iter());
+                ("externals", i)
             }
         };
         if seen_sections.insert(key, ()).is_some() {
@@ -713,6 +719,29 @@ pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
         errs.push(decl.name.span(), format!("model `{}` declares no degree of freedom; add a `dofs {{ name: inertia, ... }}` section", decl.name));
     }
 
+    let mut externals: Vec<ir::External> = Vec::new();
+    for x in &externals_d {
+        if externals.iter().any(|e| e.name == x.name) {
+            errs.push(x.name.span(), format!("duplicate external `{}`", x.name));
+        }
+        if x.states.is_empty() {
+            errs.push(
+                x.states_span,
+                format!(
+                    "external `{}` declares no internal state; list its state names, e.g. `{{ m_b, t_b }}`",
+                    x.name
+                ),
+            );
+        }
+        externals.push(ir::External {
+            name: x.name.clone(),
+            ty: x.ty.clone(),
+            states: x.states.clone(),
+            doc: doc_text(&x.attrs),
+        });
+    }
+    let external_names: Vec<String> = externals.iter().map(|e| e.name.to_string()).collect();
+
     let mut elements = Vec::new();
     let mut element_names: HashMap<String, ()> = HashMap::new();
     for el in &elements_d {
@@ -725,7 +754,7 @@ pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
                 ),
             );
         }
-        elements.extend(resolve_element(el, &mut scope, &mut errs));
+        elements.extend(resolve_element(el, &mut scope, &external_names, &mut errs));
     }
 
     errs.finish()?;
@@ -741,11 +770,17 @@ pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
         params,
         inputs,
         dofs,
+        externals,
         elements,
     })
 }
 
-fn resolve_element(el: &ElementDecl, scope: &mut Scope<'_>, errs: &mut Errors) -> Vec<ir::Element> {
+fn resolve_element(
+    el: &ElementDecl,
+    scope: &mut Scope<'_>,
+    externals: &[String],
+    errs: &mut Errors,
+) -> Vec<ir::Element> {
     let kind = el.kind.to_string();
     let Some((_, arg_names)) = KINDS.iter().find(|(k, _)| *k == kind) else {
         let hint = did_you_mean(suggest(&kind, KINDS.iter().map(|(k, _)| *k)));
@@ -985,6 +1020,33 @@ fn resolve_element(el: &ElementDecl, scope: &mut Scope<'_>, errs: &mut Errors) -
                 let c = coef(1, sink);
                 k.zip(c).map(|(k, c)| Law::SpringDamper { k, c })
             }
+            "stateful" => {
+                let name = match &el.args[0] {
+                    SExpr::Path(p) => p.path.get_ident().map(|i| i.to_string()),
+                    _ => None,
+                };
+                match name
+                    .as_ref()
+                    .and_then(|n| externals.iter().position(|e| e == n))
+                {
+                    Some(ext) => Some(Law::Stateful { ext }),
+                    None => {
+                        let found = el.args[0].to_token_stream().to_string();
+                        let hint =
+                            did_you_mean(suggest(&found, externals.iter().map(|s| s.as_str())));
+                        let msg = if externals.is_empty() {
+                            format!("unknown external `{found}`: declare it in an `externals {{ name: Type {{ states }} }}` section")
+                        } else {
+                            format!(
+                                "unknown external `{found}`{hint}declared externals: {}",
+                                backticked(externals.iter().map(|s| s.as_str()))
+                            )
+                        };
+                        sink.push_spanned(&el.args[0], msg);
+                        None
+                    }
+                }
+            }
             _ => match (&el.args[0], &law_args) {
                 (SExpr::Closure(c), Some(_)) => {
                     lower(&c.body, &sc, Ctx::Law, sink).map(|force| Law::User { force })
@@ -1000,6 +1062,7 @@ fn resolve_element(el: &ElementDecl, scope: &mut Scope<'_>, errs: &mut Errors) -
             };
             out.push(ir::Element {
                 name: label,
+                base: el.name.to_string(),
                 doc: doc.clone(),
                 law,
                 multiplicity,

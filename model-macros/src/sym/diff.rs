@@ -1,6 +1,6 @@
 //! Symbolic differentiation with memoization.
 
-use super::{Arena, Func, Id, Node, Var};
+use super::{Arena, Func, Id, Node, Slot, Var};
 
 pub(super) fn diff(a: &mut Arena, id: Id, v: Var) -> Id {
     if let Some(r) = a.diff_memo.get(&(id, v)) {
@@ -8,6 +8,7 @@ pub(super) fn diff(a: &mut Arena, id: Id, v: Var) -> Id {
     }
     let r = match a.node(id).clone() {
         Node::Const(_) => a.num(0.0),
+        Node::Var(Var::Ext(e, slot)) => ext_diff(a, e, slot, v),
         Node::Var(w) => a.num(if w == v { 1.0 } else { 0.0 }),
         Node::Add(ts) => {
             let ds: Vec<Id> = ts.iter().map(|&t| diff(a, t, v)).collect();
@@ -104,4 +105,37 @@ pub(super) fn diff(a: &mut Arena, id: Id, v: Var) -> Id {
     };
     a.diff_memo.insert((id, v), r);
     r
+}
+
+/// Chain rule through a stateful element: `f(s, d, v)` and `g_k(s, d, v)`
+/// with `d`, `v` nodes of the graph and `s` a block of state variables.
+fn ext_diff(a: &mut Arena, e: usize, slot: Slot, v: Var) -> Id {
+    let Some(info) = a.ext.get(e).copied() else {
+        return a.num(0.0);
+    };
+    let (pd, pv, ps): (Slot, Slot, Box<dyn Fn(usize) -> Slot>) = match slot {
+        Slot::F => (Slot::Fd, Slot::Fv, Box::new(Slot::Fs)),
+        Slot::R(k) => (Slot::Rd(k), Slot::Rv(k), Box::new(move |j| Slot::Rs(k, j))),
+        _ => {
+            a.opaque_second_order = true;
+            return a.num(0.0);
+        }
+    };
+    let mut terms = Vec::new();
+    let dd = diff(a, info.d, v);
+    if !a.is_zero(dd) {
+        let p = a.var(Var::Ext(e, pd));
+        terms.push(a.mul(&[p, dd]));
+    }
+    let dv = diff(a, info.v, v);
+    if !a.is_zero(dv) {
+        let p = a.var(Var::Ext(e, pv));
+        terms.push(a.mul(&[p, dv]));
+    }
+    if let Var::S(j) = v {
+        if j >= info.s0 && j < info.s0 + info.ns {
+            terms.push(a.var(Var::Ext(e, ps(j - info.s0))));
+        }
+    }
+    a.add(&terms)
 }

@@ -41,8 +41,46 @@ pub enum Var {
     Ud(usize),
     /// Parameter `p_k`.
     P(usize),
+    /// Internal state `s_j` of a stateful element.
+    S(usize),
+    /// A value computed by stateful element instance `e` (opaque to the
+    /// algebra; its derivatives follow the chain rule of [`ExtInfo`]).
+    Ext(usize, Slot),
     /// Free variable (force-law placeholders, tests).
     Free(usize),
+}
+
+/// What an opaque stateful-element variable stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Slot {
+    /// Force `f(s, d, v)`.
+    F,
+    /// `df/dd`.
+    Fd,
+    /// `df/dv`.
+    Fv,
+    /// `df/ds_k`.
+    Fs(usize),
+    /// State rate `g_k(s, d, v)`.
+    R(usize),
+    /// `dg_k/dd`.
+    Rd(usize),
+    /// `dg_k/dv`.
+    Rv(usize),
+    /// `dg_k/ds_j`.
+    Rs(usize, usize),
+}
+
+/// The arguments of a stateful element instance: its deflection and rate
+/// nodes and its block of internal states.
+#[derive(Debug, Clone, Copy)]
+pub struct ExtInfo {
+    pub d: Id,
+    pub v: Id,
+    /// First internal state index.
+    pub s0: usize,
+    /// Number of internal states.
+    pub ns: usize,
 }
 
 /// Unary functions.
@@ -139,6 +177,11 @@ pub struct Arena {
     nodes: Vec<Node>,
     index: HashMap<Node, Id>,
     diff_memo: HashMap<(Id, Var), Id>,
+    /// Stateful element instances, by index.
+    pub ext: Vec<ExtInfo>,
+    /// Set when a derivative of a partial-derivative slot was needed:
+    /// second derivatives of stateful elements are not available.
+    pub opaque_second_order: bool,
 }
 
 fn norm_bits(x: f64) -> u64 {
