@@ -12,6 +12,16 @@
 //!   multipliers), the excitation amplitude at which a periodic response
 //!   loses stability, and stability charts over a frequency x amplitude
 //!   grid.
+//! - [`response`](mod@response): the linear frequency response
+//!   `H(i w) = (i w I - A)^-1 (B + i w B_rate)` from every input (value and
+//!   rate) to every state, and the response to several phased inputs.
+//! - [`mms`](mod@mms): the method of multiple scales for the 2:1
+//!   bounce-sway resonance of a 3-DOF car body (Eqs. 13-39): the
+//!   coefficients of Eq. 16, steady states with their existence and
+//!   slow-flow stability, the sway threshold and response curves.
+//! - [`steady`](mod@steady): numerical steady-state amplitudes from time
+//!   histories under a periodic excitation, envelope growth rates, and
+//!   up/down sweeps that show jumps and hysteresis.
 //!
 //! Everything is generic over the model; sizes stay the model's const
 //! generics on the hot paths (time stepping), and the dense eigenvalue
@@ -24,7 +34,10 @@ use crate::error::IntegrationError;
 
 pub mod floquet;
 pub mod linear;
+pub mod mms;
 pub mod modes;
+pub mod response;
+pub mod steady;
 
 #[cfg(test)]
 mod test_models;
@@ -38,10 +51,22 @@ pub use linear::{
     linearize, second_order, state_space, static_equilibrium, Equilibrium, EquilibriumOptions,
     Linearization, StateSpace,
 };
+pub use mms::{
+    mms_amplitude_response, mms_frequency_response, mms_steady_states, mms_threshold,
+    CarBodyParams, CoupledExistence, Detuning, MmsCoefficients, MmsSteadyState, MmsSteadyStates,
+    Projection, SlowFlow, SlowFlowStability, SwayBranch, SwayFold, SwayShape, SwayThreshold,
+};
 pub use modes::{
     modal_analysis, modal_analysis_of, state_space_eigenvalues, undamped_modes, DofRole, LabelRule,
     ModalAnalysis, ModalOptions, Mode, Motion, RailwayNames, Sway, SwayKind, SwayPair,
     UndampedMode,
+};
+pub use response::{frequency_response, phasor_response, transfer_matrix, FrequencyResponse};
+pub use steady::{
+    envelope_growth, steady_response, steady_responses, steady_sweep, AmplitudeMeasure,
+    Convergence, EnvelopeGrowth, NotConverged, PeriodicForcing, Probe, ProbeKind, Reseed,
+    SteadyOptions, SteadyResponse, StepMethod, SweepBranch, SweepDirection, SweepPoint,
+    WindowAmplitude,
 };
 
 /// An analysis could not produce its result.
@@ -107,6 +132,16 @@ pub enum AnalysisError {
         /// The name asked for.
         name: String,
         /// The declared DOF names, comma separated.
+        valid: String,
+    },
+    /// A state or input name given to an analysis is not the model's.
+    #[error("unknown {kind} `{name}`; declared: {valid}")]
+    UnknownName {
+        /// What was looked up (`"state"`, `"input"`).
+        kind: &'static str,
+        /// The name asked for.
+        name: String,
+        /// The declared names, comma separated.
         valid: String,
     },
     /// A setting of the analysis is invalid.

@@ -1,0 +1,1448 @@
+//! The method of multiple scales for the 2:1 bounce-sway resonance of a
+//! 3-DOF car body (paper Eqs. 13-39), in physical units. The method is
+//! that of Nayfeh & Mook, *Nonlinear Oscillations*, Wiley 1979, Ch. 6
+//! (two-degree-of-freedom systems with quadratic nonlinearities and a 2:1
+//! internal resonance, the higher mode excited).
+//!
+//! # The model (Eq. 13)
+//! With the relative bounce `z = z_c - z0` and the bogie frame bounce
+//! `z0 = A0 cos(w t)`, Eq. 13 reads
+//!
+//! ```text
+//! M z'' + 4 c_z z' + 4 k_z z + 4 a z^2 + 4 a b^2 theta^2 = -M z0'' = M A0 w^2 cos(w t)
+//! M y'' + 4 c_y (y' - h theta') + 4 k_y (y - h theta) = 0
+//! J theta'' + (4 c_z b^2 + 4 c_y h^2) theta' + (4 k_z b^2 + 4 k_y h^2 - M g h + 2K) theta
+//!           + 8 a b^2 z theta - 4 k_y h y - 4 c_y h y' = 0
+//! ```
+//!
+//! (`M = M_c`, `J = J_cx`, `K` the anti-roll bar stiffness `k_arb`). The
+//! lateral-roll block `q = (y, theta)` is `M_L q'' + C_L q' + K_L q + N = 0`
+//! with `M_L = diag(M, J)`,
+//!
+//! ```text
+//! K_L = [ 4 k_y       -4 k_y h                              ]
+//!       [ -4 k_y h    4 k_z b^2 + 4 k_y h^2 - M g h + 2K    ]
+//! C_L = [ 4 c_y       -4 c_y h                              ]
+//!       [ -4 c_y h    4 c_z b^2 + 4 c_y h^2                 ]
+//! N   = (0, 8 a b^2 z theta)
+//! ```
+//!
+//! # The exact one-mode projection ([`Projection::Exact`])
+//! Let `phi = (rho, 1)` be an undamped mode of `(K_L, M_L)`: `y = rho theta`,
+//! `rho` the sway radius of [`super::modal_analysis`] (`rho > 0` lower-centre,
+//! `rho < 0` upper-centre sway). Put `q = phi theta` and project the two
+//! lateral-roll equations on `phi` (premultiply by `phi^T`; by the
+//! `M_L`- and `K_L`-orthogonality of the two modes this is the exact
+//! equation of the modal coordinate when the other mode is not excited):
+//!
+//! ```text
+//! phi^T M_L phi = M rho^2 + J
+//! phi^T K_L phi = 4 k_y rho^2 - 8 k_y h rho + 4 k_y h^2 + 4 k_z b^2 - M g h + 2K
+//!               = 4 k_y (rho - h)^2 + 4 k_z b^2 - M g h + 2K
+//! phi^T C_L phi = 4 c_y (rho - h)^2 + 4 c_z b^2
+//! phi^T N       = 8 a b^2 z theta
+//! ```
+//!
+//! so the lever of the lateral suspension is `(rho - h)`, the distance
+//! from the centre of rotation `eta = -rho` to the suspension `eta = -h`,
+//! and the modal inertia `J + M rho^2`. Because `phi` is an eigenvector,
+//! `w2^2 = phi^T K_L phi / phi^T M_L phi` is its eigenvalue exactly. What
+//! the projection leaves out: the damping coupling `phi^T C_L psi` to the
+//! other sway mode `psi`, and its parametric forcing `8 a b^2 z psi_theta`
+//! (not resonant unless `w` is near `w_phi + w_psi` or `2 w_psi`).
+//!
+//! The paper's Eqs. 14 and 15 print the levers `(R1 + h)` for the
+//! lower-centre sway (`rho = R1`) and `(R2 - h)` for the upper-centre sway
+//! (`rho = -R2`); the exact levers are `(R1 - h)` and `(R2 + h)`: the
+//! signs are swapped. [`Projection::Literal`] uses the printed forms for
+//! comparison. (Eq. 16's coefficient list, written with `(R2 - h)` for
+//! the lower-centre sway "as an example", coincides with the exact
+//! projection when `R2` is read as `R1`.)
+//!
+//! # Eq. 16 and the scalings
+//!
+//! ```text
+//! z'' + mu1 z' + w1^2 z + alpha1 z^2 + alpha2 theta^2 = F cos(w t)
+//! theta'' + mu2 theta' + w2^2 theta + alpha3 theta z = 0
+//! mu1 = 4 c_z / M,  w1^2 = 4 k_z / M,  alpha1 = 4 a / M,  alpha2 = 4 a b^2 / M,  F = A0 w^2
+//! mu2 = phi^T C_L phi / I,  w2^2 = phi^T K_L phi / I,  alpha3 = 8 a b^2 / I,  I = J + M rho^2
+//! ```
+//!
+//! The paper scales `F = eps^2 f`, `mu = eps mu_s` (Eq. 19),
+//! `w = w1 + eps s1`, `w1 = 2 w2 + eps s2` (Eq. 31) and expands
+//! `z = eps z11 + ...`, `theta = eps theta21 + ...` with `T1 = eps t`.
+//! Every term of the solvability conditions Eqs. 32-33 carries the same
+//! power `eps^2` once written with the physical `A_i = eps a_i`,
+//! `mu_i = eps mu_s,i`, `sigma_i = eps s_i`, `F = eps^2 f` and
+//! `d/dt = eps d/dT1`; e.g. `eps^2 (2 w1 da1/dT1 + mu_s1 a1 w1 - f sin g1)
+//! = 2 w1 dA1/dt + mu1 A1 w1 - F sin g1`. So `eps` cancels: the
+//! results below are the paper's formulas with every quantity physical,
+//! and `eps = 0.1` (Eq. 19) changes nothing. (The code evaluates the
+//! branch formulas in the scaled variables with [`PAPER_EPS`] and scales
+//! back; the tests check that the result does not depend on `eps`.)
+//!
+//! # The slow flow (Eqs. 32-33) in Cartesian form
+//! With `z = a1 cos(w t - g1)`, `theta = a2 cos(w t / 2 - (g1 + g2) / 2)`
+//! (Eq. 38; `g1 = sigma1 t - beta1`, `g2 = sigma2 t + beta1 - 2 beta2`),
+//! the complex amplitudes `A1 = a1 e^(i g1) = u1 + i v1` and
+//! `A2 = a2 e^(i (g1 + g2) / 2) = u2 + i v2`, so that
+//! `z = u1 cos(w t) + v1 sin(w t)` and
+//! `theta = u2 cos(w t / 2) + v2 sin(w t / 2)`, turn Eqs. 32-33 into
+//!
+//! ```text
+//! A1' = (-mu1 / 2 + i sigma1) A1 + i F / (2 w1) - i alpha2 / (4 w1) A2^2
+//! A2' = (-mu2 / 2 + i S / 2) A2 - i alpha3 / (4 w2) A1 conj(A2),    S = sigma1 + sigma2
+//! ```
+//!
+//! which is smooth at `a2 = 0` (the polar form is singular there), so one
+//! Jacobian serves both branches. It is the first-order averaged equation
+//! of Eq. 16 with `w` and `w / 2` replaced by `w1` and `w2` in the
+//! denominators (the same to first order). [`SlowFlow`] evaluates it and
+//! its Jacobian.
+//!
+//! # Steady states
+//! `A1' = A2' = 0`, i.e. `da_i/dt = 0`, `dg_i/dt = 0`, so `beta1' = sigma1`
+//! and `beta2' = S / 2`.
+//!
+//! - Single-mode branch (Eqs. 29-30), `a2 = 0`:
+//!   `a1 = F / (w1 sqrt(4 sigma1^2 + mu1^2))`, `g1 = atan2(mu1, -2 sigma1)`.
+//!   The paper's `g1 = -arctan(mu1 / (2 sigma1))` is the same motion
+//!   (it differs by `pi` for `sigma1 > 0`, with `a1 -> -a1`).
+//! - Coupled branch (Eqs. 35-37), `a2 > 0`: the `a2` equations give
+//!   `sin g2 = -2 mu2 w2 / (alpha3 a1)` and `cos g2 = 2 w2 S / (alpha3 a1)`,
+//!   hence `a1 = (2 w2 / |alpha3|) sqrt(mu2^2 + S^2)`, independent of `F`
+//!   (the saturation). Eliminating `g1` from the `a1` equations,
+//!   `F sin g1 = mu1 w1 a1 - X sin g2`, `F cos g1 = X cos g2 - 2 w1 a1 sigma1`
+//!   with `X = alpha2 a2^2 / 2`, gives `X^2 + 2 p1 X + p1^2 + p2^2 - F^2 = 0`,
+//!   `p1 = (2 w1 w2 / alpha3) (mu1 mu2 - 2 sigma1 S)`,
+//!   `p2 = (2 w1 w2 / alpha3) (mu1 S + 2 sigma1 mu2)`, so
+//!   `a2^2 = -P1 +- sqrt((2F / alpha2)^2 - P2^2)`, `P_i = 2 p_i / alpha2`:
+//!
+//!   ```text
+//!   P1 = 4 w1 w2 / (alpha2 alpha3) (mu1 mu2 - 2 sigma1 S)
+//!   P2 = 4 w1 w2 / (alpha2 alpha3) (mu1 S + 2 sigma1 mu2)
+//!   ```
+//!
+//! The paper prints `(sigma1 - sigma2)` where `S = sigma1 + sigma2`
+//! follows from its own Eq. 31 (`w ~ 2 w2 + sigma1 + sigma2`, and the roll
+//! responds at `w / 2`). [`Detuning::Consistent`] uses `S`;
+//! [`Detuning::Literal`] uses `sigma1 - sigma2` everywhere, which is the
+//! consistent result for the opposite sign convention
+//! `w1 = 2 w2 - sigma2`; its slow flow is evaluated that way.
+//!
+//! # Existence (the paper's conditions after Eq. 38 are garbled)
+//! `a2^2` must be real and positive for each sign:
+//!
+//! - real: `(2F / alpha2)^2 >= P2^2`, i.e. `F >= F_sn = |alpha2 P2| / 2`;
+//! - `+` root: `sqrt(..) > P1`: always when `P1 < 0`; when `P1 >= 0` only
+//!   for `F > F_c = |alpha2| sqrt(P1^2 + P2^2) / 2`;
+//! - `-` root: `P1 < 0` and `sqrt(..) < -P1`, i.e. `F < F_c`.
+//!
+//! So: `F < F_sn`, or `P1 >= 0` and `F <= F_c`: only the single-mode
+//! branch (the paper's "unique" case, with `|P2|` for its `P2`);
+//! `F > F_c`: one coupled solution besides the single-mode one (the paper
+//! prints `f < ..` for this case); `P1 < 0` and `F_sn <= F < F_c`: two
+//! coupled solutions, three in all (as printed).
+//!
+//! # Stability
+//! From the eigenvalues of the 4x4 Jacobian of the slow flow at each
+//! fixed point (1/s). On the single-mode branch it is block diagonal: the
+//! bounce block has `-mu1 / 2 +- i sigma1`, the sway block has trace
+//! `-mu2` and determinant `(mu2^2 + S^2) / 4 - (alpha3 a1 / (4 w2))^2`,
+//! so the single-mode response loses stability exactly where its `a1`
+//! reaches the coupled-branch `a1`, i.e. at `F = F_c`. Since
+//! `F_c^2 = (alpha2 / 2)^2 (P1^2 + P2^2)`
+//! `= (2 w1 w2 / alpha3)^2 (mu2^2 + S^2) (mu1^2 + 4 sigma1^2)`, this is also
+//! where a coupled branch leaves `a2 = 0`. On the coupled branches the
+//! eigenvalues are computed numerically: the `-` root is a saddle
+//! ([`SlowFlowStability::UnstableReal`]); the `+` root is stable in the
+//! cases tested, and where it is not, a complex pair
+//! ([`SlowFlowStability::UnstableComplex`]) means an amplitude-modulated
+//! response (Nayfeh & Mook, Ch. 6).
+//!
+//! # Threshold (Eq. 39)
+//! The minimum forcing at which the sway grows from the single-mode
+//! response is `F_c`; in base amplitude `A0_c = F_c / w^2`. At
+//! `sigma1 = sigma2 = 0` it is Eq. 39, `F_c = 2 w1 w2 mu1 mu2 / alpha3`.
+//! When `P1 < 0` the onset is subcritical: a coupled solution exists down
+//! to `F_sn < F_c`, so the sway, once excited, persists below `F_c`
+//! (hysteresis); see [`SwayThreshold::fold`].
+
+use nalgebra::{DMatrix, Matrix4, Vector4};
+use serde::Serialize;
+
+use super::modes::{Sway, SwayKind};
+use super::{dense_eigenvalues, AnalysisError};
+
+/// The small parameter of the paper (Eq. 19). The results do not depend
+/// on it (see the module docs).
+pub const PAPER_EPS: f64 = 0.1;
+
+/// Physical parameters of a 3-DOF car body on its secondary suspension
+/// (Eq. 13), SI units. Four air springs, four lateral elements, the
+/// anti-roll bar acting as `2 k_arb`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CarBodyParams {
+    /// Car body mass `M_c` (kg).
+    pub m_c: f64,
+    /// Roll moment of inertia `J_cx` (kg m^2).
+    pub j_cx: f64,
+    /// Height of the centre of gravity above the secondary suspension `h` (m).
+    pub h: f64,
+    /// Half lateral span of the secondary suspension `b` (m).
+    pub b: f64,
+    /// Linear vertical stiffness of one air spring `k_z` (N/m).
+    pub k_z: f64,
+    /// Quadratic coefficient of one air spring's force `a` (N/m^2).
+    pub a: f64,
+    /// Vertical damping of one secondary damper `c_z` (N s/m).
+    pub c_z: f64,
+    /// Lateral stiffness of one air spring `k_y` (N/m).
+    pub k_y: f64,
+    /// Lateral damping of one lateral element `c_y` (N s/m).
+    pub c_y: f64,
+    /// Anti-roll bar stiffness `K` (N m/rad; it acts as `2K`).
+    pub k_arb: f64,
+    /// Gravitational acceleration `g` (m/s^2).
+    pub g: f64,
+}
+
+impl CarBodyParams {
+    /// Checks that every parameter is finite, `m_c`, `j_cx`, `k_z` are
+    /// positive and `c_z`, `c_y`, `k_y` are not negative.
+    ///
+    /// # Errors
+    /// [`AnalysisError::InvalidSetting`] naming the first offending
+    /// parameter.
+    pub fn validate(&self) -> Result<(), AnalysisError> {
+        let all = [
+            ("m_c", self.m_c),
+            ("j_cx", self.j_cx),
+            ("h", self.h),
+            ("b", self.b),
+            ("k_z", self.k_z),
+            ("a", self.a),
+            ("c_z", self.c_z),
+            ("k_y", self.k_y),
+            ("c_y", self.c_y),
+            ("k_arb", self.k_arb),
+            ("g", self.g),
+        ];
+        for (name, value) in all {
+            if !value.is_finite() {
+                return Err(AnalysisError::InvalidSetting {
+                    name,
+                    value,
+                    reason: "must be finite",
+                });
+            }
+        }
+        for (name, value) in [("m_c", self.m_c), ("j_cx", self.j_cx), ("k_z", self.k_z)] {
+            if value <= 0.0 {
+                return Err(AnalysisError::InvalidSetting {
+                    name,
+                    value,
+                    reason: "must be positive",
+                });
+            }
+        }
+        for (name, value) in [("c_z", self.c_z), ("k_y", self.k_y), ("c_y", self.c_y)] {
+            if value < 0.0 {
+                return Err(AnalysisError::InvalidSetting {
+                    name,
+                    value,
+                    reason: "must not be negative",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Roll stiffness of Eq. 13 about the centre of gravity,
+    /// `4 k_z b^2 + 4 k_y h^2 - M_c g h + 2K` (N m/rad).
+    fn roll_stiffness(&self) -> f64 {
+        4.0 * self.k_z * self.b * self.b + 4.0 * self.k_y * self.h * self.h
+            - self.m_c * self.g * self.h
+            + 2.0 * self.k_arb
+    }
+
+    /// The undamped sway mode of the given kind of the lateral-roll block
+    /// of Eq. 13 in closed form: the roots `w^2` of
+    /// `det(K_L - w^2 M_L) = 0` and `rho = y / theta = 4 k_y h / (4 k_y - M_c w^2)`.
+    ///
+    /// The same mode as [`super::modal_analysis`] finds for a model of
+    /// Eq. 13 (the bounce is uncoupled in the linearization).
+    ///
+    /// # Errors
+    /// [`AnalysisError::InvalidSetting`] for invalid parameters, or when
+    /// lateral and roll are uncoupled (`k_y h = 0`) or the lateral-roll
+    /// block is not positive definite (a statically unstable sway).
+    pub fn sway_shape(&self, kind: SwayKind) -> Result<SwayShape, AnalysisError> {
+        self.validate()?;
+        let kyy = 4.0 * self.k_y;
+        let kyt = -4.0 * self.k_y * self.h;
+        let ktt = self.roll_stiffness();
+        if kyt == 0.0 {
+            return Err(AnalysisError::InvalidSetting {
+                name: "k_y",
+                value: self.k_y,
+                reason: "lateral and roll are uncoupled (k_y h = 0): no sway mode",
+            });
+        }
+        // m j l^2 - (kyy j + ktt m) l + (kyy ktt - kyt^2) = 0.
+        let (m, j) = (self.m_c, self.j_cx);
+        let p = kyy * j + ktt * m;
+        let q = kyy * ktt - kyt * kyt;
+        if !(q > 0.0 && p > 0.0) {
+            return Err(AnalysisError::InvalidSetting {
+                name: "k_arb",
+                value: self.k_arb,
+                reason: "the lateral-roll stiffness is not positive definite",
+            });
+        }
+        let disc = (p * p - 4.0 * m * j * q).max(0.0).sqrt();
+        // Stable root formulas: the large root first, the small one from
+        // the product of the roots.
+        let large = (p + disc) / (2.0 * m * j);
+        let small = q / (m * j * large);
+        let rho = [small, large].map(|w2| -kyt / (kyy - m * w2));
+        let wanted = rho
+            .into_iter()
+            .find(|r| match kind {
+                SwayKind::LowerCentre => *r > 0.0,
+                SwayKind::UpperCentre => *r < 0.0,
+            })
+            .ok_or(AnalysisError::InvalidSetting {
+                name: "h",
+                value: self.h,
+                reason: "no sway mode of the requested kind",
+            })?;
+        SwayShape::from_rho(wanted)
+    }
+}
+
+/// A chosen sway mode: its kind and sway radius `rho = y / theta`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SwayShape {
+    /// Lower-centre (`rho > 0`) or upper-centre (`rho < 0`) sway.
+    pub kind: SwayKind,
+    /// `rho = y / theta` of the undamped mode shape (m/rad).
+    pub rho_m: f64,
+}
+
+impl SwayShape {
+    /// The sway mode with radius `rho` (m/rad); its kind from the sign.
+    ///
+    /// # Errors
+    /// [`AnalysisError::InvalidSetting`] for a zero or non-finite `rho`.
+    pub fn from_rho(rho_m: f64) -> Result<Self, AnalysisError> {
+        if !(rho_m.is_finite() && rho_m != 0.0) {
+            return Err(AnalysisError::InvalidSetting {
+                name: "rho",
+                value: rho_m,
+                reason: "the sway radius must be finite and non-zero",
+            });
+        }
+        let kind = if rho_m > 0.0 {
+            SwayKind::LowerCentre
+        } else {
+            SwayKind::UpperCentre
+        };
+        Ok(Self { kind, rho_m })
+    }
+}
+
+impl From<&Sway> for SwayShape {
+    fn from(s: &Sway) -> Self {
+        Self {
+            kind: s.kind,
+            rho_m: s.rho_m,
+        }
+    }
+}
+
+/// How Eq. 13 is reduced to the one-mode Eq. 16.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[non_exhaustive]
+pub enum Projection {
+    /// The exact projection on the sway mode: lever `(rho - h)`, modal
+    /// inertia `J_cx + M_c rho^2` (module docs).
+    #[default]
+    Exact,
+    /// The paper's Eqs. 14/15 as printed: lever `(R1 + h)` for the
+    /// lower-centre sway, `(R2 - h)` for the upper-centre sway, modal
+    /// inertia `J_cx + M_c R^2`, `R = |rho|`.
+    Literal,
+}
+
+/// Which detuning enters the coupled branch (Eqs. 35-37).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[non_exhaustive]
+pub enum Detuning {
+    /// `S = sigma1 + sigma2`, consistent with Eq. 31.
+    #[default]
+    Consistent,
+    /// `S = sigma1 - sigma2` as printed.
+    Literal,
+}
+
+/// The coefficients of Eq. 16, physical units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MmsCoefficients {
+    /// The projection used.
+    pub projection: Projection,
+    /// The sway mode projected on.
+    pub sway: SwayShape,
+    /// Lever of the lateral suspension in the projection (m): `rho - h`
+    /// (exact), `R1 + h` or `R2 - h` (literal).
+    pub lever_m: f64,
+    /// Modal roll inertia `J_cx + M_c rho^2` (kg m^2).
+    pub modal_inertia: f64,
+    /// Bounce damping `mu1 = 4 c_z / M_c` (1/s).
+    pub mu1: f64,
+    /// Bounce natural frequency squared `w1^2 = 4 k_z / M_c` (rad^2/s^2).
+    pub omega1_sq: f64,
+    /// `alpha1 = 4 a / M_c` (1/(m s^2)); it does not enter the
+    /// first-order results.
+    pub alpha1: f64,
+    /// `alpha2 = 4 a b^2 / M_c` (m/(s^2 rad^2)).
+    pub alpha2: f64,
+    /// Sway damping `mu2` (1/s).
+    pub mu2: f64,
+    /// Sway natural frequency squared `w2^2` (rad^2/s^2).
+    pub omega2_sq: f64,
+    /// `alpha3 = 8 a b^2 / (J_cx + M_c rho^2)` (1/(m s^2)).
+    pub alpha3: f64,
+}
+
+impl MmsCoefficients {
+    /// The coefficients of Eq. 16 for `params` and the sway mode `sway`
+    /// (module docs for the two projections).
+    ///
+    /// # Errors
+    /// [`AnalysisError::InvalidSetting`] for invalid parameters, a sway
+    /// radius that is zero, not finite or of the wrong sign for its kind,
+    /// or a projected sway stiffness that is not positive.
+    pub fn new(
+        params: &CarBodyParams,
+        sway: SwayShape,
+        projection: Projection,
+    ) -> Result<Self, AnalysisError> {
+        params.validate()?;
+        let checked = SwayShape::from_rho(sway.rho_m)?;
+        if checked.kind != sway.kind {
+            return Err(AnalysisError::InvalidSetting {
+                name: "rho",
+                value: sway.rho_m,
+                reason: "the sign of the sway radius does not match the sway kind \
+                         (lower-centre: rho > 0, upper-centre: rho < 0)",
+            });
+        }
+        let p = params;
+        let rho = sway.rho_m;
+        let (lever, radius) = match projection {
+            Projection::Exact => (rho - p.h, rho),
+            Projection::Literal => {
+                let r = rho.abs();
+                match sway.kind {
+                    SwayKind::LowerCentre => (r + p.h, r),
+                    SwayKind::UpperCentre => (r - p.h, r),
+                }
+            }
+        };
+        let inertia = p.j_cx + p.m_c * radius * radius;
+        let b2 = p.b * p.b;
+        let stiffness =
+            4.0 * p.k_z * b2 + 4.0 * p.k_y * lever * lever - p.m_c * p.g * p.h + 2.0 * p.k_arb;
+        if stiffness.is_nan() || stiffness <= 0.0 {
+            return Err(AnalysisError::InvalidSetting {
+                name: "k_arb",
+                value: p.k_arb,
+                reason: "the projected sway stiffness is not positive",
+            });
+        }
+        let damping = 4.0 * p.c_z * b2 + 4.0 * p.c_y * lever * lever;
+        Ok(Self {
+            projection,
+            sway,
+            lever_m: lever,
+            modal_inertia: inertia,
+            mu1: 4.0 * p.c_z / p.m_c,
+            omega1_sq: 4.0 * p.k_z / p.m_c,
+            alpha1: 4.0 * p.a / p.m_c,
+            alpha2: 4.0 * p.a * b2 / p.m_c,
+            mu2: damping / inertia,
+            omega2_sq: stiffness / inertia,
+            alpha3: 8.0 * p.a * b2 / inertia,
+        })
+    }
+
+    /// Bounce natural frequency `w1` (rad/s).
+    pub fn omega1(&self) -> f64 {
+        self.omega1_sq.sqrt()
+    }
+
+    /// Sway natural frequency `w2` (rad/s).
+    pub fn omega2(&self) -> f64 {
+        self.omega2_sq.sqrt()
+    }
+
+    /// The internal detuning `sigma2 = w1 - 2 w2` of Eq. 31 (rad/s).
+    pub fn internal_detuning(&self) -> f64 {
+        self.omega1() - 2.0 * self.omega2()
+    }
+
+    /// The forcing amplitude of Eq. 16, `F = A0 w^2` (m/s^2), for the base
+    /// amplitude `a0` (m) at `omega` (rad/s).
+    pub fn forcing(a0: f64, omega: f64) -> f64 {
+        a0 * omega * omega
+    }
+
+    /// The lateral amplitude `|rho| a2` (m) of a roll amplitude `a2` (rad).
+    pub fn lateral_amplitude(&self, a2: f64) -> f64 {
+        self.sway.rho_m.abs() * a2
+    }
+
+    /// The detuning sum `S` (rad/s) that enters the coupled branch at
+    /// excitation frequency `omega` (rad/s).
+    pub fn detuning_sum(&self, omega: f64, detuning: Detuning) -> f64 {
+        let sigma1 = omega - self.omega1();
+        let sigma2 = self.internal_detuning();
+        match detuning {
+            Detuning::Consistent => sigma1 + sigma2,
+            Detuning::Literal => sigma1 - sigma2,
+        }
+    }
+
+    /// `(P1, P2)` of Eqs. 36-37 (rad^2), physical units; `None` without
+    /// coupling (`a = 0`).
+    fn p1_p2(&self, sigma1: f64, s: f64) -> Option<(f64, f64)> {
+        let denominator = self.alpha2 * self.alpha3;
+        if denominator == 0.0 {
+            return None;
+        }
+        let scale = 4.0 * self.omega1() * self.omega2() / denominator;
+        Some((
+            scale * (self.mu1 * self.mu2 - 2.0 * sigma1 * s),
+            scale * (self.mu1 * s + 2.0 * sigma1 * self.mu2),
+        ))
+    }
+}
+
+/// The first-order slow flow (modulation equations, Eqs. 32-33) in
+/// Cartesian form (module docs), physical units.
+///
+/// State `s = (u1, v1, u2, v2)`: `z = u1 cos(w t) + v1 sin(w t)` (m),
+/// `theta = u2 cos(w t / 2) + v2 sin(w t / 2)` (rad); `s'` in m/s and
+/// rad/s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SlowFlow {
+    /// `w1` (rad/s).
+    pub omega1: f64,
+    /// `w2` (rad/s).
+    pub omega2: f64,
+    /// `mu1` (1/s).
+    pub mu1: f64,
+    /// `mu2` (1/s).
+    pub mu2: f64,
+    /// `alpha2` of Eq. 16.
+    pub alpha2: f64,
+    /// `alpha3` of Eq. 16.
+    pub alpha3: f64,
+    /// `sigma1 = w - w1` (rad/s).
+    pub sigma1: f64,
+    /// `S`, the detuning of the half-frequency roll times 2 (rad/s).
+    pub detuning_sum: f64,
+    /// `F = A0 w^2` (m/s^2).
+    pub forcing: f64,
+}
+
+impl SlowFlow {
+    /// The slow flow of `coefficients` at excitation frequency `omega`
+    /// (rad/s) and forcing `F` (m/s^2). With [`Detuning::Literal`] it is
+    /// the flow whose fixed points are the printed formulas (`sigma2`
+    /// with the opposite sign).
+    pub fn new(
+        coefficients: &MmsCoefficients,
+        omega: f64,
+        forcing: f64,
+        detuning: Detuning,
+    ) -> Self {
+        Self {
+            omega1: coefficients.omega1(),
+            omega2: coefficients.omega2(),
+            mu1: coefficients.mu1,
+            mu2: coefficients.mu2,
+            alpha2: coefficients.alpha2,
+            alpha3: coefficients.alpha3,
+            sigma1: omega - coefficients.omega1(),
+            detuning_sum: coefficients.detuning_sum(omega, detuning),
+            forcing,
+        }
+    }
+
+    /// `s'` at `s = (u1, v1, u2, v2)`.
+    pub fn rhs(&self, s: &Vector4<f64>) -> Vector4<f64> {
+        let (u1, v1, u2, v2) = (s[0], s[1], s[2], s[3]);
+        let c1 = self.alpha2 / (4.0 * self.omega1);
+        let c2 = self.alpha3 / (4.0 * self.omega2);
+        let half_s = 0.5 * self.detuning_sum;
+        Vector4::new(
+            -0.5 * self.mu1 * u1 - self.sigma1 * v1 + 2.0 * c1 * u2 * v2,
+            self.sigma1 * u1 - 0.5 * self.mu1 * v1 - c1 * (u2 * u2 - v2 * v2)
+                + self.forcing / (2.0 * self.omega1),
+            -0.5 * self.mu2 * u2 - half_s * v2 + c2 * (v1 * u2 - u1 * v2),
+            half_s * u2 - 0.5 * self.mu2 * v2 - c2 * (u1 * u2 + v1 * v2),
+        )
+    }
+
+    /// `d s' / d s` at `s` (1/s).
+    pub fn jacobian(&self, s: &Vector4<f64>) -> Matrix4<f64> {
+        let (u1, v1, u2, v2) = (s[0], s[1], s[2], s[3]);
+        let c1 = self.alpha2 / (4.0 * self.omega1);
+        let c2 = self.alpha3 / (4.0 * self.omega2);
+        let (hm1, hm2) = (0.5 * self.mu1, 0.5 * self.mu2);
+        let half_s = 0.5 * self.detuning_sum;
+        Matrix4::new(
+            -hm1,
+            -self.sigma1,
+            2.0 * c1 * v2,
+            2.0 * c1 * u2,
+            self.sigma1,
+            -hm1,
+            -2.0 * c1 * u2,
+            2.0 * c1 * v2,
+            -c2 * v2,
+            c2 * u2,
+            -hm2 + c2 * v1,
+            -half_s - c2 * u1,
+            -c2 * u2,
+            -c2 * v2,
+            half_s - c2 * u1,
+            -hm2 - c2 * v1,
+        )
+    }
+}
+
+/// Which steady-state solution.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[non_exhaustive]
+pub enum SwayBranch {
+    /// Unexcited sway, `a2 = 0` (Eqs. 29-30).
+    SingleMode,
+    /// Coupled, `a2^2 = -P1 + sqrt((2F / alpha2)^2 - P2^2)` (Eq. 35, `+`).
+    CoupledPlus,
+    /// Coupled, `a2^2 = -P1 - sqrt((2F / alpha2)^2 - P2^2)` (Eq. 35, `-`).
+    CoupledMinus,
+}
+
+/// Linear stability of a fixed point of the slow flow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[non_exhaustive]
+pub enum SlowFlowStability {
+    /// Every eigenvalue has a negative real part.
+    Stable,
+    /// A real eigenvalue is positive (a saddle).
+    UnstableReal,
+    /// Only complex eigenvalues have positive real parts: the amplitudes
+    /// oscillate (an amplitude-modulated response).
+    UnstableComplex,
+    /// The largest real part is zero (a bifurcation point).
+    Marginal,
+}
+
+/// One steady-state solution of the first-order multiple-scales analysis.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MmsSteadyState {
+    /// Which branch.
+    pub branch: SwayBranch,
+    /// Relative bounce amplitude `a1` of `z = z_c - z0` (m).
+    pub a1: f64,
+    /// Roll amplitude `a2` (rad).
+    pub a2: f64,
+    /// Lateral amplitude `|rho| a2` (m).
+    pub lateral: f64,
+    /// Phase `g1` (rad): `z = a1 cos(w t - g1)`.
+    pub gamma1: f64,
+    /// Phase `g2` (rad) of the coupled branches:
+    /// `theta = a2 cos(w t / 2 - (g1 + g2) / 2)`; `None` when `a2 = 0`.
+    pub gamma2: Option<f64>,
+    /// The fixed point `(u1, v1, u2, v2)` of the [`SlowFlow`] (m, m, rad, rad).
+    pub slow_state: [f64; 4],
+    /// Eigenvalues of the slow-flow Jacobian, `[re, im]` (1/s).
+    pub eigenvalues: Vec<[f64; 2]>,
+    /// The largest real part of the eigenvalues (1/s).
+    pub max_real_part: f64,
+    /// Stability from the eigenvalues.
+    pub stability: SlowFlowStability,
+}
+
+impl MmsSteadyState {
+    /// True when the fixed point is asymptotically stable.
+    pub fn is_stable(&self) -> bool {
+        self.stability == SlowFlowStability::Stable
+    }
+
+    /// The first-order motion at time `t` (s) under excitation frequency
+    /// `omega` (rad/s): `[z, z', theta, theta']` (m, m/s, rad, rad/s).
+    pub fn motion_at(&self, omega: f64, t: f64) -> [f64; 4] {
+        let [u1, v1, u2, v2] = self.slow_state;
+        let (s1, c1) = (omega * t).sin_cos();
+        let half = 0.5 * omega;
+        let (s2, c2) = (half * t).sin_cos();
+        [
+            u1 * c1 + v1 * s1,
+            omega * (-u1 * s1 + v1 * c1),
+            u2 * c2 + v2 * s2,
+            half * (-u2 * s2 + v2 * c2),
+        ]
+    }
+}
+
+/// How many coupled solutions exist (module docs, "Existence").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[non_exhaustive]
+pub enum CoupledExistence {
+    /// None: only the single-mode branch.
+    None,
+    /// One coupled solution (`+`) besides the single-mode branch.
+    One,
+    /// Two coupled solutions (`+` and `-`), three in all.
+    Two,
+}
+
+/// All first-order steady states at one excitation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MmsSteadyStates {
+    /// Excitation frequency `w` (rad/s).
+    pub omega: f64,
+    /// Base amplitude `A0` (m).
+    pub a0: f64,
+    /// Forcing `F = A0 w^2` (m/s^2).
+    pub forcing: f64,
+    /// `sigma1 = w - w1` (rad/s).
+    pub sigma1: f64,
+    /// `sigma2 = w1 - 2 w2` (rad/s).
+    pub sigma2: f64,
+    /// The detuning `S` used (rad/s): `sigma1 + sigma2` or the literal
+    /// `sigma1 - sigma2`.
+    pub detuning_sum: f64,
+    /// The detuning reading.
+    pub detuning: Detuning,
+    /// `P1` of Eq. 36 (rad^2); `None` without coupling (`a = 0`).
+    pub p1: Option<f64>,
+    /// `P2` of Eq. 37 (rad^2); `None` without coupling.
+    pub p2: Option<f64>,
+    /// How many coupled solutions exist.
+    pub existence: CoupledExistence,
+    /// The single-mode branch (always exists).
+    pub single: MmsSteadyState,
+    /// The coupled solutions, `+` first.
+    pub coupled: Vec<MmsSteadyState>,
+}
+
+impl MmsSteadyStates {
+    /// Every solution, single-mode first.
+    pub fn all(&self) -> impl Iterator<Item = &MmsSteadyState> {
+        std::iter::once(&self.single).chain(self.coupled.iter())
+    }
+
+    /// The stable solutions.
+    pub fn stable(&self) -> impl Iterator<Item = &MmsSteadyState> {
+        self.all().filter(|s| s.is_stable())
+    }
+}
+
+fn check_excitation(omega: f64, a0: f64) -> Result<(), AnalysisError> {
+    if !(omega.is_finite() && omega > 0.0) {
+        return Err(AnalysisError::InvalidSetting {
+            name: "omega",
+            value: omega,
+            reason: "must be finite and positive (rad/s)",
+        });
+    }
+    if !(a0.is_finite() && a0 >= 0.0) {
+        return Err(AnalysisError::InvalidSetting {
+            name: "a0",
+            value: a0,
+            reason: "must be finite and non-negative (m)",
+        });
+    }
+    Ok(())
+}
+
+/// Branch amplitudes evaluated the paper's way, in the scaled variables
+/// of Eqs. 19-31 with small parameter `eps`, and scaled back to physical
+/// units: `(single a1, coupled a1, [a2 for + and -])`, each `a2` only
+/// where `a2^2 > 0`.
+struct Amplitudes {
+    single_a1: f64,
+    coupled_a1: f64,
+    a2: [Option<f64>; 2],
+}
+
+fn amplitudes_scaled(
+    c: &MmsCoefficients,
+    sigma1: f64,
+    s: f64,
+    forcing: f64,
+    eps: f64,
+) -> Amplitudes {
+    let (w1, w2) = (c.omega1(), c.omega2());
+    let f = forcing / (eps * eps);
+    let (mu1, mu2) = (c.mu1 / eps, c.mu2 / eps);
+    let (s1, ss) = (sigma1 / eps, s / eps);
+    let single_a1 = eps * f / (w1 * (4.0 * s1 * s1 + mu1 * mu1).sqrt());
+    let mut out = Amplitudes {
+        single_a1,
+        coupled_a1: f64::NAN,
+        a2: [None, None],
+    };
+    if c.alpha2 * c.alpha3 == 0.0 {
+        return out;
+    }
+    out.coupled_a1 = eps * 2.0 * w2 / c.alpha3.abs() * (mu2 * mu2 + ss * ss).sqrt();
+    let scale = 4.0 * w1 * w2 / (c.alpha2 * c.alpha3);
+    let p1 = scale * (mu1 * mu2 - 2.0 * s1 * ss);
+    let p2 = scale * (mu1 * ss + 2.0 * s1 * mu2);
+    let g = 2.0 * f / c.alpha2;
+    let disc = g * g - p2 * p2;
+    if disc >= 0.0 {
+        let root = disc.sqrt();
+        for (k, sign) in [1.0, -1.0].into_iter().enumerate() {
+            let a2_sq = -p1 + sign * root;
+            if a2_sq > 0.0 {
+                out.a2[k] = Some(eps * a2_sq.sqrt());
+            }
+        }
+    }
+    out
+}
+
+fn classify(eigenvalues: &[[f64; 2]]) -> (f64, SlowFlowStability) {
+    let max_re = eigenvalues
+        .iter()
+        .map(|l| l[0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let stability = if max_re < 0.0 {
+        SlowFlowStability::Stable
+    } else if max_re == 0.0 {
+        SlowFlowStability::Marginal
+    } else if eigenvalues.iter().any(|l| l[0] > 0.0 && l[1] == 0.0) {
+        SlowFlowStability::UnstableReal
+    } else {
+        SlowFlowStability::UnstableComplex
+    };
+    (max_re, stability)
+}
+
+fn fixed_point(
+    flow: &SlowFlow,
+    branch: SwayBranch,
+    a1: f64,
+    a2: f64,
+    gamma1: f64,
+    gamma2: Option<f64>,
+    lateral: f64,
+) -> Result<MmsSteadyState, AnalysisError> {
+    let half = 0.5 * (gamma1 + gamma2.unwrap_or(0.0));
+    let slow = Vector4::new(
+        a1 * gamma1.cos(),
+        a1 * gamma1.sin(),
+        a2 * half.cos(),
+        a2 * half.sin(),
+    );
+    let j = flow.jacobian(&slow);
+    let eigen = dense_eigenvalues(
+        &DMatrix::from_column_slice(4, 4, j.as_slice()),
+        "slow-flow jacobian",
+    )?;
+    let mut eigenvalues: Vec<[f64; 2]> = eigen.iter().map(|l| [l.re, l.im]).collect();
+    eigenvalues.sort_by(|p, q| q[0].total_cmp(&p[0]).then(q[1].total_cmp(&p[1])));
+    let (max_real_part, stability) = classify(&eigenvalues);
+    Ok(MmsSteadyState {
+        branch,
+        a1,
+        a2,
+        lateral,
+        gamma1,
+        gamma2,
+        slow_state: [slow[0], slow[1], slow[2], slow[3]],
+        eigenvalues,
+        max_real_part,
+        stability,
+    })
+}
+
+fn steady_states_with_eps(
+    c: &MmsCoefficients,
+    omega: f64,
+    a0: f64,
+    detuning: Detuning,
+    eps: f64,
+) -> Result<MmsSteadyStates, AnalysisError> {
+    check_excitation(omega, a0)?;
+    let forcing = MmsCoefficients::forcing(a0, omega);
+    let sigma1 = omega - c.omega1();
+    let sigma2 = c.internal_detuning();
+    let s = c.detuning_sum(omega, detuning);
+    let flow = SlowFlow::new(c, omega, forcing, detuning);
+    let amps = amplitudes_scaled(c, sigma1, s, forcing, eps);
+    let w1 = c.omega1();
+
+    let gamma1 = c.mu1.atan2(-2.0 * sigma1);
+    let single = fixed_point(
+        &flow,
+        SwayBranch::SingleMode,
+        amps.single_a1,
+        0.0,
+        gamma1,
+        None,
+        0.0,
+    )?;
+
+    let mut coupled = Vec::with_capacity(2);
+    let a1 = amps.coupled_a1;
+    for (branch, a2) in [SwayBranch::CoupledPlus, SwayBranch::CoupledMinus]
+        .into_iter()
+        .zip(amps.a2)
+    {
+        let Some(a2) = a2 else { continue };
+        // sin g2 = -2 mu2 w2 / (alpha3 a1), cos g2 = 2 w2 S / (alpha3 a1),
+        // with alpha3 a1 = sgn(alpha3) 2 w2 sqrt(mu2^2 + S^2).
+        let sgn = c.alpha3.signum();
+        let gamma2 = (-sgn * c.mu2).atan2(sgn * s);
+        let x = 0.5 * c.alpha2 * a2 * a2;
+        let f_sin = c.mu1 * w1 * a1 - x * gamma2.sin();
+        let f_cos = x * gamma2.cos() - 2.0 * w1 * a1 * sigma1;
+        let gamma1 = f_sin.atan2(f_cos);
+        coupled.push(fixed_point(
+            &flow,
+            branch,
+            a1,
+            a2,
+            gamma1,
+            Some(gamma2),
+            c.lateral_amplitude(a2),
+        )?);
+    }
+    let existence = match coupled.len() {
+        0 => CoupledExistence::None,
+        1 => CoupledExistence::One,
+        _ => CoupledExistence::Two,
+    };
+    let pp = c.p1_p2(sigma1, s);
+    Ok(MmsSteadyStates {
+        omega,
+        a0,
+        forcing,
+        sigma1,
+        sigma2,
+        detuning_sum: s,
+        detuning,
+        p1: pp.map(|p| p.0),
+        p2: pp.map(|p| p.1),
+        existence,
+        single,
+        coupled,
+    })
+}
+
+/// Every first-order steady state (single-mode and coupled branches) at
+/// excitation frequency `omega` (rad/s) and base amplitude `a0` (m), with
+/// its stability (module docs for the formulas and conditions).
+///
+/// # Errors
+/// [`AnalysisError::InvalidSetting`] for a non-positive or non-finite
+/// `omega`, or a negative or non-finite `a0`;
+/// [`AnalysisError::EigenNotConverged`] or [`AnalysisError::NonFinite`]
+/// when the eigenvalues of a slow-flow Jacobian cannot be computed.
+pub fn mms_steady_states(
+    coefficients: &MmsCoefficients,
+    omega: f64,
+    a0: f64,
+    detuning: Detuning,
+) -> Result<MmsSteadyStates, AnalysisError> {
+    steady_states_with_eps(coefficients, omega, a0, detuning, PAPER_EPS)
+}
+
+/// The saddle-node (fold) of a subcritical onset.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SwayFold {
+    /// `F_sn = |alpha2 P2| / 2` (m/s^2): the lowest forcing with a coupled
+    /// solution.
+    pub forcing: f64,
+    /// `A0 = F_sn / w^2` (m).
+    pub a0: f64,
+}
+
+/// The onset of the sway at one excitation frequency (Eq. 39 generalized).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SwayThreshold {
+    /// Excitation frequency `w` (rad/s).
+    pub omega: f64,
+    /// The detuning `S` used (rad/s).
+    pub detuning_sum: f64,
+    /// `F_c = (2 w1 w2 / |alpha3|) sqrt(mu2^2 + S^2) sqrt(mu1^2 + 4 sigma1^2)`
+    /// (m/s^2): the single-mode response loses stability above it.
+    pub forcing: f64,
+    /// `A0_c = F_c / w^2` (m).
+    pub a0: f64,
+    /// The coupled-branch relative bounce amplitude
+    /// `(2 w2 / |alpha3|) sqrt(mu2^2 + S^2)` (m), independent of the
+    /// forcing: the saturation.
+    pub saturated_a1: f64,
+    /// When `P1 < 0` the onset is subcritical and the coupled branches
+    /// reach down to this fold (hysteresis); `None` when supercritical.
+    pub fold: Option<SwayFold>,
+}
+
+/// The minimum forcing, and base amplitude, at which the sway is excited
+/// at excitation frequency `omega` (rad/s), and the saturated bounce
+/// amplitude; `None` without coupling (`a = 0`).
+///
+/// # Errors
+/// [`AnalysisError::InvalidSetting`] for a non-positive or non-finite
+/// `omega`.
+pub fn mms_threshold(
+    coefficients: &MmsCoefficients,
+    omega: f64,
+    detuning: Detuning,
+) -> Result<Option<SwayThreshold>, AnalysisError> {
+    check_excitation(omega, 0.0)?;
+    let c = coefficients;
+    let sigma1 = omega - c.omega1();
+    let s = c.detuning_sum(omega, detuning);
+    let Some((p1, p2)) = c.p1_p2(sigma1, s) else {
+        return Ok(None);
+    };
+    let half_alpha2 = 0.5 * c.alpha2.abs();
+    let forcing = half_alpha2 * p1.hypot(p2);
+    let w2 = omega * omega;
+    let fold = (p1 < 0.0).then(|| {
+        let f = half_alpha2 * p2.abs();
+        SwayFold {
+            forcing: f,
+            a0: f / w2,
+        }
+    });
+    Ok(Some(SwayThreshold {
+        omega,
+        detuning_sum: s,
+        forcing,
+        a0: forcing / w2,
+        saturated_a1: 2.0 * c.omega2() / c.alpha3.abs() * c.mu2.hypot(s),
+        fold,
+    }))
+}
+
+/// Steady states against the base amplitude (Fig. 6): one
+/// [`MmsSteadyStates`] per `a0` (m) at `omega` (rad/s).
+///
+/// # Errors
+/// Those of [`mms_steady_states`].
+pub fn mms_amplitude_response(
+    coefficients: &MmsCoefficients,
+    omega: f64,
+    a0: &[f64],
+    detuning: Detuning,
+) -> Result<Vec<MmsSteadyStates>, AnalysisError> {
+    a0.iter()
+        .map(|&a| mms_steady_states(coefficients, omega, a, detuning))
+        .collect()
+}
+
+/// Steady states against the excitation frequency (Fig. 7): one
+/// [`MmsSteadyStates`] per `omega` (rad/s) at base amplitude `a0` (m).
+///
+/// # Errors
+/// Those of [`mms_steady_states`].
+pub fn mms_frequency_response(
+    coefficients: &MmsCoefficients,
+    a0: f64,
+    omega: &[f64],
+    detuning: Detuning,
+) -> Result<Vec<MmsSteadyStates>, AnalysisError> {
+    omega
+        .iter()
+        .map(|&w| mms_steady_states(coefficients, w, a0, detuning))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ok<T>(r: Result<T, AnalysisError>) -> T {
+        match r {
+            Ok(v) => v,
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    /// Table 2 with `a = 4.13e6 N/m^2` and a `k_z` near the 2:1 tuning.
+    fn params() -> CarBodyParams {
+        CarBodyParams {
+            m_c: 56_000.0,
+            j_cx: 110_000.0,
+            h: 0.6,
+            b: 1.0,
+            k_z: 5.74e5,
+            a: 4.13e6,
+            c_z: 10e3,
+            k_y: 0.15e6,
+            c_y: 200.0,
+            k_arb: 2e6,
+            g: 9.81,
+        }
+    }
+
+    fn lower(p: &CarBodyParams, projection: Projection) -> MmsCoefficients {
+        let shape = ok(p.sway_shape(SwayKind::LowerCentre));
+        ok(MmsCoefficients::new(p, shape, projection))
+    }
+
+    #[test]
+    fn exact_projection_frequency_is_the_eigenvalue() {
+        let p = params();
+        for kind in [SwayKind::LowerCentre, SwayKind::UpperCentre] {
+            let shape = ok(p.sway_shape(kind));
+            let c = ok(MmsCoefficients::new(&p, shape, Projection::Exact));
+            // det(K_L - w^2 M_L) = 0 at w2^2.
+            let w2 = c.omega2_sq;
+            let kyy = 4.0 * p.k_y;
+            let kyt = -4.0 * p.k_y * p.h;
+            let ktt = p.roll_stiffness();
+            let det = (kyy - p.m_c * w2) * (ktt - p.j_cx * w2) - kyt * kyt;
+            assert!(det.abs() < 1e-9 * kyy * ktt, "{kind:?}: {det}");
+        }
+    }
+
+    #[test]
+    fn literal_levers_are_the_printed_ones() {
+        let p = params();
+        let lo = ok(p.sway_shape(SwayKind::LowerCentre));
+        let up = ok(p.sway_shape(SwayKind::UpperCentre));
+        let c = ok(MmsCoefficients::new(&p, lo, Projection::Literal));
+        assert_eq!(c.lever_m, lo.rho_m + p.h);
+        let c = ok(MmsCoefficients::new(&p, up, Projection::Literal));
+        assert_eq!(c.lever_m, -up.rho_m - p.h);
+        let e = ok(MmsCoefficients::new(&p, up, Projection::Exact));
+        assert_eq!(e.lever_m, up.rho_m - p.h);
+        // Wrong sign for the kind is rejected.
+        let bad = SwayShape {
+            kind: SwayKind::LowerCentre,
+            rho_m: -1.0,
+        };
+        assert!(MmsCoefficients::new(&p, bad, Projection::Exact).is_err());
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let c = lower(&params(), Projection::Exact);
+        let flow = SlowFlow::new(&c, 1.02 * c.omega1(), 0.3, Detuning::Consistent);
+        let s = Vector4::new(0.01, -0.02, 0.03, 0.015);
+        let j = flow.jacobian(&s);
+        for k in 0..4 {
+            let h = 1e-7;
+            let mut sp = s;
+            let mut sm = s;
+            sp[k] += h;
+            sm[k] -= h;
+            let fd = (flow.rhs(&sp) - flow.rhs(&sm)) / (2.0 * h);
+            for i in 0..4 {
+                assert!(
+                    (fd[i] - j[(i, k)]).abs() < 1e-7 * (1.0 + j[(i, k)].abs()),
+                    "({i}, {k}): {} vs {}",
+                    fd[i],
+                    j[(i, k)]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn closed_form_fixed_points_zero_the_slow_flow() {
+        let c = lower(&params(), Projection::Exact);
+        for (dw, a0) in [(0.0, 0.008), (0.25, 0.006), (-0.3, 0.012), (0.1, 0.002)] {
+            for detuning in [Detuning::Consistent, Detuning::Literal] {
+                let omega = c.omega1() + dw;
+                let st = ok(mms_steady_states(&c, omega, a0, detuning));
+                let flow = SlowFlow::new(&c, omega, st.forcing, detuning);
+                for s in st.all() {
+                    let r = flow.rhs(&Vector4::from(s.slow_state));
+                    let scale = st.forcing / c.omega1();
+                    assert!(r.amax() < 1e-12 * scale, "{s:?}: {r}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn eps_cancels() {
+        let c = lower(&params(), Projection::Exact);
+        let omega = c.omega1() + 0.2;
+        let s = c.detuning_sum(omega, Detuning::Consistent);
+        let sigma1 = omega - c.omega1();
+        let reference = amplitudes_scaled(&c, sigma1, s, 0.4, 1.0);
+        for eps in [0.1, 0.01, 0.5] {
+            let a = amplitudes_scaled(&c, sigma1, s, 0.4, eps);
+            let close = |x: f64, y: f64| (x - y).abs() <= 1e-13 * y.abs();
+            assert!(close(a.single_a1, reference.single_a1));
+            assert!(close(a.coupled_a1, reference.coupled_a1));
+            for k in 0..2 {
+                match (a.a2[k], reference.a2[k]) {
+                    (Some(x), Some(y)) => assert!(close(x, y)),
+                    (None, None) => {}
+                    other => panic!("{other:?}"),
+                }
+            }
+        }
+    }
+
+    /// Counts the fixed points of the slow flow by Newton from a grid of
+    /// starts and compares them with the closed-form solutions: the
+    /// existence conditions against numerical solutions.
+    #[test]
+    fn existence_conditions_match_newton_fixed_points() {
+        let c = lower(&params(), Projection::Exact);
+        // Every regime: below and above a supercritical onset (sigma1 = 0,
+        // P1 > 0), and below the fold, between fold and threshold (three
+        // solutions) and above a subcritical onset (sigma1 S large, P1 < 0).
+        let mut cases = Vec::new();
+        for dw in [0.0, 0.15, -0.15] {
+            let Some(t) = ok(mms_threshold(&c, c.omega1() + dw, Detuning::Consistent)) else {
+                panic!("no threshold");
+            };
+            let low = t.fold.map_or(0.5 * t.a0, |f| f.a0);
+            cases.push((dw, 0.9 * low));
+            cases.push((dw, 0.5 * (low + t.a0)));
+            cases.push((dw, 1.5 * t.a0));
+        }
+        let mut seen = Vec::new();
+        for (dw, a0) in cases {
+            let omega = c.omega1() + dw;
+            let st = ok(mms_steady_states(&c, omega, a0, Detuning::Consistent));
+            let flow = SlowFlow::new(&c, omega, st.forcing, Detuning::Consistent);
+            // Distinct fixed points with a2 >= 0 (theta -> -theta symmetry).
+            let mut found: Vec<(f64, f64)> = Vec::new();
+            let scale1 = 0.3;
+            let scale2 = 0.3;
+            for i in 0..9 {
+                for k in 0..9 {
+                    let r1 = scale1 * (i as f64 + 0.5) / 9.0;
+                    let r2 = scale2 * (k as f64) / 8.0;
+                    for (g1, g2) in [(0.3, 0.7), (2.0, -1.0), (-2.0, 2.5)] {
+                        let mut s = Vector4::new(
+                            r1 * f64::cos(g1),
+                            r1 * f64::sin(g1),
+                            r2 * f64::cos(g2),
+                            r2 * f64::sin(g2),
+                        );
+                        let mut converged = false;
+                        for _ in 0..100 {
+                            let r = flow.rhs(&s);
+                            if r.amax() < 1e-14 {
+                                converged = true;
+                                break;
+                            }
+                            let Some(step) = flow.jacobian(&s).lu().solve(&(-r)) else {
+                                break;
+                            };
+                            s += step;
+                            if !s.iter().all(|v| v.is_finite()) || s.amax() > 10.0 {
+                                break;
+                            }
+                        }
+                        if !converged {
+                            continue;
+                        }
+                        let a1 = s[0].hypot(s[1]);
+                        let a2 = s[2].hypot(s[3]);
+                        if !found
+                            .iter()
+                            .any(|(b1, b2)| (b1 - a1).abs() < 1e-9 && (b2 - a2).abs() < 1e-9)
+                        {
+                            found.push((a1, a2));
+                        }
+                    }
+                }
+            }
+            found.sort_by(|p, q| p.1.total_cmp(&q.1));
+            let mut expected: Vec<(f64, f64)> = st.all().map(|s| (s.a1, s.a2)).collect();
+            expected.sort_by(|p, q| p.1.total_cmp(&q.1));
+            println!(
+                "dw = {dw}, A0 = {a0}: P1 = {:?}, existence {:?}, newton {found:?}",
+                st.p1, st.existence
+            );
+            seen.push(st.existence);
+            assert_eq!(found.len(), expected.len(), "{found:?} vs {expected:?}");
+            for (f, e) in found.iter().zip(&expected) {
+                assert!((f.0 - e.0).abs() < 1e-9 && (f.1 - e.1).abs() < 1e-9);
+            }
+        }
+        for e in [
+            CoupledExistence::None,
+            CoupledExistence::One,
+            CoupledExistence::Two,
+        ] {
+            assert!(seen.contains(&e), "{e:?} not covered");
+        }
+    }
+
+    #[test]
+    fn single_mode_loses_stability_at_the_threshold() {
+        let c = lower(&params(), Projection::Exact);
+        for dw in [0.0, 0.2, -0.2] {
+            let omega = c.omega1() + dw;
+            let Some(t) = ok(mms_threshold(&c, omega, Detuning::Consistent)) else {
+                panic!("no threshold");
+            };
+            let below = ok(mms_steady_states(
+                &c,
+                omega,
+                0.999 * t.a0,
+                Detuning::Consistent,
+            ));
+            let above = ok(mms_steady_states(
+                &c,
+                omega,
+                1.001 * t.a0,
+                Detuning::Consistent,
+            ));
+            assert!(below.single.is_stable(), "{below:?}");
+            assert_eq!(above.single.stability, SlowFlowStability::UnstableReal);
+            // The single-mode a1 equals the saturated a1 at the threshold.
+            let at = ok(mms_steady_states(&c, omega, t.a0, Detuning::Consistent));
+            assert!((at.single.a1 - t.saturated_a1).abs() < 1e-12 * t.saturated_a1);
+            // Above the threshold exactly one coupled solution (+).
+            assert_eq!(above.existence, CoupledExistence::One);
+            assert_eq!(above.coupled[0].branch, SwayBranch::CoupledPlus);
+            assert!((above.coupled[0].a1 - t.saturated_a1).abs() < 1e-12);
+            match t.fold {
+                Some(fold) => {
+                    assert!(fold.a0 < t.a0);
+                    let mid = ok(mms_steady_states(
+                        &c,
+                        omega,
+                        0.5 * (fold.a0 + t.a0),
+                        Detuning::Consistent,
+                    ));
+                    assert_eq!(mid.existence, CoupledExistence::Two);
+                    // The `-` root is a saddle.
+                    assert_eq!(mid.coupled[1].stability, SlowFlowStability::UnstableReal);
+                    let under = ok(mms_steady_states(
+                        &c,
+                        omega,
+                        0.99 * fold.a0,
+                        Detuning::Consistent,
+                    ));
+                    assert_eq!(under.existence, CoupledExistence::None);
+                }
+                None => assert_eq!(below.existence, CoupledExistence::None),
+            }
+        }
+        // Eq. 39 at sigma1 = sigma2 = 0: F = 2 w1 w2 mu1 mu2 / alpha3.
+        let mut p = params();
+        let mut c = lower(&p, Projection::Exact);
+        // Tune k_z to 2:1 by a few fixed-point steps on w1 = 2 w2.
+        for _ in 0..60 {
+            p.k_z *= (2.0 * c.omega2() / c.omega1()).powi(2);
+            c = lower(&p, Projection::Exact);
+        }
+        assert!(c.internal_detuning().abs() < 1e-9);
+        let t = ok(mms_threshold(&c, c.omega1(), Detuning::Consistent));
+        let eq39 = 2.0 * c.omega1() * c.omega2() * c.mu1 * c.mu2 / c.alpha3;
+        let f = t.map(|t| t.forcing).unwrap_or(f64::NAN);
+        assert!((f - eq39).abs() < 1e-8 * eq39, "{f} vs {eq39}");
+    }
+
+    /// Fig. 7: against frequency the coupled branch exists exactly where
+    /// the forcing exceeds the threshold of that frequency (or the fold of
+    /// a subcritical onset), and the curves are those of single points.
+    #[test]
+    fn response_curves_follow_the_threshold() {
+        let c = lower(&params(), Projection::Exact);
+        let a0 = 0.008;
+        let omegas: Vec<f64> = (0..=60)
+            .map(|k| c.omega1() * (0.97 + 0.001 * k as f64))
+            .collect();
+        let curve = ok(mms_frequency_response(
+            &c,
+            a0,
+            &omegas,
+            Detuning::Consistent,
+        ));
+        assert_eq!(curve.len(), omegas.len());
+        let mut coupled_somewhere = false;
+        for (st, &w) in curve.iter().zip(&omegas) {
+            let Some(t) = ok(mms_threshold(&c, w, Detuning::Consistent)) else {
+                panic!("no threshold");
+            };
+            let f = st.forcing;
+            let expected = if f > t.forcing {
+                CoupledExistence::One
+            } else if t.fold.is_some_and(|fold| f >= fold.forcing) {
+                CoupledExistence::Two
+            } else {
+                CoupledExistence::None
+            };
+            assert_eq!(st.existence, expected, "w = {w}");
+            coupled_somewhere |= expected != CoupledExistence::None;
+            // The single-mode branch is stable exactly below the threshold.
+            assert_eq!(st.single.is_stable(), f < t.forcing, "w = {w}");
+            assert_eq!(st, &ok(mms_steady_states(&c, w, a0, Detuning::Consistent)));
+        }
+        assert!(coupled_somewhere);
+        // Far from the resonance only the single-mode branch remains.
+        assert_eq!(curve[0].existence, CoupledExistence::None);
+        assert_eq!(curve[60].existence, CoupledExistence::None);
+        // Fig. 6: against amplitude, a2 grows and a1 stays saturated.
+        let amps = [0.005, 0.008, 0.012];
+        let curve = ok(mms_amplitude_response(
+            &c,
+            c.omega1(),
+            &amps,
+            Detuning::Consistent,
+        ));
+        let a2: Vec<f64> = curve.iter().map(|s| s.coupled[0].a2).collect();
+        assert!(a2[0] < a2[1] && a2[1] < a2[2]);
+        for s in &curve {
+            assert!((s.coupled[0].a1 - curve[0].coupled[0].a1).abs() < 1e-15);
+            assert_eq!(s.coupled[0].lateral, c.lateral_amplitude(s.coupled[0].a2));
+        }
+    }
+
+    #[test]
+    fn no_coupling_without_the_quadratic_term() {
+        let mut p = params();
+        p.a = 0.0;
+        let c = lower(&p, Projection::Exact);
+        assert_eq!(
+            ok(mms_threshold(&c, c.omega1(), Detuning::Consistent)),
+            None
+        );
+        let st = ok(mms_steady_states(
+            &c,
+            c.omega1(),
+            0.01,
+            Detuning::Consistent,
+        ));
+        assert_eq!(st.existence, CoupledExistence::None);
+        assert!(st.single.is_stable());
+    }
+
+    #[test]
+    fn invalid_input_is_an_error() {
+        let c = lower(&params(), Projection::Exact);
+        assert!(mms_steady_states(&c, -1.0, 0.01, Detuning::Consistent).is_err());
+        assert!(mms_steady_states(&c, 6.0, f64::NAN, Detuning::Consistent).is_err());
+        let mut p = params();
+        p.m_c = 0.0;
+        assert!(p.sway_shape(SwayKind::LowerCentre).is_err());
+        p = params();
+        p.h = 0.0;
+        assert!(p.sway_shape(SwayKind::LowerCentre).is_err());
+        assert!(SwayShape::from_rho(0.0).is_err());
+    }
+}
