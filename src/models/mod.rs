@@ -1,5 +1,7 @@
 //! The models of the paper, declared with [`crate::vehicle_model!`].
 
 pub mod three_dof;
+pub mod three_dof_air;
 
 pub use three_dof::{ThreeDof, ThreeDofParams};
+pub use three_dof_air::{ThreeDofAirSpring, ThreeDofAirSpringParams};

@@ -190,10 +190,12 @@
 //! 372 to 800 kN/m, a concave curve that a quadratic fits with
 //! `c_2 < 0`, unlike Eq. 7.
 
+mod element;
 mod fit;
 mod stiffness;
 mod thermo;
 
+pub use element::AirSpringElement;
 pub use fit::{fit_quadratic, Eq7Reading, QuadraticFit, EQ7_PAPER};
 pub use stiffness::{
     amplitude_sweep, dynamic_stiffness, frequency_sweep, log_space, DynamicStiffness,

@@ -220,6 +220,15 @@ struct Eval {
     du_rate: SVector<f64, 4>,
 }
 
+impl Default for AirSpring {
+    /// Table 1's air spring (the defaults are valid by construction).
+    fn default() -> Self {
+        Self {
+            params: AirSpringParams::default(),
+        }
+    }
+}
+
 impl AirSpring {
     /// An air spring with checked parameters.
     ///

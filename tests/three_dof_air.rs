@@ -1,0 +1,95 @@
+//! The 3-DOF on thermodynamic air springs: the generated equations
+//! against the element and the quadratic-spring model.
+
+use carbody::model_core::airspring::AirSpringElement;
+use carbody::model_core::nalgebra::SVector;
+use carbody::model_core::{InputSample, Model, StatefulElement};
+use carbody::models::{ThreeDof, ThreeDofAirSpring};
+
+#[test]
+fn at_rest_nothing_moves() {
+    let m = ThreeDofAirSpring::default();
+    let x = m.rest_state();
+    assert_eq!(ThreeDofAirSpring::NX, 14);
+    assert_eq!(ThreeDofAirSpring::STATE_NAMES[6], "air_spring.0.m_main");
+    assert!(m.rhs(&x, &InputSample::zero()).abs().max() < 1e-9);
+}
+
+#[test]
+fn rhs_assembles_the_element_forces_by_virtual_work() {
+    let m = ThreeDofAirSpring::default();
+    let el = AirSpringElement::default();
+    let p = m.params;
+    let mut x = m.rest_state();
+    x[0] = 0.01;
+    x[2] = 0.004;
+    x[3] = 0.05;
+    x[5] = -0.02;
+    x[6] *= 1.002;
+    x[10] *= 0.998;
+    let (z0, z0d) = (0.003, 0.01);
+    let u = InputSample::new(SVector::from([z0]), SVector::from([z0d]));
+    let f = m.rhs(&x, &u);
+    let mut fz = 0.0;
+    let mut mth = 0.0;
+    for (i, side) in [-1.0, 1.0].iter().enumerate() {
+        let d = x[0] - z0 + side * p.b * x[2];
+        let v = x[3] - z0d + side * p.b * x[5];
+        let s = SVector::<f64, 4>::from_fn(|k, _| x[6 + 4 * i + k]);
+        let fa = el.force(&s, d, v);
+        let fd = p.c_z * v;
+        fz -= 2.0 * (fa + fd);
+        mth -= 2.0 * (fa + fd) * side * p.b;
+        let g = el.state_rate(&s, d, v);
+        for k in 0..4 {
+            assert!((f[6 + 4 * i + k] - g[k]).abs() <= 1e-12 * g[k].abs().max(1e-12));
+        }
+    }
+    assert!((f[3] - fz / p.m_c).abs() <= 1e-10 * (fz / p.m_c).abs());
+    // Roll: the air springs' moment plus the lateral, anti-roll and gravity terms.
+    let fy = p.k_y * (x[1] - p.h * x[2]) + p.c_y * (x[4] - p.h * x[5]);
+    let mroll = mth + 4.0 * fy * p.h - 2.0 * p.k_arb * x[2] + p.m_c * p.g * p.h * x[2];
+    assert!((f[5] - mroll / p.j_cx).abs() <= 1e-10 * (mroll / p.j_cx).abs());
+}
+
+#[test]
+fn jacobian_matches_central_differences() {
+    let m = ThreeDofAirSpring::default();
+    let mut x = m.rest_state();
+    x[0] = 0.01;
+    x[1] = -0.003;
+    x[2] = 0.004;
+    x[6] *= 1.002;
+    x[9] += 1.5;
+    let u = InputSample::new(SVector::from([0.002]), SVector::from([0.03]));
+    let j = m.jacobian(&x, &u);
+    for c in 0..14 {
+        let h = 1e-7 * x[c].abs().max(1e-2);
+        let mut xp = x;
+        xp[c] += h;
+        let mut xm = x;
+        xm[c] -= h;
+        let fd = (m.rhs(&xp, &u) - m.rhs(&xm, &u)) / (2.0 * h);
+        for r in 0..14 {
+            let scale = fd.abs().max().max(j.column(c).abs().max()).max(1e-9);
+            assert!(
+                (j[(r, c)] - fd[r]).abs() <= 1e-5 * scale,
+                "({r}, {c}): {} vs {}",
+                j[(r, c)],
+                fd[r]
+            );
+        }
+    }
+}
+
+#[test]
+fn frozen_state_stiffness_exceeds_the_quadratic_fit() {
+    // With the gas states frozen the air spring is a closed chamber at
+    // constant temperature, far stiffer than Eq. 7's 0.2526 MN/m: the
+    // quadratic fit is a dynamic (flow- and heat-softened) stiffness.
+    let air = ThreeDofAirSpring::default();
+    let quad = ThreeDof::default();
+    let k_air = air.linear_mck(&air.rest_state(), &InputSample::zero()).K[(0, 0)];
+    let k_quad = quad.linear_mck(&SVector::zeros(), &InputSample::zero()).K[(0, 0)];
+    assert!(k_air > 2.0 * k_quad, "{k_air} vs {k_quad}");
+}
