@@ -37,9 +37,11 @@ pub use model_core;
 pub use model_macros;
 
 pub mod cli;
+pub mod figures;
 pub mod models;
 pub mod output;
 pub mod presets;
+pub mod reproduce;
 
 /// Declares a vehicle model; see the crate documentation and
 /// `ARCHITECTURE.md` for the language.

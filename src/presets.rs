@@ -6,11 +6,26 @@
 //!   `k_z` solved at run time so that the bounce natural frequency is
 //!   exactly twice the lower-centre sway frequency, the 2:1 condition that
 //!   the paper's Eqs. 31-39 assume.
+//!
+//! The 10-DOF vehicle ([`ten_dof`]):
+//! - `paper`: Table 3 as printed in SI, with the readings of
+//!   `docs/PAPER_READING.md`: `l_b = 1.25 m` the half wheelbase,
+//!   `l_c = 9 m` the half distance between the bogie centres,
+//!   `c_y = c_sy = 15 kN s/m`, `H1..H5` as printed, and the secondary
+//!   vertical `k_z`, `a` (missing from Table 3) from the 3-DOF `paper`
+//!   preset.
+//! - `tuned`: the `paper` set with the 3-DOF `tuned` preset's `k_z` and
+//!   `a`. It is NOT re-tuned to 2:1 of the 10-DOF's own modes: the 10-DOF's
+//!   car body bounce and sway frequencies differ from the 3-DOF's (the
+//!   primary suspension is in series, the lever is `e = H1 - H3`, not `h`,
+//!   and `c_y` differs), so the 3-DOF's 2:1 condition does not carry over.
+//!   [`car_body_bounce_and_lower_sway_hz`] gives the ratio it has.
 
+use model_core::analysis::{modal_analysis, ModalAnalysis, ModalOptions, SwayKind};
 use model_core::nalgebra::{SMatrix, SVector, SymmetricEigen};
 use model_core::{InputSample, Model};
 
-use crate::models::ThreeDof;
+use crate::models::{TenDof, ThreeDof};
 
 /// A preset could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -147,6 +162,83 @@ pub fn retune(model: &mut ThreeDof) -> Result<(), PresetError> {
     Ok(())
 }
 
+/// Names of the 10-DOF presets.
+pub const TEN_DOF_PRESETS: [&str; 2] = ["paper", "tuned"];
+
+/// The 10-DOF model with a named preset (see the module docs).
+///
+/// # Errors
+/// [`PresetError::Unknown`] for an unknown name; [`PresetError::Tuning`]
+/// when the 3-DOF `tuned` preset, whose `k_z` and `a` `tuned` takes, has
+/// no solution.
+pub fn ten_dof(name: &str) -> Result<TenDof, PresetError> {
+    let mut model = TenDof::default();
+    match name {
+        "paper" => Ok(model),
+        "tuned" => {
+            let three = three_dof("tuned")?;
+            model.params.k_z = three.params.k_z;
+            model.params.a = three.params.a;
+            Ok(model)
+        }
+        _ => Err(PresetError::Unknown {
+            name: name.to_owned(),
+            valid: TEN_DOF_PRESETS.join(", "),
+        }),
+    }
+}
+
+/// The modal analysis of any model about its rest state (zero state and
+/// inputs, the static equilibrium of models whose deflections are
+/// measured from it), with the default options.
+///
+/// # Errors
+/// [`PresetError::Tuning`] carrying the analysis error.
+pub fn rest_modes<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+) -> Result<ModalAnalysis, PresetError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    modal_analysis(
+        model,
+        &SVector::zeros(),
+        &InputSample::zero(),
+        &ModalOptions::default(),
+    )
+    .map_err(|e| PresetError::Tuning {
+        reason: format!("modal analysis failed: {e}"),
+    })
+}
+
+/// The car body bounce and lower-centre sway frequencies (Hz) of a modal
+/// analysis of a model with the DOFs `z_c`, `y_c` and `theta_c`.
+///
+/// Bounce is the mode with the largest kinetic-energy share of `z_c`; the
+/// lower-centre sway is, among the modes whose car body sway radius is
+/// lower-centre (`y_c / theta_c > 0`), the one with the largest share of
+/// `y_c` plus `theta_c`. `None` when the model lacks those DOFs or modes.
+pub fn car_body_bounce_and_lower_sway_hz(modal: &ModalAnalysis) -> Option<(f64, f64)> {
+    let index = |n: &str| modal.dof_names.iter().position(|d| d == n);
+    let (iz, iy, it) = (index("z_c")?, index("y_c")?, index("theta_c")?);
+    let bounce = modal
+        .modes
+        .iter()
+        .max_by(|a, b| a.energy_share[iz].total_cmp(&b.energy_share[iz]))?;
+    let sway_share = |m: &model_core::analysis::Mode| m.energy_share[iy] + m.energy_share[it];
+    let lower = modal
+        .modes
+        .iter()
+        .filter(|m| {
+            !std::ptr::eq(*m, bounce)
+                && m.sway
+                    .as_ref()
+                    .is_some_and(|s| s.kind == SwayKind::LowerCentre)
+        })
+        .max_by(|a, b| sway_share(a).total_cmp(&sway_share(b)))?;
+    Some((bounce.frequency_hz, lower.frequency_hz))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -159,6 +251,22 @@ mod tests {
         // Bounce is uncoupled in the linear model: w_b^2 = 4 k_z / M_c.
         let wb_closed = (4.0 * m.params.k_z / m.params.m_c).sqrt();
         assert!((wb - wb_closed).abs() < 1e-9 * wb_closed);
+    }
+
+    #[test]
+    fn ten_dof_presets_take_the_three_dof_air_spring() {
+        let paper = ten_dof("paper").expect("paper");
+        assert_eq!(paper.params.k_z, 2.526e5);
+        assert_eq!(paper.params.a, 4.13e4);
+        assert_eq!(paper.params.c_y, 15.0e3);
+        let tuned = ten_dof("tuned").expect("tuned");
+        let three = three_dof("tuned").expect("tuned");
+        assert_eq!(tuned.params.k_z, three.params.k_z);
+        assert_eq!(tuned.params.a, 4.13e6);
+        let modal = rest_modes(&paper).expect("modes");
+        let (fb, fs) = car_body_bounce_and_lower_sway_hz(&modal).expect("both");
+        assert!(fb > 0.0 && fs > 0.0, "{fb} {fs}");
+        assert!(ten_dof("tunde").is_err());
     }
 
     #[test]

@@ -38,12 +38,16 @@ pub mod error;
 pub mod excitation;
 pub mod integrate;
 pub mod model;
+pub mod track;
 
 pub use element::{ForcePartials, StatePartials, StatefulElement};
 pub use error::{IntegrationError, ParamError};
 pub use excitation::{Excitation, FnExcitation, Harmonic, PhasedHarmonic, Rest};
 pub use model::{InputJacobian, InputSample, LinearMck, Model, ParamInfo};
 pub use nalgebra;
+pub use track::{
+    two_bogie_distances, ProfileTrack, TrackError, TrackGeometry, TrackProfile, WheelsetTrack,
+};
 
 /// Items used by generated code; not a public API.
 #[doc(hidden)]

@@ -7,7 +7,7 @@ use model_core::integrate::Trajectory;
 use model_core::Model;
 
 use super::CliError;
-use crate::models::ThreeDof;
+use crate::models::{TenDof, ThreeDof};
 use crate::output::write_atomic;
 use crate::presets;
 
@@ -16,6 +16,8 @@ use crate::presets;
 pub enum ModelName {
     /// The 3-DOF car body of the paper (Eqs. 8-13).
     ThreeDof,
+    /// The 10-DOF vehicle on four wheelset inputs (Eqs. 42-57, resolved).
+    TenDof,
 }
 
 #[derive(Debug, Args)]
@@ -23,7 +25,9 @@ pub struct ModelArgs {
     /// Model to use.
     #[arg(long, value_enum, default_value = "three-dof")]
     pub model: ModelName,
-    /// Parameter preset: `paper` (Table 2 as printed) or `tuned` (2:1 tuned, see docs).
+    /// Parameter preset: `paper` (Table 2 as printed for the 3-DOF, Table 3
+    /// for the 10-DOF) or `tuned` (2:1 tuned 3-DOF; the 10-DOF takes its
+    /// k_z and a, see docs).
     #[arg(long, default_value = "paper")]
     pub preset: String,
     /// TOML file of parameter values (SI), all or some of them, applied after the preset.
@@ -102,6 +106,16 @@ pub fn three_dof(args: &ModelArgs) -> Result<ThreeDof, CliError> {
     Ok(model)
 }
 
+/// The 10-DOF model of a preset with the overrides applied. Nothing is
+/// re-solved: the 10-DOF `tuned` preset takes the 3-DOF's tuned `k_z`.
+pub fn ten_dof(args: &ModelArgs) -> Result<TenDof, CliError> {
+    let mut model = presets::ten_dof(&args.preset)?;
+    for (k, v) in &overrides(args)? {
+        model.set_param(k, *v)?;
+    }
+    Ok(model)
+}
+
 pub fn positive(name: &str, v: f64) -> Result<f64, CliError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
@@ -121,4 +135,145 @@ pub fn write_trajectory<const NX: usize>(
         .map_err(|e| CliError::Failed(format!("cannot format CSV: {e}")))?;
     write_atomic(path, &buf)
         .map_err(|e| CliError::Failed(format!("cannot write `{}`: {e}", path.display())))
+}
+
+/// Parses an inclusive range `A:B:N` of `N >= 1` equally spaced values
+/// from `A` to `B`, value `i` being `(A (N - 1 - i) + B i) / (N - 1)`
+/// (`N = 1` gives `A` alone; the first and last values are exactly `A`
+/// and `B`); `flag` names the option in messages.
+///
+/// # Errors
+/// [`CliError::BadInput`] unless there are three fields, finite bounds, a
+/// whole count of at least 1, and distinct values.
+pub fn parse_range(s: &str, flag: &str) -> Result<Vec<f64>, CliError> {
+    let bad = |why: &str| CliError::BadInput(format!("`{flag}` `{s}`: {why}"));
+    let parts: Vec<&str> = s.split(':').collect();
+    let [a, b, n] = parts[..] else {
+        return Err(bad("expected START:END:COUNT, e.g. 0.5:2.5:41"));
+    };
+    let number = |t: &str| -> Result<f64, CliError> {
+        let v: f64 = t
+            .trim()
+            .parse()
+            .map_err(|_| bad(&format!("`{t}` is not a number")))?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(bad("the bounds must be finite"))
+        }
+    };
+    let (a, b) = (number(a)?, number(b)?);
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| bad(&format!("the count `{n}` is not a whole number")))?;
+    if n == 0 {
+        return Err(bad("the count must be at least 1"));
+    }
+    if n == 1 {
+        return Ok(vec![a]);
+    }
+    if a == b {
+        return Err(bad("START and END must differ when COUNT > 1"));
+    }
+    // The weighted mean stays within [A, B] and gives round decimals more
+    // often than `A + i (B - A) / (N - 1)`; the ends are exact.
+    let m = (n - 1) as f64;
+    let values: Vec<f64> = (0..n)
+        .map(|i| match i {
+            0 => a,
+            _ if i + 1 == n => b,
+            _ => (a * (m - i as f64) + b * i as f64) / m,
+        })
+        .collect();
+    let increasing = b > a;
+    if values
+        .windows(2)
+        .any(|w| (w[1] > w[0]) != increasing || w[1] == w[0])
+    {
+        return Err(bad("the values are not distinct at this count"));
+    }
+    Ok(values)
+}
+
+/// Checks that every value of a range passes `check` (e.g. [`positive`]).
+pub fn each(values: &[f64], check: impl Fn(f64) -> Result<f64, CliError>) -> Result<(), CliError> {
+    for v in values {
+        check(*v)?;
+    }
+    Ok(())
+}
+
+/// `v` if it is finite and not negative.
+pub fn non_negative(name: &str, v: f64) -> Result<f64, CliError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(CliError::BadInput(format!(
+            "`{name}` must be finite and not negative, got {v}"
+        )))
+    }
+}
+
+/// The resolved parameters of a model as a JSON object, name -> SI value.
+pub fn params_json<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+) -> Result<serde_json::Value, CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let mut map = serde_json::Map::new();
+    for p in M::PARAMS {
+        map.insert(p.name.to_owned(), serde_json::json!(model.param(p.name)?));
+    }
+    Ok(serde_json::Value::Object(map))
+}
+
+/// Pretty JSON text with a final newline.
+pub fn json_text(v: &serde_json::Value) -> Result<String, CliError> {
+    let mut s = serde_json::to_string_pretty(v)
+        .map_err(|e| CliError::Failed(format!("cannot format JSON: {e}")))?;
+    s.push('\n');
+    Ok(s)
+}
+
+/// Writes `text` to `path` atomically, or to stdout without a path.
+pub fn emit(text: &str, path: Option<&Path>) -> Result<(), CliError> {
+    match path {
+        Some(p) => write_atomic(p, text.as_bytes())
+            .map_err(|e| CliError::Failed(format!("cannot write `{}`: {e}", p.display()))),
+        None => {
+            use std::io::Write;
+            let mut out = std::io::stdout().lock();
+            out.write_all(text.as_bytes())
+                .and_then(|()| out.flush())
+                .map_err(|e| CliError::Failed(format!("cannot write to stdout: {e}")))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_are_inclusive_and_exact_at_the_ends() {
+        let r = parse_range("0.5:2.5:5", "--f").expect("range");
+        assert_eq!(r, vec![0.5, 1.0, 1.5, 2.0, 2.5]);
+        assert_eq!(parse_range("3:7:1", "--f").expect("one"), vec![3.0]);
+        let down = parse_range("1:-1:3", "--f").expect("down");
+        assert_eq!(down, vec![1.0, 0.0, -1.0]);
+        let r = parse_range("0.1:0.7:7", "--f").expect("range");
+        assert_eq!(r.last(), Some(&0.7));
+        for bad in [
+            "1:2", "1:2:3:4", "a:2:3", "1:b:3", "1:2:0", "1:2:-1", "1:2:2.5", "1:1:3", "inf:2:3",
+            "NaN:2:3", "",
+        ] {
+            let e = parse_range(bad, "--f");
+            assert!(
+                matches!(&e, Err(CliError::BadInput(m)) if m.contains("`--f`")),
+                "{bad}: {e:?}"
+            );
+        }
+    }
 }

@@ -6,13 +6,21 @@
 //! one line on stderr; no partial output file is ever left behind.
 
 use clap::{Parser, Subcommand};
-use model_core::{IntegrationError, ParamError};
+use model_core::analysis::AnalysisError;
+use model_core::{IntegrationError, ParamError, TrackError};
 
 use crate::presets::PresetError;
 
+pub mod chart;
 mod common;
+mod compare;
+mod merge;
+mod modes;
 mod params;
+mod response;
 mod simulate;
+mod threshold;
+mod track;
 
 pub use common::ModelName;
 
@@ -61,6 +69,23 @@ impl From<IntegrationError> for CliError {
         }
     }
 }
+
+impl From<TrackError> for CliError {
+    fn from(e: TrackError) -> Self {
+        CliError::BadInput(e.to_string())
+    }
+}
+
+impl From<AnalysisError> for CliError {
+    fn from(e: AnalysisError) -> Self {
+        match e {
+            AnalysisError::InvalidSetting { .. } | AnalysisError::UnknownDof { .. } => {
+                CliError::BadInput(e.to_string())
+            }
+            _ => CliError::Failed(format!("analysis failed: {e}")),
+        }
+    }
+}
 /// carbody: generated railway vehicle models and the analyses of car
 /// body sway.
 #[derive(Debug, Parser)]
@@ -72,10 +97,22 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Integrate a model under a harmonic input and write the time history as CSV.
+    /// Integrate a model under a harmonic input (3-DOF) or on a track (10-DOF) and write the time history as CSV.
     Simulate(simulate::SimulateArgs),
     /// Print the resolved parameters of a model and preset.
     Params(params::ParamsArgs),
+    /// Run the 3-DOF and the 10-DOF under the same track excitation (Fig. 11): amplitudes, bogie phases, figures.
+    Compare(compare::CompareArgs),
+    /// Natural frequencies, damping, mode shapes and sway radii about the static equilibrium.
+    Modes(modes::ModesArgs),
+    /// Linear frequency response (magnitude and phase) from each input to each DOF.
+    Response(response::ResponseArgs),
+    /// Excitation amplitude at which the periodic response loses stability.
+    Threshold(threshold::ThresholdArgs),
+    /// Stability chart: largest Floquet multiplier over frequency x amplitude, CSV and figures.
+    Chart(chart::ChartArgs),
+    /// Join the shards of a chart (`chart --shard K/N`) into one chart with its figures.
+    Merge(merge::MergeArgs),
 }
 /// Runs the command line and returns the process exit code.
 pub fn main() -> i32 {
@@ -93,5 +130,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Simulate(a) => simulate::run(&a),
         Command::Params(a) => params::run(&a),
+        Command::Compare(a) => compare::run(&a),
+        Command::Modes(a) => modes::run(&a),
+        Command::Response(a) => response::run(&a),
+        Command::Threshold(a) => threshold::run(&a),
+        Command::Chart(a) => chart::run(&a),
+        Command::Merge(a) => merge::run(&a),
     }
 }

@@ -3,7 +3,7 @@
 use clap::{Args, ValueEnum};
 use model_core::Model;
 
-use super::common::{three_dof, ModelArgs, ModelName};
+use super::common::{ten_dof, three_dof, ModelArgs, ModelName};
 use super::CliError;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -26,6 +26,10 @@ pub fn run(a: &ParamsArgs) -> Result<(), CliError> {
     match a.model.model {
         ModelName::ThreeDof => {
             let model = three_dof(&a.model)?;
+            print_params(&model, &a.model.preset, a.format)
+        }
+        ModelName::TenDof => {
+            let model = ten_dof(&a.model)?;
             print_params(&model, &a.model.preset, a.format)
         }
     }

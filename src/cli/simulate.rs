@@ -1,15 +1,19 @@
-//! `carbody simulate`: a time history under a harmonic input, as CSV.
+//! `carbody simulate`: a time history as CSV, of the 3-DOF under the
+//! bogie frame bounce `z0 = A0 cos(2 pi f t)` or of the 10-DOF on a track
+//! (sinusoidal with the wheelset phase lags of Eqs. 40-41, all wheelsets
+//! in phase, or a sampled profile).
 
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use model_core::integrate::{Dopri5, DopriOutput, Rk4, Trajectory};
 use model_core::nalgebra::SVector;
-use model_core::{Harmonic, Model};
+use model_core::{Excitation, Harmonic, Model, WheelsetTrack};
 
 use super::common::{
-    parse_assignment, positive, three_dof, write_trajectory, ModelArgs, ModelName,
+    parse_assignment, positive, ten_dof, three_dof, write_trajectory, ModelArgs, ModelName,
 };
+use super::track::{describe, profile_track, sine_track};
 use super::CliError;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -24,12 +28,31 @@ enum IntegratorName {
 pub struct SimulateArgs {
     #[command(flatten)]
     model: ModelArgs,
-    /// Amplitude A0 of the bogie frame bounce z0 = A0 cos(2 pi f t) [m].
+    /// Amplitude A0 [m]: of the bogie frame bounce z0 = A0 cos(2 pi f t)
+    /// (three-dof), or of the track z_tk = A0 sin(w t - beta_k) (ten-dof).
     #[arg(long, value_name = "A", allow_hyphen_values = true)]
-    amplitude_m: f64,
-    /// Excitation frequency f [Hz].
+    amplitude_m: Option<f64>,
+    /// Excitation frequency f [Hz]; for the ten-dof, the track wavelength
+    /// is then L_r = v / f.
     #[arg(long, value_name = "F", allow_hyphen_values = true)]
-    frequency_hz: f64,
+    frequency_hz: Option<f64>,
+    /// Vehicle speed v [km/h] (ten-dof).
+    #[arg(long, value_name = "V", allow_hyphen_values = true)]
+    speed_kmh: Option<f64>,
+    /// Track wavelength L_r [m] (ten-dof), instead of `--frequency-hz`:
+    /// f = v / L_r.
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
+    wavelength_m: Option<f64>,
+    /// All four wheelsets in phase, z_tk = A0 sin(2 pi f t): the limit of
+    /// an infinite wavelength (ten-dof; with `--frequency-hz`, no speed).
+    #[arg(long)]
+    in_phase: bool,
+    /// Sampled track profile (ten-dof, with `--speed-kmh`): CSV of
+    /// distance [m], vertical irregularity [m], linearly interpolated; the
+    /// last wheelset starts on the first sample, and the run must stay on
+    /// the profile.
+    #[arg(long, value_name = "FILE.csv")]
+    track_profile: Option<PathBuf>,
     /// Simulated time [s].
     #[arg(long, value_name = "T", allow_hyphen_values = true)]
     duration_s: f64,
@@ -64,8 +87,6 @@ pub struct SimulateArgs {
     output: PathBuf,
 }
 pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
-    let amplitude = positive("--amplitude-m", a.amplitude_m)?;
-    let frequency = positive("--frequency-hz", a.frequency_hz)?;
     let duration = positive("--duration-s", a.duration_s)?;
     let dt = positive("--dt-s", a.dt_s)?;
     if a.every == 0 {
@@ -77,27 +98,99 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
     }
     match a.model.model {
         ModelName::ThreeDof => {
+            for (given, flag) in [
+                (a.speed_kmh.is_some(), "--speed-kmh"),
+                (a.wavelength_m.is_some(), "--wavelength-m"),
+                (a.in_phase, "--in-phase"),
+                (a.track_profile.is_some(), "--track-profile"),
+            ] {
+                if given {
+                    return Err(CliError::BadInput(format!(
+                        "`{flag}` applies to the ten-dof model only"
+                    )));
+                }
+            }
+            let amplitude = positive("--amplitude-m", required(a.amplitude_m, "--amplitude-m")?)?;
+            let frequency = positive(
+                "--frequency-hz",
+                required(a.frequency_hz, "--frequency-hz")?,
+            )?;
             let model = three_dof(&a.model)?;
             let mut x0 = SVector::<f64, 6>::zeros();
             x0[2] = 1e-4;
-            let traj = run_harmonic(&model, a, x0, amplitude, frequency, duration, dt)?;
+            let exc = Harmonic::from_hz(amplitude, frequency);
+            let traj = run_model(&model, a, x0, &exc, None, duration, dt)?;
+            write_trajectory(&traj, &a.output)
+        }
+        ModelName::TenDof => {
+            let model = ten_dof(&a.model)?;
+            let mut x0 = SVector::<f64, 20>::zeros();
+            x0[9] = 1e-4;
+            let traj = if let Some(path) = &a.track_profile {
+                for (given, flag) in [
+                    (a.amplitude_m.is_some(), "--amplitude-m"),
+                    (a.frequency_hz.is_some(), "--frequency-hz"),
+                    (a.wavelength_m.is_some(), "--wavelength-m"),
+                    (a.in_phase, "--in-phase"),
+                ] {
+                    if given {
+                        return Err(CliError::BadInput(format!(
+                            "`{flag}` cannot be used with `--track-profile`"
+                        )));
+                    }
+                }
+                let speed = required(a.speed_kmh, "--speed-kmh")?;
+                let track = profile_track(&model, path, speed, duration)?;
+                let note = format!(
+                    "track: profile `{}` ({} samples over [{} m, {} m]) at v = {:.3} m/s",
+                    path.display(),
+                    track.profile().len(),
+                    track.profile().start_m(),
+                    track.profile().end_m(),
+                    track.speed_mps()
+                );
+                run_model(&model, a, x0, &track, Some(&note), duration, dt)?
+            } else {
+                let amplitude = required(a.amplitude_m, "--amplitude-m")?;
+                let track = if a.in_phase {
+                    if a.speed_kmh.is_some() || a.wavelength_m.is_some() {
+                        return Err(CliError::BadInput(
+                            "`--in-phase` takes `--frequency-hz` only, not `--speed-kmh` or `--wavelength-m`".into(),
+                        ));
+                    }
+                    let f = positive(
+                        "--frequency-hz",
+                        required(a.frequency_hz, "--frequency-hz")?,
+                    )?;
+                    WheelsetTrack::in_phase(positive("--amplitude-m", amplitude)?, f)?
+                } else {
+                    let speed = required(a.speed_kmh, "--speed-kmh")?;
+                    sine_track(&model, speed, a.frequency_hz, a.wavelength_m, amplitude)?
+                };
+                run_model(&model, a, x0, &track, Some(&describe(&track)), duration, dt)?
+            };
             write_trajectory(&traj, &a.output)
         }
     }
 }
 
+fn required(v: Option<f64>, flag: &str) -> Result<f64, CliError> {
+    v.ok_or_else(|| CliError::BadInput(format!("`{flag}` is required for this model")))
+}
+
 #[allow(clippy::too_many_arguments)]
-fn run_harmonic<M, const NQ: usize, const NX: usize>(
+fn run_model<M, E, const NQ: usize, const NX: usize, const NU: usize>(
     model: &M,
     a: &SimulateArgs,
     mut x0: SVector<f64, NX>,
-    amplitude: f64,
-    frequency: f64,
+    exc: &E,
+    note: Option<&str>,
     duration: f64,
     dt: f64,
 ) -> Result<Trajectory<NX>, CliError>
 where
-    M: Model<NQ, NX, 1>,
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
 {
     for s in &a.init {
         let (name, v) = parse_assignment(s, "--init")?;
@@ -115,6 +208,9 @@ where
         .filter(|(_, v)| **v != 0.0)
         .map(|(n, v)| format!("{n}={v}"))
         .collect();
+    if let Some(note) = note {
+        eprintln!("{note}");
+    }
     eprintln!(
         "initial state: {} (all others 0)",
         if init.is_empty() {
@@ -123,11 +219,10 @@ where
             init.join(", ")
         }
     );
-    let exc = Harmonic::from_hz(amplitude, frequency);
     let traj = match a.integrator {
         IntegratorName::Rk4 => Rk4::new(dt)
             .with_every(a.every)
-            .integrate(model, &exc, 0.0, x0, duration)?,
+            .integrate(model, exc, 0.0, x0, duration)?,
         IntegratorName::Dopri5 => Dopri5::default()
             .with_rtol(a.rtol)
             .with_atol(a.atol)
@@ -135,7 +230,7 @@ where
             .with_output(DopriOutput::Grid {
                 dt: dt * a.every as f64,
             })
-            .integrate(model, &exc, 0.0, x0, duration)?,
+            .integrate(model, exc, 0.0, x0, duration)?,
     };
     Ok(traj)
 }

@@ -1,0 +1,627 @@
+//! `carbody chart`: a stability chart, the largest Floquet multiplier
+//! modulus of the periodic response over a grid of excitations, and the
+//! engine behind it.
+//!
+//! # Grid
+//! A chart is a grid of `rows x columns` ([`Grid`]). Each cell is one
+//! excitation of a known period (`case(row value, column value)`), and
+//! one Floquet analysis of the periodic response under it. Rows are
+//! independent: they are the unit of parallel work (rayon) and of
+//! sharding. Along a row the columns are analysed in order, each starting
+//! from the periodic orbit of the previous column (from the initial guess
+//! for the first, and again after an escape), so that one branch of
+//! responses is followed. Where that branch ends (a fold of the forced
+//! response) shooting is tried once more from the initial guess after a
+//! longer transient ([`ChartOptions::retry_transient_periods`]), which
+//! finds the response a run from rest settles on: the chart then shows
+//! the jump. A row's result does not depend on which other
+//! rows are computed, nor on the thread count: the chart, and each shard
+//! of it, is the same byte for byte whatever the parallelism.
+//!
+//! `carbody chart` uses frequency rows and amplitude columns with the
+//! bogie frame bounce `z0 = A cos(2 pi f t)`; another grid (speed x track
+//! wavelength, with phased wheelset inputs) plugs in as another [`Grid`]
+//! and another `case` closure.
+//!
+//! # Files
+//! In the output directory:
+//! - `chart.csv`: header `<row axis>,<column axis>,max_multiplier,growth_rate_per_s,stable`
+//!   (`frequency_hz,amplitude_m,...` here), one line per cell, rows in
+//!   grid order, columns in grid order within a row. `max_multiplier` is
+//!   the largest modulus of the Floquet multipliers, `growth_rate_per_s`
+//!   `ln(max_multiplier) / T` (1/s), `stable` `true` when
+//!   `max_multiplier < 1`. A cell without a periodic response (the
+//!   integration diverges, or shooting finds no periodic orbit from the
+//!   previous column's orbit nor from the initial guess, as near a fold of
+//!   the forced response) has both numbers empty and `stable` `false`. Numbers are written in Rust's
+//!   shortest round-trip form.
+//! - `chart.json`: what the chart was computed from (model, preset,
+//!   resolved parameters, excitation, both axes with their values, the
+//!   initial state's roll, Floquet settings, `"shard": null`).
+//! - `chart.svg`, `chart.png`: a heat map of `max_multiplier` with the
+//!   stability boundary `|mu| = 1` traced by marching squares; cells
+//!   without a periodic response grey.
+//!
+//! # Shards
+//! `--shard K/N` (`1 <= K <= N`) computes only the rows `r` (0-based grid
+//! order) with `r % N == K - 1`, interleaved so that shards of a chart
+//! whose cost varies along the rows take similar times, and writes
+//! `chart.shard-K-of-N.csv` and `chart.shard-K-of-N.json` (the same
+//! metadata with `"shard": {"index": K, "count": N}`), no figures.
+//! `carbody merge` checks and joins the shards into the files above, equal
+//! byte for byte to an unsharded run.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use model_core::analysis::{floquet, AnalysisError, FloquetOptions};
+use model_core::nalgebra::SVector;
+use model_core::{Excitation, Harmonic, Model};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::common::{
+    each, json_text, non_negative, params_json, parse_range, positive, three_dof, ModelArgs,
+    ModelName,
+};
+use super::threshold::rolled_equilibrium;
+use super::CliError;
+use crate::figures::{Figure, HeatMap};
+use crate::output::write_atomic;
+
+/// Version tag of the chart metadata format.
+pub const FORMAT: &str = "carbody-chart-1";
+
+/// One axis of a chart grid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Axis {
+    /// CSV column name, with its unit (`frequency_hz`, `amplitude_m`).
+    pub name: String,
+    /// Figure axis description, with its unit.
+    pub label: String,
+    /// The grid values, in grid order.
+    pub values: Vec<f64>,
+}
+
+/// A chart grid: rows (independent, parallel, sharded) by columns
+/// (followed in order with warm starts).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Grid {
+    /// The row axis (the figure's x axis).
+    pub rows: Axis,
+    /// The column axis (the figure's y axis).
+    pub columns: Axis,
+}
+
+impl Grid {
+    /// Excitation frequency (Hz) rows by amplitude (m) columns.
+    pub fn frequency_amplitude(frequencies_hz: Vec<f64>, amplitudes_m: Vec<f64>) -> Self {
+        Self {
+            rows: Axis {
+                name: "frequency_hz".into(),
+                label: "excitation frequency f [Hz]".into(),
+                values: frequencies_hz,
+            },
+            columns: Axis {
+                name: "amplitude_m".into(),
+                label: "bogie frame bounce amplitude A [m]".into(),
+                values: amplitudes_m,
+            },
+        }
+    }
+
+    /// Number of cells.
+    pub fn cells(&self) -> usize {
+        self.rows.values.len() * self.columns.values.len()
+    }
+
+    /// The CSV header line (without newline).
+    pub fn header(&self) -> String {
+        format!(
+            "{},{},max_multiplier,growth_rate_per_s,stable",
+            self.rows.name, self.columns.name
+        )
+    }
+}
+
+/// What the Floquet analysis found at one cell.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CellValue {
+    /// A periodic response.
+    Periodic {
+        /// Largest Floquet multiplier modulus.
+        max_multiplier: f64,
+        /// `ln(max_multiplier) / T` (1/s).
+        growth_rate_per_s: f64,
+    },
+    /// The forced response escaped.
+    Escapes {
+        /// The failure, as text (empty when read back from a CSV).
+        reason: String,
+    },
+}
+
+impl CellValue {
+    /// The largest multiplier modulus, for a periodic response.
+    pub fn max_multiplier(&self) -> Option<f64> {
+        match self {
+            Self::Periodic { max_multiplier, .. } => Some(*max_multiplier),
+            Self::Escapes { .. } => None,
+        }
+    }
+}
+
+/// The cells of one grid row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChartRow {
+    /// Row index in the grid.
+    pub index: usize,
+    /// One value per column, in grid order.
+    pub cells: Vec<CellValue>,
+}
+
+/// A part of the grid rows: shard `index` (1-based) of `count`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// K, from 1 to `count`.
+    pub index: usize,
+    /// N, at least 1.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Parses `K/N`.
+    ///
+    /// # Errors
+    /// [`CliError::BadInput`] unless `1 <= K <= N`.
+    pub fn parse(s: &str) -> Result<Self, CliError> {
+        let bad = || CliError::BadInput(format!("`--shard` `{s}`: expected K/N with 1 <= K <= N"));
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let index: usize = k.trim().parse().map_err(|_| bad())?;
+        let count: usize = n.trim().parse().map_err(|_| bad())?;
+        if index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Self { index, count })
+    }
+
+    /// True when grid row `r` (0-based) belongs to this shard.
+    pub fn has_row(&self, r: usize) -> bool {
+        r % self.count == self.index - 1
+    }
+
+    /// The file stem `chart.shard-K-of-N`.
+    pub fn stem(&self) -> String {
+        format!("chart.shard-{}-of-{}", self.index, self.count)
+    }
+}
+
+/// Floquet settings as recorded in the metadata.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FloquetMeta {
+    /// Minimum RK4 steps per period.
+    pub steps_per_period: usize,
+    /// Largest `h |lambda|`.
+    pub max_h_lambda: f64,
+    /// Periods integrated before shooting.
+    pub transient_periods: usize,
+    /// Newton iterations allowed.
+    pub max_newton_iterations: usize,
+    /// Shooting tolerance.
+    pub tolerance: f64,
+    /// Periods integrated from the guess before a retry.
+    pub retry_transient_periods: usize,
+}
+
+impl From<&ChartOptions> for FloquetMeta {
+    fn from(c: &ChartOptions) -> Self {
+        let o = &c.floquet;
+        Self {
+            steps_per_period: o.steps_per_period,
+            max_h_lambda: o.max_h_lambda,
+            transient_periods: o.transient_periods,
+            max_newton_iterations: o.max_newton_iterations,
+            tolerance: o.tolerance,
+            retry_transient_periods: c.retry_transient_periods,
+        }
+    }
+}
+
+/// What a chart (or a shard of it) was computed from: `chart.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChartMeta {
+    /// [`FORMAT`].
+    pub format: String,
+    /// Model name.
+    pub model: String,
+    /// Preset name.
+    pub preset: String,
+    /// Resolved parameters, name -> SI value.
+    pub params: serde_json::Value,
+    /// The excitation of a cell, in words.
+    pub excitation: String,
+    /// The grid.
+    pub grid: Grid,
+    /// Roll of the initial guess of each row's first analysis (rad).
+    pub initial_roll_rad: f64,
+    /// Floquet settings.
+    pub floquet: FloquetMeta,
+    /// The shard, or `None` for the whole chart.
+    pub shard: Option<Shard>,
+}
+
+/// Settings of a chart's analyses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChartOptions {
+    /// Settings of each Floquet analysis.
+    pub floquet: FloquetOptions,
+    /// When no periodic orbit is found from the previous column's orbit,
+    /// shooting starts again from the initial guess after this many
+    /// periods of integration (default 40): where the followed branch
+    /// ends at a fold, this finds the response that a run from rest
+    /// settles on. 0 disables the retry.
+    pub retry_transient_periods: usize,
+}
+
+impl Default for ChartOptions {
+    fn default() -> Self {
+        Self {
+            floquet: FloquetOptions::default(),
+            retry_transient_periods: 40,
+        }
+    }
+}
+
+impl ChartOptions {
+    /// Sets [`Self::floquet`].
+    #[must_use]
+    pub fn floquet(mut self, options: FloquetOptions) -> Self {
+        self.floquet = options;
+        self
+    }
+
+    /// Sets [`Self::retry_transient_periods`].
+    #[must_use]
+    pub fn retry_transient_periods(mut self, n: usize) -> Self {
+        self.retry_transient_periods = n;
+        self
+    }
+}
+
+/// The Floquet analyses of the grid rows `rows` (in the given order):
+/// `case(row value, column value)` gives a cell's excitation and its
+/// period (s). See the module docs for the warm starts and determinism.
+/// `progress` advances by one per cell.
+///
+/// # Errors
+/// The errors of [`floquet()`] that do not mean an escaping response (of
+/// the first failing row in `rows` order);
+/// [`AnalysisError::InvalidSetting`] for a row index outside the grid.
+#[allow(clippy::too_many_arguments)]
+pub fn compute_rows<Mo, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    grid: &Grid,
+    rows: &[usize],
+    case: F,
+    guess: &SVector<f64, NX>,
+    options: &ChartOptions,
+    progress: &ProgressBar,
+) -> Result<Vec<ChartRow>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64, f64) -> (E, f64) + Sync,
+{
+    let fo = &options.floquet;
+    let retry = fo.transient_periods(options.retry_transient_periods);
+    let results: Vec<Result<ChartRow, AnalysisError>> = rows
+        .par_iter()
+        .map(|&r| {
+            let row_value = *grid
+                .rows
+                .values
+                .get(r)
+                .ok_or(AnalysisError::InvalidSetting {
+                    name: "row",
+                    value: r as f64,
+                    reason: "outside the grid",
+                })?;
+            let mut warm = *guess;
+            let mut cells = Vec::with_capacity(grid.columns.values.len());
+            for &c in &grid.columns.values {
+                let (excitation, period) = case(row_value, c);
+                let mut result = floquet(model, &excitation, period, &warm, fo);
+                if matches!(&result, Err(e) if e.is_escape())
+                    && options.retry_transient_periods > fo.transient_periods
+                {
+                    let again = floquet(model, &excitation, period, guess, &retry);
+                    if again.is_ok() {
+                        result = again;
+                    }
+                }
+                let cell = match result {
+                    Ok(f) => {
+                        warm = f.orbit.x0;
+                        CellValue::Periodic {
+                            max_multiplier: f.max_modulus,
+                            growth_rate_per_s: f.growth_rate,
+                        }
+                    }
+                    Err(e) if e.is_escape() => {
+                        warm = *guess;
+                        CellValue::Escapes {
+                            reason: e.to_string(),
+                        }
+                    }
+                    Err(e) => return Err(e),
+                };
+                cells.push(cell);
+                progress.inc(1);
+            }
+            Ok(ChartRow { index: r, cells })
+        })
+        .collect();
+    results.into_iter().collect()
+}
+
+/// The CSV text of `rows` (each with all its columns), header first.
+pub fn csv_text(grid: &Grid, rows: &[ChartRow]) -> String {
+    let mut s = grid.header();
+    s.push('\n');
+    for row in rows {
+        let rv = grid.rows.values.get(row.index).copied().unwrap_or(f64::NAN);
+        for (cv, cell) in grid.columns.values.iter().zip(&row.cells) {
+            let _ = match cell {
+                CellValue::Periodic {
+                    max_multiplier,
+                    growth_rate_per_s,
+                } => writeln!(
+                    s,
+                    "{rv},{cv},{max_multiplier},{growth_rate_per_s},{}",
+                    *max_multiplier < 1.0
+                ),
+                CellValue::Escapes { .. } => writeln!(s, "{rv},{cv},,,false"),
+            };
+        }
+    }
+    s
+}
+
+fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
+    write_atomic(path, text.as_bytes())
+        .map_err(|e| CliError::Failed(format!("cannot write `{}`: {e}", path.display())))
+}
+
+/// The heat map of a whole chart.
+pub fn heat_map(meta: &ChartMeta, rows: &[ChartRow]) -> HeatMap {
+    let values: Vec<Option<f64>> = rows
+        .iter()
+        .flat_map(|r| r.cells.iter().map(CellValue::max_multiplier))
+        .collect();
+    HeatMap::new(
+        format!(
+            "{} (preset {}): largest |Floquet multiplier|",
+            meta.model, meta.preset
+        ),
+        meta.grid.rows.label.clone(),
+        meta.grid.columns.label.clone(),
+        meta.grid.rows.values.clone(),
+        meta.grid.columns.values.clone(),
+        values,
+    )
+    .value_label("max |multiplier|")
+    .contour(1.0, "|mu| = 1 (stability boundary)")
+    .missing_label("no periodic response found")
+}
+
+/// Writes `chart.csv`, `chart.json` and the figures of a whole chart
+/// (`rows` complete, in grid order) into `dir`; returns the paths.
+///
+/// # Errors
+/// [`CliError::Failed`] when a file cannot be written or the figure
+/// cannot be drawn.
+pub fn write_chart(
+    dir: &Path,
+    meta: &ChartMeta,
+    rows: &[ChartRow],
+) -> Result<Vec<PathBuf>, CliError> {
+    let meta = ChartMeta {
+        shard: None,
+        ..meta.clone()
+    };
+    let csv = dir.join("chart.csv");
+    let json = dir.join("chart.json");
+    write_file(&csv, &csv_text(&meta.grid, rows))?;
+    write_file(&json, &meta_text(&meta)?)?;
+    let [svg, png] = heat_map(&meta, rows)
+        .write(&dir.join("chart"))
+        .map_err(|e| CliError::Failed(e.to_string()))?;
+    Ok(vec![csv, json, svg, png])
+}
+
+/// The metadata as JSON text.
+pub fn meta_text(meta: &ChartMeta) -> Result<String, CliError> {
+    let v = serde_json::to_value(meta)
+        .map_err(|e| CliError::Failed(format!("cannot format JSON: {e}")))?;
+    json_text(&v)
+}
+
+#[derive(Debug, Args)]
+pub struct ChartArgs {
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Excitation frequencies F0:F1:N [Hz] (the rows): N values, both ends included.
+    #[arg(long, value_name = "F0:F1:N", allow_hyphen_values = true)]
+    frequency_hz: String,
+    /// Amplitudes A0:A1:K of z0 = A cos(2 pi f t) [m] (the columns): K values, both ends included.
+    #[arg(long, value_name = "A0:A1:K", allow_hyphen_values = true)]
+    amplitude_m: String,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    output: PathBuf,
+    /// Compute only shard K of N: the rows r (0-based) with r % N == K - 1.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Roll of the initial guess of each row's first analysis [rad].
+    #[arg(
+        long,
+        value_name = "RAD",
+        default_value_t = 1e-4,
+        allow_hyphen_values = true
+    )]
+    initial_roll_rad: f64,
+    /// Minimum RK4 steps per excitation period of the Floquet analyses.
+    #[arg(long, value_name = "N", default_value_t = 256)]
+    steps_per_period: usize,
+    /// Periods integrated from the initial guess before shooting again
+    /// where no periodic orbit is found from the previous amplitude's (0: no retry).
+    #[arg(long, value_name = "N", default_value_t = 40)]
+    retry_transient_periods: usize,
+    /// Worker threads (0: rayon's default, all cores or RAYON_NUM_THREADS).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    threads: usize,
+}
+
+pub fn run(a: &ChartArgs) -> Result<(), CliError> {
+    let freqs = parse_range(&a.frequency_hz, "--frequency-hz")?;
+    each(&freqs, |f| positive("--frequency-hz", f))?;
+    let amps = parse_range(&a.amplitude_m, "--amplitude-m")?;
+    each(&amps, |x| non_negative("--amplitude-m", x))?;
+    let shard = a.shard.as_deref().map(Shard::parse).transpose()?;
+    if !a.initial_roll_rad.is_finite() {
+        return Err(CliError::BadInput(
+            "`--initial-roll-rad` must be finite".into(),
+        ));
+    }
+    if a.steps_per_period == 0 {
+        return Err(CliError::BadInput(
+            "`--steps-per-period` must be at least 1".into(),
+        ));
+    }
+    let options = ChartOptions::default()
+        .floquet(FloquetOptions::default().steps_per_period(a.steps_per_period))
+        .retry_transient_periods(a.retry_transient_periods);
+    let grid = Grid::frequency_amplitude(freqs, amps);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()
+        .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
+    match a.model.model {
+        ModelName::ThreeDof => {
+            let model = three_dof(&a.model)?;
+            pool.install(|| harmonic_chart(&model, a, grid, shard, &options))
+        }
+        ModelName::TenDof => Err(CliError::BadInput(
+            "`chart` drives one input with A cos(2 pi f t); `--model ten-dof` has four \
+             wheelset inputs and needs the speed x wavelength track excitation, not \
+             implemented yet (use `compare` or `simulate` for it)"
+                .into(),
+        )),
+    }
+}
+
+/// A frequency x amplitude chart of a single-input model under
+/// `u = A cos(2 pi f t)`.
+fn harmonic_chart<M, const NQ: usize, const NX: usize>(
+    model: &M,
+    a: &ChartArgs,
+    grid: Grid,
+    shard: Option<Shard>,
+    options: &ChartOptions,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, 1>,
+{
+    let guess = rolled_equilibrium(model, a.initial_roll_rad)?;
+    let input = M::INPUT_NAMES[0];
+    let meta = ChartMeta {
+        format: FORMAT.into(),
+        model: M::NAME.into(),
+        preset: a.model.preset.clone(),
+        params: params_json(model)?,
+        excitation: format!(
+            "{input} = A cos(2 pi f t), period 1 / f; f from the rows, A from the columns"
+        ),
+        grid,
+        initial_roll_rad: a.initial_roll_rad,
+        floquet: FloquetMeta::from(options),
+        shard,
+    };
+    run_chart(model, &meta, &a.output, &guess, options, |f, amp| {
+        (Harmonic::from_hz(amp, f), 1.0 / f)
+    })
+}
+
+fn run_chart<Mo, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    meta: &ChartMeta,
+    dir: &Path,
+    guess: &SVector<f64, NX>,
+    options: &ChartOptions,
+    case: F,
+) -> Result<(), CliError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64, f64) -> (E, f64) + Sync,
+{
+    let grid = &meta.grid;
+    let rows: Vec<usize> = (0..grid.rows.values.len())
+        .filter(|r| meta.shard.map_or(true, |s| s.has_row(*r)))
+        .collect();
+    let cells = rows.len() * grid.columns.values.len();
+    let progress = ProgressBar::with_draw_target(Some(cells as u64), ProgressDrawTarget::stderr());
+    if let Ok(style) =
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} cells, eta {eta}")
+    {
+        progress.set_style(style.progress_chars("=> "));
+    }
+    let computed = compute_rows(model, grid, &rows, case, guess, options, &progress);
+    progress.finish_and_clear();
+    let computed = computed?;
+    let (unstable, escaped) = computed
+        .iter()
+        .flat_map(|r| &r.cells)
+        .fold((0, 0), |(u, e), c| match c {
+            CellValue::Periodic { max_multiplier, .. } => {
+                (u + usize::from(*max_multiplier >= 1.0), e)
+            }
+            CellValue::Escapes { .. } => (u, e + 1),
+        });
+    if let Some(reason) = computed
+        .iter()
+        .flat_map(|r| &r.cells)
+        .find_map(|c| match c {
+            CellValue::Escapes { reason } => Some(reason),
+            CellValue::Periodic { .. } => None,
+        })
+    {
+        eprintln!("note: no periodic response at {escaped} cells; first: {reason}");
+    }
+    let written = match meta.shard {
+        Some(s) => {
+            let csv = dir.join(format!("{}.csv", s.stem()));
+            let json = dir.join(format!("{}.json", s.stem()));
+            write_file(&csv, &csv_text(grid, &computed))?;
+            write_file(&json, &meta_text(meta)?)?;
+            vec![csv, json]
+        }
+        None => write_chart(dir, meta, &computed)?,
+    };
+    eprintln!(
+        "{cells} cells ({} rows x {} columns{}): {unstable} unstable, {escaped} without a periodic response; wrote {}",
+        rows.len(),
+        grid.columns.values.len(),
+        meta.shard
+            .map(|s| format!(", shard {}/{}", s.index, s.count))
+            .unwrap_or_default(),
+        written
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
+}

@@ -1,0 +1,719 @@
+//! `carbody compare`: the 3-DOF and the 10-DOF under the same track
+//! excitation (paper Section 5, Fig. 11).
+//!
+//! The 10-DOF runs on the sinusoidal track `z_tk = A0 sin(w t - beta_k)`
+//! (Eqs. 40-41) at the given speed. The 3-DOF has one input, the bogie
+//! frame bounce `z0`, derived from the same track by `--bogie-input`:
+//! - `paper` (default): `z0 = A0 cos(w t)`, the input of the paper's
+//!   3-DOF (Eq. 16) with the track amplitude; this is what the paper's
+//!   Fig. 11 compares.
+//! - `wheelset-mean`: `z0 = (z_t1 + z_t2) / 2 = A0 cos(beta_1 / 2)
+//!   sin(w t - beta_1 / 2)`, the bounce of a bogie frame that follows
+//!   its two wheelsets rigidly (the quasi-static limit of equal primary
+//!   springs), which includes the wheelbase filter of the leading bogie.
+//!
+//! Both models start at rest with the roll `theta_c = 1e-4 rad` (the
+//! plane `theta_c = y_c = 0` is invariant) and are integrated with RK4.
+//! Steady amplitudes are half the peak-to-peak range over the last
+//! `--periods` excitation periods; the trend is that amplitude divided
+//! by the same over the periods just before (above 1: growing). Bogie
+//! phases are those of the fundamental at the excitation frequency, from
+//! a least-squares fit `c + a cos(w t) + b sin(w t)` over the same
+//! window.
+//!
+//! The roll stiffness of both models is modulated by the mean deflection
+//! of the air springs (`8 a b^2 delta theta_c` with `delta = z_c - z0` in
+//! the 3-DOF, `delta = z_c - (z_b1 + z_b2) / 2` in the 10-DOF, where the
+//! car body pitch cancels); its amplitude is reported as the parametric
+//! excitation each model sees. `--in-phase` runs both models on the
+//! in-phase limit of the same frequency (no wheelset lags), which
+//! isolates the effect of the lags.
+//!
+//! Each model uses its own preset (`paper`: Table 2 for the 3-DOF, Table 3
+//! for the 10-DOF; `tuned`: see `presets`), changed by
+//! `--three-dof-set` / `--ten-dof-set`.
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+use clap::{Args, ValueEnum};
+use model_core::integrate::{Rk4, Trajectory};
+use model_core::nalgebra::{Matrix3, SVector, Vector3};
+use model_core::{Excitation, Harmonic, Model, WheelsetTrack};
+use serde_json::{json, Value};
+
+use super::common::{positive, ten_dof, three_dof, ModelArgs, ModelName};
+use super::track::{describe, sine_track, PAPER_WAVELENGTH_M};
+use super::CliError;
+use crate::figures::{Figure, LinePlot, Series};
+use crate::output::write_atomic;
+use crate::presets::{car_body_bounce_and_lower_sway_hz, rest_modes};
+
+/// How the 3-DOF's bogie frame bounce is derived from the track.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BogieInput {
+    /// `z0 = A0 cos(w t)`, as the paper's 3-DOF (Eq. 16).
+    Paper,
+    /// `z0 = (z_t1 + z_t2) / 2`, a rigid bogie frame on its two wheelsets.
+    WheelsetMean,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum CompareFormat {
+    /// A table for reading.
+    Text,
+    /// One JSON object.
+    Json,
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Vehicle speed v [km/h].
+    #[arg(long, value_name = "V", allow_hyphen_values = true)]
+    speed_kmh: f64,
+    /// Excitation frequency f [Hz]; the wavelength is then L_r = v / f.
+    #[arg(long, value_name = "F", allow_hyphen_values = true)]
+    frequency_hz: Option<f64>,
+    /// Track wavelength L_r [m], instead of `--frequency-hz`.
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
+    wavelength_m: Option<f64>,
+    /// Track amplitude A0 [m].
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    amplitude_m: f64,
+    /// Simulated time [s].
+    #[arg(long, value_name = "T", allow_hyphen_values = true)]
+    duration_s: f64,
+    /// RK4 time step [s].
+    #[arg(
+        long,
+        value_name = "H",
+        default_value_t = 1e-3,
+        allow_hyphen_values = true
+    )]
+    dt_s: f64,
+    /// Parameter preset of both models: `paper` or `tuned`.
+    #[arg(long, default_value = "paper")]
+    preset: String,
+    /// Override a 3-DOF parameter (SI); repeatable.
+    #[arg(long = "three-dof-set", value_name = "NAME=VALUE")]
+    three_dof_set: Vec<String>,
+    /// Override a 10-DOF parameter (SI); repeatable.
+    #[arg(long = "ten-dof-set", value_name = "NAME=VALUE")]
+    ten_dof_set: Vec<String>,
+    /// How the 3-DOF's bogie frame bounce is derived from the track.
+    #[arg(long, value_enum, default_value = "paper")]
+    bogie_input: BogieInput,
+    /// Drive both models with all wheelsets in phase at the same frequency
+    /// (the limit of an infinite wavelength), to isolate the lags.
+    #[arg(long)]
+    in_phase: bool,
+    /// Number of excitation periods at the end over which the steady
+    /// amplitudes are measured.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    periods: usize,
+    /// Report format on stdout.
+    #[arg(long, value_enum, default_value = "text")]
+    format: CompareFormat,
+    /// Directory for `compare.json`, the time histories `three_dof.csv`
+    /// and `ten_dof.csv`, and the Fig. 11 figures (SVG and PNG).
+    #[arg(long, value_name = "DIR")]
+    output: Option<PathBuf>,
+    /// Write one CSV row every N steps (plus the last one).
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    every: usize,
+}
+
+/// Smallest amplitude (m or rad) whose trend is reported.
+const TREND_FLOOR: f64 = 1e-15;
+
+/// Initial roll of both models (rad).
+const INITIAL_ROLL: f64 = 1e-4;
+
+/// The 3-DOF input derived from the track.
+pub fn bogie_input(track: &WheelsetTrack<4>, how: BogieInput) -> Harmonic {
+    match how {
+        BogieInput::Paper => Harmonic {
+            amplitude: track.amplitude_m(),
+            omega: track.omega(),
+            phase: 0.0,
+        },
+        BogieInput::WheelsetMean => {
+            // (sin(wt) + sin(wt - b)) / 2 = cos(b/2) sin(wt - b/2)
+            //                             = cos(b/2) cos(wt - b/2 - pi/2)
+            let half = 0.5 * track.phase_lags()[1];
+            Harmonic {
+                amplitude: track.amplitude_m() * half.cos(),
+                omega: track.omega(),
+                phase: -half - 0.5 * PI,
+            }
+        }
+    }
+}
+
+/// Half the peak-to-peak range of `x` over `t in [from, to]`.
+fn half_range(t: &[f64], x: &[f64], from: f64, to: f64) -> f64 {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (ti, xi) in t.iter().zip(x) {
+        if *ti >= from && *ti <= to {
+            lo = lo.min(*xi);
+            hi = hi.max(*xi);
+        }
+    }
+    if hi >= lo {
+        0.5 * (hi - lo)
+    } else {
+        0.0
+    }
+}
+
+/// Amplitude and phase `(A, p)` of the fundamental `A cos(w t + p)` of
+/// `x` over `t in [from, to]`, by least squares with a constant.
+fn fundamental(t: &[f64], x: &[f64], from: f64, to: f64, omega: f64) -> Option<(f64, f64)> {
+    let mut n = Matrix3::<f64>::zeros();
+    let mut r = Vector3::<f64>::zeros();
+    for (ti, xi) in t.iter().zip(x) {
+        if *ti >= from && *ti <= to {
+            let (s, c) = (omega * ti).sin_cos();
+            let phi = Vector3::new(1.0, c, s);
+            n += phi * phi.transpose();
+            r += phi * *xi;
+        }
+    }
+    let sol = n.lu().solve(&r)?;
+    let (a, b) = (sol[1], sol[2]);
+    // a cos + b sin = A cos(w t + p) with A cos p = a, -A sin p = b.
+    Some((a.hypot(b), (-b).atan2(a)))
+}
+
+/// `x` wrapped into `[0, 360)` degrees.
+fn wrap_deg(x: f64) -> f64 {
+    let d = x.to_degrees().rem_euclid(360.0);
+    if d >= 360.0 {
+        0.0
+    } else {
+        d
+    }
+}
+
+/// The steady amplitude, its trend, and the time history of a column.
+struct Measured {
+    amplitude: f64,
+    trend: Option<f64>,
+}
+
+fn measure(t: &[f64], x: &[f64], window: (f64, f64), before: Option<(f64, f64)>) -> Measured {
+    let amplitude = half_range(t, x, window.0, window.1);
+    let trend = before.and_then(|(a, b)| {
+        // Below this the signal is rounding noise and the ratio means nothing.
+        let prev = half_range(t, x, a, b);
+        (prev > TREND_FLOOR).then(|| amplitude / prev)
+    });
+    Measured { amplitude, trend }
+}
+
+fn column<const NX: usize>(traj: &Trajectory<NX>, name: &str) -> Result<Vec<f64>, CliError> {
+    traj.column(name)
+        .ok_or_else(|| CliError::Failed(format!("no state `{name}` in the trajectory")))
+}
+
+fn run_model<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    exc: &E,
+    duration: f64,
+    dt: f64,
+) -> Result<Trajectory<NX>, CliError>
+where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    let mut x0 = SVector::<f64, NX>::zeros();
+    let roll = M::state_index("theta_c")
+        .ok_or_else(|| CliError::Failed(format!("{} has no roll `theta_c`", M::NAME)))?;
+    x0[roll] = INITIAL_ROLL;
+    Ok(Rk4::new(dt).integrate(model, exc, 0.0, x0, duration)?)
+}
+
+/// The modal summary of a model: car body bounce and sway frequencies.
+fn modes_json<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+) -> Result<Value, CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let modal = rest_modes(model)?;
+    let upper = modal
+        .modes
+        .iter()
+        .filter(|m| {
+            m.sway
+                .as_ref()
+                .is_some_and(|s| s.kind == model_core::analysis::SwayKind::UpperCentre)
+        })
+        .map(|m| m.frequency_hz)
+        .next();
+    let (bounce, lower) = car_body_bounce_and_lower_sway_hz(&modal).unzip();
+    Ok(json!({
+        "car_body_bounce_hz": bounce,
+        "lower_centre_sway_hz": lower,
+        "upper_centre_sway_hz": upper,
+        "bounce_over_lower_sway": bounce.zip(lower).map(|(b, s)| b / s),
+        "twice_lower_sway_hz": lower.map(|s| 2.0 * s),
+        "twice_upper_sway_hz": upper.map(|s| 2.0 * s),
+    }))
+}
+
+fn amp_json(m: &Measured) -> Value {
+    json!({ "amplitude": m.amplitude, "trend": m.trend })
+}
+
+pub fn run(a: &CompareArgs) -> Result<(), CliError> {
+    let duration = positive("--duration-s", a.duration_s)?;
+    let dt = positive("--dt-s", a.dt_s)?;
+    if a.periods == 0 {
+        return Err(CliError::BadInput("`--periods` must be at least 1".into()));
+    }
+    if a.every == 0 {
+        return Err(CliError::BadInput("`--every` must be at least 1".into()));
+    }
+    let args = |model: ModelName, set: &[String]| ModelArgs {
+        model,
+        preset: a.preset.clone(),
+        params: None,
+        set: set.to_vec(),
+    };
+    let three = three_dof(&args(ModelName::ThreeDof, &a.three_dof_set))?;
+    let ten = ten_dof(&args(ModelName::TenDof, &a.ten_dof_set))?;
+    let sine = sine_track(
+        &ten,
+        a.speed_kmh,
+        a.frequency_hz,
+        a.wavelength_m,
+        a.amplitude_m,
+    )?;
+    let wavelength = sine
+        .wavelength_m()
+        .ok_or_else(|| CliError::Failed("the track has no wavelength".into()))?;
+    let track = if a.in_phase {
+        WheelsetTrack::in_phase(sine.amplitude_m(), sine.frequency_hz())?
+    } else {
+        sine
+    };
+    let z0 = bogie_input(&track, a.bogie_input);
+    let period = track.period_s();
+    let window_len = a.periods as f64 * period;
+    if window_len > duration {
+        return Err(CliError::BadInput(format!(
+            "`--duration-s` {duration} s is shorter than the {} periods ({window_len:.3} s) of the steady window; \
+             lengthen the run or lower `--periods`",
+            a.periods
+        )));
+    }
+    let window = (duration - window_len, duration);
+    let before = (window.0 - window_len >= 0.0).then_some((window.0 - window_len, window.0));
+    eprintln!("{}", describe(&track));
+    eprintln!(
+        "initial state: theta_c={INITIAL_ROLL} (all others 0) in both models; \
+         steady window: the last {} periods, t in [{:.3}, {:.3}] s",
+        a.periods, window.0, window.1
+    );
+
+    let r3 = run_model(&three, &z0, duration, dt)?;
+    let r10 = run_model(&ten, &track, duration, dt)?;
+
+    let t3 = &r3.t;
+    let t10 = &r10.t;
+    let m = |t: &[f64], x: &[f64]| measure(t, x, window, before);
+    let c3: Vec<Vec<f64>> = ["z_c", "y_c", "theta_c"]
+        .iter()
+        .map(|n| column(&r3, n))
+        .collect::<Result<_, _>>()?;
+    let c10: Vec<Vec<f64>> = ["z_c", "y_c", "theta_c", "phi_c", "z_b1", "z_b2"]
+        .iter()
+        .map(|n| column(&r10, n))
+        .collect::<Result<_, _>>()?;
+    let z0_hist: Vec<f64> = t3.iter().map(|t| z0.value_rate(*t).0).collect();
+    let w = track.omega();
+    let fit = |t: &[f64], x: &[f64]| {
+        fundamental(t, x, window.0, window.1, w)
+            .ok_or_else(|| CliError::Failed("cannot fit the bogie bounce fundamental".into()))
+    };
+    let (a1, p1) = fit(t10, &c10[4])?;
+    let (a2, p2) = fit(t10, &c10[5])?;
+    let lag_deg = wrap_deg(p1 - p2);
+    let beta = track.phase_lags();
+    let delta3: Vec<f64> = c3[0].iter().zip(&z0_hist).map(|(z, u)| z - u).collect();
+    let delta10: Vec<f64> = (0..t10.len())
+        .map(|i| c10[0][i] - 0.5 * (c10[4][i] + c10[5][i]))
+        .collect();
+    let (mod3, mod10) = (m(t3, &delta3), m(t10, &delta10));
+
+    let three_amp = [m(t3, &c3[0]), m(t3, &c3[1]), m(t3, &c3[2])];
+    let ten_amp = [
+        m(t10, &c10[0]),
+        m(t10, &c10[1]),
+        m(t10, &c10[2]),
+        m(t10, &c10[3]),
+        m(t10, &c10[4]),
+        m(t10, &c10[5]),
+    ];
+    let ratio = |k: usize| {
+        let d = three_amp[k].amplitude;
+        (d > 0.0).then(|| ten_amp[k].amplitude / d)
+    };
+    let report = json!({
+        "excitation": {
+            "speed_kmh": a.speed_kmh,
+            "speed_mps": sine.speed_mps(),
+            "frequency_hz": track.frequency_hz(),
+            "amplitude_m": track.amplitude_m(),
+            "wavelength_m": wavelength,
+            "paper_wavelength_m": PAPER_WAVELENGTH_M,
+            "wavelength_note": "L_r = v / f; the paper prints 28.74 m for 250 km/h and 2.5 Hz",
+            "in_phase": a.in_phase,
+            "wheelset_distances_m": sine.distances_m(),
+            "phase_lags_rad": beta,
+            "bogie_input": match a.bogie_input {
+                BogieInput::Paper => "paper: z0 = A0 cos(w t)",
+                BogieInput::WheelsetMean => "wheelset-mean: z0 = (z_t1 + z_t2) / 2",
+            },
+            "three_dof_input_amplitude_m": z0.amplitude,
+        },
+        "run": {
+            "integrator": "rk4",
+            "dt_s": dt,
+            "duration_s": duration,
+            "initial_state": "theta_c = 1e-4 rad, all others 0, in both models",
+            "steady_window_periods": a.periods,
+            "steady_window_s": [window.0, window.1],
+            "amplitude": "half the peak-to-peak range over the steady window",
+            "trend": "amplitude over the steady window / over the same number of periods before it",
+        },
+        "preset": a.preset,
+        "three_dof": {
+            "modes": modes_json(&three)?,
+            "car_body_bounce_m": amp_json(&three_amp[0]),
+            "car_body_lateral_m": amp_json(&three_amp[1]),
+            "car_body_roll_rad": amp_json(&three_amp[2]),
+            "bogie_bounce_m": z0.amplitude,
+            "mean_air_spring_deflection_m": amp_json(&mod3),
+            "bogie_phase_difference_deg": 0.0,
+        },
+        "ten_dof": {
+            "modes": modes_json(&ten)?,
+            "car_body_bounce_m": amp_json(&ten_amp[0]),
+            "car_body_lateral_m": amp_json(&ten_amp[1]),
+            "car_body_roll_rad": amp_json(&ten_amp[2]),
+            "car_body_pitch_rad": amp_json(&ten_amp[3]),
+            "bogie_1_bounce_m": amp_json(&ten_amp[4]),
+            "bogie_2_bounce_m": amp_json(&ten_amp[5]),
+            "mean_air_spring_deflection_m": amp_json(&mod10),
+            "bogie_1_fundamental_m": a1,
+            "bogie_2_fundamental_m": a2,
+            "bogie_2_lag_behind_bogie_1_deg": lag_deg,
+            "track_lag_of_wheelset_3_deg": wrap_deg(beta[2]),
+        },
+        "ten_over_three": {
+            "car_body_bounce": ratio(0),
+            "car_body_lateral": ratio(1),
+            "car_body_roll": ratio(2),
+            "mean_air_spring_deflection": (mod3.amplitude > 0.0).then(|| mod10.amplitude / mod3.amplitude),
+        },
+    });
+
+    if let Some(dir) = &a.output {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Failed(format!("cannot create `{}`: {e}", dir.display())))?;
+        write_text(&dir.join("compare.json"), &json_string(&report)?)?;
+        write_csv(&r3, a.every, &dir.join("three_dof.csv"))?;
+        write_csv(&r10, a.every, &dir.join("ten_dof.csv"))?;
+        let panels = Fig11 {
+            t3,
+            t10,
+            three_z: &c3[0],
+            three_y: &c3[1],
+            ten_z: &c10[0],
+            ten_y: &c10[1],
+            z0: &z0_hist,
+            zb1: &c10[4],
+            zb2: &c10[5],
+            bogie_from: duration - a.periods.min(4) as f64 * period,
+            bogie_periods: a.periods.min(4),
+        };
+        write_fig11(dir, &panels)?;
+    }
+    let text = match a.format {
+        CompareFormat::Json => json_string(&report)?,
+        CompareFormat::Text => table(&report),
+    };
+    print!("{text}");
+    Ok(())
+}
+
+fn json_string(v: &Value) -> Result<String, CliError> {
+    let mut s = serde_json::to_string_pretty(v)
+        .map_err(|e| CliError::Failed(format!("cannot format JSON: {e}")))?;
+    s.push('\n');
+    Ok(s)
+}
+
+fn write_text(path: &Path, text: &str) -> Result<(), CliError> {
+    write_atomic(path, text.as_bytes())
+        .map_err(|e| CliError::Failed(format!("cannot write `{}`: {e}", path.display())))
+}
+
+fn write_csv<const NX: usize>(
+    traj: &Trajectory<NX>,
+    every: usize,
+    path: &Path,
+) -> Result<(), CliError> {
+    let mut thin = Trajectory::new(traj.names);
+    let n = traj.len();
+    for i in (0..n).filter(|i| i % every == 0 || i + 1 == n) {
+        thin.push(traj.t[i], traj.x[i]);
+    }
+    let mut buf = Vec::new();
+    thin.write_csv(&mut buf)
+        .map_err(|e| CliError::Failed(format!("cannot format CSV: {e}")))?;
+    write_atomic(path, &buf)
+        .map_err(|e| CliError::Failed(format!("cannot write `{}`: {e}", path.display())))
+}
+
+/// The time histories of Fig. 11 (m, s).
+struct Fig11<'a> {
+    t3: &'a [f64],
+    t10: &'a [f64],
+    three_z: &'a [f64],
+    three_y: &'a [f64],
+    ten_z: &'a [f64],
+    ten_y: &'a [f64],
+    z0: &'a [f64],
+    zb1: &'a [f64],
+    zb2: &'a [f64],
+    /// Start of the bogie bounce panel (s): the last few periods, where
+    /// the phase difference can be seen.
+    bogie_from: f64,
+    bogie_periods: usize,
+}
+
+/// At most ~8000 points of a history from `from` (s) on, in mm.
+fn mm_points(t: &[f64], x: &[f64], from: f64) -> Vec<(f64, f64)> {
+    let first = t.partition_point(|ti| *ti < from);
+    let step = (t.len() - first).div_ceil(8000).max(1);
+    t[first..]
+        .iter()
+        .zip(&x[first..])
+        .step_by(step)
+        .map(|(t, x)| (*t, 1e3 * x))
+        .collect()
+}
+
+/// Fig. 11 as three figures: car body lateral and bounce of both models
+/// over the whole run, and the bogie bounce of both over the last periods.
+fn write_fig11(dir: &Path, f: &Fig11<'_>) -> Result<(), CliError> {
+    let b = f.bogie_from;
+    let bogie_title = format!("Bogie frame bounce, last {} periods", f.bogie_periods);
+    let figures = [
+        (
+            "fig11_lateral",
+            LinePlot::new("Car body lateral displacement", "time [s]", "y_c [mm]")
+                .series(Series::line("3-DOF", mm_points(f.t3, f.three_y, 0.0)))
+                .series(Series::line("10-DOF", mm_points(f.t10, f.ten_y, 0.0))),
+        ),
+        (
+            "fig11_bounce",
+            LinePlot::new("Car body bounce", "time [s]", "z_c [mm]")
+                .series(Series::line("3-DOF", mm_points(f.t3, f.three_z, 0.0)))
+                .series(Series::line("10-DOF", mm_points(f.t10, f.ten_z, 0.0))),
+        ),
+        (
+            "fig11_bogie_bounce",
+            LinePlot::new(bogie_title, "time [s]", "bounce [mm]")
+                .series(Series::line("3-DOF input z0", mm_points(f.t3, f.z0, b)))
+                .series(Series::line(
+                    "10-DOF bogie 1 z_b1",
+                    mm_points(f.t10, f.zb1, b),
+                ))
+                .series(Series::line(
+                    "10-DOF bogie 2 z_b2",
+                    mm_points(f.t10, f.zb2, b),
+                )),
+        ),
+    ];
+    for (stem, plot) in figures {
+        plot.write(&dir.join(stem))
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+    }
+    Ok(())
+}
+
+/// The report as a table.
+fn table(r: &Value) -> String {
+    let f = |v: &Value, scale: f64, digits: usize| -> String {
+        v.as_f64()
+            .map(|x| {
+                let y = x * scale;
+                // Decayed amplitudes would print as 0.0000.
+                if y != 0.0 && y.abs() < 10f64.powi(-(digits as i32)) {
+                    format!("{y:.2e}")
+                } else {
+                    format!("{:.*}", digits, y)
+                }
+            })
+            .unwrap_or_else(|| "-".to_owned())
+    };
+    let e = &r["excitation"];
+    let (s3, s10) = (&r["three_dof"], &r["ten_dof"]);
+    let mut out = String::new();
+    let lags: Vec<String> = e["phase_lags_rad"]
+        .as_array()
+        .map(|a| a.iter().map(|b| f(b, 1.0, 4)).collect())
+        .unwrap_or_default();
+    out.push_str(&format!(
+        "3-DOF vs 10-DOF at {} km/h ({} m/s), f = {} Hz, A0 = {} mm, preset `{}`\n",
+        f(&e["speed_kmh"], 1.0, 1),
+        f(&e["speed_mps"], 1.0, 3),
+        f(&e["frequency_hz"], 1.0, 4),
+        f(&e["amplitude_m"], 1e3, 2),
+        r["preset"].as_str().unwrap_or("")
+    ));
+    out.push_str(&format!(
+        "wavelength L_r = v / f = {} m (the paper prints {} m); phase lags beta = [{}] rad\n",
+        f(&e["wavelength_m"], 1.0, 3),
+        f(&e["paper_wavelength_m"], 1.0, 2),
+        lags.join(", ")
+    ));
+    if e["in_phase"].as_bool() == Some(true) {
+        out.push_str("both models driven IN PHASE (no wheelset lags) at this frequency\n");
+    }
+    out.push_str(&format!(
+        "3-DOF bogie input: {} (amplitude {} mm)\n",
+        e["bogie_input"].as_str().unwrap_or(""),
+        f(&e["three_dof_input_amplitude_m"], 1e3, 3)
+    ));
+    let run = &r["run"];
+    out.push_str(&format!(
+        "initial roll theta_c = 1e-4 rad in both; amplitudes: half peak-to-peak over the last {} periods \
+         (t in [{}, {}] s); trend: / the {} periods before\n\n",
+        run["steady_window_periods"],
+        f(&run["steady_window_s"][0], 1.0, 3),
+        f(&run["steady_window_s"][1], 1.0, 3),
+        run["steady_window_periods"],
+    ));
+    out.push_str(&format!(
+        "{:<30} {:>12} {:>8} {:>12} {:>8} {:>9}\n",
+        "", "3-DOF", "trend", "10-DOF", "trend", "10/3"
+    ));
+    let rows: [(&str, &str, f64, &str); 4] = [
+        (
+            "car body bounce z_c [mm]",
+            "car_body_bounce_m",
+            1e3,
+            "car_body_bounce",
+        ),
+        (
+            "car body lateral y_c [mm]",
+            "car_body_lateral_m",
+            1e3,
+            "car_body_lateral",
+        ),
+        (
+            "car body roll theta_c [mrad]",
+            "car_body_roll_rad",
+            1e3,
+            "car_body_roll",
+        ),
+        (
+            "mean air spring deflection [mm]",
+            "mean_air_spring_deflection_m",
+            1e3,
+            "mean_air_spring_deflection",
+        ),
+    ];
+    for (label, key, scale, rkey) in rows {
+        out.push_str(&format!(
+            "{:<30} {:>12} {:>8} {:>12} {:>8} {:>9}\n",
+            label,
+            f(&s3[key]["amplitude"], scale, 4),
+            f(&s3[key]["trend"], 1.0, 3),
+            f(&s10[key]["amplitude"], scale, 4),
+            f(&s10[key]["trend"], 1.0, 3),
+            f(&r["ten_over_three"][rkey], 1.0, 3),
+        ));
+    }
+    out.push_str(&format!(
+        "{:<30} {:>12} {:>8} {:>12} {:>8}\n",
+        "car body pitch phi_c [mrad]",
+        "-",
+        "",
+        f(&s10["car_body_pitch_rad"]["amplitude"], 1e3, 4),
+        f(&s10["car_body_pitch_rad"]["trend"], 1.0, 3),
+    ));
+    for (label, key) in [
+        ("bogie 1 bounce [mm]", "bogie_1_bounce_m"),
+        ("bogie 2 bounce [mm]", "bogie_2_bounce_m"),
+    ] {
+        out.push_str(&format!(
+            "{:<30} {:>12} {:>8} {:>12} {:>8}\n",
+            label,
+            f(&s3["bogie_bounce_m"], 1e3, 4),
+            "input",
+            f(&s10[key]["amplitude"], 1e3, 4),
+            f(&s10[key]["trend"], 1.0, 3),
+        ));
+    }
+    out.push_str(&format!(
+        "{:<30} {:>12} {:>8} {:>12}   (track: wheelset 3 lags wheelset 1 by {} deg)\n\n",
+        "bogie 2 lag behind 1 [deg]",
+        "0",
+        "",
+        f(&s10["bogie_2_lag_behind_bogie_1_deg"], 1.0, 1),
+        f(&s10["track_lag_of_wheelset_3_deg"], 1.0, 1),
+    ));
+    for (name, s) in [("3-DOF", s3), ("10-DOF", s10)] {
+        let md = &s["modes"];
+        out.push_str(&format!(
+            "{name:<7} modes: car body bounce {} Hz, lower-centre sway {} Hz (x2 = {}), upper-centre sway {} Hz (x2 = {}); bounce / lower sway = {}\n",
+            f(&md["car_body_bounce_hz"], 1.0, 4),
+            f(&md["lower_centre_sway_hz"], 1.0, 4),
+            f(&md["twice_lower_sway_hz"], 1.0, 4),
+            f(&md["upper_centre_sway_hz"], 1.0, 4),
+            f(&md["twice_upper_sway_hz"], 1.0, 4),
+            f(&md["bounce_over_lower_sway"], 1.0, 4),
+        ));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fundamental_fit_recovers_amplitude_and_phase() {
+        let w = 2.0 * PI * 2.5;
+        let t: Vec<f64> = (0..4001).map(|i| f64::from(i) * 1e-3).collect();
+        let x: Vec<f64> = t.iter().map(|t| 0.3 + 0.02 * (w * t - 1.1).cos()).collect();
+        let (a, p) = fundamental(&t, &x, 0.0, 4.0, w).expect("fit");
+        assert!(
+            (a - 0.02).abs() < 1e-12 && (p + 1.1).abs() < 1e-10,
+            "{a} {p}"
+        );
+        assert!((half_range(&t, &x, 0.0, 4.0) - 0.02).abs() < 1e-6);
+        assert_eq!(wrap_deg(-0.5 * PI), 270.0);
+    }
+
+    #[test]
+    fn the_wheelset_mean_is_the_mean_of_the_two_front_inputs() {
+        let tr = WheelsetTrack::from_frequency(250.0 / 3.6, 0.02, 2.5, [0.0, 2.5, 18.0, 20.5])
+            .expect("track");
+        let z0 = bogie_input(&tr, BogieInput::WheelsetMean);
+        for i in 0..50 {
+            let t = 0.013 * f64::from(i);
+            let s = tr.sample(t);
+            let (v, r) = z0.value_rate(t);
+            assert!((v - 0.5 * (s.value[0] + s.value[1])).abs() < 1e-15);
+            assert!((r - 0.5 * (s.rate[0] + s.rate[1])).abs() < 1e-13);
+        }
+        assert_eq!(bogie_input(&tr, BogieInput::Paper).value_rate(0.0).0, 0.02);
+    }
+}

@@ -1,0 +1,249 @@
+//! `carbody modes`: natural frequencies, damping, mode shapes and sway
+//! radii about the static equilibrium at zero input.
+//!
+//! JSON (`--format json`):
+//! ```text
+//! { "model", "preset", "params": {name: SI value},
+//!   "linearized_about": {"state": {name: value}, "inputs": {name: 0.0}},
+//!   "dof_names": [..],
+//!   "modes": [ { "frequency_hz", "damped_frequency_hz", "damping_ratio",
+//!                "eigenvalue_per_s": [re, im], "label", "dominant_dof",
+//!                "sway_radius_m": rho or null, "sway_kind": "lower-centre" |
+//!                "upper-centre" | null, "shape": {dof: value},
+//!                "energy_share": {dof: share} }, .. ],      by frequency
+//!   "two_to_one": { "bounce_hz", "lower_centre_sway_hz", "ratio" } or null,
+//!   "max_real_part_per_s", "unmatched_eigenvalues_per_s": [[re, im], ..] }
+//! ```
+//! `sway_radius_m` is the signed `rho = y / theta` of the undamped shape
+//! (m/rad): positive for the lower-centre sway (rotation centre below the
+//! centre of gravity, `R1 = rho`), negative for the upper-centre sway
+//! (`R2 = |rho|`). `shape` is the undamped shape scaled so that its
+//! largest component is +1 (m and rad mixed, as the DOFs are);
+//! `energy_share` is each DOF's share of the modal kinetic energy.
+//! `two_to_one.ratio` is the car body bounce frequency over the
+//! lower-centre sway frequency (2 for the autoparametric resonance the
+//! paper studies).
+
+use clap::{Args, ValueEnum};
+use model_core::analysis::{
+    modal_analysis, static_equilibrium, EquilibriumOptions, ModalAnalysis, ModalOptions, Mode,
+    SwayKind,
+};
+use model_core::nalgebra::SVector;
+use model_core::{InputSample, Model};
+use serde_json::{json, Map, Value};
+
+use super::common::{emit, json_text, params_json, ten_dof, three_dof, ModelArgs, ModelName};
+use super::CliError;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ModesFormat {
+    /// A readable table.
+    Table,
+    /// One JSON object (see the module docs of `carbody modes`).
+    Json,
+}
+
+#[derive(Debug, Args)]
+pub struct ModesArgs {
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "table")]
+    format: ModesFormat,
+}
+
+pub fn run(a: &ModesArgs) -> Result<(), CliError> {
+    match a.model.model {
+        ModelName::ThreeDof => print_modes(&three_dof(&a.model)?, a),
+        ModelName::TenDof => print_modes(&ten_dof(&a.model)?, a),
+    }
+}
+
+fn print_modes<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    a: &ModesArgs,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let report = modes_report(model, &a.model.preset)?;
+    let text = match a.format {
+        ModesFormat::Json => json_text(&report)?,
+        ModesFormat::Table => table(&report),
+    };
+    emit(&text, None)
+}
+
+/// The modal analysis about the static equilibrium under zero inputs.
+fn analyse<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+) -> Result<(SVector<f64, NX>, ModalAnalysis), CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let eq = static_equilibrium(
+        model,
+        &SVector::zeros(),
+        &SVector::zeros(),
+        &EquilibriumOptions::default(),
+    )?;
+    let modal = modal_analysis(model, &eq.x, &InputSample::zero(), &ModalOptions::default())?;
+    Ok((eq.x, modal))
+}
+
+fn named(names: &[String], values: &[f64]) -> Value {
+    let mut m = Map::new();
+    for (n, v) in names.iter().zip(values) {
+        m.insert(n.clone(), json!(v));
+    }
+    Value::Object(m)
+}
+
+fn sway_kind(mode: &Mode) -> Option<&'static str> {
+    mode.sway.as_ref().map(|s| match s.kind {
+        SwayKind::LowerCentre => "lower-centre",
+        SwayKind::UpperCentre => "upper-centre",
+    })
+}
+
+/// The car body bounce mode (or any bounce mode) and the lowest
+/// lower-centre sway, with the ratio of their undamped frequencies.
+fn two_to_one(modal: &ModalAnalysis) -> Value {
+    let bounce = modal
+        .modes
+        .iter()
+        .find(|m| m.label == "car body bounce")
+        .or_else(|| modal.find("car body bounce"))
+        .or_else(|| modal.find("bounce"));
+    let sway = modal.modes.iter().find(|m| {
+        m.sway
+            .as_ref()
+            .is_some_and(|s| s.kind == SwayKind::LowerCentre)
+    });
+    match (bounce, sway) {
+        (Some(b), Some(s)) if s.frequency_hz > 0.0 => json!({
+            "bounce_hz": b.frequency_hz,
+            "lower_centre_sway_hz": s.frequency_hz,
+            "ratio": b.frequency_hz / s.frequency_hz,
+        }),
+        _ => Value::Null,
+    }
+}
+
+fn modes_report<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    preset: &str,
+) -> Result<Value, CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let (x, modal) = analyse(model)?;
+    let dofs = &modal.dof_names;
+    let modes: Vec<Value> = modal
+        .modes
+        .iter()
+        .map(|m| {
+            json!({
+                "frequency_hz": m.frequency_hz,
+                "damped_frequency_hz": m.damped_frequency_hz,
+                "damping_ratio": m.damping_ratio,
+                "eigenvalue_per_s": m.eigenvalue,
+                "label": m.label,
+                "dominant_dof": m.dominant_dof,
+                "sway_radius_m": m.sway.as_ref().map(|s| s.rho_m),
+                "sway_kind": sway_kind(m),
+                "shape": named(dofs, &m.shape),
+                "energy_share": named(dofs, &m.energy_share),
+            })
+        })
+        .collect();
+    let state_names: Vec<String> = M::STATE_NAMES.iter().map(|s| (*s).to_owned()).collect();
+    let input_names: Vec<String> = M::INPUT_NAMES.iter().map(|s| (*s).to_owned()).collect();
+    Ok(json!({
+        "model": M::NAME,
+        "preset": preset,
+        "params": params_json(model)?,
+        "linearized_about": {
+            "state": named(&state_names, x.as_slice()),
+            "inputs": named(&input_names, &vec![0.0; NU]),
+        },
+        "dof_names": dofs,
+        "modes": modes,
+        "two_to_one": two_to_one(&modal),
+        "max_real_part_per_s": modal.max_real_part,
+        "unmatched_eigenvalues_per_s": modal.unmatched_eigenvalues,
+    }))
+}
+
+fn table(report: &Value) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let dofs: Vec<&str> = report["dof_names"]
+        .as_array()
+        .map(|a| a.iter().filter_map(Value::as_str).collect())
+        .unwrap_or_default();
+    let _ = writeln!(
+        s,
+        "{} (preset `{}`): modes about the static equilibrium at zero input",
+        report["model"].as_str().unwrap_or("?"),
+        report["preset"].as_str().unwrap_or("?"),
+    );
+    let _ = writeln!(
+        s,
+        "{:>3}  {:>9}  {:>9}  {:>8}  {:>9}  {:<14}  label",
+        "#", "f [Hz]", "f_d [Hz]", "zeta", "rho [m]", "sway"
+    );
+    let empty = Vec::new();
+    let modes = report["modes"].as_array().unwrap_or(&empty);
+    for (k, m) in modes.iter().enumerate() {
+        let num = |key: &str| m[key].as_f64().unwrap_or(f64::NAN);
+        let rho = m["sway_radius_m"]
+            .as_f64()
+            .map_or_else(|| "-".to_owned(), |r| format!("{r:+.4}"));
+        let _ = writeln!(
+            s,
+            "{:>3}  {:>9.4}  {:>9.4}  {:>8.5}  {:>9}  {:<14}  {}",
+            k + 1,
+            num("frequency_hz"),
+            num("damped_frequency_hz"),
+            num("damping_ratio"),
+            rho,
+            m["sway_kind"].as_str().unwrap_or("-"),
+            m["label"].as_str().unwrap_or(""),
+        );
+    }
+    let _ = writeln!(s, "\nmode shapes (largest component +1; m and rad):");
+    let _ = write!(s, "{:>3}", "#");
+    for d in &dofs {
+        let _ = write!(s, "  {d:>10}");
+    }
+    let _ = writeln!(s);
+    for (k, m) in modes.iter().enumerate() {
+        let _ = write!(s, "{:>3}", k + 1);
+        for d in &dofs {
+            let v = m["shape"][*d].as_f64().unwrap_or(f64::NAN);
+            // Rounding noise of exactly uncoupled DOFs prints as 0, not -0.00000.
+            let v = if v.abs() < 5e-6 { 0.0 } else { v };
+            let _ = write!(s, "  {v:>10.5}");
+        }
+        let _ = writeln!(s);
+    }
+    let t = &report["two_to_one"];
+    if let (Some(b), Some(w), Some(r)) = (
+        t["bounce_hz"].as_f64(),
+        t["lower_centre_sway_hz"].as_f64(),
+        t["ratio"].as_f64(),
+    ) {
+        let _ = writeln!(
+            s,
+            "\n2:1 check: bounce {b:.4} Hz / lower-centre sway {w:.4} Hz = {r:.4}"
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "\n2:1 check: no bounce or no lower-centre sway mode found"
+        );
+    }
+    s
+}

@@ -1,0 +1,148 @@
+//! `carbody response`: the linear frequency response about the static
+//! equilibrium at zero input, `H(i w) = (i w I - A)^-1 (B + i w B_rate)`,
+//! from each input to each DOF.
+//!
+//! CSV (`--format csv`, the default), one row per frequency, input and
+//! DOF, in that nesting order:
+//! ```text
+//! frequency_hz,input,dof,magnitude,phase_rad,re,im
+//! ```
+//! `magnitude = |H|` in DOF units per input unit (m/m, rad/m for the
+//! bounce input), `phase_rad = arg H` in `(-pi, pi]` (not unwrapped;
+//! negative when the DOF lags the input), `re`, `im` the complex value.
+//! Each input is applied alone (the columns of `H`); for the 10-DOF the
+//! inputs are the four wheelsets' vertical track inputs `z_t1..z_t4`.
+//! JSON (`--format json`):
+//! `{"model", "preset", "params", "inputs", "dofs", "frequency_hz": [..],
+//!   "response": {input: {dof: {"magnitude": [..], "phase_rad": [..]}}}}`.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use model_core::analysis::{
+    frequency_response, static_equilibrium, EquilibriumOptions, FrequencyResponse,
+};
+use model_core::nalgebra::SVector;
+use model_core::{InputSample, Model};
+use serde_json::{json, Map, Value};
+
+use super::common::{
+    each, emit, json_text, non_negative, params_json, parse_range, ten_dof, three_dof, ModelArgs,
+    ModelName,
+};
+use super::CliError;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ResponseFormat {
+    /// One row per frequency, input and DOF.
+    Csv,
+    /// One JSON object.
+    Json,
+}
+
+#[derive(Debug, Args)]
+pub struct ResponseArgs {
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Frequencies F0:F1:N [Hz]: N equally spaced values, both ends included.
+    #[arg(long, value_name = "F0:F1:N", allow_hyphen_values = true)]
+    frequency_hz: String,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "csv")]
+    format: ResponseFormat,
+    /// Output file (written atomically); standard output without it.
+    #[arg(long, value_name = "FILE")]
+    output: Option<PathBuf>,
+}
+
+pub fn run(a: &ResponseArgs) -> Result<(), CliError> {
+    let freqs = parse_range(&a.frequency_hz, "--frequency-hz")?;
+    each(&freqs, |f| non_negative("--frequency-hz", f))?;
+    let text = match a.model.model {
+        ModelName::ThreeDof => {
+            response_text(&three_dof(&a.model)?, &a.model.preset, &freqs, a.format)?
+        }
+        ModelName::TenDof => response_text(&ten_dof(&a.model)?, &a.model.preset, &freqs, a.format)?,
+    };
+    emit(&text, a.output.as_deref())
+}
+
+fn compute<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    freqs: &[f64],
+) -> Result<FrequencyResponse<NX, NU>, CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let eq = static_equilibrium(
+        model,
+        &SVector::zeros(),
+        &SVector::zeros(),
+        &EquilibriumOptions::default(),
+    )?;
+    Ok(frequency_response(
+        model,
+        &eq.x,
+        &InputSample::zero(),
+        freqs,
+    )?)
+}
+
+fn response_text<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    preset: &str,
+    freqs: &[f64],
+    format: ResponseFormat,
+) -> Result<String, CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let r = compute(model, freqs)?;
+    match format {
+        ResponseFormat::Csv => {
+            use std::fmt::Write;
+            let mut s = String::from("frequency_hz,input,dof,magnitude,phase_rad,re,im\n");
+            for (n, f) in freqs.iter().enumerate() {
+                for (k, input) in M::INPUT_NAMES.iter().enumerate() {
+                    for (i, dof) in M::DOF_NAMES.iter().enumerate() {
+                        let h = r.entry(n, i, k).unwrap_or_default();
+                        let _ = writeln!(
+                            s,
+                            "{f},{input},{dof},{},{},{},{}",
+                            h.norm(),
+                            h.arg(),
+                            h.re,
+                            h.im
+                        );
+                    }
+                }
+            }
+            Ok(s)
+        }
+        ResponseFormat::Json => {
+            let mut by_input = Map::new();
+            for (k, input) in M::INPUT_NAMES.iter().enumerate() {
+                let mut by_dof = Map::new();
+                for (i, dof) in M::DOF_NAMES.iter().enumerate() {
+                    by_dof.insert(
+                        (*dof).to_owned(),
+                        json!({
+                            "magnitude": r.magnitude(i, k),
+                            "phase_rad": r.phase(i, k),
+                        }),
+                    );
+                }
+                by_input.insert((*input).to_owned(), Value::Object(by_dof));
+            }
+            json_text(&json!({
+                "model": M::NAME,
+                "preset": preset,
+                "params": params_json(model)?,
+                "inputs": M::INPUT_NAMES.as_slice(),
+                "dofs": M::DOF_NAMES.as_slice(),
+                "frequency_hz": freqs,
+                "response": by_input,
+            }))
+        }
+    }
+}

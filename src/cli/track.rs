@@ -1,0 +1,92 @@
+//! The wheelset track inputs of the 10-DOF vehicle from command-line
+//! values, shared by `simulate` and `compare`.
+
+use std::path::Path;
+
+use model_core::{two_bogie_distances, ProfileTrack, TrackProfile, WheelsetTrack};
+
+use super::common::positive;
+use super::CliError;
+use crate::models::TenDof;
+
+/// The track wavelength printed in the paper for 250 km/h and 2.5 Hz (m);
+/// `v / f` gives 27.78 m.
+pub const PAPER_WAVELENGTH_M: f64 = 28.74;
+
+/// Speed in m/s from a `--speed-kmh` value.
+pub fn speed_mps(speed_kmh: f64) -> Result<f64, CliError> {
+    Ok(positive("--speed-kmh", speed_kmh)? / 3.6)
+}
+
+/// The wheelset distances behind the first from the model's `l_b`, `l_c`.
+pub fn distances(model: &TenDof) -> [f64; 4] {
+    two_bogie_distances(model.params.l_b, model.params.l_c)
+}
+
+/// A sinusoidal track at `speed_kmh` with either the excitation frequency
+/// or the wavelength given (exactly one).
+pub fn sine_track(
+    model: &TenDof,
+    speed_kmh: f64,
+    frequency_hz: Option<f64>,
+    wavelength_m: Option<f64>,
+    amplitude_m: f64,
+) -> Result<WheelsetTrack<4>, CliError> {
+    let v = speed_mps(speed_kmh)?;
+    let a = positive("--amplitude-m", amplitude_m)?;
+    let d = distances(model);
+    let track = match (frequency_hz, wavelength_m) {
+        (Some(f), None) => WheelsetTrack::from_frequency(v, a, positive("--frequency-hz", f)?, d)?,
+        (None, Some(l)) => WheelsetTrack::from_wavelength(v, a, positive("--wavelength-m", l)?, d)?,
+        (Some(_), Some(_)) => {
+            return Err(CliError::BadInput(
+                "give either `--frequency-hz` or `--wavelength-m`, not both".into(),
+            ))
+        }
+        (None, None) => {
+            return Err(CliError::BadInput(
+                "the track needs `--frequency-hz` or `--wavelength-m` with `--speed-kmh`".into(),
+            ))
+        }
+    };
+    Ok(track)
+}
+
+/// A sampled track profile run over at `speed_kmh`, checked to cover
+/// `duration_s` with every wheelset on it from `t = 0`.
+pub fn profile_track(
+    model: &TenDof,
+    path: &Path,
+    speed_kmh: f64,
+    duration_s: f64,
+) -> Result<ProfileTrack<4>, CliError> {
+    let v = speed_mps(speed_kmh)?;
+    let profile = TrackProfile::from_csv_path(path)
+        .map_err(|e| CliError::BadInput(format!("track profile `{}`: {e}", path.display())))?;
+    let track = ProfileTrack::new(profile, v, distances(model))?;
+    track.ensure_covers(0.0, duration_s)?;
+    Ok(track)
+}
+
+/// One line describing a sinusoidal track, for stderr and reports.
+pub fn describe(track: &WheelsetTrack<4>) -> String {
+    let lags: Vec<String> = track
+        .phase_lags()
+        .iter()
+        .map(|b| format!("{b:.4}"))
+        .collect();
+    match (track.speed_mps(), track.wavelength_m()) {
+        (Some(v), Some(l)) => format!(
+            "track: v = {:.3} m/s, L_r = {l:.3} m, f = {:.4} Hz, A0 = {} m, phase lags beta = [{}] rad",
+            v,
+            track.frequency_hz(),
+            track.amplitude_m(),
+            lags.join(", ")
+        ),
+        _ => format!(
+            "track: all wheelsets in phase, f = {:.4} Hz, A0 = {} m",
+            track.frequency_hz(),
+            track.amplitude_m()
+        ),
+    }
+}

@@ -1,0 +1,351 @@
+//! `carbody reproduce`: every result of the paper, computed into one
+//! directory, with a report that puts each headline claim of the paper
+//! beside the computed value.
+//!
+//! The work is split into sections (modes, air spring, multiple scales and
+//! numerical response, 3-DOF vs 10-DOF, stability chart); each writes its
+//! CSV files and figures and returns the claims it checked. `summary.json`
+//! and `report.md` collect them. Every file is written atomically; a
+//! directory that carbody did not write (no `.carbody-output` marker) and
+//! that is not empty is refused unless forced.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::figures::FigureError;
+use crate::output::write_atomic;
+
+pub mod modes;
+
+/// Name of the marker file that identifies a directory carbody wrote.
+pub const MARKER: &str = ".carbody-output";
+
+/// A reproduction could not be completed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReproduceError {
+    /// The output directory holds files that carbody did not write.
+    #[error("`{}` is not empty and was not written by carbody; use --force to write into it", path.display())]
+    NotOurs {
+        /// The directory.
+        path: PathBuf,
+    },
+    /// A file could not be written or read.
+    #[error("cannot write `{}`: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Figure(#[from] FigureError),
+    /// An analysis failed.
+    #[error("{section}: {reason}")]
+    Analysis {
+        /// The section that failed.
+        section: &'static str,
+        /// What failed.
+        reason: String,
+    },
+}
+
+impl ReproduceError {
+    /// An analysis error of a section.
+    pub fn analysis(section: &'static str, reason: impl std::fmt::Display) -> Self {
+        Self::Analysis {
+            section,
+            reason: reason.to_string(),
+        }
+    }
+}
+
+/// Whether a computed value reproduces the paper's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Within the stated tolerance.
+    Reproduced,
+    /// Outside it; the claim's `reason` says why.
+    Differs,
+    /// Qualitative claims that hold only in part.
+    Partly,
+}
+
+/// One headline claim of the paper beside the computed value.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Claim {
+    /// Stable identifier, e.g. `threshold_3_1_mm`.
+    pub id: String,
+    /// The paper's statement, short.
+    pub claim: String,
+    /// The paper's value, as printed.
+    pub paper: String,
+    /// The computed value.
+    pub computed: String,
+    /// How they compare.
+    pub status: Status,
+    /// The tolerance or criterion of the comparison.
+    pub criterion: String,
+    /// Why they differ, or how the value was obtained.
+    pub reason: String,
+    /// The preset (parameter set) used.
+    pub preset: String,
+}
+
+/// What one section produced.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SectionReport {
+    /// Section name.
+    pub name: String,
+    /// Files written, relative to the output directory.
+    pub files: Vec<PathBuf>,
+    /// Claims checked.
+    pub claims: Vec<Claim>,
+    /// Further remarks for the report.
+    pub notes: Vec<String>,
+    /// Wall time (s).
+    pub seconds: f64,
+}
+
+impl SectionReport {
+    /// An empty report of section `name`.
+    pub fn new(name: &str) -> Self {
+        Self {
+            name: name.to_owned(),
+            files: Vec::new(),
+            claims: Vec::new(),
+            notes: Vec::new(),
+            seconds: 0.0,
+        }
+    }
+}
+
+/// The whole reproduction.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// carbody version.
+    pub version: String,
+    /// Whether CI-sized grids were used.
+    pub quick: bool,
+    /// Every section in order.
+    pub sections: Vec<SectionReport>,
+}
+
+/// Settings shared by the sections.
+#[derive(Debug)]
+pub struct Context {
+    /// Output directory.
+    pub out: PathBuf,
+    /// CI-sized grids and shorter runs.
+    pub quick: bool,
+    /// Show progress on stderr.
+    pub progress: bool,
+}
+
+impl Context {
+    /// Writes `bytes` to `name` in the output directory and records it.
+    ///
+    /// # Errors
+    /// [`ReproduceError::Io`].
+    pub fn write(
+        &self,
+        report: &mut SectionReport,
+        name: &str,
+        bytes: &[u8],
+    ) -> Result<(), ReproduceError> {
+        let path = self.out.join(name);
+        write_atomic(&path, bytes).map_err(|source| ReproduceError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        report.files.push(PathBuf::from(name));
+        Ok(())
+    }
+
+    /// Writes a figure `<stem>.svg` and `<stem>.png` and records them.
+    ///
+    /// # Errors
+    /// [`ReproduceError::Figure`].
+    pub fn figure<F: crate::figures::Figure>(
+        &self,
+        report: &mut SectionReport,
+        stem: &str,
+        figure: &F,
+    ) -> Result<(), ReproduceError> {
+        figure.write(&self.out.join(stem))?;
+        report.files.push(PathBuf::from(format!("{stem}.svg")));
+        report.files.push(PathBuf::from(format!("{stem}.png")));
+        Ok(())
+    }
+
+    /// Prints a progress line on stderr when progress is on.
+    pub fn say(&self, msg: &str) {
+        if self.progress {
+            eprintln!("{msg}");
+        }
+    }
+}
+
+/// A section of the reproduction.
+pub type SectionFn = fn(&Context) -> Result<SectionReport, ReproduceError>;
+
+/// The sections, in the order they run.
+pub fn sections() -> Vec<(&'static str, SectionFn)> {
+    vec![("modes", modes::run as SectionFn)]
+}
+
+/// Checks that `out` may be written: absent, empty, or carbody's.
+///
+/// # Errors
+/// [`ReproduceError::NotOurs`] or [`ReproduceError::Io`].
+pub fn prepare_dir(out: &Path, force: bool) -> Result<(), ReproduceError> {
+    let io = |source| ReproduceError::Io {
+        path: out.to_path_buf(),
+        source,
+    };
+    if out.exists() {
+        let mut entries = std::fs::read_dir(out).map_err(io)?;
+        let empty = entries.next().is_none();
+        if !empty && !out.join(MARKER).exists() && !force {
+            return Err(ReproduceError::NotOurs {
+                path: out.to_path_buf(),
+            });
+        }
+    }
+    std::fs::create_dir_all(out).map_err(io)?;
+    write_atomic(
+        &out.join(MARKER),
+        b"This directory is written by `carbody reproduce`; its files are replaced on each run.\n",
+    )
+    .map_err(io)
+}
+
+/// Runs every section (or those named in `only`) and writes
+/// `summary.json` and `report.md`.
+///
+/// # Errors
+/// The first section's error, or an I/O error.
+pub fn run(ctx: &Context, force: bool, only: &[String]) -> Result<Summary, ReproduceError> {
+    prepare_dir(&ctx.out, force)?;
+    let mut summary = Summary {
+        version: env!("CARGO_PKG_VERSION").to_owned(),
+        quick: ctx.quick,
+        sections: Vec::new(),
+    };
+    for (name, f) in sections() {
+        if !only.is_empty() && !only.iter().any(|o| o == name) {
+            continue;
+        }
+        ctx.say(&format!("[reproduce] {name} ..."));
+        let start = Instant::now();
+        let mut report = f(ctx)?;
+        report.seconds = start.elapsed().as_secs_f64();
+        ctx.say(&format!(
+            "[reproduce] {name}: {} files, {} claims, {:.1} s",
+            report.files.len(),
+            report.claims.len(),
+            report.seconds
+        ));
+        summary.sections.push(report);
+    }
+    let json = serde_json::to_string_pretty(&summary)
+        .map_err(|e| ReproduceError::analysis("summary", e))?;
+    let path = ctx.out.join("summary.json");
+    write_atomic(&path, json.as_bytes()).map_err(|source| ReproduceError::Io { path, source })?;
+    let path = ctx.out.join("report.md");
+    write_atomic(&path, report_markdown(&summary).as_bytes())
+        .map_err(|source| ReproduceError::Io { path, source })?;
+    Ok(summary)
+}
+
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|").replace('\n', " ")
+}
+
+/// The report: one table of claims, then each section's files and notes.
+pub fn report_markdown(summary: &Summary) -> String {
+    let mut md = String::new();
+    md.push_str("# carbody: reproduction of Jia & Dai (2026)\n\n");
+    md.push_str(&format!(
+        "carbody {}{}. Every number below is computed by this run; `summary.json` holds the same table.\n\n",
+        summary.version,
+        if summary.quick { ", quick (CI-sized grids)" } else { "" }
+    ));
+    md.push_str("## Claims\n\n| claim | paper | computed | status | preset | criterion | reason |\n|---|---|---|---|---|---|---|\n");
+    for s in &summary.sections {
+        for c in &s.claims {
+            let status = match c.status {
+                Status::Reproduced => "reproduced",
+                Status::Differs => "differs",
+                Status::Partly => "partly",
+            };
+            md.push_str(&format!(
+                "| {} | {} | {} | {} | {} | {} | {} |\n",
+                cell(&c.claim),
+                cell(&c.paper),
+                cell(&c.computed),
+                status,
+                cell(&c.preset),
+                cell(&c.criterion),
+                cell(&c.reason)
+            ));
+        }
+    }
+    for s in &summary.sections {
+        md.push_str(&format!("\n## {} ({:.1} s)\n\n", s.name, s.seconds));
+        for n in &s.notes {
+            md.push_str(&format!("- {n}\n"));
+        }
+        if !s.files.is_empty() {
+            md.push_str("\nFiles:\n\n");
+            for f in &s.files {
+                let f = f.display().to_string();
+                if f.ends_with(".png") {
+                    md.push_str(&format!("- ![{f}]({f})\n"));
+                } else {
+                    md.push_str(&format!("- [{f}]({f})\n"));
+                }
+            }
+        }
+    }
+    md
+}
+
+/// A number formatted with `digits` significant digits.
+pub fn sig(x: f64, digits: usize) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let mag = x.abs().log10().floor() as i32;
+    let decimals = (digits as i32 - 1 - mag).max(0) as usize;
+    format!("{x:.decimals$}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_foreign_directory_is_refused_unless_forced() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        std::fs::write(dir.path().join("thesis.tex"), b"mine").expect("write");
+        let err = prepare_dir(dir.path(), false).expect_err("refused");
+        assert!(matches!(err, ReproduceError::NotOurs { .. }));
+        assert!(!dir.path().join(MARKER).exists());
+        prepare_dir(dir.path(), true).expect("forced");
+        assert!(dir.path().join(MARKER).exists());
+        // Once marked, a rerun is allowed.
+        prepare_dir(dir.path(), false).expect("ours");
+    }
+
+    #[test]
+    fn significant_digits() {
+        assert_eq!(sig(0.0031234, 2), "0.0031");
+        assert_eq!(sig(28.74, 3), "28.7");
+        assert_eq!(sig(574365.2, 4), "574365");
+    }
+}

@@ -1,0 +1,712 @@
+//! The analysis commands end to end (`modes`, `response`, `threshold`,
+//! `chart`, `merge`), and the Floquet threshold against the growth of the
+//! sway in long time integrations.
+
+use std::f64::consts::PI;
+use std::path::Path;
+use std::process::Command;
+
+use carbody::model_core::analysis::{threshold_amplitude, Threshold, ThresholdOptions};
+use carbody::model_core::integrate::Rk4;
+use carbody::model_core::nalgebra::SVector;
+use carbody::model_core::Harmonic;
+use carbody::presets;
+use serde_json::Value;
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_carbody"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> Value {
+    let (code, out, err) = run(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).expect("json")
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+/// Undamped frequencies (Hz) and sway radii `y / theta` of Eq. 13's
+/// `K q = w^2 M q`, solved by hand: the bounce `4 k_z / M_c`, and the
+/// lateral-roll pair from the quadratic `det(K - w^2 M) = 0` with
+/// `K = [[4 k_y, -4 k_y h], [-4 k_y h, 4 k_z b^2 + 4 k_y h^2 - M_c g h + 2 K]]`,
+/// `M = diag(M_c, J_cx)`; the first row gives `y / theta = 4 k_y h / (4 k_y - w^2 M_c)`.
+/// Returns `(bounce, [(f, rho); 2])`, the pair by increasing frequency.
+fn eq13_modes(p: &Value) -> (f64, [(f64, f64); 2]) {
+    let g = |k: &str| num(&p[k]);
+    let (m, j, h, b) = (g("m_c"), g("j_cx"), g("h"), g("b"));
+    let (kz, ky, k, grav) = (g("k_z"), g("k_y"), g("k_arb"), g("g"));
+    let hz = |w2: f64| w2.sqrt() / (2.0 * PI);
+    let k11 = 4.0 * ky;
+    let k12 = -4.0 * ky * h;
+    let k22 = 4.0 * kz * b * b + 4.0 * ky * h * h - m * grav * h + 2.0 * k;
+    // m j w^4 - (m k22 + j k11) w^2 + (k11 k22 - k12^2) = 0
+    let (qa, qb, qc) = (m * j, -(m * k22 + j * k11), k11 * k22 - k12 * k12);
+    let disc = (qb * qb - 4.0 * qa * qc).sqrt();
+    let roots = [(-qb - disc) / (2.0 * qa), (-qb + disc) / (2.0 * qa)];
+    let rho = |w2: f64| -k12 / (k11 - w2 * m);
+    (
+        hz(4.0 * kz / m),
+        [(hz(roots[0]), rho(roots[0])), (hz(roots[1]), rho(roots[1]))],
+    )
+}
+
+#[test]
+fn modes_json_follows_the_contract_and_eq13() {
+    for preset in ["paper", "tuned"] {
+        let v = json(&["modes", "--preset", preset, "--format", "json"]);
+        assert_eq!(v["model"], "ThreeDof");
+        assert_eq!(v["preset"], preset);
+        let dofs = ["z_c", "y_c", "theta_c"];
+        assert_eq!(v["dof_names"], serde_json::json!(dofs));
+        let modes = v["modes"].as_array().expect("modes");
+        assert_eq!(modes.len(), 3);
+        let freqs: Vec<f64> = modes.iter().map(|m| num(&m["frequency_hz"])).collect();
+        assert!(freqs.windows(2).all(|w| w[0] <= w[1]), "{freqs:?}");
+        for m in modes {
+            for key in [
+                "frequency_hz",
+                "damped_frequency_hz",
+                "damping_ratio",
+                "label",
+                "dominant_dof",
+                "sway_radius_m",
+                "sway_kind",
+                "shape",
+                "energy_share",
+            ] {
+                assert!(m.get(key).is_some(), "{preset}: mode without `{key}`: {m}");
+            }
+            let keys: Vec<&str> = m["shape"]
+                .as_object()
+                .expect("shape")
+                .keys()
+                .map(String::as_str)
+                .collect();
+            assert_eq!(keys, dofs);
+            let zeta = num(&m["damping_ratio"]);
+            assert!(zeta > 0.0 && zeta < 0.2, "{zeta}");
+        }
+        let (bounce, pair) = eq13_modes(&v["params"]);
+        let find = |kind: &str| {
+            modes
+                .iter()
+                .find(|m| m["sway_kind"] == kind)
+                .unwrap_or_else(|| panic!("{preset}: no {kind} mode"))
+        };
+        let lower = find("lower-centre");
+        let upper = find("upper-centre");
+        let bounce_mode = modes
+            .iter()
+            .find(|m| m["label"] == "car body bounce")
+            .expect("bounce mode");
+        assert_eq!(bounce_mode["sway_radius_m"], Value::Null);
+        assert_eq!(bounce_mode["dominant_dof"], "z_c");
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+        assert!(rel(num(&bounce_mode["frequency_hz"]), bounce) < 1e-10);
+        // The lower-centre sway is the lower root, rho > 0; the upper-centre
+        // sway the higher one, rho < 0.
+        let (rho_l, rho_u) = (num(&lower["sway_radius_m"]), num(&upper["sway_radius_m"]));
+        assert!(rho_l > 0.0 && rho_u < 0.0, "{rho_l} {rho_u}");
+        assert!(rel(num(&lower["frequency_hz"]), pair[0].0) < 1e-10);
+        assert!(rel(num(&upper["frequency_hz"]), pair[1].0) < 1e-10);
+        assert!(rel(rho_l, pair[0].1) < 1e-8, "{rho_l} vs {}", pair[0].1);
+        assert!(rel(rho_u, pair[1].1) < 1e-8, "{rho_u} vs {}", pair[1].1);
+        let t = &v["two_to_one"];
+        assert!(rel(num(&t["ratio"]), bounce / pair[0].0) < 1e-10);
+        println!(
+            "{preset}: bounce {bounce:.5} Hz, lower sway {:.5} Hz (rho {rho_l:.4} m), \
+             upper sway {:.5} Hz (rho {rho_u:.4} m), ratio {:.4}",
+            pair[0].0,
+            pair[1].0,
+            num(&t["ratio"])
+        );
+        if preset == "tuned" {
+            assert!((num(&t["ratio"]) - 2.0).abs() < 1e-9);
+        }
+    }
+    let (code, table, err) = run(&["modes", "--preset", "paper"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        table.contains("lower-centre") && table.contains("2:1 check"),
+        "{table}"
+    );
+}
+
+#[test]
+fn response_gives_the_bounce_transmissibility() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("h.csv");
+    let (code, _, err) = run(&[
+        "response",
+        "--preset",
+        "paper",
+        "--frequency-hz",
+        "0.1:2:20",
+        "--output",
+        out.to_str().expect("utf8"),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&out).expect("csv");
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("frequency_hz,input,dof,magnitude,phase_rad,re,im")
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 20 * 3);
+    let p = json(&["params", "--preset", "paper"]);
+    let (kz, cz, m) = (num(&p["k_z"]), num(&p["c_z"]), num(&p["m_c"]));
+    for r in rows.iter().filter(|r| r[2] == "z_c") {
+        assert_eq!(r[1], "z0");
+        let f: f64 = r[0].parse().expect("f");
+        let w = 2.0 * PI * f;
+        // H = (4 k_z + 4 c_z i w) / (4 k_z - M w^2 + 4 c_z i w)
+        let (nr, ni) = (4.0 * kz, 4.0 * cz * w);
+        let (dr, di) = (4.0 * kz - m * w * w, 4.0 * cz * w);
+        let mag = ((nr * nr + ni * ni) / (dr * dr + di * di)).sqrt();
+        let phase = ni.atan2(nr) - di.atan2(dr);
+        let got: f64 = r[3].parse().expect("magnitude");
+        let got_phase: f64 = r[4].parse().expect("phase");
+        assert!((got - mag).abs() < 1e-12 * mag, "{f} Hz: {got} vs {mag}");
+        assert!(
+            (got_phase - phase).abs() < 1e-12,
+            "{f} Hz: {got_phase} vs {phase}"
+        );
+    }
+    // The linear bounce input does not reach the sway DOFs.
+    for r in rows.iter().filter(|r| r[2] != "z_c") {
+        assert_eq!(r[3].parse::<f64>().ok(), Some(0.0), "{r:?}");
+    }
+    let v = json(&[
+        "response",
+        "--preset",
+        "tuned",
+        "--frequency-hz",
+        "0.5:1.5:3",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["frequency_hz"], serde_json::json!([0.5, 1.0, 1.5]));
+    assert_eq!(
+        v["response"]["z0"]["z_c"]["magnitude"]
+            .as_array()
+            .map(Vec::len),
+        Some(3)
+    );
+}
+
+/// The tuned preset's bounce frequency from `carbody params`.
+fn tuned_bounce_hz() -> f64 {
+    let p = json(&["params", "--preset", "tuned", "--format", "json"]);
+    (4.0 * num(&p["k_z"]) / num(&p["m_c"])).sqrt() / (2.0 * PI)
+}
+
+#[test]
+fn threshold_json_for_the_tuned_bounce_frequency() {
+    let f = format!("{}", tuned_bounce_hz());
+    let v = json(&[
+        "threshold",
+        "--model",
+        "three-dof",
+        "--preset",
+        "tuned",
+        "--frequency-hz",
+        &f,
+        "--method",
+        "floquet",
+        "--format",
+        "json",
+    ]);
+    let a = num(&v["threshold_amplitude_m"]);
+    assert!(a.is_finite() && a > 0.0 && a < 0.05, "{a}");
+    assert_eq!(v["method"], "floquet");
+    assert_eq!(v["outcome"], "found");
+    assert_eq!(v["reason"], Value::Null);
+    assert_eq!(num(&v["frequency_hz"]).to_string(), f);
+    assert_eq!(num(&v["initial_roll_rad"]), 1e-4);
+    let (below, above) = (
+        num(&v["max_multiplier_below"]),
+        num(&v["max_multiplier_above"]),
+    );
+    assert!(below <= 1.0 && above > 1.0, "{below} {above}");
+    let bracket = v["bracket_m"].as_array().expect("bracket");
+    assert!(num(&bracket[0]) <= a && a <= num(&bracket[1]));
+    println!("tuned threshold at {f} Hz: {a:.6e} m");
+
+    // No instability below a small maximum: null with a reason, exit 0.
+    let v = json(&[
+        "threshold",
+        "--preset",
+        "tuned",
+        "--frequency-hz",
+        &f,
+        "--amplitude-max-m",
+        "0.002",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["threshold_amplitude_m"], Value::Null);
+    assert_eq!(v["outcome"], "stable-up-to-max");
+    assert!(v["reason"].as_str().is_some_and(|r| r.contains("0.002")));
+    assert!(num(&v["max_multiplier_below"]) < 1.0);
+
+    for method in ["mms", "numerical"] {
+        let (code, out, err) = run(&[
+            "threshold",
+            "--preset",
+            "tuned",
+            "--frequency-hz",
+            &f,
+            "--method",
+            method,
+            "--format",
+            "json",
+        ]);
+        assert_eq!(code, 2, "{method}: {err}");
+        assert!(err.contains("not implemented yet"), "{err}");
+        assert!(out.is_empty());
+    }
+}
+
+fn chart_args<'a>(preset: &'a str, out: &'a str, amplitudes: &'a str) -> Vec<&'a str> {
+    vec![
+        "chart",
+        "--model",
+        "three-dof",
+        "--preset",
+        preset,
+        "--frequency-hz",
+        "1.0:1.04:5",
+        "--amplitude-m",
+        amplitudes,
+        "--output",
+        out,
+    ]
+}
+
+fn files(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+#[test]
+fn chart_shards_merge_into_the_unsharded_chart() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let whole = tmp.path().join("whole");
+    let shards = tmp.path().join("shards");
+    let merged = tmp.path().join("merged");
+    let (w, s, m) = (
+        whole.to_str().expect("utf8"),
+        shards.to_str().expect("utf8"),
+        merged.to_str().expect("utf8"),
+    );
+    let amps = "0:0.009:4";
+    let mut args = chart_args("tuned", w, amps);
+    args.extend(["--threads", "2"]);
+    let (code, _, err) = run(&args);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        files(&whole),
+        ["chart.csv", "chart.json", "chart.png", "chart.svg"]
+    );
+    let csv = std::fs::read_to_string(whole.join("chart.csv")).expect("csv");
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(
+        lines[0],
+        "frequency_hz,amplitude_m,max_multiplier,growth_rate_per_s,stable"
+    );
+    assert_eq!(lines.len(), 1 + 5 * 4);
+    // Frequency-major, amplitudes within a frequency.
+    let cell = |l: &str, k: usize| -> f64 {
+        l.split(',')
+            .nth(k)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN)
+    };
+    assert_eq!((cell(lines[1], 0), cell(lines[1], 1)), (1.0, 0.0));
+    assert_eq!(cell(lines[4], 1), 0.009);
+    assert_eq!(cell(lines[5], 0), 1.01);
+    // The principal tongue is unstable at the larger amplitudes near the
+    // bounce frequency, stable at small amplitudes.
+    assert!(lines.iter().any(|l| l.ends_with(",false")));
+    assert!(lines.iter().any(|l| l.ends_with(",true")));
+    for l in &lines[1..] {
+        let f: Vec<&str> = l.split(',').collect();
+        let mu: f64 = f[2].parse().expect("multiplier");
+        assert_eq!(f[4], if mu < 1.0 { "true" } else { "false" });
+    }
+    let png = std::fs::read(whole.join("chart.png")).expect("png");
+    assert_eq!(&png[1..4], b"PNG");
+
+    for k in ["2/2", "1/2"] {
+        let mut args = chart_args("tuned", s, amps);
+        args.extend(["--shard", k, "--threads", "1"]);
+        let (code, _, err) = run(&args);
+        assert_eq!(code, 0, "{k}: {err}");
+    }
+    assert_eq!(
+        files(&shards),
+        [
+            "chart.shard-1-of-2.csv",
+            "chart.shard-1-of-2.json",
+            "chart.shard-2-of-2.csv",
+            "chart.shard-2-of-2.json"
+        ]
+    );
+    let first = std::fs::read_to_string(shards.join("chart.shard-1-of-2.csv")).expect("csv");
+    // Rows 0, 2, 4 of 5: 3 x 4 cells.
+    assert_eq!(first.lines().count(), 1 + 3 * 4);
+    let (code, _, err) = run(&["merge", "--output", m, s]);
+    assert_eq!(code, 0, "{err}");
+    for f in ["chart.csv", "chart.json", "chart.svg", "chart.png"] {
+        let a = std::fs::read(whole.join(f)).expect("whole");
+        let b = std::fs::read(merged.join(f)).expect("merged");
+        assert!(a == b, "{f} differs after the merge");
+    }
+
+    // Refused merges exit 2 and write nothing.
+    let bad = tmp.path().join("bad");
+    let b = bad.to_str().expect("utf8");
+    let one = shards.join("chart.shard-1-of-2.csv");
+    let one = one.to_str().expect("utf8");
+    let other_grid = tmp.path().join("other");
+    let o = other_grid.to_str().expect("utf8");
+    let mut args = chart_args("tuned", o, "0:0.006:4");
+    args.extend(["--shard", "2/2"]);
+    assert_eq!(run(&args).0, 0);
+    let mut args = chart_args("tuned", o, amps);
+    args.extend(["--shard", "1/3"]);
+    assert_eq!(run(&args).0, 0);
+    let two_other = other_grid.join("chart.shard-2-of-2.csv");
+    let three = other_grid.join("chart.shard-1-of-3.csv");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["merge", "--output", b, one], "cells missing"),
+        (vec!["merge", "--output", b, one, one], "given twice"),
+        (
+            vec![
+                "merge",
+                "--output",
+                b,
+                one,
+                two_other.to_str().expect("utf8"),
+            ],
+            "grids",
+        ),
+        (
+            vec!["merge", "--output", b, one, three.to_str().expect("utf8")],
+            "of 2 shards",
+        ),
+        (
+            vec!["merge", "--output", b, tmp.path().to_str().expect("utf8")],
+            "no chart.shard",
+        ),
+    ];
+    for (args, want) in cases {
+        let (code, _, err) = run(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: expected `{want}` in {err}");
+        assert!(files(&bad).is_empty(), "{args:?} wrote {:?}", files(&bad));
+    }
+    // A shard whose cells were tampered with is refused too.
+    let tampered = tmp.path().join("tampered");
+    std::fs::create_dir_all(&tampered).expect("mkdir");
+    for f in files(&shards) {
+        std::fs::copy(shards.join(&f), tampered.join(&f)).expect("copy");
+    }
+    let path = tampered.join("chart.shard-2-of-2.csv");
+    let text = std::fs::read_to_string(&path).expect("csv");
+    let mut lines: Vec<&str> = text.lines().collect();
+    let duplicate = lines[1];
+    lines.push(duplicate);
+    std::fs::write(&path, lines.join("\n") + "\n").expect("write");
+    let (code, _, err) = run(&["merge", "--output", b, tampered.to_str().expect("utf8")]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("appears twice"), "{err}");
+    assert!(files(&bad).is_empty());
+}
+
+#[test]
+fn bad_ranges_exit_2_without_output() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = tmp.path().join("out");
+    let o = out.to_str().expect("utf8");
+    let file = tmp.path().join("h.csv");
+    let f = file.to_str().expect("utf8");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec![
+                "chart",
+                "--frequency-hz",
+                "1:2",
+                "--amplitude-m",
+                "0:0.01:3",
+                "--output",
+                o,
+            ],
+            "expected START:END:COUNT",
+        ),
+        (
+            vec![
+                "chart",
+                "--frequency-hz",
+                "1:2:0",
+                "--amplitude-m",
+                "0:0.01:3",
+                "--output",
+                o,
+            ],
+            "at least 1",
+        ),
+        (
+            vec![
+                "chart",
+                "--frequency-hz",
+                "1:2:x",
+                "--amplitude-m",
+                "0:0.01:3",
+                "--output",
+                o,
+            ],
+            "not a whole number",
+        ),
+        (
+            vec![
+                "chart",
+                "--frequency-hz",
+                "1:1:3",
+                "--amplitude-m",
+                "0:0.01:3",
+                "--output",
+                o,
+            ],
+            "must differ",
+        ),
+        (
+            vec![
+                "chart",
+                "--frequency-hz",
+                "-1:2:3",
+                "--amplitude-m",
+                "0:0.01:3",
+                "--output",
+                o,
+            ],
+            "finite and positive",
+        ),
+        (
+            vec![
+                "chart",
+                "--frequency-hz",
+                "1:2:3",
+                "--amplitude-m",
+                "-0.01:0.01:3",
+                "--output",
+                o,
+            ],
+            "not negative",
+        ),
+        (
+            vec![
+                "chart",
+                "--frequency-hz",
+                "1:inf:3",
+                "--amplitude-m",
+                "0:0.01:3",
+                "--output",
+                o,
+            ],
+            "finite",
+        ),
+        (
+            vec![
+                "chart",
+                "--frequency-hz",
+                "1:2:3",
+                "--amplitude-m",
+                "0:0.01:3",
+                "--output",
+                o,
+                "--shard",
+                "3/2",
+            ],
+            "K/N",
+        ),
+        (
+            vec![
+                "chart",
+                "--frequency-hz",
+                "1:2:3",
+                "--amplitude-m",
+                "0:0.01:3",
+                "--output",
+                o,
+                "--shard",
+                "0/2",
+            ],
+            "K/N",
+        ),
+        (
+            vec!["response", "--frequency-hz", "0.5:a:3", "--output", f],
+            "not a number",
+        ),
+        (
+            vec!["response", "--frequency-hz", "-0.5:1:3", "--output", f],
+            "not negative",
+        ),
+        (
+            vec!["threshold", "--frequency-hz", "0"],
+            "finite and positive",
+        ),
+        (
+            vec![
+                "threshold",
+                "--frequency-hz",
+                "1",
+                "--amplitude-max-m",
+                "-1",
+            ],
+            "finite and positive",
+        ),
+    ];
+    for (args, want) in cases {
+        let (code, stdout, err) = run(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: expected `{want}` in {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(stdout.is_empty());
+        assert!(!out.exists() && !file.exists(), "{args:?} left output");
+    }
+}
+
+/// Growth rate (1/s) of the roll envelope of an RK4 run (dt 1 ms) of the
+/// tuned 3-DOF under `z0 = A cos(2 pi f t)` from rest with
+/// `theta_c = 1e-4 rad`: the peak `|theta_c|` of each sway period `2 / f`
+/// (the parametric resonance halves the frequency), least-squares slope of
+/// its logarithm over the periods from `fit_from` to `t_end` (s).
+fn roll_growth_rate(amplitude: f64, f: f64, t_end: f64, fit_from: f64) -> f64 {
+    let model = match presets::three_dof("tuned") {
+        Ok(m) => m,
+        Err(e) => panic!("{e}"),
+    };
+    let window = 2.0 / f;
+    let mut x0 = SVector::<f64, 6>::zeros();
+    x0[2] = 1e-4;
+    let mut peaks: Vec<(f64, f64)> = Vec::new();
+    let mut current = (0usize, 0.0f64);
+    let run = Rk4::new(1e-3).integrate_observe(
+        &model,
+        &Harmonic::from_hz(amplitude, f),
+        0.0,
+        x0,
+        t_end,
+        |t, x| {
+            let k = (t / window).floor() as usize;
+            if k != current.0 {
+                peaks.push((current.0 as f64 * window, current.1));
+                current = (k, 0.0);
+            }
+            current.1 = current.1.max(x[2].abs());
+        },
+    );
+    if let Err(e) = run {
+        panic!("{e}");
+    }
+    let pts: Vec<(f64, f64)> = peaks
+        .into_iter()
+        .filter(|(t, p)| *t >= fit_from && *p > 0.0)
+        .map(|(t, p)| (t, p.ln()))
+        .collect();
+    let n = pts.len() as f64;
+    let (st, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+    let (mt, my) = (st / n, sy / n);
+    let (sxy, sxx) = pts.iter().fold((0.0, 0.0), |a, p| {
+        (a.0 + (p.0 - mt) * (p.1 - my), a.1 + (p.0 - mt) * (p.0 - mt))
+    });
+    sxy / sxx
+}
+
+/// The Floquet threshold at the tuned bounce frequency against the zero
+/// of the growth rate of the sway in long RK4 runs at four amplitudes
+/// around it (0.9, 0.95, 1.05 and 1.1 times), found on the cubic through
+/// the four rates. The runs last 1200 s and the fit starts at 700 s: the
+/// decaying partner of the growing sway exponent (rate about
+/// `-2 zeta w_sway = -0.017 1/s`) has then fallen by `e^-11`.
+#[test]
+fn floquet_threshold_matches_the_growth_of_long_rk4_runs() {
+    let model = match presets::three_dof("tuned") {
+        Ok(m) => m,
+        Err(e) => panic!("{e}"),
+    };
+    let f = (4.0 * model.params.k_z / model.params.m_c).sqrt() / (2.0 * PI);
+    let mut guess = SVector::<f64, 6>::zeros();
+    guess[2] = 1e-4;
+    let floquet = match threshold_amplitude(
+        &model,
+        |a| Harmonic::from_hz(a, f),
+        1.0 / f,
+        &guess,
+        0.0,
+        0.05,
+        &ThresholdOptions::default(),
+    ) {
+        Ok(Threshold::Found { amplitude, .. }) => amplitude,
+        other => panic!("{other:?}"),
+    };
+    let scales = [0.9, 0.95, 1.05, 1.1];
+    let amps: Vec<f64> = scales.iter().map(|s| s * floquet).collect();
+    let rates: Vec<f64> = std::thread::scope(|s| {
+        let handles: Vec<_> = amps
+            .iter()
+            .map(|&a| s.spawn(move || roll_growth_rate(a, f, 1200.0, 700.0)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("thread"))
+            .collect()
+    });
+    assert!(rates[0] < rates[1] && rates[1] < 0.0 && rates[2] > 0.0 && rates[2] < rates[3]);
+    // The cubic through the four (amplitude, rate) points, its root between
+    // the middle two by bisection.
+    let cubic = |x: f64| -> f64 {
+        (0..4)
+            .map(|i| {
+                (0..4)
+                    .filter(|j| *j != i)
+                    .fold(rates[i], |acc, j| acc * (x - amps[j]) / (amps[i] - amps[j]))
+            })
+            .sum()
+    };
+    let (mut lo, mut hi) = (amps[1], amps[2]);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if cubic(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let rk4 = 0.5 * (lo + hi);
+    let linear = amps[1] - rates[1] * (amps[2] - amps[1]) / (rates[2] - rates[1]);
+    let rel = rk4 / floquet - 1.0;
+    println!(
+        "tuned at {f:.6} Hz: floquet {floquet:.6e} m, rk4 growth zero {rk4:.6e} m \
+         (relative {rel:+.2e}; linear interpolation {linear:.6e} m); rates {rates:?} 1/s"
+    );
+    assert!(rel.abs() < 0.01, "{rel}");
+}
