@@ -266,7 +266,60 @@ fn amp_json(m: &Measured) -> Value {
     json!({ "amplitude": m.amplitude, "trend": m.trend })
 }
 
+impl CompareArgs {
+    /// The comparison at speed `speed_kmh` and frequency `frequency_hz`
+    /// (or wavelength `wavelength_m`) with track amplitude `amplitude_m`,
+    /// for `duration_s`, preset `preset`; other settings as the command's
+    /// defaults.
+    pub fn new(
+        speed_kmh: f64,
+        frequency_hz: Option<f64>,
+        wavelength_m: Option<f64>,
+        amplitude_m: f64,
+        duration_s: f64,
+        preset: &str,
+    ) -> Self {
+        Self {
+            speed_kmh,
+            frequency_hz,
+            wavelength_m,
+            amplitude_m,
+            duration_s,
+            dt_s: 1e-3,
+            preset: preset.to_owned(),
+            three_dof_set: Vec::new(),
+            ten_dof_set: Vec::new(),
+            bogie_input: BogieInput::Paper,
+            in_phase: false,
+            periods: 10,
+            format: CompareFormat::Text,
+            output: None,
+            every: 10,
+        }
+    }
+}
+
+/// Runs `compare` and prints its report.
+///
+/// # Errors
+/// [`CliError`] for bad settings or a failed run.
 pub fn run(a: &CompareArgs) -> Result<(), CliError> {
+    let report = compare(a, a.output.as_deref())?;
+    let text = match a.format {
+        CompareFormat::Json => json_string(&report)?,
+        CompareFormat::Text => table(&report),
+    };
+    print!("{text}");
+    Ok(())
+}
+
+/// Runs both models under the same excitation, writes the files into
+/// `output` when given, and returns the report (the JSON of
+/// `--format json`).
+///
+/// # Errors
+/// [`CliError`] for bad settings or a failed run.
+pub fn compare(a: &CompareArgs, output: Option<&Path>) -> Result<Value, CliError> {
     let duration = positive("--duration-s", a.duration_s)?;
     let dt = positive("--dt-s", a.dt_s)?;
     if a.periods == 0 {
@@ -420,7 +473,7 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
         },
     });
 
-    if let Some(dir) = &a.output {
+    if let Some(dir) = output {
         std::fs::create_dir_all(dir)
             .map_err(|e| CliError::Failed(format!("cannot create `{}`: {e}", dir.display())))?;
         write_text(&dir.join("compare.json"), &json_string(&report)?)?;
@@ -441,12 +494,7 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
         };
         write_fig11(dir, &panels)?;
     }
-    let text = match a.format {
-        CompareFormat::Json => json_string(&report)?,
-        CompareFormat::Text => table(&report),
-    };
-    print!("{text}");
-    Ok(())
+    Ok(report)
 }
 
 fn json_string(v: &Value) -> Result<String, CliError> {

@@ -13,10 +13,11 @@ use crate::presets::PresetError;
 
 pub mod chart;
 mod common;
-mod compare;
+pub mod compare;
 mod merge;
 mod modes;
 mod params;
+mod reproduce;
 mod response;
 mod simulate;
 mod threshold;
@@ -113,7 +114,10 @@ enum Command {
     Chart(chart::ChartArgs),
     /// Join the shards of a chart (`chart --shard K/N`) into one chart with its figures.
     Merge(merge::MergeArgs),
+    /// Every result of the paper into one directory: CSV, figures, report.md and summary.json.
+    Reproduce(reproduce::ReproduceArgs),
 }
+
 /// Runs the command line and returns the process exit code.
 pub fn main() -> i32 {
     let cli = Cli::parse();
@@ -136,5 +140,6 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Threshold(a) => threshold::run(&a),
         Command::Chart(a) => chart::run(&a),
         Command::Merge(a) => merge::run(&a),
+        Command::Reproduce(a) => reproduce::run(&a),
     }
 }

@@ -17,6 +17,7 @@ use serde::Serialize;
 use crate::figures::FigureError;
 use crate::output::write_atomic;
 
+pub mod compare;
 pub mod modes;
 
 /// Name of the marker file that identifies a directory carbody wrote.
@@ -195,7 +196,10 @@ pub type SectionFn = fn(&Context) -> Result<SectionReport, ReproduceError>;
 
 /// The sections, in the order they run.
 pub fn sections() -> Vec<(&'static str, SectionFn)> {
-    vec![("modes", modes::run as SectionFn)]
+    vec![
+        ("modes", modes::run as SectionFn),
+        ("compare", compare::run as SectionFn),
+    ]
 }
 
 /// Checks that `out` may be written: absent, empty, or carbody's.
@@ -320,6 +324,9 @@ pub fn sig(x: f64, digits: usize) -> String {
     if x == 0.0 || !x.is_finite() {
         return format!("{x}");
     }
+    if x.abs() < 1e-3 || x.abs() >= 1e7 {
+        return format!("{:.*e}", digits.saturating_sub(1), x);
+    }
     let mag = x.abs().log10().floor() as i32;
     let decimals = (digits as i32 - 1 - mag).max(0) as usize;
     format!("{x:.decimals$}")
@@ -347,5 +354,6 @@ mod tests {
         assert_eq!(sig(0.0031234, 2), "0.0031");
         assert_eq!(sig(28.74, 3), "28.7");
         assert_eq!(sig(574365.2, 4), "574365");
+        assert_eq!(sig(2.15e-30, 3), "2.15e-30");
     }
 }
