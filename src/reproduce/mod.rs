@@ -17,6 +17,7 @@ use serde::Serialize;
 use crate::figures::FigureError;
 use crate::output::write_atomic;
 
+pub mod chart;
 pub mod compare;
 pub mod modes;
 
@@ -199,6 +200,7 @@ pub fn sections() -> Vec<(&'static str, SectionFn)> {
     vec![
         ("modes", modes::run as SectionFn),
         ("compare", compare::run as SectionFn),
+        ("chart", chart::run as SectionFn),
     ]
 }
 
