@@ -19,6 +19,10 @@
 //!   bounce-sway resonance of a 3-DOF car body (Eqs. 13-39): the
 //!   coefficients of Eq. 16, steady states with their existence and
 //!   slow-flow stability, the sway threshold and response curves.
+//! - [`resonance`](mod@resonance): 2:1 internal and parametric resonances
+//!   of any model: quadratic modal couplings from the stiffness gradient,
+//!   the mode pairs near `w_a = 2 w_b` or an excitation frequency, and
+//!   their first-order threshold input amplitudes, ranked.
 //! - [`steady`](mod@steady): numerical steady-state amplitudes from time
 //!   histories under a periodic excitation, envelope growth rates, and
 //!   up/down sweeps that show jumps and hysteresis.
@@ -36,6 +40,7 @@ pub mod floquet;
 pub mod linear;
 pub mod mms;
 pub mod modes;
+pub mod resonance;
 pub mod response;
 pub mod steady;
 
@@ -60,6 +65,11 @@ pub use modes::{
     modal_analysis, modal_analysis_of, state_space_eigenvalues, undamped_modes, DofRole, LabelRule,
     ModalAnalysis, ModalOptions, Mode, Motion, RailwayNames, Sway, SwayKind, SwayPair,
     UndampedMode,
+};
+pub use resonance::{
+    modal_quadratics, stiffness_gradient_from_jacobian, InputPattern, ModalQuadratics, NoThreshold,
+    PairCoefficients, ParametricResonance, ResonanceMode, ResonanceOptions, ResonancePair,
+    ResonanceTable,
 };
 pub use response::{frequency_response, phasor_response, transfer_matrix, FrequencyResponse};
 pub use steady::{

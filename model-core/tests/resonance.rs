@@ -1,0 +1,510 @@
+//! The 2:1 resonance finder on the hand-written 3-DOF car body of Eq. 13:
+//! the stiffness gradient against finite differences of the Jacobian,
+//! the modal coefficients against Eq. 16 of the exact projection, the
+//! ranking and the threshold against `mms_threshold`, and a model without
+//! quadratic terms.
+
+use model_core::analysis::{
+    mms_threshold, modal_quadratics, stiffness_gradient_from_jacobian, AnalysisError,
+    CarBodyParams, Detuning, InputPattern, MmsCoefficients, ModalOptions, ModalQuadratics,
+    NoThreshold, Projection, ResonanceOptions, ResonancePair, SwayShape,
+};
+use model_core::nalgebra::{SMatrix, SVector};
+use model_core::{InputJacobian, InputSample, LinearMck, Model, ParamError, ParamInfo};
+
+// ---------------------------------------------------------------------------
+// Eq. 13, written by hand
+// ---------------------------------------------------------------------------
+
+/// The 3-DOF car body of Eq. 13 with the quadratic air springs: DOFs
+/// `z_c, y_c, theta_c` (absolute), input the bogie frame bounce `z0`.
+#[derive(Debug, Clone)]
+struct Eq13 {
+    p: CarBodyParams,
+}
+
+impl Eq13 {
+    fn roll_stiffness(&self) -> f64 {
+        let p = &self.p;
+        4.0 * p.k_z * p.b * p.b + 4.0 * p.k_y * p.h * p.h - p.m_c * p.g * p.h + 2.0 * p.k_arb
+    }
+
+    fn roll_damping(&self) -> f64 {
+        let p = &self.p;
+        4.0 * p.c_z * p.b * p.b + 4.0 * p.c_y * p.h * p.h
+    }
+
+    /// `M, C, K` about the state: `K = -dQ/dq`, `C = -dQ/dq'`.
+    #[allow(non_snake_case)]
+    fn mck_at(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> LinearMck<3> {
+        let p = &self.p;
+        let (z, th) = (x[0] - u.value[0], x[2]);
+        let ab2 = p.a * p.b * p.b;
+        let M = SMatrix::<f64, 3, 3>::from_diagonal(&SVector::from([p.m_c, p.m_c, p.j_cx]));
+        let K = SMatrix::<f64, 3, 3>::new(
+            4.0 * p.k_z + 8.0 * p.a * z,
+            0.0,
+            8.0 * ab2 * th,
+            0.0,
+            4.0 * p.k_y,
+            -4.0 * p.k_y * p.h,
+            8.0 * ab2 * th,
+            -4.0 * p.k_y * p.h,
+            self.roll_stiffness() + 8.0 * ab2 * z,
+        );
+        let C = SMatrix::<f64, 3, 3>::new(
+            4.0 * p.c_z,
+            0.0,
+            0.0,
+            0.0,
+            4.0 * p.c_y,
+            -4.0 * p.c_y * p.h,
+            0.0,
+            -4.0 * p.c_y * p.h,
+            self.roll_damping(),
+        );
+        LinearMck { M, C, K }
+    }
+}
+
+impl Model<3, 6, 1> for Eq13 {
+    type Params = CarBodyParams;
+    const NAME: &'static str = "Eq13";
+    const DOF_NAMES: [&'static str; 3] = ["z_c", "y_c", "theta_c"];
+    const STATE_NAMES: [&'static str; 6] =
+        ["z_c", "y_c", "theta_c", "z_c_dot", "y_c_dot", "theta_c_dot"];
+    const INPUT_NAMES: [&'static str; 1] = ["z0"];
+    const PARAMS: &'static [ParamInfo] = &[];
+
+    fn params(&self) -> &CarBodyParams {
+        &self.p
+    }
+    fn params_mut(&mut self) -> &mut CarBodyParams {
+        &mut self.p
+    }
+    fn param(&self, name: &str) -> Result<f64, ParamError> {
+        Err(ParamError::unknown(name, &[]))
+    }
+    fn set_param(&mut self, name: &str, _value: f64) -> Result<(), ParamError> {
+        Err(ParamError::unknown(name, &[]))
+    }
+
+    fn rhs(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> SVector<f64, 6> {
+        let p = &self.p;
+        let (y, th, zcd, yd, thd) = (x[1], x[2], x[3], x[4], x[5]);
+        let z = x[0] - u.value[0];
+        let zd = zcd - u.rate[0];
+        let ab2 = p.a * p.b * p.b;
+        let zdd =
+            -(4.0 * p.c_z * zd + 4.0 * p.k_z * z + 4.0 * p.a * z * z + 4.0 * ab2 * th * th) / p.m_c;
+        let ydd = -(4.0 * p.c_y * (yd - thd * p.h) + 4.0 * p.k_y * (y - th * p.h)) / p.m_c;
+        let thdd = -(self.roll_damping() * thd + self.roll_stiffness() * th + 8.0 * ab2 * z * th
+            - 4.0 * p.k_y * p.h * y
+            - 4.0 * p.c_y * p.h * yd)
+            / p.j_cx;
+        SVector::from([zcd, yd, thd, zdd, ydd, thdd])
+    }
+
+    fn jacobian(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> SMatrix<f64, 6, 6> {
+        let mck = self.mck_at(x, u);
+        let minv = SMatrix::<f64, 3, 3>::from_diagonal(&mck.M.diagonal().map(|m| 1.0 / m));
+        let mut j = SMatrix::<f64, 6, 6>::zeros();
+        for i in 0..3 {
+            j[(i, 3 + i)] = 1.0;
+        }
+        j.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-minv * mck.K));
+        j.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-minv * mck.C));
+        j
+    }
+
+    fn input_jacobian(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> InputJacobian<6, 1> {
+        let p = &self.p;
+        let z = x[0] - u.value[0];
+        let ab2 = p.a * p.b * p.b;
+        let mut value = SMatrix::<f64, 6, 1>::zeros();
+        let mut rate = SMatrix::<f64, 6, 1>::zeros();
+        value[3] = (4.0 * p.k_z + 8.0 * p.a * z) / p.m_c;
+        value[5] = 8.0 * ab2 * x[2] / p.j_cx;
+        rate[3] = 4.0 * p.c_z / p.m_c;
+        InputJacobian { value, rate }
+    }
+
+    fn mass_matrix(&self, _x: &SVector<f64, 6>) -> SMatrix<f64, 3, 3> {
+        SMatrix::from_diagonal(&SVector::from([self.p.m_c, self.p.m_c, self.p.j_cx]))
+    }
+
+    fn linear_mck(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> LinearMck<3> {
+        self.mck_at(x, u)
+    }
+
+    /// Analytic: `dK/dz` has `K_zz: 8 a`, `K_theta theta: 8 a b^2`;
+    /// `dK/dtheta` has `K_z theta = K_theta z = 8 a b^2`; `dK/dy = 0`.
+    fn stiffness_gradient(
+        &self,
+        _x: &SVector<f64, 6>,
+        _u: &InputSample<1>,
+    ) -> [SMatrix<f64, 3, 3>; 3] {
+        let p = &self.p;
+        let ab2 = 8.0 * p.a * p.b * p.b;
+        let mut dk = [SMatrix::<f64, 3, 3>::zeros(); 3];
+        dk[0][(0, 0)] = 8.0 * p.a;
+        dk[0][(2, 2)] = ab2;
+        dk[2][(0, 2)] = ab2;
+        dk[2][(2, 0)] = ab2;
+        dk
+    }
+
+    fn energy(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> f64 {
+        let p = &self.p;
+        let z = x[0] - u.value[0];
+        let (y, th) = (x[1], x[2]);
+        let kinetic = 0.5 * (p.m_c * (x[3] * x[3] + x[4] * x[4]) + p.j_cx * x[5] * x[5]);
+        let spring = |d: f64| 0.5 * p.k_z * d * d + p.a * d * d * d / 3.0;
+        let air = 2.0 * (spring(z - p.b * th) + spring(z + p.b * th));
+        let lateral = 2.0 * p.k_y * (y - p.h * th).powi(2);
+        let roll = (p.k_arb - 0.5 * p.m_c * p.g * p.h) * th * th;
+        kinetic + air + lateral + roll
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Parameter sets
+// ---------------------------------------------------------------------------
+
+/// Table 2 with `c_y = 0.2 kN s/m`, `a = 4.13e6 N/m^2` and `k_z` to be tuned.
+fn table2() -> CarBodyParams {
+    CarBodyParams {
+        m_c: 56_000.0,
+        j_cx: 110_000.0,
+        h: 0.6,
+        b: 1.0,
+        k_z: 2.526e5,
+        a: 4.13e6,
+        c_z: 10e3,
+        k_y: 0.15e6,
+        c_y: 200.0,
+        k_arb: 2e6,
+        g: 9.81,
+    }
+}
+
+/// The undamped lateral-roll modes of Eq. 13 in closed form:
+/// `(w^2, rho)` from `det(K_L - w^2 M_L) = 0`, `rho = 4 k_y h / (4 k_y - M_c w^2)`.
+fn lateral_roll_modes(p: &CarBodyParams) -> [(f64, f64); 2] {
+    let kyy = 4.0 * p.k_y;
+    let kyt = -4.0 * p.k_y * p.h;
+    let ktt = 4.0 * p.k_z * p.b * p.b + 4.0 * p.k_y * p.h * p.h - p.m_c * p.g * p.h + 2.0 * p.k_arb;
+    let (m, j) = (p.m_c, p.j_cx);
+    let tr = kyy * j + ktt * m;
+    let det = kyy * ktt - kyt * kyt;
+    let disc = (tr * tr - 4.0 * m * j * det).sqrt();
+    let hi = (tr + disc) / (2.0 * m * j);
+    let lo = det / (m * j * hi);
+    [lo, hi].map(|w2| (w2, -kyt / (kyy - m * w2)))
+}
+
+/// `k_z` such that the bounce `w1^2 = 4 k_z / M_c` equals 4 times the
+/// lower-centre sway `w^2`: bisection on `ln k_z` over [1e3, 1e9] N/m.
+fn tuned() -> CarBodyParams {
+    let mut p = table2();
+    let residual = |p: &CarBodyParams| {
+        let sway = lateral_roll_modes(p)
+            .into_iter()
+            .find(|m| m.1 > 0.0)
+            .map_or(f64::NAN, |m| m.0);
+        (4.0 * p.k_z / p.m_c).sqrt() - 2.0 * sway.sqrt()
+    };
+    let (mut lo, mut hi) = (1e3f64.ln(), 1e9f64.ln());
+    p.k_z = lo.exp();
+    let r_lo = residual(&p);
+    p.k_z = hi.exp();
+    assert!(r_lo * residual(&p) < 0.0, "2:1 not bracketed");
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        p.k_z = mid.exp();
+        if residual(&p).signum() == r_lo.signum() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    p.k_z = (0.5 * (lo + hi)).exp();
+    p
+}
+
+fn ok<T>(r: Result<T, AnalysisError>) -> T {
+    match r {
+        Ok(v) => v,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn quadratics(p: CarBodyParams) -> ModalQuadratics<3, 6, 1> {
+    ok(modal_quadratics(
+        &Eq13 { p },
+        &SVector::zeros(),
+        &InputSample::zero(),
+        &ModalOptions::default(),
+    ))
+}
+
+fn z0() -> InputPattern<1> {
+    ok(InputPattern::named(&Eq13::INPUT_NAMES, "z0"))
+}
+
+/// Index of the first mode whose label contains `text`.
+fn mode(mq: &ModalQuadratics<3, 6, 1>, text: &str) -> usize {
+    match mq.modes.iter().find(|m| m.label.contains(text)) {
+        Some(m) => m.index,
+        None => panic!("no `{text}` mode: {:#?}", mq.modes),
+    }
+}
+
+/// The Eq. 16 coefficients of the exact projection on the sway mode `b`
+/// of the finder's modes.
+fn exact_projection(mq: &ModalQuadratics<3, 6, 1>, p: &CarBodyParams, b: usize) -> MmsCoefficients {
+    let phi = &mq.modes[b].mass_normalized_shape;
+    let shape = ok(SwayShape::from_rho(phi[1] / phi[2]));
+    ok(MmsCoefficients::new(p, shape, Projection::Exact))
+}
+
+fn print_pair(p: &ResonancePair) {
+    println!(
+        "  {:<28} {:>7.4} Hz  x  {:<28} {:>7.4} Hz  ratio {:.4}  sigma2 {:+.4} rad/s  \
+         alpha2 {:.4e}  alpha3 {:.4e}  threshold {}",
+        p.driver.label,
+        p.driver.frequency_hz,
+        p.parametric.label,
+        p.parametric.frequency_hz,
+        p.frequency_ratio,
+        p.internal_detuning,
+        p.coefficients.alpha2,
+        p.coefficients.alpha3,
+        match (p.threshold, p.no_threshold) {
+            (Some(a), _) => format!("{:.4} mm", a * 1e3),
+            (None, why) => format!("none ({why:?})"),
+        }
+    );
+}
+
+// ---------------------------------------------------------------------------
+// Tests
+// ---------------------------------------------------------------------------
+
+/// The analytic second derivatives against central differences of the
+/// analytic first derivatives (the Jacobian), away from rest.
+#[test]
+fn stiffness_gradient_matches_finite_differences_of_the_jacobian() {
+    let model = Eq13 { p: tuned() };
+    let x = SVector::from([0.012, -0.03, 0.004, 0.1, -0.2, 0.05]);
+    let u = InputSample::new(SVector::from([0.003]), SVector::from([0.02]));
+    let fd = ok(stiffness_gradient_from_jacobian(&model, &x, &u));
+    let analytic = model.stiffness_gradient(&x, &u);
+    let scale = 8.0 * model.p.a * model.p.b * model.p.b;
+    for k in 0..3 {
+        let err = (fd[k] - analytic[k]).amax();
+        println!("dK/dq_{k}: max |FD - analytic| = {err:.3e} (scale {scale:.3e})");
+        assert!(
+            err <= 1e-7 * scale,
+            "dK/dq_{k}: {} vs {}",
+            fd[k],
+            analytic[k]
+        );
+    }
+    // And the trait's default (differences of K) agrees too.
+    let mq = ok(modal_quadratics(&model, &x, &u, &ModalOptions::default()));
+    assert_eq!(mq.stiffness_gradient, analytic);
+    // dK/dz0 = -dK/dz: the air spring sees z_c - z0.
+    let g = mq.input_stiffness_gradient[0];
+    assert!((g + analytic[0]).amax() <= 1e-6 * scale, "{g}");
+}
+
+/// The tuned car body at the bounce frequency: the bounce / lower-centre
+/// sway pair ranks first, with the threshold of `mms_threshold` for the
+/// exact projection (the same physics in absolute coordinates; module
+/// docs of the finder), and Eq. 16's coefficients after normalization.
+#[test]
+fn tuned_bounce_and_lower_sway_rank_first_with_the_mms_threshold() {
+    let p = tuned();
+    let mq = quadratics(p);
+    let (bounce, lower) = (mode(&mq, "bounce"), mode(&mq, "lower-centre sway"));
+    let c = exact_projection(&mq, &p, lower);
+    let w1 = c.omega1();
+    assert!(c.internal_detuning().abs() < 1e-9 * w1);
+    let options = ResonanceOptions::default();
+
+    let at = ok(mq.resonances_at(w1, &z0(), &options));
+    println!("Eq. 13 tuned at w1 = {w1:.6} rad/s:");
+    at.pairs.iter().for_each(print_pair);
+    let top = &at.pairs[0];
+    assert_eq!((top.driver.index, top.parametric.index), (bounce, lower));
+    let mms = ok(mms_threshold(&c, w1, Detuning::Consistent)).map_or(f64::NAN, |t| t.a0);
+    let found = top.threshold.unwrap_or(f64::NAN);
+    println!(
+        "finder {:.9} mm, mms_threshold {:.9} mm, relative difference {:.2e}",
+        found * 1e3,
+        mms * 1e3,
+        (found - mms).abs() / mms
+    );
+    assert!((found - mms).abs() <= 1e-9 * mms, "{found} vs {mms}");
+    // The internal-resonance list evaluates the pair at w = w_a = w1 too.
+    let internal = ok(mq.internal_resonances(&z0(), &options));
+    let first = &internal.pairs[0];
+    assert_eq!(
+        (first.driver.index, first.parametric.index),
+        (bounce, lower)
+    );
+    assert!((first.threshold.unwrap_or(f64::NAN) - mms).abs() <= 1e-9 * mms);
+    // At w1 the full linear response of the relative bounce is the
+    // first-order one exactly: the same threshold.
+    let full = at
+        .parametric
+        .iter()
+        .find(|r| r.mode.index == lower)
+        .and_then(|r| r.threshold)
+        .unwrap_or(f64::NAN);
+    assert!((full - mms).abs() <= 1e-9 * mms, "{full} vs {mms}");
+
+    // Coefficients: with z = eta_a phi_a,z and theta = eta_b phi_b,theta,
+    // alpha2_16 = alpha2 phi_a,z / phi_b,theta^2, alpha3_16 = alpha3 / phi_a,z.
+    let k = &top.coefficients;
+    let phi_az = top.driver.mass_normalized_shape[0];
+    let phi_bt = top.parametric.mass_normalized_shape[2];
+    let alpha2_16 = k.alpha2 * phi_az / (phi_bt * phi_bt);
+    let alpha3_16 = k.alpha3 / phi_az;
+    println!(
+        "alpha2: {alpha2_16:.9e} vs {:.9e}; alpha3: {alpha3_16:.9e} vs {:.9e}",
+        c.alpha2, c.alpha3
+    );
+    assert!((alpha2_16 - c.alpha2).abs() <= 1e-10 * c.alpha2);
+    assert!((alpha3_16 - c.alpha3).abs() <= 1e-10 * c.alpha3);
+    // Forces from a potential: Gamma is fully symmetric, alpha3 = 2 alpha2.
+    assert!((k.gamma_bab - k.gamma_abb).abs() <= 1e-12 * k.gamma_abb.abs());
+    assert!((k.gamma_bba - k.gamma_bab).abs() <= 1e-12 * k.gamma_bab.abs());
+    // Modal damping and frequencies are those of the projection.
+    assert!((top.driver.modal_damping - c.mu1).abs() <= 1e-12 * c.mu1);
+    assert!((top.parametric.modal_damping - c.mu2).abs() <= 1e-10 * c.mu2);
+    assert!((top.parametric.omega - c.omega2()).abs() <= 1e-10 * c.omega2());
+    // The input modulates the sway directly (the air spring sees
+    // z_c - z0): gamma_b = -alpha3_16.
+    let direct = top.direct_modulation;
+    assert!((direct[0] + c.alpha3).abs() <= 1e-6 * c.alpha3 && direct[1] == 0.0);
+    // Eq. 39's F_c = A_c w1^2 is the inertial forcing of the relative
+    // bounce; the absolute bounce is forced by the suspension,
+    // |F_a| phi_a,z = A (w1^2 + i w1 mu1).
+    let f_c = ok(mms_threshold(&c, w1, Detuning::Consistent)).map_or(f64::NAN, |t| t.forcing);
+    let suspension = top.threshold_forcing.unwrap_or(f64::NAN) * phi_az;
+    let expected = f_c * w1.hypot(c.mu1) / w1;
+    println!("F_c = {f_c:.6} m/s^2, suspension forcing at the threshold {suspension:.6} m/s^2");
+    assert!((suspension - expected).abs() <= 1e-9 * expected);
+}
+
+/// Off the bounce frequency the two first-order forms differ by the
+/// second-order terms: finder / mms = w^2 / |w^2 - sigma1^2 + i sigma1 mu1|.
+#[test]
+fn off_resonance_difference_is_second_order() {
+    let p = tuned();
+    let mq = quadratics(p);
+    let (bounce, lower) = (mode(&mq, "bounce"), mode(&mq, "lower-centre sway"));
+    let c = exact_projection(&mq, &p, lower);
+    let w1 = c.omega1();
+    for factor in [0.97, 0.99, 1.0, 1.01, 1.03, 1.1] {
+        let w = factor * w1;
+        let pair = ok(mq.pair(bounce, lower, w, &z0(), &ResonanceOptions::default()));
+        let found = pair.threshold.unwrap_or(f64::NAN);
+        let mms = ok(mms_threshold(&c, w, Detuning::Consistent)).map_or(f64::NAN, |t| t.a0);
+        let s1 = w - w1;
+        let ratio = w * w / (w * w - s1 * s1).hypot(s1 * c.mu1);
+        println!(
+            "w / w1 = {factor}: finder {:.6} mm, mms {:.6} mm, ratio {:.6}, expected {ratio:.6}",
+            found * 1e3,
+            mms * 1e3,
+            found / mms
+        );
+        assert!((found / mms - ratio).abs() <= 1e-9 * ratio);
+    }
+}
+
+/// `a = 0`: no quadratic terms, no threshold, and the reason says so.
+#[test]
+fn no_quadratic_terms_no_threshold() {
+    let mut p = tuned();
+    p.a = 0.0;
+    let mq = quadratics(p);
+    let bounce = mode(&mq, "bounce");
+    let options = ResonanceOptions::default();
+    let internal = ok(mq.internal_resonances(&z0(), &options));
+    let at = ok(mq.resonances_at(mq.modes[bounce].omega, &z0(), &options));
+    assert!(!internal.pairs.is_empty() && !at.pairs.is_empty());
+    for pair in internal.pairs.iter().chain(&at.pairs) {
+        assert_eq!(pair.threshold, None);
+        assert_eq!(pair.threshold_forcing, None);
+        assert_eq!(pair.no_threshold, Some(NoThreshold::NoQuadraticCoupling));
+        assert_eq!(pair.coefficients.alpha3, 0.0);
+        assert_eq!(pair.coefficients.alpha2, 0.0);
+    }
+    assert!(!at.parametric.is_empty());
+    for r in &at.parametric {
+        assert_eq!(r.threshold, None);
+        assert_eq!(r.no_threshold, Some(NoThreshold::NotModulated));
+    }
+    fn serializes<T: serde::Serialize>(_: &T) {}
+    serializes(&at);
+}
+
+/// The paper's Table 2 as printed (`a = 4.13e4 N/m^2`) is far from 2:1:
+/// at the default tolerance the only internal pair is the two sway modes
+/// (ratio 2.11), which Eq. 13 does not couple quadratically; the bounce /
+/// lower-centre sway pair (ratio 1.34) needs tens of metres.
+#[test]
+fn paper_parameters_are_far_from_two_to_one() {
+    let mut p = table2();
+    p.a = 4.13e4;
+    let mq = quadratics(p);
+    for m in &mq.modes {
+        println!(
+            "  {:<28} {:.4} Hz, mu = {:.4} 1/s",
+            m.label, m.frequency_hz, m.modal_damping
+        );
+    }
+    let options = ResonanceOptions::default();
+    let internal = ok(mq.internal_resonances(&z0(), &options));
+    println!("internal pairs: {}", internal.pairs.len());
+    internal.pairs.iter().for_each(print_pair);
+    let wide = ok(mq.internal_resonances(&z0(), &options.ratio_tolerance(1.0)));
+    println!("within |ratio - 2| < 1:");
+    wide.pairs.iter().for_each(print_pair);
+    let bounce = mode(&mq, "bounce");
+    let at = ok(mq.resonances_at(
+        mq.modes[bounce].omega,
+        &z0(),
+        &options.frequency_tolerance(1.0),
+    ));
+    println!("at the bounce frequency (frequency tolerance 1):");
+    at.pairs.iter().for_each(print_pair);
+    for r in &at.parametric {
+        println!(
+            "  full response: {:<28} threshold {:?} m",
+            r.mode.label, r.threshold
+        );
+    }
+    assert_eq!(internal.pairs.len(), 1);
+    assert!(internal.pairs[0]
+        .parametric
+        .label
+        .contains("lower-centre sway"));
+    assert_eq!(
+        internal.pairs[0].no_threshold,
+        Some(NoThreshold::NoQuadraticCoupling)
+    );
+    let first = &wide.pairs[0];
+    assert!(first.driver.label.contains("bounce"));
+    assert!(first.threshold.is_some_and(|a| a > 10.0), "{first:?}");
+    // Ranked: thresholds ascending, the pairs without one last.
+    let t: Vec<Option<f64>> = wide.pairs.iter().map(|p| p.threshold).collect();
+    assert!(t.windows(2).all(|w| match (w[0], w[1]) {
+        (Some(x), Some(y)) => x <= y,
+        (None, Some(_)) => false,
+        _ => true,
+    }));
+}
