@@ -710,3 +710,25 @@ fn floquet_threshold_matches_the_growth_of_long_rk4_runs() {
     );
     assert!(rel.abs() < 0.01, "{rel}");
 }
+
+#[test]
+fn resonances_ranks_the_tuned_bounce_sway_pair_first() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_carbody"))
+        .args(["resonances", "--preset", "tuned", "--format", "json"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let first = &v["internal"]["pairs"][0];
+    assert_eq!(first["driver"]["dominant_dof"], "z_c");
+    let ratio = first["frequency_ratio"].as_f64().expect("ratio");
+    assert!((ratio - 2.0).abs() < 1e-6, "{ratio}");
+    let a = first["threshold"].as_f64().expect("threshold");
+    // The exact-projection MMS threshold at the bounce frequency.
+    assert!((a - 3.99e-3).abs() < 0.02e-3, "{a}");
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_carbody"))
+        .args(["resonances", "--ratio-tolerance", "-1"])
+        .output()
+        .expect("runs");
+    assert_eq!(bad.status.code(), Some(2));
+}

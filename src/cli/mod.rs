@@ -18,6 +18,7 @@ mod merge;
 mod modes;
 mod params;
 mod reproduce;
+mod resonances;
 mod response;
 mod simulate;
 mod threshold;
@@ -114,6 +115,8 @@ enum Command {
     Chart(chart::ChartArgs),
     /// Join the shards of a chart (`chart --shard K/N`) into one chart with its figures.
     Merge(merge::MergeArgs),
+    /// Mode pairs near 2:1 and modes at half an excitation frequency, with their quadratic couplings and thresholds.
+    Resonances(resonances::ResonancesArgs),
     /// Every result of the paper into one directory: CSV, figures, report.md and summary.json.
     Reproduce(reproduce::ReproduceArgs),
 }
@@ -141,5 +144,6 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Chart(a) => chart::run(&a),
         Command::Merge(a) => merge::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
+        Command::Resonances(a) => resonances::run(&a),
     }
 }

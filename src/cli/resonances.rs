@@ -1,0 +1,134 @@
+//! `carbody resonances`: mode pairs near 2:1 and the modes at half an
+//! excitation frequency, with their quadratic couplings and multiple-scales
+//! thresholds, for any model.
+
+use clap::{Args, ValueEnum};
+use model_core::analysis::{
+    modal_quadratics, InputPattern, ModalOptions, ResonanceOptions, ResonanceTable,
+};
+use model_core::Model;
+
+use super::common::{json_text, positive, ten_dof, three_dof, ModelArgs, ModelName};
+use super::CliError;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Format {
+    /// A ranked table for reading.
+    Text,
+    /// One JSON object.
+    Json,
+}
+
+#[derive(Debug, Args)]
+pub struct ResonancesArgs {
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Also search the modes excited at this frequency [Hz] (drivers near
+    /// it, parametric modes near half of it).
+    #[arg(long, value_name = "F", allow_hyphen_values = true)]
+    frequency_hz: Option<f64>,
+    /// Largest |w_a / w_b - 2| of an internal pair.
+    #[arg(long, default_value_t = 0.15, allow_hyphen_values = true)]
+    ratio_tolerance: f64,
+    /// Largest relative distance of a mode from the excitation (or half of it).
+    #[arg(long, default_value_t = 0.15, allow_hyphen_values = true)]
+    frequency_tolerance: f64,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "text")]
+    format: Format,
+}
+
+/// Runs `resonances`.
+///
+/// # Errors
+/// [`CliError::BadInput`] for bad settings, [`CliError::Failed`] when the
+/// analysis fails.
+pub fn run(a: &ResonancesArgs) -> Result<(), CliError> {
+    positive("--ratio-tolerance", a.ratio_tolerance)?;
+    positive("--frequency-tolerance", a.frequency_tolerance)?;
+    if let Some(f) = a.frequency_hz {
+        positive("--frequency-hz", f)?;
+    }
+    let options = ResonanceOptions {
+        ratio_tolerance: a.ratio_tolerance,
+        frequency_tolerance: a.frequency_tolerance,
+        ..ResonanceOptions::default()
+    };
+    let (internal, at) = match a.model.model {
+        ModelName::ThreeDof => tables(&three_dof(&a.model)?, a.frequency_hz, &options)?,
+        ModelName::TenDof => tables(&ten_dof(&a.model)?, a.frequency_hz, &options)?,
+    };
+    match a.format {
+        Format::Json => {
+            let v = serde_json::json!({
+                "model": match a.model.model {
+                    ModelName::ThreeDof => "three-dof",
+                    ModelName::TenDof => "ten-dof",
+                },
+                "preset": a.model.preset,
+                "internal": internal,
+                "at_frequency": at,
+            });
+            println!("{}", json_text(&v)?);
+        }
+        Format::Text => {
+            print_table("internal 2:1 pairs (each at w = w_a)", &internal);
+            if let Some(t) = &at {
+                print_table(&format!("at {} Hz", a.frequency_hz.unwrap_or_default()), t);
+            }
+        }
+    }
+    Ok(())
+}
+
+type Tables = (ResonanceTable, Option<ResonanceTable>);
+
+fn tables<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    frequency_hz: Option<f64>,
+    options: &ResonanceOptions,
+) -> Result<Tables, CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let x = model.rest_state();
+    let mq = modal_quadratics(model, &x, &Default::default(), &ModalOptions::default())
+        .map_err(|e| CliError::Failed(e.to_string()))?;
+    // All inputs in phase: the bogie bounce of the 3-DOF, and the
+    // infinite-wavelength limit of the 10-DOF's wheelsets.
+    let pattern = InputPattern::in_phase();
+    let internal = mq
+        .internal_resonances(&pattern, options)
+        .map_err(|e| CliError::Failed(e.to_string()))?;
+    let at = match frequency_hz {
+        Some(f) => Some(
+            mq.resonances_at(2.0 * std::f64::consts::PI * f, &pattern, options)
+                .map_err(|e| CliError::Failed(e.to_string()))?,
+        ),
+        None => None,
+    };
+    Ok((internal, at))
+}
+
+fn print_table(title: &str, t: &ResonanceTable) {
+    println!("{title}:");
+    if t.pairs.is_empty() {
+        println!("  (none)");
+    }
+    for p in &t.pairs {
+        let threshold = match (p.threshold, &p.no_threshold) {
+            (Some(a), _) => format!("{:.4} mm", a * 1e3),
+            (None, Some(why)) => format!("none ({why:?})"),
+            (None, None) => "none".to_owned(),
+        };
+        println!(
+            "  {} {:.4} Hz  x  {} {:.4} Hz   ratio {:.4}   threshold {}",
+            p.driver.label,
+            p.driver.frequency_hz,
+            p.parametric.label,
+            p.parametric.frequency_hz,
+            p.frequency_ratio,
+            threshold
+        );
+    }
+}
