@@ -6,7 +6,7 @@
 //! as SVG `<text>`, scalable) and `<stem>.png` (rasterized). Text is laid
 //! out and rasterized with the DejaVu Sans font compiled into the binary
 //! (from the `dejavu` crate), so neither backend needs system fonts or
-//! libraries, and the same input gives the same bytes on every machine.
+//! libraries and the output does not depend on the fonts a machine has.
 //! Both files are written atomically (a temporary file in the target's
 //! directory, then a rename): a failed run leaves no partial figure.
 //!
@@ -35,8 +35,9 @@ use crate::output::write_atomic;
 /// Default figure size in pixels (width, height).
 pub const DEFAULT_SIZE: (u32, u32) = (960, 680);
 
-/// Font family name under which the embedded font is registered.
-const FONT: &str = "sans-serif";
+/// Font family under which the embedded font is registered: the family
+/// to name in the text styles of a custom [`Figure`].
+pub const FONT: &str = "sans-serif";
 
 /// A figure could not be written.
 #[derive(Debug, thiserror::Error)]

@@ -36,12 +36,14 @@
 pub use model_core;
 pub use model_macros;
 
+pub mod airspring_vehicle;
 pub mod cli;
 pub mod figures;
 pub mod models;
 pub mod output;
 pub mod presets;
 pub mod reproduce;
+pub mod sway;
 
 /// Declares a vehicle model; see the crate documentation and
 /// `ARCHITECTURE.md` for the language.

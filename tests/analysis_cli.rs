@@ -260,22 +260,20 @@ fn threshold_json_for_the_tuned_bounce_frequency() {
     assert!(v["reason"].as_str().is_some_and(|r| r.contains("0.002")));
     assert!(num(&v["max_multiplier_below"]) < 1.0);
 
-    for method in ["mms", "numerical"] {
-        let (code, out, err) = run(&[
-            "threshold",
-            "--preset",
-            "tuned",
-            "--frequency-hz",
-            &f,
-            "--method",
-            method,
-            "--format",
-            "json",
-        ]);
-        assert_eq!(code, 2, "{method}: {err}");
-        assert!(err.contains("not implemented yet"), "{err}");
-        assert!(out.is_empty());
-    }
+    // The other methods share the contract (tests/sway_cli.rs checks it).
+    let v = json(&[
+        "threshold",
+        "--preset",
+        "tuned",
+        "--frequency-hz",
+        &f,
+        "--method",
+        "mms",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(v["method"], "mms");
+    assert_eq!(v["outcome"], "found");
 }
 
 fn chart_args<'a>(preset: &'a str, out: &'a str, amplitudes: &'a str) -> Vec<&'a str> {

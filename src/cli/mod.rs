@@ -11,6 +11,7 @@ use model_core::{IntegrationError, ParamError, TrackError};
 
 use crate::presets::PresetError;
 
+mod airspring;
 pub mod chart;
 mod common;
 pub mod compare;
@@ -21,6 +22,8 @@ mod reproduce;
 mod resonances;
 mod response;
 mod simulate;
+mod study;
+mod sweep;
 mod threshold;
 mod track;
 
@@ -119,6 +122,12 @@ enum Command {
     Resonances(resonances::ResonancesArgs),
     /// Every result of the paper into one directory: CSV, figures, report.md and summary.json.
     Reproduce(reproduce::ReproduceArgs),
+    /// The thermodynamic air spring alone: dynamic stiffness sweeps (Figs. 2-3) and the quadratic fit (Fig. 4, Eq. 7).
+    Airspring(airspring::AirspringArgs),
+    /// Steady amplitudes along a frequency or amplitude sweep, up and down, beside the multiple-scales curves.
+    Sweep(sweep::SweepArgs),
+    /// The sway threshold against one parameter (mms, floquet or numerical), CSV or JSON and a figure.
+    Study(study::StudyArgs),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -145,5 +154,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Merge(a) => merge::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
         Command::Resonances(a) => resonances::run(&a),
+        Command::Airspring(a) => airspring::run(&a),
+        Command::Sweep(a) => sweep::run(&a),
+        Command::Study(a) => study::run(&a),
     }
 }

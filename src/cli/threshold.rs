@@ -10,14 +10,24 @@
 //!   "amplitude_min_m", "amplitude_max_m", "initial_roll_rad",
 //!   "threshold_amplitude_m": number or null,
 //!   "bracket_m": [stable, unstable] or null,
-//!   "outcome": "found" | "stable-up-to-max" | "unstable-at-min" | "response-escapes",
+//!   "outcome": "found" | "stable-up-to-max" | "unstable-at-min" | "response-escapes"
+//!              | "no-coupling" (mms, a = 0) | "bounce-unstable" (floquet),
 //!   "reason": null or why there is no threshold,
 //!   "max_multiplier_below": largest |multiplier| at the largest stable amplitude, or null,
 //!   "max_multiplier_above": the same at the smallest unstable amplitude, or null,
 //!   "escape_amplitude_m", "last_stable_amplitude_m": for "response-escapes", else null,
-//!   "evaluations": analyses performed, or null,
-//!   "settings": {..} }
+//!   "evaluations": analyses performed (floquet) or runs (numerical), or null,
+//!   "settings": {..}: every key for every method, null where it does not apply,
+//!   "sway": {"kind", "rho_m", "radius_m", "frequency_hz", "bounce_frequency_hz", "frequency_ratio"},
+//!   "floquet": {"unstable_block", "sway_multipliers", "bounce_multipliers"} or null,
+//!   "mms": {"threshold_forcing_m_s2", "saturated_relative_bounce_m", "fold_amplitude_m",
+//!           "sigma1_rad_s", "sigma2_rad_s", "detuning_sum_rad_s", "coefficients",
+//!           "readings": [{projection, detuning, threshold_amplitude_m, reason}; 4]} or null,
+//!   "numerical": {"samples": [{amplitude_m, growth_rate_per_s, grows, ..}], "interpolation",
+//!                 "initial_state", "envelope"} or null }
 //! ```
+//! The methods are those of [`crate::sway`] (see its docs for the
+//! formulas, the run length and the initial perturbation).
 //! Method `floquet`: the largest Floquet multiplier modulus of the
 //! periodic response (shooting with RK4 and the variational equations)
 //! is scanned over `scan_points` amplitudes from `amplitude_min_m` to
@@ -25,21 +35,30 @@
 //! tolerance. `theta_c = y_c = 0` is an invariant manifold; the shooting
 //! starts from the static equilibrium with the roll `initial_roll_rad`
 //! and converges onto the periodic response, whose multipliers tell
-//! whether a small sway grows.
+//! whether a small sway grows. The instability is classified by the
+//! block of the monodromy matrix that leaves the unit circle: a bounce
+//! block first is `bounce-unstable`, not a sway threshold.
+//!
+//! Method `mms`: the first-order multiple-scales threshold at `f`
+//! (`--projection exact|literal`, `--detuning consistent|literal`); the
+//! amplitude range is not used. Method `numerical`: the zero of the
+//! growth rate of the roll envelope in RK4 runs of `--duration-s` from
+//! rest with `theta_c = initial_roll_rad`, `y_c = rho theta_c`, fitted
+//! after `--fit-from-s`, over a scan of the range refined
+//! `--refine-rounds` times.
 
 use clap::{Args, ValueEnum};
 use model_core::analysis::{
-    static_equilibrium, threshold_amplitude, EquilibriumOptions, FloquetOptions, Threshold,
-    ThresholdOptions,
+    static_equilibrium, EquilibriumOptions, FloquetOptions, ThresholdOptions,
 };
 use model_core::nalgebra::SVector;
-use model_core::{Harmonic, Model};
-use serde_json::{json, Value};
+use model_core::Model;
+use serde_json::Value;
 
-use super::common::{
-    emit, json_text, non_negative, params_json, positive, three_dof, ModelArgs, ModelName,
-};
+use super::common::{emit, json_text, non_negative, positive, three_dof, ModelArgs, ModelName};
+use super::study::SwayMethodArgs;
 use super::CliError;
+use crate::sway;
 
 /// How the threshold is computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -52,12 +71,12 @@ pub enum ThresholdMethod {
     Numerical,
 }
 
-impl ThresholdMethod {
-    fn name(self) -> &'static str {
-        match self {
-            Self::Floquet => "floquet",
-            Self::Mms => "mms",
-            Self::Numerical => "numerical",
+impl From<ThresholdMethod> for sway::ThresholdMethod {
+    fn from(m: ThresholdMethod) -> Self {
+        match m {
+            ThresholdMethod::Floquet => Self::Floquet,
+            ThresholdMethod::Mms => Self::Mms,
+            ThresholdMethod::Numerical => Self::Numerical,
         }
     }
 }
@@ -117,25 +136,11 @@ pub struct ThresholdArgs {
     /// Output format.
     #[arg(long, value_enum, default_value = "text")]
     format: ThresholdFormat,
-}
-
-/// The validated settings of a threshold search.
-#[derive(Debug, Clone, Copy)]
-struct Search {
-    frequency_hz: f64,
-    amplitude_min_m: f64,
-    amplitude_max_m: f64,
-    initial_roll_rad: f64,
-    options: ThresholdOptions,
+    #[command(flatten)]
+    sway: SwayMethodArgs,
 }
 
 pub fn run(a: &ThresholdArgs) -> Result<(), CliError> {
-    if a.method != ThresholdMethod::Floquet {
-        return Err(CliError::BadInput(format!(
-            "`--method {}` is not implemented yet; use `--method floquet`",
-            a.method.name()
-        )));
-    }
     let frequency_hz = positive("--frequency-hz", a.frequency_hz)?;
     let amplitude_min_m = non_negative("--amplitude-min-m", a.amplitude_min_m)?;
     let amplitude_max_m = positive("--amplitude-max-m", a.amplitude_max_m)?;
@@ -161,20 +166,20 @@ pub fn run(a: &ThresholdArgs) -> Result<(), CliError> {
         ));
     }
     positive("--relative-tolerance", a.relative_tolerance)?;
-    let search = Search {
-        frequency_hz,
-        amplitude_min_m,
-        amplitude_max_m,
-        initial_roll_rad: a.initial_roll_rad,
-        options: ThresholdOptions::default()
-            .floquet(FloquetOptions::default().steps_per_period(a.steps_per_period))
-            .scan_points(a.scan_points)
-            .relative_tolerance(a.relative_tolerance),
-    };
+    let mut request = sway::ThresholdRequest::new(a.method.into(), frequency_hz);
+    request.amplitude_min_m = amplitude_min_m;
+    request.amplitude_max_m = amplitude_max_m;
+    request.initial_roll_rad = a.initial_roll_rad;
+    request.floquet = ThresholdOptions::default()
+        .floquet(FloquetOptions::default().steps_per_period(a.steps_per_period))
+        .scan_points(a.scan_points)
+        .relative_tolerance(a.relative_tolerance);
+    a.sway.apply(&mut request, a.scan_points);
     match a.model.model {
         ModelName::ThreeDof => {
             let model = three_dof(&a.model)?;
-            let report = floquet_threshold(&model, &a.model.preset, &search)?;
+            let result = sway::threshold(&model, &request)?;
+            let report = sway::threshold_json(&model, &a.model.preset, &request, &result)?;
             let text = match a.format {
                 ThresholdFormat::Json => json_text(&report)?,
                 ThresholdFormat::Text => summary(&report),
@@ -212,141 +217,6 @@ where
     Ok(x)
 }
 
-fn floquet_threshold<M, const NQ: usize, const NX: usize>(
-    model: &M,
-    preset: &str,
-    s: &Search,
-) -> Result<Value, CliError>
-where
-    M: Model<NQ, NX, 1>,
-{
-    let guess = rolled_equilibrium(model, s.initial_roll_rad)?;
-    let f = s.frequency_hz;
-    let t = threshold_amplitude(
-        model,
-        |a| Harmonic::from_hz(a, f),
-        1.0 / f,
-        &guess,
-        s.amplitude_min_m,
-        s.amplitude_max_m,
-        &s.options,
-    )?;
-    let (lo, hi) = (s.amplitude_min_m, s.amplitude_max_m);
-    let none = Value::Null;
-    let (outcome, threshold, bracket, reason, below, above, escape, last_stable, evaluations) =
-        match t {
-            Threshold::Found {
-                amplitude,
-                lower,
-                upper,
-                max_modulus_lower,
-                max_modulus_upper,
-                evaluations,
-            } => (
-                "found",
-                json!(amplitude),
-                json!([lower, upper]),
-                none.clone(),
-                json!(max_modulus_lower),
-                json!(max_modulus_upper),
-                none.clone(),
-                none.clone(),
-                json!(evaluations),
-            ),
-            Threshold::NoneBelow {
-                max_amplitude,
-                max_modulus,
-            } => (
-                "stable-up-to-max",
-                none.clone(),
-                none.clone(),
-                json!(format!(
-                    "no instability up to the largest amplitude {max_amplitude} m \
-                     (max |multiplier| {max_modulus:.6} there); raise --amplitude-max-m"
-                )),
-                json!(max_modulus),
-                none.clone(),
-                none.clone(),
-                none.clone(),
-                none.clone(),
-            ),
-            Threshold::UnstableAtMin {
-                amplitude,
-                max_modulus,
-            } => (
-                "unstable-at-min",
-                none.clone(),
-                none.clone(),
-                json!(format!(
-                    "already unstable at the smallest amplitude {amplitude} m \
-                     (max |multiplier| {max_modulus:.6}); lower --amplitude-min-m"
-                )),
-                none.clone(),
-                json!(max_modulus),
-                none.clone(),
-                none.clone(),
-                none.clone(),
-            ),
-            Threshold::ResponseEscapes {
-                amplitude,
-                last_stable,
-                reason,
-            } => (
-                "response-escapes",
-                none.clone(),
-                none.clone(),
-                json!(format!(
-                    "the forced response escapes at {amplitude} m before any loss of \
-                     stability was seen: {reason}"
-                )),
-                none.clone(),
-                none.clone(),
-                json!(amplitude),
-                json!(last_stable),
-                none.clone(),
-            ),
-            other => (
-                "unknown",
-                none.clone(),
-                none.clone(),
-                json!(format!("unrecognised outcome {other:?}")),
-                none.clone(),
-                none.clone(),
-                none.clone(),
-                none.clone(),
-                none.clone(),
-            ),
-        };
-    let input = M::INPUT_NAMES.first().copied().unwrap_or("u");
-    Ok(json!({
-        "model": M::NAME,
-        "preset": preset,
-        "params": params_json(model)?,
-        "method": ThresholdMethod::Floquet.name(),
-        "frequency_hz": f,
-        "excitation": {"input": input, "form": format!("{input} = A cos(2 pi f t)")},
-        "amplitude_min_m": lo,
-        "amplitude_max_m": hi,
-        "initial_roll_rad": s.initial_roll_rad,
-        "threshold_amplitude_m": threshold,
-        "bracket_m": bracket,
-        "outcome": outcome,
-        "reason": reason,
-        "max_multiplier_below": below,
-        "max_multiplier_above": above,
-        "escape_amplitude_m": escape,
-        "last_stable_amplitude_m": last_stable,
-        "evaluations": evaluations,
-        "settings": {
-            "steps_per_period": s.options.floquet.steps_per_period,
-            "max_h_lambda": s.options.floquet.max_h_lambda,
-            "shooting_tolerance": s.options.floquet.tolerance,
-            "scan_points": s.options.scan_points,
-            "relative_tolerance": s.options.relative_tolerance,
-        },
-    }))
-}
-
 fn summary(r: &Value) -> String {
     let f = r["frequency_hz"].as_f64().unwrap_or(f64::NAN);
     let head = format!(
@@ -357,6 +227,26 @@ fn summary(r: &Value) -> String {
         r["method"].as_str().unwrap_or("?"),
     );
     match r["threshold_amplitude_m"].as_f64() {
+        Some(a) if r["method"] == "mms" => format!(
+            "{head}\n  threshold amplitude {a:.6e} m ({} projection, {} detuning; saturated \
+             relative bounce {:.6e} m; sway radius {} m)\n",
+            r["settings"]["projection"].as_str().unwrap_or("?"),
+            r["settings"]["detuning"].as_str().unwrap_or("?"),
+            r["mms"]["saturated_relative_bounce_m"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
+            r["sway"]["rho_m"].as_f64().unwrap_or(f64::NAN),
+        ),
+        Some(a) if r["method"] == "numerical" => format!(
+            "{head}\n  threshold amplitude {a:.6e} m (bracket {} .. {} m, {} interpolation; \
+             {} runs of {} s from an initial roll of {} rad along the sway mode)\n",
+            r["bracket_m"][0].as_f64().unwrap_or(f64::NAN),
+            r["bracket_m"][1].as_f64().unwrap_or(f64::NAN),
+            r["numerical"]["interpolation"].as_str().unwrap_or("?"),
+            r["evaluations"].as_u64().unwrap_or(0),
+            r["settings"]["duration_s"].as_f64().unwrap_or(f64::NAN),
+            r["initial_roll_rad"].as_f64().unwrap_or(f64::NAN),
+        ),
         Some(a) => format!(
             "{head}\n  threshold amplitude {a:.6e} m (bracket {} .. {} m; \
              max |multiplier| {:.6} below, {:.6} above; initial roll {} rad)\n",

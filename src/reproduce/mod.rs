@@ -17,9 +17,11 @@ use serde::Serialize;
 use crate::figures::FigureError;
 use crate::output::write_atomic;
 
+pub mod airspring;
 pub mod chart;
 pub mod compare;
 pub mod modes;
+pub mod sway;
 
 /// Name of the marker file that identifies a directory carbody wrote.
 pub const MARKER: &str = ".carbody-output";
@@ -199,8 +201,10 @@ pub type SectionFn = fn(&Context) -> Result<SectionReport, ReproduceError>;
 pub fn sections() -> Vec<(&'static str, SectionFn)> {
     vec![
         ("modes", modes::run as SectionFn),
+        ("airspring", airspring::run as SectionFn),
         ("compare", compare::run as SectionFn),
         ("chart", chart::run as SectionFn),
+        ("sway", sway::run as SectionFn),
     ]
 }
 

@@ -1,0 +1,396 @@
+//! `carbody sweep`: steady amplitudes of the 3-DOF under
+//! `z0 = A cos(2 pi f t)` along a sweep of the frequency (at a fixed `A`)
+//! or of the amplitude (at a fixed `f`), up, down or both, with the
+//! first-order multiple-scales curves beside them (paper Figs. 7-8).
+//!
+//! Each point of a direction starts from the final state of the previous
+//! one (jumps and hysteresis show); the first starts at rest with the
+//! initial roll along the sway mode, and a point whose sway has decayed
+//! below that perturbation is re-seeded with it (see [`crate::sway`]).
+//! A point is integrated window by window (two excitation periods) until
+//! every amplitude changes by less than `--rel-tol` per window in three
+//! windows in a row after `--min-time-s`, or `--max-time-s` passes
+//! (`converged` false). Directions run in parallel; a progress bar is
+//! drawn on stderr when it is a terminal.
+//!
+//! # Files
+//! In `--output DIR`:
+//! - `sweep.csv`: `direction,frequency_hz,amplitude_m,relative_bounce_m,bounce_m,roll_rad,lateral_m,relative_bounce_hpp_m,roll_hpp_rad,lateral_hpp_m,converged,reseeded,t_end_s,initial_roll_rad`,
+//!   one line per point in the order visited (all `up` points first).
+//!   `relative_bounce_m` and `bounce_m` are the amplitudes of the harmonic
+//!   at `f` of `z_c - z0` and `z_c`, `roll_rad` and `lateral_m` those of
+//!   the harmonic at `f / 2` of `theta_c` and `y_c` (the sway responds at
+//!   half the excitation frequency), over the last window; `_hpp` are half
+//!   peak-to-peak values. SI units.
+//! - `sweep_mms.csv`: the multiple-scales steady states on a grid ten
+//!   times finer over the same range: `frequency_hz,amplitude_m,threshold_amplitude_m,coupled_solutions,single_relative_bounce_m,single_stable,plus_relative_bounce_m,plus_roll_rad,plus_lateral_m,plus_stable,minus_relative_bounce_m,minus_roll_rad,minus_lateral_m,minus_stable`
+//!   (empty cells where a branch does not exist).
+//! - `sweep.json`: the settings (model, preset, parameters, the sweep,
+//!   the initial roll, the integration and convergence settings, the sway
+//!   mode) and the counts of converged and re-seeded points.
+//! - `sweep.svg`/`.png` (roll), `sweep_relative_bounce.svg`/`.png`,
+//!   `sweep_lateral.svg`/`.png`: the numerical points of each direction
+//!   and the MMS branches (stable as lines, unstable as markers).
+
+use std::path::{Path, PathBuf};
+
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use model_core::analysis::{SwayKind, SweepDirection};
+use model_core::Model;
+use serde_json::json;
+
+use super::common::{json_text, three_dof, ModelArgs, ModelName};
+use super::study::{DetuningArg, ProjectionArg, SwayArg};
+use super::CliError;
+use crate::figures::Figure;
+use crate::models::ThreeDof;
+use crate::output::write_atomic;
+use crate::sway::{self, kind_name, Quantity, SweepOver, SweepSettings};
+
+/// What is swept.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum OverArg {
+    /// The excitation frequency [Hz] (give `--amplitude-m`).
+    Frequency,
+    /// The excitation amplitude [m] (give `--frequency-hz`).
+    Amplitude,
+}
+
+/// Sweep direction(s).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum DirectionArg {
+    /// Ascending values.
+    Up,
+    /// Descending values.
+    Down,
+    /// Up, then down (run in parallel).
+    Both,
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    #[command(flatten)]
+    model: ModelArgs,
+    /// The swept quantity.
+    #[arg(long, value_enum)]
+    over: OverArg,
+    /// First value of the sweep [Hz or m].
+    #[arg(long, value_name = "X", allow_hyphen_values = true)]
+    from: f64,
+    /// Last value of the sweep [Hz or m].
+    #[arg(long, value_name = "Y", allow_hyphen_values = true)]
+    to: f64,
+    /// Number of equally spaced values, ends included.
+    #[arg(long, value_name = "N")]
+    steps: usize,
+    /// Direction(s).
+    #[arg(long, value_enum, default_value = "both")]
+    direction: DirectionArg,
+    /// Excitation amplitude A of a frequency sweep [m].
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    amplitude_m: Option<f64>,
+    /// Excitation frequency f of an amplitude sweep [Hz].
+    #[arg(long, value_name = "F", allow_hyphen_values = true)]
+    frequency_hz: Option<f64>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    output: PathBuf,
+    /// Largest RK4 step [s].
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 2e-3,
+        allow_hyphen_values = true
+    )]
+    dt_s: f64,
+    /// Longest run of one point [s].
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 1500.0,
+        allow_hyphen_values = true
+    )]
+    max_time_s: f64,
+    /// No point is declared converged before this time [s].
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 100.0,
+        allow_hyphen_values = true
+    )]
+    min_time_s: f64,
+    /// Largest relative change of an amplitude per window for convergence.
+    #[arg(
+        long,
+        value_name = "TOL",
+        default_value_t = 1e-4,
+        allow_hyphen_values = true
+    )]
+    rel_tol: f64,
+    /// Initial roll along the sway mode, and the re-seed level [rad].
+    #[arg(
+        long,
+        value_name = "RAD",
+        default_value_t = 1e-4,
+        allow_hyphen_values = true
+    )]
+    initial_roll_rad: f64,
+    /// Sway mode of the initial perturbation and of the MMS curves.
+    #[arg(long, value_enum, default_value = "lower")]
+    sway: SwayArg,
+    /// Projection of the MMS curves.
+    #[arg(long, value_enum, default_value = "exact")]
+    projection: ProjectionArg,
+    /// Detuning of the MMS curves.
+    #[arg(long, value_enum, default_value = "consistent")]
+    detuning: DetuningArg,
+    /// Worker threads (0: rayon's default, all cores or RAYON_NUM_THREADS).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    threads: usize,
+}
+
+/// `n` equally spaced values from `a` to `b`, ends exact.
+fn values(a: f64, b: f64, n: usize) -> Vec<f64> {
+    if n == 1 {
+        return vec![a];
+    }
+    let m = (n - 1) as f64;
+    (0..n)
+        .map(|i| match i {
+            0 => a,
+            _ if i + 1 == n => b,
+            _ => (a * (m - i as f64) + b * i as f64) / m,
+        })
+        .collect()
+}
+
+fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
+    write_atomic(path, text.as_bytes())
+        .map_err(|e| CliError::Failed(format!("cannot write `{}`: {e}", path.display())))
+}
+
+/// The checked sweep: what is swept, its values and the fixed value.
+fn sweep_values(a: &SweepArgs) -> Result<(SweepOver, Vec<f64>, f64), CliError> {
+    if !(a.from.is_finite() && a.to.is_finite()) {
+        return Err(CliError::BadInput(
+            "`--from` and `--to` must be finite".into(),
+        ));
+    }
+    if a.steps == 0 {
+        return Err(CliError::BadInput("`--steps` must be at least 1".into()));
+    }
+    if a.steps > 1 && a.from == a.to {
+        return Err(CliError::BadInput(
+            "`--from` and `--to` must differ when `--steps` is above 1".into(),
+        ));
+    }
+    let vs = values(a.from, a.to, a.steps);
+    let (over, fixed) = match a.over {
+        OverArg::Frequency => {
+            if a.frequency_hz.is_some() {
+                return Err(CliError::BadInput(
+                    "`--over frequency` sweeps the frequency: give `--amplitude-m`, not \
+                     `--frequency-hz`"
+                        .into(),
+                ));
+            }
+            let Some(amp) = a.amplitude_m else {
+                return Err(CliError::BadInput(
+                    "`--over frequency` needs `--amplitude-m`".into(),
+                ));
+            };
+            if !(amp.is_finite() && amp >= 0.0) {
+                return Err(CliError::BadInput(format!(
+                    "`--amplitude-m` must be finite and not negative, got {amp}"
+                )));
+            }
+            if let Some(f) = vs.iter().find(|f| **f <= 0.0) {
+                return Err(CliError::BadInput(format!(
+                    "the frequencies must be positive, got {f} Hz"
+                )));
+            }
+            (SweepOver::Frequency, amp)
+        }
+        OverArg::Amplitude => {
+            if a.amplitude_m.is_some() {
+                return Err(CliError::BadInput(
+                    "`--over amplitude` sweeps the amplitude: give `--frequency-hz`, not \
+                     `--amplitude-m`"
+                        .into(),
+                ));
+            }
+            let Some(f) = a.frequency_hz else {
+                return Err(CliError::BadInput(
+                    "`--over amplitude` needs `--frequency-hz`".into(),
+                ));
+            };
+            if !(f.is_finite() && f > 0.0) {
+                return Err(CliError::BadInput(format!(
+                    "`--frequency-hz` must be finite and positive, got {f}"
+                )));
+            }
+            if let Some(x) = vs.iter().find(|x| **x < 0.0) {
+                return Err(CliError::BadInput(format!(
+                    "the amplitudes must not be negative, got {x} m"
+                )));
+            }
+            (SweepOver::Amplitude, f)
+        }
+    };
+    Ok((over, vs, fixed))
+}
+
+pub fn run(a: &SweepArgs) -> Result<(), CliError> {
+    let (over, vs, fixed) = sweep_values(a)?;
+    if a.model.model == ModelName::TenDof {
+        return Err(CliError::BadInput(
+            "`sweep` drives the 3-DOF bogie frame bounce z0 = A cos(2 pi f t); `--model \
+             ten-dof` has four wheelset inputs (use `compare` or `simulate` for it)"
+                .into(),
+        ));
+    }
+    let settings = SweepSettings {
+        dt_s: a.dt_s,
+        max_time_s: a.max_time_s,
+        min_time_s: a.min_time_s,
+        rel_tol: a.rel_tol,
+        initial_roll_rad: a.initial_roll_rad,
+        ..SweepSettings::default()
+    };
+    let directions: Vec<SweepDirection> = match a.direction {
+        DirectionArg::Up => vec![SweepDirection::Up],
+        DirectionArg::Down => vec![SweepDirection::Down],
+        DirectionArg::Both => vec![SweepDirection::Up, SweepDirection::Down],
+    };
+    let model = three_dof(&a.model)?;
+    let kind: SwayKind = a.sway.into();
+    // The MMS curve first: it checks the model (sway mode, projection)
+    // before the long runs.
+    let fine = if vs.len() > 1 {
+        values(a.from, a.to, (10 * (vs.len() - 1) + 1).min(4001))
+    } else {
+        vs.clone()
+    };
+    let mms = sway::mms_curve(
+        &model,
+        kind,
+        a.projection.into(),
+        a.detuning.into(),
+        over,
+        &fine,
+        fixed,
+    )?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()
+        .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
+    let total = (vs.len() * directions.len()) as u64;
+    let progress = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+    if let Ok(style) =
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} points, eta {eta}")
+    {
+        progress.set_style(style.progress_chars("=> "));
+    }
+    let tick = || progress.inc(1);
+    let rows = pool.install(|| {
+        sway::sweep(
+            &model,
+            over,
+            &vs,
+            fixed,
+            &directions,
+            kind,
+            &settings,
+            &tick,
+        )
+    });
+    progress.finish_and_clear();
+    let rows = rows?;
+    let sway_mode = sway::sway_mode(&model, kind)?;
+    let converged = rows.iter().filter(|r| r.converged).count();
+    let reseeded = rows.iter().filter(|r| r.reseeded).count();
+    let meta = json!({
+        "model": ThreeDof::NAME,
+        "preset": a.model.preset,
+        "params": sway::params_json(&model)?,
+        "excitation": {"input": "z0", "form": "z0 = A cos(2 pi f t)"},
+        "over": match over { SweepOver::Frequency => "frequency", _ => "amplitude" },
+        "values": vs,
+        "fixed": match over {
+            SweepOver::Frequency => json!({"amplitude_m": fixed}),
+            _ => json!({"frequency_hz": fixed}),
+        },
+        "directions": directions.iter().map(|d| sway::direction_name(*d)).collect::<Vec<_>>(),
+        "initial_roll_rad": settings.initial_roll_rad,
+        "initial_state": "rest with theta_c = initial_roll_rad and y_c = rho initial_roll_rad (along the sway mode); re-seeded when the sway decays below it",
+        "settings": settings,
+        "sway": sway::sway_json(&sway_mode),
+        "mms": {"projection": sway::projection_name(a.projection.into()), "detuning": sway::detuning_name(a.detuning.into()), "points": fine.len()},
+        "points": rows.len(),
+        "converged_points": converged,
+        "reseeded_points": reseeded,
+    });
+    let title = |what: &str| {
+        format!(
+            "3-DOF (preset {}): {what}, {}",
+            a.model.preset,
+            match over {
+                SweepOver::Frequency => format!("A = {} mm", fixed * 1e3),
+                _ => format!("f = {fixed} Hz"),
+            }
+        )
+    };
+    // Figures are rendered before any file is written, so that a failed
+    // figure leaves no partial output.
+    let figures: Vec<(&str, String, crate::figures::LinePlot)> = [
+        ("sweep", Quantity::Roll, "roll amplitude"),
+        (
+            "sweep_relative_bounce",
+            Quantity::RelativeBounce,
+            "relative bounce amplitude",
+        ),
+        ("sweep_lateral", Quantity::Lateral, "lateral amplitude"),
+    ]
+    .into_iter()
+    .map(|(stem, q, what)| {
+        let plot = sway::sweep_figure(&title(what), over, q, &rows, &mms);
+        (stem, title(what), plot)
+    })
+    .collect();
+    for (_, _, plot) in &figures {
+        plot.to_svg().map_err(|e| CliError::Failed(e.to_string()))?;
+    }
+    let mut written = Vec::new();
+    for (name, text) in [
+        (
+            "sweep.csv",
+            sway::sweep_csv(&rows, settings.initial_roll_rad),
+        ),
+        ("sweep_mms.csv", sway::mms_csv(&mms)),
+        ("sweep.json", json_text(&meta)?),
+    ] {
+        let path = a.output.join(name);
+        write_file(&path, &text)?;
+        written.push(path);
+    }
+    for (stem, _, plot) in &figures {
+        let [svg, png] = plot
+            .write(&a.output.join(stem))
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+        written.push(svg);
+        written.push(png);
+    }
+    eprintln!(
+        "{} points ({converged} converged, {reseeded} re-seeded; {} sway, initial roll {} rad); wrote {}",
+        rows.len(),
+        kind_name(kind),
+        settings.initial_roll_rad,
+        written
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
+}

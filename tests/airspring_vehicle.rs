@@ -1,0 +1,197 @@
+//! The 3-DOF car body on thermodynamic air springs against the 3-DOF on
+//! quadratic springs, CI-sized: modes with the gas states, the reduced
+//! model for Floquet analysis, the sway threshold against RK4 runs, and
+//! the comparison end to end.
+
+use carbody::airspring_vehicle::{
+    air_vehicle_modes, compare, growth_check, sway_threshold, ComparisonOptions, GasModeKind,
+    ReducedAirSpringVehicle,
+};
+use carbody::model_core::analysis::{floquet, FloquetOptions, Threshold};
+use carbody::model_core::{Harmonic, Model};
+use carbody::models::ThreeDofAirSpring;
+use carbody::presets;
+
+fn ok<T, E: std::fmt::Display>(r: Result<T, E>) -> T {
+    r.unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The excitation frequency near the tip of the air-spring model's
+/// parametric tongue (Hz), 1.01 x twice its lower-centre sway frequency.
+fn tongue_hz(model: &ThreeDofAirSpring) -> f64 {
+    let modes = ok(air_vehicle_modes(model));
+    let sway = modes.mode("lower-centre sway").expect("sway mode");
+    1.01 * 2.0 * sway.frequency_hz
+}
+
+#[test]
+fn modes_include_the_gas_states_and_match_the_closed_form_limits() {
+    let model = ThreeDofAirSpring::default();
+    let m = ok(air_vehicle_modes(&model));
+    assert_eq!(m.eigenvalues.len(), 14);
+    let count = |k: GasModeKind| m.gas.iter().filter(|g| g.kind == k).count();
+    assert_eq!(count(GasModeKind::ConservedMass), 2);
+    assert_eq!(count(GasModeKind::OrificeFlow), 2);
+    assert_eq!(count(GasModeKind::HeatExchange), 4);
+    let labels: Vec<&str> = m.mechanical.iter().map(|x| x.label.as_str()).collect();
+    assert_eq!(
+        labels,
+        ["lower-centre sway", "bounce", "upper-centre sway"],
+        "{m:?}"
+    );
+    for x in &m.mechanical {
+        println!(
+            "{}: {:.4} Hz, zeta {:.4}, rho {:?}",
+            x.label, x.frequency_hz, x.damping_ratio, x.sway_radius_m
+        );
+    }
+
+    // Independent limits from the air spring's parameters.
+    let p = model.air.spring().params();
+    let p0 = p.atmospheric_pressure + p.static_load / p.area;
+    let gauge_area = (p0 - p.atmospheric_pressure) * p.area_rate;
+    // Frozen gas states: closed main chamber at constant temperature.
+    let frozen = p0 * p.area * p.area / p.volume_main + gauge_area;
+    assert!((m.frozen_spring_stiffness_n_per_m - frozen).abs() < 1e-9 * frozen);
+    // At rest the linearized orifice is wide open: the bounce sees main
+    // chamber plus reservoir, nearly adiabatic at 0.6 Hz (thermal time
+    // constants of seconds).
+    let v = p.volume_main + p.volume_reservoir;
+    let adiabatic = p.heat_capacity_ratio * p0 * p.area * p.area / v + gauge_area;
+    let k_eq = m.equivalent_spring_stiffness_n_per_m;
+    println!(
+        "equivalent spring {k_eq:.0} N/m, combined adiabatic {adiabatic:.0} N/m, frozen {frozen:.0} N/m"
+    );
+    assert!((k_eq - adiabatic).abs() < 0.02 * adiabatic);
+    // The frozen bounce frequency is far above the dynamic one.
+    let bounce = m.mode("bounce").expect("bounce");
+    let frozen_bounce = m
+        .frozen
+        .iter()
+        .find(|f| f.label == "bounce")
+        .expect("frozen bounce");
+    assert!(frozen_bounce.frequency_hz > 1.5 * bounce.frequency_hz);
+}
+
+#[test]
+fn the_reduced_model_has_no_neutral_multiplier_and_finds_the_tongue() {
+    let full = ThreeDofAirSpring::default();
+    let f = tongue_hz(&full);
+    let reduced = ReducedAirSpringVehicle::new(full);
+    let mut guess = reduced.rest_state();
+    guess[2] = 1e-4;
+    let opts = FloquetOptions::default();
+    let below = ok(floquet(
+        &reduced,
+        &Harmonic::from_hz(0.03, f),
+        1.0 / f,
+        &guess,
+        &opts,
+    ));
+    println!(
+        "{f:.4} Hz, 30 mm: largest |multiplier| {:.6}",
+        below.max_modulus
+    );
+    assert!(below.is_stable());
+    // No multiplier is held at 1 by a conserved quantity.
+    assert!(below
+        .multipliers
+        .iter()
+        .all(|m| (m.modulus - 1.0).abs() > 1e-3));
+    // The orbit stays on the invariant manifold theta = y = 0.
+    assert!(below.orbit.x0[1].abs() < 1e-9 && below.orbit.x0[2].abs() < 1e-9);
+}
+
+#[test]
+fn the_floquet_threshold_agrees_with_rk4_runs_of_the_full_model() {
+    let full = ThreeDofAirSpring::default();
+    let f = tongue_hz(&full);
+    let reduced = ReducedAirSpringVehicle::new(full.clone());
+    let opts = ComparisonOptions {
+        relative_tolerance: 1e-2,
+        cross_check_duration_s: 150.0,
+        ..ComparisonOptions::quick()
+    };
+    let t = ok(sway_threshold(&reduced, "test", f, &opts));
+    let Threshold::Found {
+        amplitude,
+        lower,
+        upper,
+        ..
+    } = t.outcome
+    else {
+        panic!("{t:?}");
+    };
+    println!(
+        "air-spring threshold at {f:.4} Hz: {:.2} mm, relative bounce {:?} m",
+        1e3 * amplitude,
+        t.relative_bounce_m
+    );
+    assert!((0.035..0.055).contains(&amplitude), "{amplitude}");
+    // The threshold needs a large secondary deflection.
+    assert!(t.relative_bounce_m.is_some_and(|d| d > 0.1));
+    for a in [0.9 * lower, 1.15 * upper] {
+        let g = ok(growth_check(&reduced, &full, f, a, &opts));
+        let rk4 = g.rk4_growth_per_s.expect("fitted");
+        println!(
+            "{:.2} mm: Floquet {:+.6}/s, RK4 {rk4:+.6}/s",
+            1e3 * a,
+            g.floquet_growth_per_s
+        );
+        assert_eq!(rk4 > 0.0, a > amplitude);
+        assert!((rk4 - g.floquet_growth_per_s).abs() < 0.05 * g.floquet_growth_per_s.abs() + 1e-4);
+    }
+}
+
+#[test]
+fn the_quadratic_tuned_model_is_far_more_sensitive() {
+    let tuned = ok(presets::three_dof("tuned"));
+    let (_, ws) = presets::bounce_and_lower_sway(&tuned).expect("modes");
+    let f = 2.0 * ws / (2.0 * std::f64::consts::PI);
+    let t = ok(sway_threshold(
+        &tuned,
+        "2 f_sway",
+        f,
+        &ComparisonOptions::quick(),
+    ));
+    let a = t.amplitude().expect("found");
+    println!("quadratic tuned threshold at {f:.4} Hz: {:.3} mm", 1e3 * a);
+    assert!((0.003..0.006).contains(&a), "{a}");
+}
+
+#[test]
+fn the_comparison_runs_end_to_end() {
+    let opts = ComparisonOptions {
+        tongue_ratios: vec![1.01],
+        cross_check_ratios: vec![1.15],
+        cross_check_duration_s: 100.0,
+        steady_amplitudes_m: vec![0.01],
+        steady_max_time_s: 200.0,
+        relative_tolerance: 2e-2,
+        ..ComparisonOptions::quick()
+    };
+    let quadratic = [("paper", ok(presets::three_dof("paper")))];
+    let c = ok(compare(&ThreeDofAirSpring::default(), &quadratic, &opts));
+    assert_eq!(c.air.name, "air spring");
+    let at: Vec<&str> = c.air.thresholds.iter().map(|t| t.at.as_str()).collect();
+    assert_eq!(at, ["2 f_sway", "f_bounce", "scan"]);
+    assert!((c.air.thresholds[0].frequency_hz - 2.0 * c.air.lower_sway_hz).abs() < 1e-12);
+    // At exactly 2 f_sway (rest) nothing is unstable up to 60 mm; at
+    // 1.01 x that, it is.
+    assert!(matches!(
+        c.air.thresholds[0].outcome,
+        Threshold::NoneBelow { .. }
+    ));
+    assert!(c.air.lowest().is_some_and(|t| t.at == "scan"));
+    assert_eq!(c.air.cross_checks.len(), 1);
+    assert_eq!(c.air.steady.len(), 1);
+    let s = &c.air.steady[0];
+    // 10 mm: the sway decays, the bounce is amplified.
+    assert!(s.lateral_m < 1e-6 && s.relative_bounce_m > 0.01, "{s:?}");
+    // The `paper` quadratic preset has no threshold in range either.
+    assert!(c.quadratic[0].lowest().is_none());
+    assert!(c.quadratic[0].cross_checks.is_empty());
+    assert_eq!(c.quadratic[0].steady.len(), 1);
+    let json = serde_json::to_value(&c).expect("serializes");
+    assert!(json["air_modes"]["mechanical"].is_array());
+}
