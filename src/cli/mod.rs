@@ -24,7 +24,7 @@ mod response;
 mod simulate;
 mod study;
 mod sweep;
-mod threshold;
+pub mod threshold;
 mod track;
 
 pub use common::ModelName;

@@ -31,11 +31,12 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use model_core::analysis::{Detuning, FloquetOptions, Projection, SwayKind, ThresholdOptions};
+use model_core::analysis::{Detuning, Projection, SwayKind};
 use model_core::Model;
 use serde_json::json;
 
 use super::common::{json_text, parse_range, three_dof, ModelArgs, ModelName};
+use super::threshold::SearchArgs;
 use super::CliError;
 use crate::figures::Figure;
 use crate::models::ThreeDof;
@@ -231,40 +232,8 @@ pub struct StudyArgs {
     method: MethodArg,
     #[command(flatten)]
     sway: SwayMethodArgs,
-    /// Smallest amplitude searched (floquet, numerical) [m].
-    #[arg(
-        long,
-        value_name = "A",
-        default_value_t = 0.0,
-        allow_hyphen_values = true
-    )]
-    amplitude_min_m: f64,
-    /// Largest amplitude searched (floquet, numerical) [m].
-    #[arg(
-        long,
-        value_name = "A",
-        default_value_t = 0.05,
-        allow_hyphen_values = true
-    )]
-    amplitude_max_m: f64,
-    /// Roll of the initial state [rad] (floquet: start of the shooting;
-    /// numerical: the perturbation, along the sway mode).
-    #[arg(
-        long,
-        value_name = "RAD",
-        default_value_t = 1e-4,
-        allow_hyphen_values = true
-    )]
-    initial_roll_rad: f64,
-    /// Minimum RK4 steps per excitation period (floquet).
-    #[arg(long, value_name = "N", default_value_t = 256)]
-    steps_per_period: usize,
-    /// Equally spaced amplitudes scanned first (floquet, numerical), at least 2.
-    #[arg(long, value_name = "N", default_value_t = 9)]
-    scan_points: usize,
-    /// Bisection stops when the bracket is below this fraction of the amplitude (floquet).
-    #[arg(long, value_name = "TOL", default_value_t = 1e-4)]
-    relative_tolerance: f64,
+    #[command(flatten)]
+    search: SearchArgs,
     /// Output format of the table.
     #[arg(long, value_enum, default_value = "json")]
     format: StudyFormat,
@@ -328,14 +297,8 @@ pub fn run(a: &StudyArgs) -> Result<(), CliError> {
     let base = three_dof(&a.model)?;
     let method: ThresholdMethod = a.method.into();
     let mut template = ThresholdRequest::new(method, 1.0);
-    template.amplitude_min_m = a.amplitude_min_m;
-    template.amplitude_max_m = a.amplitude_max_m;
-    template.initial_roll_rad = a.initial_roll_rad;
-    template.floquet = ThresholdOptions::default()
-        .floquet(FloquetOptions::default().steps_per_period(a.steps_per_period))
-        .scan_points(a.scan_points)
-        .relative_tolerance(a.relative_tolerance);
-    a.sway.apply(&mut template, a.scan_points);
+    a.search.apply(&mut template)?;
+    a.sway.apply(&mut template, a.search.scan_points);
     let retune = a.model.preset == "tuned" && !a.hold_kz;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)

@@ -99,22 +99,35 @@ pub struct ThresholdArgs {
     /// Method.
     #[arg(long, value_enum, default_value = "floquet")]
     method: ThresholdMethod,
-    /// Smallest amplitude searched [m].
+    #[command(flatten)]
+    search: SearchArgs,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "text")]
+    format: ThresholdFormat,
+    #[command(flatten)]
+    sway: SwayMethodArgs,
+}
+
+/// The amplitude search of the Floquet and numerical thresholds, shared
+/// by `threshold` and `study`.
+#[derive(Debug, Args)]
+pub struct SearchArgs {
+    /// Smallest amplitude searched (floquet, numerical) [m].
     #[arg(
         long,
         value_name = "A",
         default_value_t = 0.0,
         allow_hyphen_values = true
     )]
-    amplitude_min_m: f64,
-    /// Largest amplitude searched [m].
+    pub amplitude_min_m: f64,
+    /// Largest amplitude searched (floquet, numerical) [m].
     #[arg(
         long,
         value_name = "A",
         default_value_t = 0.05,
         allow_hyphen_values = true
     )]
-    amplitude_max_m: f64,
+    pub amplitude_max_m: f64,
     /// Roll of the initial state [rad]: the start of the shooting (floquet)
     /// or the perturbation whose growth is measured (numerical).
     #[arg(
@@ -123,58 +136,64 @@ pub struct ThresholdArgs {
         default_value_t = 1e-4,
         allow_hyphen_values = true
     )]
-    initial_roll_rad: f64,
+    pub initial_roll_rad: f64,
     /// Minimum RK4 steps per excitation period (floquet).
     #[arg(long, value_name = "N", default_value_t = 256)]
-    steps_per_period: usize,
-    /// Equally spaced amplitudes scanned before bisecting (floquet), at least 2.
+    pub steps_per_period: usize,
+    /// Equally spaced amplitudes scanned before bisecting (floquet, numerical), at least 2.
     #[arg(long, value_name = "N", default_value_t = 9)]
-    scan_points: usize,
-    /// Bisection stops when the bracket is below this fraction of the amplitude.
+    pub scan_points: usize,
+    /// Bisection stops when the bracket is below this fraction of the amplitude (floquet).
     #[arg(long, value_name = "TOL", default_value_t = 1e-4)]
-    relative_tolerance: f64,
-    /// Output format.
-    #[arg(long, value_enum, default_value = "text")]
-    format: ThresholdFormat,
-    #[command(flatten)]
-    sway: SwayMethodArgs,
+    pub relative_tolerance: f64,
+}
+
+impl SearchArgs {
+    /// Checks the settings and writes them into `request`.
+    ///
+    /// # Errors
+    /// [`CliError::BadInput`] for an invalid setting.
+    pub fn apply(&self, request: &mut sway::ThresholdRequest) -> Result<(), CliError> {
+        let amplitude_min_m = non_negative("--amplitude-min-m", self.amplitude_min_m)?;
+        let amplitude_max_m = positive("--amplitude-max-m", self.amplitude_max_m)?;
+        if amplitude_max_m <= amplitude_min_m {
+            return Err(CliError::BadInput(format!(
+                "`--amplitude-max-m` ({amplitude_max_m}) must be above `--amplitude-min-m` \
+                 ({amplitude_min_m})"
+            )));
+        }
+        if !self.initial_roll_rad.is_finite() {
+            return Err(CliError::BadInput(
+                "`--initial-roll-rad` must be finite".into(),
+            ));
+        }
+        if self.steps_per_period == 0 {
+            return Err(CliError::BadInput(
+                "`--steps-per-period` must be at least 1".into(),
+            ));
+        }
+        if self.scan_points < 2 {
+            return Err(CliError::BadInput(
+                "`--scan-points` must be at least 2".into(),
+            ));
+        }
+        positive("--relative-tolerance", self.relative_tolerance)?;
+        request.amplitude_min_m = amplitude_min_m;
+        request.amplitude_max_m = amplitude_max_m;
+        request.initial_roll_rad = self.initial_roll_rad;
+        request.floquet = ThresholdOptions::default()
+            .floquet(FloquetOptions::default().steps_per_period(self.steps_per_period))
+            .scan_points(self.scan_points)
+            .relative_tolerance(self.relative_tolerance);
+        Ok(())
+    }
 }
 
 pub fn run(a: &ThresholdArgs) -> Result<(), CliError> {
     let frequency_hz = positive("--frequency-hz", a.frequency_hz)?;
-    let amplitude_min_m = non_negative("--amplitude-min-m", a.amplitude_min_m)?;
-    let amplitude_max_m = positive("--amplitude-max-m", a.amplitude_max_m)?;
-    if amplitude_max_m <= amplitude_min_m {
-        return Err(CliError::BadInput(format!(
-            "`--amplitude-max-m` ({amplitude_max_m}) must be above `--amplitude-min-m` \
-             ({amplitude_min_m})"
-        )));
-    }
-    if !a.initial_roll_rad.is_finite() {
-        return Err(CliError::BadInput(
-            "`--initial-roll-rad` must be finite".into(),
-        ));
-    }
-    if a.steps_per_period == 0 {
-        return Err(CliError::BadInput(
-            "`--steps-per-period` must be at least 1".into(),
-        ));
-    }
-    if a.scan_points < 2 {
-        return Err(CliError::BadInput(
-            "`--scan-points` must be at least 2".into(),
-        ));
-    }
-    positive("--relative-tolerance", a.relative_tolerance)?;
     let mut request = sway::ThresholdRequest::new(a.method.into(), frequency_hz);
-    request.amplitude_min_m = amplitude_min_m;
-    request.amplitude_max_m = amplitude_max_m;
-    request.initial_roll_rad = a.initial_roll_rad;
-    request.floquet = ThresholdOptions::default()
-        .floquet(FloquetOptions::default().steps_per_period(a.steps_per_period))
-        .scan_points(a.scan_points)
-        .relative_tolerance(a.relative_tolerance);
-    a.sway.apply(&mut request, a.scan_points);
+    a.search.apply(&mut request)?;
+    a.sway.apply(&mut request, a.search.scan_points);
     match a.model.model {
         ModelName::ThreeDof => {
             let model = three_dof(&a.model)?;
