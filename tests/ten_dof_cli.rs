@@ -348,3 +348,82 @@ fn compare_reports_both_models_and_writes_fig11() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("shorter than the 10 periods"), "{err}");
 }
+
+#[test]
+fn speed_wavelength_chart_of_the_ten_dof() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("chart");
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_carbody"))
+            .args(args)
+            .output()
+            .expect("runs")
+    };
+    let o = run(&[
+        "chart",
+        "--model",
+        "ten-dof",
+        "--preset",
+        "paper",
+        "--speed-kmh",
+        "200:250:2",
+        "--wavelength-m",
+        "25:30:2",
+        "--amplitude-m",
+        "0.01",
+        "--output",
+        out.to_str().expect("utf8"),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("chart.csv")).expect("csv");
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("speed_kmh,wavelength_m,max_multiplier,growth_rate_per_s,stable")
+    );
+    assert_eq!(lines.count(), 4);
+    // The 3-DOF flags and the 10-DOF flags do not mix.
+    let bad = dir.path().join("bad");
+    for args in [
+        vec![
+            "chart",
+            "--model",
+            "ten-dof",
+            "--frequency-hz",
+            "1:2:2",
+            "--amplitude-m",
+            "0.01",
+        ],
+        vec![
+            "chart",
+            "--model",
+            "ten-dof",
+            "--speed-kmh",
+            "200:250:2",
+            "--wavelength-m",
+            "25:30:2",
+            "--amplitude-m",
+            "0:0.01:2",
+        ],
+        vec![
+            "chart",
+            "--model",
+            "three-dof",
+            "--speed-kmh",
+            "200:250:2",
+            "--amplitude-m",
+            "0:0.01:2",
+        ],
+    ] {
+        let mut args = args;
+        args.extend(["--output", bad.to_str().expect("utf8")]);
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(!bad.exists(), "{args:?} wrote output");
+    }
+}

@@ -58,13 +58,13 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use model_core::analysis::{floquet, AnalysisError, FloquetOptions};
 use model_core::nalgebra::SVector;
-use model_core::{Excitation, Harmonic, Model};
+use model_core::{Excitation, Harmonic, Model, WheelsetTrack};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::common::{
-    each, json_text, non_negative, params_json, parse_range, positive, three_dof, ModelArgs,
-    ModelName,
+    each, json_text, non_negative, params_json, parse_range, positive, ten_dof, three_dof,
+    ModelArgs, ModelName,
 };
 use super::threshold::rolled_equilibrium;
 use super::CliError;
@@ -452,12 +452,19 @@ pub fn meta_text(meta: &ChartMeta) -> Result<String, CliError> {
 pub struct ChartArgs {
     #[command(flatten)]
     model: ModelArgs,
-    /// Excitation frequencies F0:F1:N [Hz] (the rows): N values, both ends included.
+    /// Excitation frequencies F0:F1:N [Hz] (the rows, 3-DOF): N values, both ends included.
     #[arg(long, value_name = "F0:F1:N", allow_hyphen_values = true)]
-    frequency_hz: String,
-    /// Amplitudes A0:A1:K of z0 = A cos(2 pi f t) [m] (the columns): K values, both ends included.
+    frequency_hz: Option<String>,
+    /// Amplitudes A0:A1:K of z0 = A cos(2 pi f t) [m] (the columns, 3-DOF);
+    /// for the 10-DOF one track amplitude A0 [m].
     #[arg(long, value_name = "A0:A1:K", allow_hyphen_values = true)]
     amplitude_m: String,
+    /// Vehicle speeds V0:V1:N [km/h] (the rows, 10-DOF).
+    #[arg(long, value_name = "V0:V1:N", allow_hyphen_values = true)]
+    speed_kmh: Option<String>,
+    /// Track wavelengths L0:L1:K [m] (the columns, 10-DOF).
+    #[arg(long, value_name = "L0:L1:K", allow_hyphen_values = true)]
+    wavelength_m: Option<String>,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     output: PathBuf,
@@ -485,10 +492,6 @@ pub struct ChartArgs {
 }
 
 pub fn run(a: &ChartArgs) -> Result<(), CliError> {
-    let freqs = parse_range(&a.frequency_hz, "--frequency-hz")?;
-    each(&freqs, |f| positive("--frequency-hz", f))?;
-    let amps = parse_range(&a.amplitude_m, "--amplitude-m")?;
-    each(&amps, |x| non_negative("--amplitude-m", x))?;
     let shard = a.shard.as_deref().map(Shard::parse).transpose()?;
     if !a.initial_roll_rad.is_finite() {
         return Err(CliError::BadInput(
@@ -503,23 +506,111 @@ pub fn run(a: &ChartArgs) -> Result<(), CliError> {
     let options = ChartOptions::default()
         .floquet(FloquetOptions::default().steps_per_period(a.steps_per_period))
         .retry_transient_periods(a.retry_transient_periods);
-    let grid = Grid::frequency_amplitude(freqs, amps);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)
         .build()
         .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
     match a.model.model {
         ModelName::ThreeDof => {
+            if a.speed_kmh.is_some() || a.wavelength_m.is_some() {
+                return Err(CliError::BadInput(
+                    "`--speed-kmh` and `--wavelength-m` are for `--model ten-dof`; the 3-DOF chart takes `--frequency-hz F0:F1:N`".into(),
+                ));
+            }
+            let f = a.frequency_hz.as_deref().ok_or_else(|| {
+                CliError::BadInput("the 3-DOF chart needs `--frequency-hz F0:F1:N`".into())
+            })?;
+            let freqs = parse_range(f, "--frequency-hz")?;
+            each(&freqs, |f| positive("--frequency-hz", f))?;
+            let amps = parse_range(&a.amplitude_m, "--amplitude-m")?;
+            each(&amps, |x| non_negative("--amplitude-m", x))?;
+            let grid = Grid::frequency_amplitude(freqs, amps);
             let model = three_dof(&a.model)?;
             pool.install(|| harmonic_chart(&model, a, grid, shard, &options))
         }
-        ModelName::TenDof => Err(CliError::BadInput(
-            "`chart` drives one input with A cos(2 pi f t); `--model ten-dof` has four \
-             wheelset inputs and needs the speed x wavelength track excitation, not \
-             implemented yet (use `compare` or `simulate` for it)"
-                .into(),
-        )),
+        ModelName::TenDof => {
+            let (Some(v), Some(l)) = (a.speed_kmh.as_deref(), a.wavelength_m.as_deref()) else {
+                return Err(CliError::BadInput(
+                    "the 10-DOF chart needs `--speed-kmh V0:V1:N` and `--wavelength-m L0:L1:K` (and one `--amplitude-m A`)".into(),
+                ));
+            };
+            if a.frequency_hz.is_some() {
+                return Err(CliError::BadInput(
+                    "`--frequency-hz` is for the 3-DOF chart; the 10-DOF chart takes speeds and wavelengths".into(),
+                ));
+            }
+            let speeds = parse_range(v, "--speed-kmh")?;
+            each(&speeds, |x| positive("--speed-kmh", x))?;
+            let lengths = parse_range(l, "--wavelength-m")?;
+            each(&lengths, |x| positive("--wavelength-m", x))?;
+            let amp = a.amplitude_m.trim().parse::<f64>().map_err(|_| {
+                CliError::BadInput(format!(
+                    "the 10-DOF chart takes one track amplitude, `--amplitude-m A`; found `{}`",
+                    a.amplitude_m
+                ))
+            })?;
+            let amp = positive("--amplitude-m", amp)?;
+            let model = ten_dof(&a.model)?;
+            pool.install(|| track_chart(&model, a, speeds, lengths, amp, shard, &options))
+        }
     }
+}
+
+/// A speed x wavelength chart of the 10-DOF on a sine track of amplitude
+/// `amplitude_m`: each cell's wheelset inputs lag by the wheelset
+/// distances over the wavelength, with period `L / v`.
+fn track_chart(
+    model: &crate::models::TenDof,
+    a: &ChartArgs,
+    speeds_kmh: Vec<f64>,
+    wavelengths_m: Vec<f64>,
+    amplitude_m: f64,
+    shard: Option<Shard>,
+    options: &ChartOptions,
+) -> Result<(), CliError> {
+    let guess = rolled_equilibrium(model, a.initial_roll_rad)?;
+    let grid = Grid {
+        rows: Axis {
+            name: "speed_kmh".into(),
+            label: "vehicle speed v [km/h]".into(),
+            values: speeds_kmh,
+        },
+        columns: Axis {
+            name: "wavelength_m".into(),
+            label: "track wavelength L [m]".into(),
+            values: wavelengths_m,
+        },
+    };
+    let distances = super::track::distances(model);
+    // Validate every cell's track before the parallel work.
+    for &v in &grid.rows.values {
+        for &l in &grid.columns.values {
+            WheelsetTrack::from_wavelength(v / 3.6, amplitude_m, l, distances)
+                .map_err(|e| CliError::BadInput(e.to_string()))?;
+        }
+    }
+    let meta = ChartMeta {
+        format: FORMAT.into(),
+        model: "TenDof".into(),
+        preset: a.model.preset.clone(),
+        params: params_json(model)?,
+        excitation: format!(
+            "z_tk = {amplitude_m} sin(2 pi v t / L - beta_k), beta_k = 2 pi d_k / L, d = {distances:?} m; v from the rows [km/h], L from the columns [m], period L / v"
+        ),
+        grid,
+        initial_roll_rad: a.initial_roll_rad,
+        floquet: FloquetMeta::from(options),
+        shard,
+    };
+    // Every cell was validated above; the fallback is never used.
+    let fallback =
+        WheelsetTrack::in_phase(amplitude_m, 1.0).map_err(|e| CliError::BadInput(e.to_string()))?;
+    run_chart(model, &meta, &a.output, &guess, options, |v, l| {
+        let track =
+            WheelsetTrack::from_wavelength(v / 3.6, amplitude_m, l, distances).unwrap_or(fallback);
+        let period = track.period_s();
+        (track, period)
+    })
 }
 
 /// A frequency x amplitude chart of a single-input model under
