@@ -1,0 +1,247 @@
+//! The 3-DOF car body of Eq. 13 written by hand, shared by the
+//! multiple-scales and resonance-finder tests as their independent
+//! reference, with the Table 2 parameter set and a 2x2 modal helper.
+#![allow(dead_code)]
+
+use model_core::analysis::{AnalysisError, CarBodyParams};
+use model_core::nalgebra::{SMatrix, SVector};
+use model_core::{InputJacobian, InputSample, LinearMck, Model, ParamError, ParamInfo};
+
+// ---------------------------------------------------------------------------
+// Eq. 13, written by hand
+// ---------------------------------------------------------------------------
+
+/// The 3-DOF car body of Eq. 13 with the quadratic air springs: DOFs
+/// `z_c, y_c, theta_c`, input the bogie frame bounce `z0`.
+#[derive(Debug, Clone)]
+pub struct Eq13 {
+    pub p: CarBodyParams,
+}
+
+const NAMES: [&str; 11] = [
+    "m_c", "j_cx", "h", "b", "k_z", "a", "c_z", "k_y", "c_y", "k_arb", "g",
+];
+
+impl Eq13 {
+    fn slot(&mut self, name: &str) -> Option<&mut f64> {
+        let p = &mut self.p;
+        Some(match name {
+            "m_c" => &mut p.m_c,
+            "j_cx" => &mut p.j_cx,
+            "h" => &mut p.h,
+            "b" => &mut p.b,
+            "k_z" => &mut p.k_z,
+            "a" => &mut p.a,
+            "c_z" => &mut p.c_z,
+            "k_y" => &mut p.k_y,
+            "c_y" => &mut p.c_y,
+            "k_arb" => &mut p.k_arb,
+            "g" => &mut p.g,
+            _ => return None,
+        })
+    }
+
+    fn roll_stiffness(&self) -> f64 {
+        let p = &self.p;
+        4.0 * p.k_z * p.b * p.b + 4.0 * p.k_y * p.h * p.h - p.m_c * p.g * p.h + 2.0 * p.k_arb
+    }
+
+    fn roll_damping(&self) -> f64 {
+        let p = &self.p;
+        4.0 * p.c_z * p.b * p.b + 4.0 * p.c_y * p.h * p.h
+    }
+
+    /// `M, C, K` about the state: `K = -dQ/dq`, `C = -dQ/dq'`.
+    #[allow(non_snake_case)]
+    fn mck_at(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> LinearMck<3> {
+        let p = &self.p;
+        let (z, th) = (x[0] - u.value[0], x[2]);
+        let ab2 = p.a * p.b * p.b;
+        let M = SMatrix::<f64, 3, 3>::from_diagonal(&SVector::from([p.m_c, p.m_c, p.j_cx]));
+        let K = SMatrix::<f64, 3, 3>::new(
+            4.0 * p.k_z + 8.0 * p.a * z,
+            0.0,
+            8.0 * ab2 * th,
+            0.0,
+            4.0 * p.k_y,
+            -4.0 * p.k_y * p.h,
+            8.0 * ab2 * th,
+            -4.0 * p.k_y * p.h,
+            self.roll_stiffness() + 8.0 * ab2 * z,
+        );
+        let C = SMatrix::<f64, 3, 3>::new(
+            4.0 * p.c_z,
+            0.0,
+            0.0,
+            0.0,
+            4.0 * p.c_y,
+            -4.0 * p.c_y * p.h,
+            0.0,
+            -4.0 * p.c_y * p.h,
+            self.roll_damping(),
+        );
+        LinearMck { M, C, K }
+    }
+}
+
+impl Model<3, 6, 1> for Eq13 {
+    type Params = CarBodyParams;
+    const NAME: &'static str = "Eq13";
+    const DOF_NAMES: [&'static str; 3] = ["z_c", "y_c", "theta_c"];
+    const STATE_NAMES: [&'static str; 6] =
+        ["z_c", "y_c", "theta_c", "z_c_dot", "y_c_dot", "theta_c_dot"];
+    const INPUT_NAMES: [&'static str; 1] = ["z0"];
+    const PARAMS: &'static [ParamInfo] = &[];
+
+    fn params(&self) -> &CarBodyParams {
+        &self.p
+    }
+    fn params_mut(&mut self) -> &mut CarBodyParams {
+        &mut self.p
+    }
+    fn param(&self, name: &str) -> Result<f64, ParamError> {
+        let p = &self.p;
+        let values = [
+            p.m_c, p.j_cx, p.h, p.b, p.k_z, p.a, p.c_z, p.k_y, p.c_y, p.k_arb, p.g,
+        ];
+        NAMES
+            .iter()
+            .position(|n| *n == name)
+            .map(|i| values[i])
+            .ok_or_else(|| ParamError::unknown(name, &NAMES))
+    }
+    fn set_param(&mut self, name: &str, value: f64) -> Result<(), ParamError> {
+        if !value.is_finite() {
+            return Err(ParamError::NonFinite {
+                name: name.to_owned(),
+                value,
+            });
+        }
+        let slot = self
+            .slot(name)
+            .ok_or_else(|| ParamError::unknown(name, &NAMES))?;
+        *slot = value;
+        Ok(())
+    }
+
+    fn rhs(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> SVector<f64, 6> {
+        let p = &self.p;
+        let (y, th, zcd, yd, thd) = (x[1], x[2], x[3], x[4], x[5]);
+        let z = x[0] - u.value[0];
+        let zd = zcd - u.rate[0];
+        let ab2 = p.a * p.b * p.b;
+        let zdd =
+            -(4.0 * p.c_z * zd + 4.0 * p.k_z * z + 4.0 * p.a * z * z + 4.0 * ab2 * th * th) / p.m_c;
+        let ydd = -(4.0 * p.c_y * (yd - thd * p.h) + 4.0 * p.k_y * (y - th * p.h)) / p.m_c;
+        let thdd = -(self.roll_damping() * thd + self.roll_stiffness() * th + 8.0 * ab2 * z * th
+            - 4.0 * p.k_y * p.h * y
+            - 4.0 * p.c_y * p.h * yd)
+            / p.j_cx;
+        SVector::from([zcd, yd, thd, zdd, ydd, thdd])
+    }
+
+    fn jacobian(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> SMatrix<f64, 6, 6> {
+        let mck = self.mck_at(x, u);
+        let minv = SMatrix::<f64, 3, 3>::from_diagonal(&mck.M.diagonal().map(|m| 1.0 / m));
+        let mut j = SMatrix::<f64, 6, 6>::zeros();
+        for i in 0..3 {
+            j[(i, 3 + i)] = 1.0;
+        }
+        j.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-minv * mck.K));
+        j.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-minv * mck.C));
+        j
+    }
+
+    fn input_jacobian(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> InputJacobian<6, 1> {
+        let p = &self.p;
+        let z = x[0] - u.value[0];
+        let ab2 = p.a * p.b * p.b;
+        let mut value = SMatrix::<f64, 6, 1>::zeros();
+        let mut rate = SMatrix::<f64, 6, 1>::zeros();
+        value[3] = (4.0 * p.k_z + 8.0 * p.a * z) / p.m_c;
+        value[5] = 8.0 * ab2 * x[2] / p.j_cx;
+        rate[3] = 4.0 * p.c_z / p.m_c;
+        InputJacobian { value, rate }
+    }
+
+    fn mass_matrix(&self, _x: &SVector<f64, 6>) -> SMatrix<f64, 3, 3> {
+        SMatrix::from_diagonal(&SVector::from([self.p.m_c, self.p.m_c, self.p.j_cx]))
+    }
+
+    fn linear_mck(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> LinearMck<3> {
+        self.mck_at(x, u)
+    }
+
+    /// Analytic: `dK/dz` has `K_zz: 8 a`, `K_theta theta: 8 a b^2`;
+    /// `dK/dtheta` has `K_z theta = K_theta z = 8 a b^2`; `dK/dy = 0`.
+    fn stiffness_gradient(
+        &self,
+        _x: &SVector<f64, 6>,
+        _u: &InputSample<1>,
+    ) -> [SMatrix<f64, 3, 3>; 3] {
+        let p = &self.p;
+        let ab2 = 8.0 * p.a * p.b * p.b;
+        let mut dk = [SMatrix::<f64, 3, 3>::zeros(); 3];
+        dk[0][(0, 0)] = 8.0 * p.a;
+        dk[0][(2, 2)] = ab2;
+        dk[2][(0, 2)] = ab2;
+        dk[2][(2, 0)] = ab2;
+        dk
+    }
+
+    fn energy(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> f64 {
+        let p = &self.p;
+        let z = x[0] - u.value[0];
+        let (y, th) = (x[1], x[2]);
+        let kinetic = 0.5 * (p.m_c * (x[3] * x[3] + x[4] * x[4]) + p.j_cx * x[5] * x[5]);
+        let spring = |d: f64| 0.5 * p.k_z * d * d + p.a * d * d * d / 3.0;
+        let air = 2.0 * (spring(z - p.b * th) + spring(z + p.b * th));
+        let lateral = 2.0 * p.k_y * (y - p.h * th).powi(2);
+        let roll = (p.k_arb - 0.5 * p.m_c * p.g * p.h) * th * th;
+        kinetic + air + lateral + roll
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Parameter sets
+// ---------------------------------------------------------------------------
+
+/// Table 2 with `c_y = 0.2 kN s/m`, `a = 4.13e6 N/m^2` and `k_z` to be tuned.
+pub fn table2() -> CarBodyParams {
+    CarBodyParams {
+        m_c: 56_000.0,
+        j_cx: 110_000.0,
+        h: 0.6,
+        b: 1.0,
+        k_z: 2.526e5,
+        a: 4.13e6,
+        c_z: 10e3,
+        k_y: 0.15e6,
+        c_y: 200.0,
+        k_arb: 2e6,
+        g: 9.81,
+    }
+}
+
+/// The undamped lateral-roll modes of Eq. 13 in closed form:
+/// `(w^2, rho)` from `det(K_L - w^2 M_L) = 0`, `rho = 4 k_y h / (4 k_y - M_c w^2)`.
+pub fn lateral_roll_modes(p: &CarBodyParams) -> [(f64, f64); 2] {
+    let kyy = 4.0 * p.k_y;
+    let kyt = -4.0 * p.k_y * p.h;
+    let ktt = 4.0 * p.k_z * p.b * p.b + 4.0 * p.k_y * p.h * p.h - p.m_c * p.g * p.h + 2.0 * p.k_arb;
+    let (m, j) = (p.m_c, p.j_cx);
+    let tr = kyy * j + ktt * m;
+    let det = kyy * ktt - kyt * kyt;
+    let disc = (tr * tr - 4.0 * m * j * det).sqrt();
+    let hi = (tr + disc) / (2.0 * m * j);
+    let lo = det / (m * j * hi);
+    [lo, hi].map(|w2| (w2, -kyt / (kyy - m * w2)))
+}
+
+/// Unwraps an analysis result in a test.
+pub fn ok<T>(r: Result<T, AnalysisError>) -> T {
+    match r {
+        Ok(v) => v,
+        Err(e) => panic!("{e}"),
+    }
+}
