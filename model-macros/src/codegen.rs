@@ -13,7 +13,7 @@ use quote::{format_ident, quote};
 
 use crate::equations::{Equations, StatefulInstance};
 use crate::ir;
-use crate::sym::{Arena, Func, Id, Node, Slot, Var};
+use crate::sym::{param_flags, Arena, Func, Id, Node, Slot, Var};
 
 struct Names<'a> {
     m: &'a ir::Model,
@@ -148,6 +148,8 @@ struct Emitter<'a> {
     a: &'a Arena,
     names: &'a Names<'a>,
     bound: HashSet<Id>,
+    /// Whether each node depends on parameters alone.
+    param: Vec<bool>,
 }
 
 impl Emitter<'_> {
@@ -225,7 +227,8 @@ impl Emitter<'_> {
     }
 
     /// A product as (is negative, magnitude): the constant's sign pulled
-    /// out, factors with negative powers written as one division.
+    /// out, state-dependent factors with negative powers written as one
+    /// division (a parameter-only `1/p` stays a factor, to be hoisted).
     fn product(&self, fs: &[Id]) -> (bool, TokenStream) {
         let mut coef = 1.0;
         let mut num = Vec::new();
@@ -233,7 +236,9 @@ impl Emitter<'_> {
         for &f in fs {
             match self.a.node(f) {
                 Node::Const(b) => coef *= f64::from_bits(*b),
-                Node::Pow(b, e) if *e < 0 && !self.bound.contains(&f) => {
+                Node::Pow(b, e)
+                    if *e < 0 && !self.bound.contains(&f) && !self.param[b.0 as usize] =>
+                {
                     den.push(self.power(*b, -*e))
                 }
                 _ => num.push(self.refer(f)),
@@ -279,6 +284,44 @@ fn join_mul(parts: Vec<TokenStream>) -> TokenStream {
     quote!((#out))
 }
 
+/// The nodes reachable from `roots`, each after its children and a
+/// stateful element's values after its deflection and rate (which the
+/// graph does not link, and which may be younger nodes).
+fn emission_order(a: &Arena, roots: &[Id]) -> Vec<Id> {
+    let deps = |n: Id| -> Vec<Id> {
+        match a.node(n) {
+            Node::Var(Var::Ext(e, _)) => a.ext.get(*e).map_or(Vec::new(), |i| vec![i.d, i.v]),
+            _ => a.children(n),
+        }
+    };
+    let mut state = vec![0u8; a.len()]; // 0 new, 1 open, 2 done
+    let mut order = Vec::new();
+    for &r in roots {
+        let mut stack = vec![(r, false)];
+        while let Some((n, expanded)) = stack.pop() {
+            let k = n.0 as usize;
+            if expanded {
+                if state[k] != 2 {
+                    state[k] = 2;
+                    order.push(n);
+                }
+                continue;
+            }
+            if state[k] != 0 {
+                continue;
+            }
+            state[k] = 1;
+            stack.push((n, true));
+            for c in deps(n).into_iter().rev() {
+                if state[c.0 as usize] == 0 {
+                    stack.push((c, false));
+                }
+            }
+        }
+    }
+    order
+}
+
 /// Loads and bindings for `outputs`, and the expression of each output.
 fn block(a: &Arena, names: &Names<'_>, outputs: &[Id]) -> (TokenStream, Vec<TokenStream>) {
     // A stateful element's values depend on its deflection and rate
@@ -293,7 +336,7 @@ fn block(a: &Arena, names: &Names<'_>, outputs: &[Id]) -> (TokenStream, Vec<Toke
         }
     }
     roots.extend(&ext_args);
-    let reach = a.reachable(&roots);
+    let reach = emission_order(a, &roots);
     let mut uses = vec![0u32; a.len()];
     for &n in &reach {
         for c in a.children(n) {
@@ -313,6 +356,9 @@ fn block(a: &Arena, names: &Names<'_>, outputs: &[Id]) -> (TokenStream, Vec<Toke
         match a.node(n) {
             Node::Var(v) => vars.push(*v),
             Node::Const(_) => {}
+            // A negation is written where it is used (a subtraction in
+            // a sum), not bound.
+            Node::Mul(fs) if fs.len() == 2 && a.as_const(fs[0]) == Some(-1.0) => {}
             _ => {
                 if uses[n.0 as usize] >= 2 {
                     bound.insert(n);
@@ -324,7 +370,12 @@ fn block(a: &Arena, names: &Names<'_>, outputs: &[Id]) -> (TokenStream, Vec<Toke
     for v in vars {
         loads.extend(names.load(v));
     }
-    let em = Emitter { a, names, bound };
+    let em = Emitter {
+        a,
+        names,
+        bound,
+        param: param_flags(a),
+    };
     let mut lets = TokenStream::new();
     let mut done = HashSet::new();
     for &n in &reach {

@@ -13,7 +13,7 @@
 //! symbolic differentiation of the same graph.
 
 use crate::ir::{self, BinOp, Expr, Law};
-use crate::sym::{Arena, ExtInfo, Id, Slot, Var};
+use crate::sym::{Arena, EvalForm, ExtInfo, Id, Slot, Var};
 
 /// All generated quantities as nodes of one arena.
 pub struct Equations {
@@ -290,5 +290,113 @@ pub fn build(m: &ir::Model) -> Equations {
         forces,
         element_forces,
         energy,
+    }
+}
+
+impl Equations {
+    /// Rewrites every generated quantity into its evaluation form
+    /// ([`EvalForm`]): parameter-only coefficients grouped, like terms
+    /// combined. Each generated function is rewritten on its own, so that
+    /// what it shares is judged within it; the deflections and rates of
+    /// stateful elements first, the same in every function. Done last:
+    /// the rewritten nodes are for code generation only.
+    pub fn into_eval_form(mut self) -> Self {
+        let a = &mut self.arena;
+        let ext_roots: Vec<Id> = a.ext.iter().flat_map(|e| [e.d, e.v]).collect();
+        let mut ev = EvalForm::new(a, &ext_roots);
+        let mut ext_pairs = Vec::with_capacity(ext_roots.len());
+        for &r in &ext_roots {
+            ext_pairs.push((r, ev.rewrite(a, r)));
+        }
+        for (k, e) in a.ext.iter_mut().enumerate() {
+            e.d = ext_pairs[2 * k].1;
+            e.v = ext_pairs[2 * k + 1].1;
+        }
+        let rewrite_block = |a: &mut Arena, ids: Vec<&mut Id>| {
+            let mut roots: Vec<Id> = ids.iter().map(|id| **id).collect();
+            roots.extend(&ext_roots);
+            let mut ev = EvalForm::new(a, &roots);
+            for &(from, to) in &ext_pairs {
+                ev.preset(from, to);
+            }
+            for id in ids {
+                *id = ev.rewrite(a, *id);
+            }
+        };
+        rewrite_block(a, self.rhs.iter_mut().collect());
+        rewrite_block(a, self.jac.iter_mut().flatten().collect());
+        rewrite_block(
+            a,
+            self.jac_u
+                .iter_mut()
+                .chain(self.jac_ud.iter_mut())
+                .flatten()
+                .collect(),
+        );
+        rewrite_block(
+            a,
+            self.mass
+                .iter_mut()
+                .chain(self.stiffness.iter_mut().flatten())
+                .chain(self.damping.iter_mut().flatten())
+                .collect(),
+        );
+        rewrite_block(
+            a,
+            self.stiffness_gradient
+                .iter_mut()
+                .flatten()
+                .flatten()
+                .collect(),
+        );
+        rewrite_block(a, self.forces.iter_mut().collect());
+        rewrite_block(a, self.element_forces.iter_mut().collect());
+        rewrite_block(a, vec![&mut self.energy]);
+        self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use quote::quote;
+
+    use crate::sym::state_op_count;
+
+    /// The 3-DOF car body of Eq. 13, declared compactly.
+    fn three_dof() -> super::Equations {
+        let decl: crate::parse::ModelDecl = syn::parse2(quote! {
+            struct Body {
+                params {
+                    m: f64 = 5.6e4, j: f64 = 1.1e5, h: f64 = 0.6, b: f64 = 1.0,
+                    kz: f64 = 5.7e5, qa: f64 = 4.1e6, cz: f64 = 1e4,
+                    ky: f64 = 1.5e5, cy: f64 = 200.0, karb: f64 = 2e6, g: f64 = 9.81,
+                }
+                inputs { z0 }
+                dofs { z: m, y: m, th: j }
+                elements {
+                    s[side = -1.0, 1.0] * 2: quadratic_spring(kz, qa, z - z0 + side * b * th),
+                    d[side = -1.0, 1.0] * 2: damper(cz, z - z0 + side * b * th),
+                    lat * 4: spring_damper(ky, cy, y - h * th),
+                    arb: torsion(2.0 * karb, th),
+                    grav: torsion(-m * g * h, th),
+                }
+            }
+        })
+        .expect("parses");
+        let model = crate::validate::resolve(&decl).expect("valid");
+        super::build(&model)
+    }
+
+    #[test]
+    fn evaluation_form_cuts_the_work_of_the_three_dof() {
+        let eq = three_dof();
+        let before = state_op_count(&eq.arena, &eq.rhs);
+        let eq = eq.into_eval_form();
+        let after = state_op_count(&eq.arena, &eq.rhs);
+        // Measured 63 and 40. Hand-written Eq. 13 needs about 33: it
+        // expands the left and right spring forces into one polynomial,
+        // the generated form keeps them as values of their own.
+        assert!(before >= 55, "canonical form: {before}");
+        assert!(after <= 40, "evaluation form: {after} (canonical {before})");
     }
 }

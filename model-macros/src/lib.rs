@@ -41,7 +41,7 @@ fn expand(input: proc_macro2::TokenStream) -> proc_macro2::TokenStream {
     };
     match validate::resolve(&decl) {
         Ok(model) => {
-            let eq = equations::build(&model);
+            let eq = equations::build(&model).into_eval_form();
             codegen::generate(&model, &eq)
         }
         Err(e) => codegen::fallback(Some(&decl.name), Some(&decl.vis), e),

@@ -285,11 +285,17 @@ pub fn rk4_step_inplace<M, E, const NQ: usize, const NX: usize, const NU: usize>
     let u0 = excitation.sample(t);
     let u_mid = excitation.sample(t + half);
     let u1 = excitation.sample(t + h);
+    // Component loops rather than vector expressions: the same
+    // arithmetic, which the compiler keeps in registers for small NX.
+    let stage = |k: &SVector<f64, NX>, c: f64| SVector::<f64, NX>::from_fn(|j, _| x[j] + c * k[j]);
     let k1 = model.rhs(x, &u0);
-    let k2 = model.rhs(&(*x + k1 * half), &u_mid);
-    let k3 = model.rhs(&(*x + k2 * half), &u_mid);
-    let k4 = model.rhs(&(*x + k3 * h), &u1);
-    *x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+    let k2 = model.rhs(&stage(&k1, half), &u_mid);
+    let k3 = model.rhs(&stage(&k2, half), &u_mid);
+    let k4 = model.rhs(&stage(&k3, h), &u1);
+    let sixth = h / 6.0;
+    for j in 0..NX {
+        x[j] += (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * sixth;
+    }
 }
 
 /// `NonFinite` at time `t` naming the first non-finite component of `v`.

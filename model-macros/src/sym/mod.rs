@@ -18,9 +18,13 @@
 mod diff;
 #[cfg(test)]
 mod eval;
+mod evalform;
 
 #[cfg(test)]
 pub use eval::eval;
+#[cfg(test)]
+pub use evalform::state_op_count;
+pub use evalform::{param_flags, EvalForm};
 
 use std::collections::HashMap;
 

@@ -238,3 +238,109 @@ fn derivative_of_quadratic_spring_force() {
     let want = -1.5 * (2.0 + 2.0 * 5.0 * dv);
     assert!((got - want).abs() < 1e-12, "{got} vs {want}");
 }
+
+/// Tree variables 0 and 1 as parameters, 2 as a state: the evaluation
+/// form then has parameter-only parts to group.
+fn with_params(a: &mut Arena, id: Id) -> Id {
+    let (p0, p1, q0) = (a.var(Var::P(0)), a.var(Var::P(1)), a.var(Var::Q(0)));
+    a.substitute(id, &|v| match v {
+        Var::Free(0) => Some(p0),
+        Var::Free(1) => Some(p1),
+        Var::Free(2) => Some(q0),
+        _ => None,
+    })
+}
+
+fn env_params(x: [f64; 3]) -> impl Fn(Var) -> f64 {
+    move |v| match v {
+        Var::P(i) => x[i],
+        Var::Q(0) => x[2],
+        _ => f64::NAN,
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn evaluation_form_preserves_value(t in tree(), u in tree(), x in point()) {
+        let mut a = Arena::new();
+        let id = build(&mut a, &t);
+        let id = with_params(&mut a, id);
+        // A second root sharing nodes with the first.
+        let other = build(&mut a, &u);
+        let other = with_params(&mut a, other);
+        let both = a.add(&[id, other]);
+        let want = [eval(&a, id, &env_params(x)), eval(&a, both, &env_params(x))];
+        let mut ev = EvalForm::new(&a, &[id, both]);
+        let got = [ev.rewrite(&mut a, id), ev.rewrite(&mut a, both)]
+            .map(|r| eval(&a, r, &env_params(x)));
+        for k in 0..2 {
+            prop_assume!(want[k].is_finite() && want[k].abs() < 1e6);
+            let tol = 1e-9 * (1.0 + want[k].abs());
+            prop_assert!((got[k] - want[k]).abs() <= tol, "root {k}: got {}, want {}, trees {t:?} {u:?}", got[k], want[k]);
+        }
+    }
+}
+
+/// Builds `sum_i c_i * prod(factors_i)` canonically.
+fn poly(a: &mut Arena, terms: &[(f64, &[Id])]) -> Id {
+    let ts: Vec<Id> = terms
+        .iter()
+        .map(|(c, fs)| {
+            let mut v = vec![a.num(*c)];
+            v.extend_from_slice(fs);
+            a.mul(&v)
+        })
+        .collect();
+    a.add(&ts)
+}
+
+#[test]
+fn evaluation_form_takes_out_common_state_factors() {
+    // k d + a d^2 + b d^3 (a cubic spring): Horner, d (k + d (a + b d)),
+    // five operations against eight (d^3 costs two).
+    let mut ar = Arena::new();
+    let (k, q, b) = (ar.var(Var::P(0)), ar.var(Var::P(1)), ar.var(Var::P(2)));
+    let d = ar.var(Var::Q(0));
+    let (d2, d3) = (ar.pow(d, 2), ar.pow(d, 3));
+    let f = poly(&mut ar, &[(1.0, &[k, d]), (1.0, &[q, d2]), (1.0, &[b, d3])]);
+    assert_eq!(state_op_count(&ar, &[f]), 1 + 2 + 3 + 2);
+    let r = EvalForm::new(&ar, &[f]).rewrite(&mut ar, f);
+    assert_eq!(state_op_count(&ar, &[r]), 5);
+}
+
+#[test]
+fn evaluation_form_shares_coefficients_of_symmetric_terms() {
+    // Roll moment of a left and a right spring force f_l, f_r (shared,
+    // used elsewhere too) on the lever b, over J:
+    // (2 b f_l - 2 b f_r) / J -> (2 b / J) (f_l - f_r): two operations.
+    let mut ar = Arena::new();
+    let (b, jx, k) = (ar.var(Var::P(0)), ar.var(Var::P(1)), ar.var(Var::P(2)));
+    let (z, th) = (ar.var(Var::Q(0)), ar.var(Var::Q(1)));
+    let bth = ar.mul(&[b, th]);
+    let dl = ar.sub(z, bth);
+    let dr = ar.add(&[z, bth]);
+    let fl = ar.mul(&[k, dl]);
+    let fr = ar.mul(&[k, dr]);
+    let fl = ar.func(Func::Tanh, fl);
+    let fr = ar.func(Func::Tanh, fr);
+    let m = poly(&mut ar, &[(2.0, &[b, fl]), (-2.0, &[b, fr])]);
+    let roll = ar.div(m, jx);
+    let bounce = ar.add(&[fl, fr]);
+    let before = state_op_count(&ar, &[roll, bounce]);
+    let mut ev = EvalForm::new(&ar, &[roll, bounce]);
+    let r = [ev.rewrite(&mut ar, roll), ev.rewrite(&mut ar, bounce)];
+    // Deflections at most 2 + 2, forces 2 + 2, bounce 1, roll 2 (one
+    // subtraction, one multiplication by the hoisted 2 b / J).
+    let after = state_op_count(&ar, &r);
+    assert!(after <= 11, "{after}");
+    assert!(before > after + 1, "{before} vs {after}");
+    let vals = |v: Var| match v {
+        Var::P(i) => [1.1, 1.1e5, 3.0][i],
+        Var::Q(i) => [0.01, -0.002][i],
+        _ => f64::NAN,
+    };
+    let (want, got) = (eval(&ar, roll, &vals), eval(&ar, r[0], &vals));
+    assert!((got - want).abs() <= 1e-15 * want.abs(), "{got} vs {want}");
+}
