@@ -76,14 +76,19 @@ pub struct EvalForm {
     /// Number of parents of each canonical node among those reachable
     /// from the roots.
     parents: Vec<u32>,
+    /// Sums whose terms include all the terms of other sums: their terms
+    /// with those replaced by the smaller sums.
+    absorb: HashMap<Id, Vec<Id>>,
 }
 
 impl EvalForm {
     /// A rewriter for the nodes of `a` reachable from `roots` (all the
     /// quantities that will be rewritten).
     pub fn new(a: &Arena, roots: &[Id]) -> Self {
+        let flags = param_flags(a);
+        let reach = a.reachable(roots);
         let mut parents = vec![0u32; a.len()];
-        for n in a.reachable(roots) {
+        for &n in &reach {
             for c in a.children(n) {
                 parents[c.0 as usize] += 1;
             }
@@ -91,10 +96,70 @@ impl EvalForm {
         for r in roots {
             parents[r.0 as usize] += 1;
         }
+        // Sums computed as values of their own (an element force) whose
+        // terms were flattened into a larger sum (a generalized force
+        // where the element enters with coefficient one): the larger sum
+        // reuses the value, which counts as one more use of it.
+        let sums: Vec<Id> = reach
+            .iter()
+            .copied()
+            .filter(|&n| !flags[n.0 as usize] && matches!(a.node(n), Node::Add(_)))
+            .collect();
+        let mut containing: HashMap<Id, Vec<Id>> = HashMap::new();
+        for &s in &sums {
+            if let Node::Add(ts) = a.node(s) {
+                if ts.iter().all(|t| a.as_const(*t).is_none()) {
+                    containing.entry(ts[0]).or_default().push(s);
+                }
+            }
+        }
+        let mut absorb: HashMap<Id, Vec<Id>> = HashMap::new();
+        for &q in &sums {
+            let Node::Add(ts) = a.node(q) else { continue };
+            let mut cands: Vec<Id> = ts
+                .iter()
+                .filter_map(|t| containing.get(t))
+                .flatten()
+                .copied()
+                .filter(|&c| c != q)
+                .collect();
+            if cands.is_empty() {
+                continue;
+            }
+            let len = |c: &Id| a.children(*c).len();
+            cands.sort_by_key(|c| std::cmp::Reverse(len(c)));
+            let mut free: std::collections::HashSet<Id> = ts.iter().copied().collect();
+            let mut chosen = Vec::new();
+            for c in cands {
+                let cts = a.children(c);
+                if cts.iter().all(|t| free.contains(t)) {
+                    for t in &cts {
+                        free.remove(t);
+                    }
+                    parents[c.0 as usize] += 1;
+                    chosen.push(c);
+                }
+            }
+            if !chosen.is_empty() {
+                let mut terms = chosen;
+                terms.extend(ts.iter().copied().filter(|t| free.contains(t)));
+                absorb.insert(q, terms);
+            }
+        }
         Self {
             memo: HashMap::new(),
-            flags: param_flags(a),
+            flags,
             parents,
+            absorb,
+        }
+    }
+
+    /// The terms of sum `q`, with those of smaller sums computed elsewhere
+    /// replaced by these sums.
+    fn sum_terms(&self, a: &Arena, q: Id) -> Vec<Id> {
+        match self.absorb.get(&q) {
+            Some(ts) => ts.clone(),
+            None => a.children(q),
         }
     }
 
@@ -124,8 +189,12 @@ impl EvalForm {
         } else {
             match a.node(id).clone() {
                 Node::Const(_) | Node::Var(_) => id,
-                Node::Add(ts) => {
-                    let terms = ts.iter().map(|&t| (1.0, Vec::new(), t)).collect();
+                Node::Add(_) => {
+                    let terms = self
+                        .sum_terms(a, id)
+                        .into_iter()
+                        .map(|t| (1.0, Vec::new(), t))
+                        .collect();
                     self.sum(a, terms)
                 }
                 Node::Mul(fs) => self.product(a, &fs),
@@ -171,8 +240,12 @@ impl EvalForm {
     fn product(&mut self, a: &mut Arena, fs: &[Id]) -> Id {
         let (c, p, s) = self.split(a, fs);
         if s.len() == 1 && (c != 1.0 || !p.is_empty()) && !self.shared(s[0]) {
-            if let Node::Add(ts) = a.node(s[0]).clone() {
-                let terms = ts.iter().map(|&t| (c, p.clone(), t)).collect();
+            if let Node::Add(_) = a.node(s[0]) {
+                let terms = self
+                    .sum_terms(a, s[0])
+                    .into_iter()
+                    .map(|t| (c, p.clone(), t))
+                    .collect();
                 return self.sum(a, terms);
             }
         }
