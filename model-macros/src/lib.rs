@@ -35,9 +35,12 @@ pub fn vehicle_model(input: TokenStream) -> TokenStream {
 }
 
 fn expand(input: proc_macro2::TokenStream) -> proc_macro2::TokenStream {
-    let decl: parse::ModelDecl = match syn::parse2(input) {
+    let decl: parse::ModelDecl = match syn::parse2(input.clone()) {
         Ok(d) => d,
-        Err(e) => return codegen::fallback(None, None, e),
+        Err(e) => {
+            let (name, vis) = declared_name(input);
+            return codegen::fallback(name.as_ref(), vis.as_ref(), e);
+        }
     };
     match validate::resolve(&decl) {
         Ok(model) => {
@@ -46,6 +49,36 @@ fn expand(input: proc_macro2::TokenStream) -> proc_macro2::TokenStream {
         }
         Err(e) => codegen::fallback(Some(&decl.name), Some(&decl.vis), e),
     }
+}
+
+/// The name and visibility of the model in a declaration that does not
+/// parse (`[vis] struct Name` at the top level), so that the placeholder
+/// struct keeps uses of the model from piling up further errors.
+fn declared_name(
+    input: proc_macro2::TokenStream,
+) -> (Option<proc_macro2::Ident>, Option<syn::Visibility>) {
+    use proc_macro2::TokenTree;
+    let tokens: Vec<TokenTree> = input.into_iter().collect();
+    for (k, t) in tokens.iter().enumerate() {
+        let TokenTree::Ident(kw) = t else { continue };
+        if kw != "struct" {
+            continue;
+        }
+        let Some(TokenTree::Ident(name)) = tokens.get(k + 1) else {
+            return (None, None);
+        };
+        // The visibility: from a `pub` right before `struct` (with its
+        // optional restriction group).
+        let start = (0..k)
+            .rev()
+            .find(|&i| matches!(&tokens[i], TokenTree::Ident(p) if p == "pub"));
+        let vis = start.and_then(|i| {
+            let ts: proc_macro2::TokenStream = tokens[i..k].iter().cloned().collect();
+            syn::parse2::<syn::Visibility>(ts).ok()
+        });
+        return (Some(name.clone()), vis);
+    }
+    (None, None)
 }
 
 /// Expansion of a declaration as formatted Rust source (for snapshots).
