@@ -312,3 +312,52 @@ fn stateful_elements_carry_internal_states_and_their_jacobian() {
     let mck = m.linear_mck(&x, &u);
     assert!((mck.K[(0, 0)] - 2.0 * (mk + p.k)).abs() < 1e-6);
 }
+
+carbody::vehicle_model! {
+    /// A mass on one air spring with its damper: `k d + a d^2 + c d'`.
+    pub struct AirMount {
+        params {
+            /// mass [kg]
+            m: f64 = 1500.0,
+            /// stiffness [N/m]
+            k: f64 = 2.0e5,
+            /// quadratic coefficient [N/m^2]
+            q: f64 = 3.0e6,
+            /// damping [N s/m]
+            c: f64 = 4.0e3,
+        }
+        inputs { /// base [m]
+            base }
+        dofs { /// mass [m]
+            z: m }
+        elements {
+            mount: quadratic_spring_damper(k, q, c, z - base),
+        }
+    }
+}
+
+#[test]
+fn a_quadratic_spring_damper_is_the_quadratic_spring_and_the_damper() {
+    let model = AirMount::new(AirMountParams::default());
+    let p = model.params;
+    for (z, zd, u, ud) in [
+        (0.01, -0.2, 0.003, 0.1),
+        (-0.03, 0.5, 0.01, -0.4),
+        (0.0, 0.0, 0.02, 0.0),
+    ] {
+        let x = SVector::from([z, zd]);
+        let s = InputSample::new(SVector::from([u]), SVector::from([ud]));
+        let (d, v) = (z - u, zd - ud);
+        let f = p.k * d + p.q * d * d + p.c * v;
+        let acc = model.rhs(&x, &s)[1];
+        assert!((acc + f / p.m).abs() <= 1e-12 * (f / p.m).abs().max(1e-12));
+        // Jacobian: d acc / dz = -(k + 2 q d) / m, d acc / dz' = -c / m.
+        let j = model.jacobian(&x, &s);
+        let kz = -(p.k + 2.0 * p.q * d) / p.m;
+        assert!((j[(1, 0)] - kz).abs() <= 1e-12 * kz.abs());
+        assert!((j[(1, 1)] + p.c / p.m).abs() <= 1e-12 * p.c / p.m);
+        // Energy: kinetic plus k d^2 / 2 + q d^3 / 3 (the damper stores none).
+        let e = 0.5 * p.m * zd * zd + 0.5 * p.k * d * d + p.q * d * d * d / 3.0;
+        assert!((model.energy(&x, &s) - e).abs() <= 1e-12 * e.abs().max(1e-9));
+    }
+}

@@ -296,10 +296,10 @@ fn names_and_sizes() {
     assert_eq!(TenDof::INPUT_NAMES, ["z_t1", "z_t2", "z_t3", "z_t4"]);
     assert_eq!(TenDof::NX, 20);
     assert_eq!(TenDof::STATE_NAMES[10], "z_b1_dot");
-    // 4 primary vertical, 2 + 2 primary lateral and longitudinal, 4 + 4
-    // air springs and dampers, 2 + 2 secondary lateral and longitudinal,
+    // 4 primary vertical, 2 + 2 primary lateral and longitudinal, 4 air
+    // springs with their dampers, 2 + 2 secondary lateral and longitudinal,
     // the anti-roll bar, 2 bogie pitch gravity, car body pitch and roll gravity.
-    assert_eq!(TenDof::ELEMENT_NAMES.len(), 25);
+    assert_eq!(TenDof::ELEMENT_NAMES.len(), 21);
     let p = TenDofParams::default();
     assert_eq!((p.l_b, p.l_c, p.c_y), (1.25, 9.0, 15.0e3));
 }

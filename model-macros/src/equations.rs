@@ -103,31 +103,44 @@ fn lower(a: &mut Arena, e: &Expr) -> Id {
     }
 }
 
-/// Force `f(d, d')` and potential `V(d)` of a law.
-fn law(a: &mut Arena, law: &Law, d: Id, v: Id) -> (Id, Id) {
+/// Force `k d` and potential `k d^2 / 2` of a linear spring.
+fn spring(a: &mut Arena, k: Id, d: Id) -> (Id, Id) {
     let half = a.num(0.5);
     let d2 = a.pow(d, 2);
-    let spring = |a: &mut Arena, k: Id| {
-        let f = a.mul(&[k, d]);
-        let e = a.mul(&[half, k, d2]);
-        (f, e)
-    };
+    let f = a.mul(&[k, d]);
+    let e = a.mul(&[half, k, d2]);
+    (f, e)
+}
+
+/// Force `k d + q d^2` and potential `k d^2 / 2 + q d^3 / 3` of a
+/// quadratic spring.
+fn quadratic(a: &mut Arena, k: &Expr, q: &Expr, d: Id) -> (Id, Id) {
+    let k = lower(a, k);
+    let q = lower(a, q);
+    let (fk, ek) = spring(a, k, d);
+    let d2 = a.pow(d, 2);
+    let fq = a.mul(&[q, d2]);
+    let f = a.add(&[fk, fq]);
+    let third = a.num(1.0 / 3.0);
+    let d3 = a.pow(d, 3);
+    let eq = a.mul(&[third, q, d3]);
+    let e = a.add(&[ek, eq]);
+    (f, e)
+}
+
+/// Force `f(d, d')` and potential `V(d)` of a law.
+fn law(a: &mut Arena, law: &Law, d: Id, v: Id) -> (Id, Id) {
     match law {
         Law::Spring { k } | Law::Torsion { k } => {
             let k = lower(a, k);
-            spring(a, k)
+            spring(a, k, d)
         }
-        Law::QuadraticSpring { k, a: q } => {
-            let k = lower(a, k);
-            let q = lower(a, q);
-            let (fk, ek) = spring(a, k);
-            let fq = a.mul(&[q, d2]);
-            let f = a.add(&[fk, fq]);
-            let third = a.num(1.0 / 3.0);
-            let d3 = a.pow(d, 3);
-            let eq = a.mul(&[third, q, d3]);
-            let e = a.add(&[ek, eq]);
-            (f, e)
+        Law::QuadraticSpring { k, a: q } => quadratic(a, k, q, d),
+        Law::QuadraticSpringDamper { k, a: q, c } => {
+            let (fs, e) = quadratic(a, k, q, d);
+            let c = lower(a, c);
+            let fc = a.mul(&[c, v]);
+            (a.add(&[fs, fc]), e)
         }
         Law::Damper { c } => {
             let c = lower(a, c);
@@ -137,7 +150,7 @@ fn law(a: &mut Arena, law: &Law, d: Id, v: Id) -> (Id, Id) {
         Law::SpringDamper { k, c } => {
             let k = lower(a, k);
             let c = lower(a, c);
-            let (fk, e) = spring(a, k);
+            let (fk, e) = spring(a, k, d);
             let fc = a.mul(&[c, v]);
             (a.add(&[fk, fc]), e)
         }

@@ -80,6 +80,9 @@ pub enum Law {
     Damper { c: Expr },
     /// `k d + c d'`
     SpringDamper { k: Expr, c: Expr },
+    /// `k d + a d^2 + c d'` (an air spring with its damper on one
+    /// deflection)
+    QuadraticSpringDamper { k: Expr, a: Expr, c: Expr },
     /// `k phi` (a moment; same algebra as a spring)
     Torsion { k: Expr },
     /// A user law in `Expr::Deflection` and `Expr::Rate`.

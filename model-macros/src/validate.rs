@@ -204,6 +204,15 @@ pub const KINDS: &[(&str, &[&str])] = &[
     ),
     ("damper", &["damping", "deflection"]),
     ("spring_damper", &["stiffness", "damping", "deflection"]),
+    (
+        "quadratic_spring_damper",
+        &[
+            "stiffness",
+            "quadratic coefficient",
+            "damping",
+            "deflection",
+        ],
+    ),
     ("torsion", &["torsional stiffness", "angle"]),
     ("law", &["force law `|d, v| ...`", "deflection"]),
     ("stateful", &["external element", "deflection"]),
@@ -1019,6 +1028,14 @@ fn resolve_element(
                 let k = coef(0, sink);
                 let c = coef(1, sink);
                 k.zip(c).map(|(k, c)| Law::SpringDamper { k, c })
+            }
+            "quadratic_spring_damper" => {
+                let k = coef(0, sink);
+                let a = coef(1, sink);
+                let c = coef(2, sink);
+                k.zip(a)
+                    .zip(c)
+                    .map(|((k, a), c)| Law::QuadraticSpringDamper { k, a, c })
             }
             "stateful" => {
                 let name = match &el.args[0] {

@@ -27,8 +27,7 @@
 //! | `primary_vertical` | 4 wheelsets x 2 | `z_bi -/+ l_b phi_bi - z_tk` (front `-`) | `k_pz d + c_pz d'` = `F_pk` | `z_bi: -2F_p(front) - 2F_p(rear)`, `phi_bi: 2 l_b (F_p(front) - F_p(rear))` |
 //! | `primary_lateral` | 2 bogies x 4 | `y_bi` | `k_py d + c_py d'` = `F_pyi` | `y_bi: -4F_pyi` |
 //! | `primary_longitudinal` | 2 bogies x 4 | `d5 phi_bi` | `k_px d + c_px d'` = `F_pxi` | `phi_bi: -4F_pxi d5` |
-//! | `air_spring` | 2 bogies x 2 sides x 1 | `z_c + s b theta_c -/+ l_c phi_c - z_bi` (bogie 1 `-`, right `s = +1`) | `k_z d + a d^2` | with the damper, `F_ri`/`F_li`: `z_bi: +F`, `z_c: -F`, `phi_c: +/- l_c F`, `theta_c: -s b F` |
-//! | `vertical_damper` | same | same | `c_z d'` | (part of `F_ri`, `F_li`) |
+//! | `air_spring` | 2 bogies x 2 sides x 1 | `z_c + s b theta_c -/+ l_c phi_c - z_bi` (bogie 1 `-`, right `s = +1`) | `k_z d + a d^2 + c_z d'` = `F_ri`/`F_li` | `z_bi: +F`, `z_c: -F`, `phi_c: +/- l_c F`, `theta_c: -s b F` |
 //! | `secondary_lateral` | 2 bogies x 2 | `y_c - e theta_c - y_bi` | `k_y d + c_y d'` = `F_yi` | `y_bi: +2F_yi`, `y_c: -2F_yi`, `theta_c: +2 e F_yi` |
 //! | `secondary_longitudinal` | 2 bogies x 2 | `e phi_c - e_b phi_bi` | `k_x d + c_x d'` = `F_xi` | `phi_bi: +2 e_b F_xi`, `phi_c: -2 e F_xi` |
 //! | `anti_roll_bar` | 1 | `theta_c` | `2K d` | `theta_c: -2K theta_c` |
@@ -160,13 +159,10 @@ crate::vehicle_model! {
             primary_lateral[yb = y_b1, y_b2] * 4: spring_damper(k_py, c_py, yb),
             /// Eq. 44: four primary longitudinal spring-dampers per bogie on the lever d5.
             primary_longitudinal[pb = phi_b1, phi_b2] * 4: spring_damper(k_px, c_px, d5 * pb),
-            /// Eq. 45: one quadratic air spring per side per bogie
-            /// (`end = -1` bogie 1, at `-l_c`; `side = +1` right).
+            /// Eq. 45: one quadratic air spring with its vertical damper per
+            /// side per bogie (`end = -1` bogie 1, at `-l_c`; `side = +1` right).
             air_spring[(zb, end) = (z_b1, -1.0), (z_b2, 1.0); side = -1.0, 1.0]:
-                quadratic_spring(k_z, a, z_c + side * b * theta_c + end * l_c * phi_c - zb),
-            /// Eq. 45: the vertical damper beside each air spring.
-            vertical_damper[(zb, end) = (z_b1, -1.0), (z_b2, 1.0); side = -1.0, 1.0]:
-                damper(c_z, z_c + side * b * theta_c + end * l_c * phi_c - zb),
+                quadratic_spring_damper(k_z, a, c_z, z_c + side * b * theta_c + end * l_c * phi_c - zb),
             /// Eq. 46: two secondary lateral spring-dampers per bogie.
             secondary_lateral[yb = y_b1, y_b2] * 2: spring_damper(k_y, c_y, y_c - e * theta_c - yb),
             /// Eq. 47: two secondary longitudinal spring-dampers per bogie.
