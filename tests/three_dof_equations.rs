@@ -181,6 +181,22 @@ fn params_by_name() {
         "{err}"
     );
     assert!(m.set_param("a", f64::NAN).is_err());
+    // An inertia must stay positive; the rejected value is not kept.
+    for (name, value) in [("m_c", 0.0), ("j_cx", -1.0e5)] {
+        let before = m.params;
+        let err = m.set_param(name, value).expect_err("non-positive inertia");
+        assert!(
+            matches!(err, carbody::model_core::ParamError::Invalid { .. }),
+            "{err}"
+        );
+        assert!(
+            err.to_string().contains("inertias must be positive"),
+            "{err}"
+        );
+        assert_eq!(m.params, before);
+    }
+    m.set_param("m_c", 40_000.0).expect("positive");
+    assert_eq!(m.params.m_c, 40_000.0);
 }
 
 #[test]

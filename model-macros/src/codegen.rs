@@ -745,7 +745,23 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
                                 value,
                             });
                         }
-                        *slot = value;
+                        let old = ::core::mem::replace(slot, value);
+                        // The inertias depend on parameters alone: each
+                        // must stay a positive number.
+                        let mm = self.mass_matrix(&#cr::nalgebra::SVector::<f64, #nx>::zeros());
+                        for (i, dof) in Self::DOF_NAMES.iter().enumerate() {
+                            let m = mm[(i, i)];
+                            if !(m.is_finite() && m > 0.0) {
+                                if let ::core::option::Option::Some(slot) = self.params.get_mut(name) {
+                                    *slot = old;
+                                }
+                                return ::core::result::Result::Err(#cr::ParamError::Invalid {
+                                    name: name.into(),
+                                    value,
+                                    reason: ::std::format!("it makes the inertia of `{dof}` {m}; inertias must be positive"),
+                                });
+                            }
+                        }
                         ::core::result::Result::Ok(())
                     }
                     ::core::option::Option::None => ::core::result::Result::Err(

@@ -43,6 +43,31 @@ pub enum Expr {
     Powf(Box<Expr>, Box<Expr>),
 }
 
+impl Expr {
+    /// The value with parameters at `params` (`None` where the expression
+    /// involves inputs, DOFs or force-law arguments).
+    pub fn value(&self, params: &[f64]) -> Option<f64> {
+        Some(match self {
+            Expr::Num(x) => *x,
+            Expr::Param(p) => *params.get(p.0)?,
+            Expr::Input(_) | Expr::Dof(_) | Expr::Deflection | Expr::Rate => return None,
+            Expr::Neg(x) => -x.value(params)?,
+            Expr::Bin(op, l, r) => {
+                let (l, r) = (l.value(params)?, r.value(params)?);
+                match op {
+                    BinOp::Add => l + r,
+                    BinOp::Sub => l - r,
+                    BinOp::Mul => l * r,
+                    BinOp::Div => l / r,
+                }
+            }
+            Expr::Func(f, x) => f.apply(x.value(params)?),
+            Expr::Powi(x, k) => x.value(params)?.powi(*k),
+            Expr::Powf(x, y) => x.value(params)?.powf(y.value(params)?),
+        })
+    }
+}
+
 /// A declared parameter.
 #[derive(Debug)]
 pub struct Param {

@@ -716,6 +716,20 @@ pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
     let mut dofs = Vec::new();
     for d in &dofs_d {
         let inertia = lower(&d.inertia, &scope, Ctx::Inertia, &mut errs).unwrap_or(Expr::Num(1.0));
+        // With the defaults the inertia must be a positive number: a zero
+        // or negative mass has no equation of motion.
+        let defaults: Vec<f64> = params.iter().map(|p| p.default).collect();
+        if let Some(m) = inertia.value(&defaults) {
+            if !(m.is_finite() && m > 0.0) {
+                errs.push_spanned(
+                    &d.inertia,
+                    format!(
+                        "the inertia of `{}` is {m} with the default parameters; it must be positive",
+                        d.name
+                    ),
+                );
+            }
+        }
         let (doc, unit) = split_unit(&doc_text(&d.attrs));
         dofs.push(ir::Dof {
             name: d.name.clone(),
