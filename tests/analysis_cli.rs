@@ -2,38 +2,20 @@
 //! `chart`, `merge`), and the Floquet threshold against the growth of the
 //! sway in long time integrations.
 
+mod cli_support;
+
 use std::f64::consts::PI;
-use std::path::Path;
-use std::process::Command;
 
 use carbody::model_core::analysis::{threshold_amplitude, Threshold, ThresholdOptions};
 use carbody::model_core::integrate::Rk4;
 use carbody::model_core::nalgebra::SVector;
 use carbody::model_core::Harmonic;
 use carbody::presets;
+use cli_support::{
+    argv, argv_with, assert_one_line, assert_sane_file, files, json, num, read, run_expecting,
+    run_ok, run_refused, tempdir, tuned_bounce_hz, utf8, Csv,
+};
 use serde_json::Value;
-
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_carbody"))
-        .args(args)
-        .output()
-        .expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn json(args: &[&str]) -> Value {
-    let (code, out, err) = run(args);
-    assert_eq!(code, 0, "{args:?}: {err}");
-    serde_json::from_str(&out).expect("json")
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
 
 /// Undamped frequencies (Hz) and sway radii `y / theta` of Eq. 13's
 /// `K q = w^2 M q`, solved by hand: the bounce `4 k_z / M_c`, and the
@@ -134,8 +116,7 @@ fn modes_json_follows_the_contract_and_eq13() {
             assert!((num(&t["ratio"]) - 2.0).abs() < 1e-9);
         }
     }
-    let (code, table, err) = run(&["modes", "--preset", "paper"]);
-    assert_eq!(code, 0, "{err}");
+    let (table, _) = run_ok(&argv("modes --preset paper"));
     assert!(
         table.contains("lower-centre") && table.contains("2:1 check"),
         "{table}"
@@ -144,27 +125,20 @@ fn modes_json_follows_the_contract_and_eq13() {
 
 #[test]
 fn response_gives_the_bounce_transmissibility() {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = tempdir();
     let out = dir.path().join("h.csv");
-    let (code, _, err) = run(&[
-        "response",
-        "--preset",
-        "paper",
-        "--frequency-hz",
-        "0.1:2:20",
-        "--output",
-        out.to_str().expect("utf8"),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let text = std::fs::read_to_string(&out).expect("csv");
-    let mut lines = text.lines();
+    run_ok(&argv_with(
+        "response --preset paper --frequency-hz 0.1:2:20 --output",
+        &[utf8(&out)],
+    ));
+    let csv = Csv::read(&out);
     assert_eq!(
-        lines.next(),
-        Some("frequency_hz,input,dof,magnitude,phase_rad,re,im")
+        csv.header,
+        "frequency_hz,input,dof,magnitude,phase_rad,re,im"
     );
-    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let rows = &csv.rows;
     assert_eq!(rows.len(), 20 * 3);
-    let p = json(&["params", "--preset", "paper"]);
+    let p = json(&argv("params --preset paper"));
     let (kz, cz, m) = (num(&p["k_z"]), num(&p["c_z"]), num(&p["m_c"]));
     for r in rows.iter().filter(|r| r[2] == "z_c") {
         assert_eq!(r[1], "z0");
@@ -187,15 +161,9 @@ fn response_gives_the_bounce_transmissibility() {
     for r in rows.iter().filter(|r| r[2] != "z_c") {
         assert_eq!(r[3].parse::<f64>().ok(), Some(0.0), "{r:?}");
     }
-    let v = json(&[
-        "response",
-        "--preset",
-        "tuned",
-        "--frequency-hz",
-        "0.5:1.5:3",
-        "--format",
-        "json",
-    ]);
+    let v = json(&argv(
+        "response --preset tuned --frequency-hz 0.5:1.5:3 --format json",
+    ));
     assert_eq!(v["frequency_hz"], serde_json::json!([0.5, 1.0, 1.5]));
     assert_eq!(
         v["response"]["z0"]["z_c"]["magnitude"]
@@ -205,28 +173,15 @@ fn response_gives_the_bounce_transmissibility() {
     );
 }
 
-/// The tuned preset's bounce frequency from `carbody params`.
-fn tuned_bounce_hz() -> f64 {
-    let p = json(&["params", "--preset", "tuned", "--format", "json"]);
-    (4.0 * num(&p["k_z"]) / num(&p["m_c"])).sqrt() / (2.0 * PI)
-}
-
 #[test]
 fn threshold_json_for_the_tuned_bounce_frequency() {
     let f = format!("{}", tuned_bounce_hz());
-    let v = json(&[
-        "threshold",
-        "--model",
-        "three-dof",
-        "--preset",
-        "tuned",
-        "--frequency-hz",
-        &f,
-        "--method",
-        "floquet",
-        "--format",
-        "json",
-    ]);
+    let threshold = |flags: &str| {
+        json(&argv(&format!(
+            "threshold --preset tuned --frequency-hz {f} {flags}"
+        )))
+    };
+    let v = threshold("--model three-dof --method floquet --format json");
     let a = num(&v["threshold_amplitude_m"]);
     assert!(a.is_finite() && a > 0.0 && a < 0.05, "{a}");
     assert_eq!(v["method"], "floquet");
@@ -244,47 +199,24 @@ fn threshold_json_for_the_tuned_bounce_frequency() {
     println!("tuned threshold at {f} Hz: {a:.6e} m");
 
     // No instability below a small maximum: null with a reason, exit 0.
-    let v = json(&[
-        "threshold",
-        "--preset",
-        "tuned",
-        "--frequency-hz",
-        &f,
-        "--amplitude-max-m",
-        "0.002",
-        "--format",
-        "json",
-    ]);
+    let v = threshold("--amplitude-max-m 0.002 --format json");
     assert_eq!(v["threshold_amplitude_m"], Value::Null);
     assert_eq!(v["outcome"], "stable-up-to-max");
     assert!(v["reason"].as_str().is_some_and(|r| r.contains("0.002")));
     assert!(num(&v["max_multiplier_below"]) < 1.0);
 
     // The other methods share the contract (tests/sway_cli.rs checks it).
-    let v = json(&[
-        "threshold",
-        "--preset",
-        "tuned",
-        "--frequency-hz",
-        &f,
-        "--method",
-        "mms",
-        "--format",
-        "json",
-    ]);
+    let v = threshold("--method mms --format json");
     assert_eq!(v["method"], "mms");
     assert_eq!(v["outcome"], "found");
 }
 
-fn chart_args<'a>(preset: &'a str, out: &'a str, amplitudes: &'a str) -> Vec<&'a str> {
+/// `carbody chart` over the given frequency and amplitude ranges.
+fn chart_ranges<'a>(frequencies: &'a str, amplitudes: &'a str, out: &'a str) -> Vec<&'a str> {
     vec![
         "chart",
-        "--model",
-        "three-dof",
-        "--preset",
-        preset,
         "--frequency-hz",
-        "1.0:1.04:5",
+        frequencies,
         "--amplitude-m",
         amplitudes,
         "--output",
@@ -292,38 +224,29 @@ fn chart_args<'a>(preset: &'a str, out: &'a str, amplitudes: &'a str) -> Vec<&'a
     ]
 }
 
-fn files(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .map(|d| {
-            d.map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
-    names.sort();
-    names
+/// The 3-DOF's chart near the tuned bounce frequency.
+fn chart_args<'a>(preset: &'a str, out: &'a str, amplitudes: &'a str) -> Vec<&'a str> {
+    let mut args = chart_ranges("1.0:1.04:5", amplitudes, out);
+    args.extend(["--model", "three-dof", "--preset", preset]);
+    args
 }
 
 #[test]
 fn chart_shards_merge_into_the_unsharded_chart() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = tempdir();
     let whole = tmp.path().join("whole");
     let shards = tmp.path().join("shards");
     let merged = tmp.path().join("merged");
-    let (w, s, m) = (
-        whole.to_str().expect("utf8"),
-        shards.to_str().expect("utf8"),
-        merged.to_str().expect("utf8"),
-    );
+    let (w, s, m) = (utf8(&whole), utf8(&shards), utf8(&merged));
     let amps = "0:0.009:4";
     let mut args = chart_args("tuned", w, amps);
     args.extend(["--threads", "2"]);
-    let (code, _, err) = run(&args);
-    assert_eq!(code, 0, "{err}");
+    run_ok(&args);
     assert_eq!(
         files(&whole),
         ["chart.csv", "chart.json", "chart.png", "chart.svg"]
     );
-    let csv = std::fs::read_to_string(whole.join("chart.csv")).expect("csv");
+    let csv = read(&whole.join("chart.csv"));
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
@@ -349,14 +272,12 @@ fn chart_shards_merge_into_the_unsharded_chart() {
         let mu: f64 = f[2].parse().expect("multiplier");
         assert_eq!(f[4], if mu < 1.0 { "true" } else { "false" });
     }
-    let png = std::fs::read(whole.join("chart.png")).expect("png");
-    assert_eq!(&png[1..4], b"PNG");
+    assert_sane_file(&whole.join("chart.png"));
 
     for k in ["2/2", "1/2"] {
         let mut args = chart_args("tuned", s, amps);
         args.extend(["--shard", k, "--threads", "1"]);
-        let (code, _, err) = run(&args);
-        assert_eq!(code, 0, "{k}: {err}");
+        run_ok(&args);
     }
     assert_eq!(
         files(&shards),
@@ -367,11 +288,10 @@ fn chart_shards_merge_into_the_unsharded_chart() {
             "chart.shard-2-of-2.json"
         ]
     );
-    let first = std::fs::read_to_string(shards.join("chart.shard-1-of-2.csv")).expect("csv");
+    let first = read(&shards.join("chart.shard-1-of-2.csv"));
     // Rows 0, 2, 4 of 5: 3 x 4 cells.
     assert_eq!(first.lines().count(), 1 + 3 * 4);
-    let (code, _, err) = run(&["merge", "--output", m, s]);
-    assert_eq!(code, 0, "{err}");
+    run_ok(&["merge", "--output", m, s]);
     for f in ["chart.csv", "chart.json", "chart.svg", "chart.png"] {
         let a = std::fs::read(whole.join(f)).expect("whole");
         let b = std::fs::read(merged.join(f)).expect("merged");
@@ -380,45 +300,33 @@ fn chart_shards_merge_into_the_unsharded_chart() {
 
     // Refused merges exit 2 and write nothing.
     let bad = tmp.path().join("bad");
-    let b = bad.to_str().expect("utf8");
+    let b = utf8(&bad);
     let one = shards.join("chart.shard-1-of-2.csv");
-    let one = one.to_str().expect("utf8");
+    let one = utf8(&one);
     let other_grid = tmp.path().join("other");
-    let o = other_grid.to_str().expect("utf8");
-    let mut args = chart_args("tuned", o, "0:0.006:4");
-    args.extend(["--shard", "2/2"]);
-    assert_eq!(run(&args).0, 0);
-    let mut args = chart_args("tuned", o, amps);
-    args.extend(["--shard", "1/3"]);
-    assert_eq!(run(&args).0, 0);
+    let o = utf8(&other_grid);
+    for (amplitudes, shard) in [("0:0.006:4", "2/2"), (amps, "1/3")] {
+        let mut args = chart_args("tuned", o, amplitudes);
+        args.extend(["--shard", shard]);
+        run_ok(&args);
+    }
     let two_other = other_grid.join("chart.shard-2-of-2.csv");
     let three = other_grid.join("chart.shard-1-of-3.csv");
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["merge", "--output", b, one], "cells missing"),
         (vec!["merge", "--output", b, one, one], "given twice"),
+        (vec!["merge", "--output", b, one, utf8(&two_other)], "grids"),
         (
-            vec![
-                "merge",
-                "--output",
-                b,
-                one,
-                two_other.to_str().expect("utf8"),
-            ],
-            "grids",
-        ),
-        (
-            vec!["merge", "--output", b, one, three.to_str().expect("utf8")],
+            vec!["merge", "--output", b, one, utf8(&three)],
             "of 2 shards",
         ),
         (
-            vec!["merge", "--output", b, tmp.path().to_str().expect("utf8")],
+            vec!["merge", "--output", b, utf8(tmp.path())],
             "no chart.shard",
         ),
     ];
     for (args, want) in cases {
-        let (code, _, err) = run(&args);
-        assert_eq!(code, 2, "{args:?}: {err}");
-        assert!(err.contains(want), "{args:?}: expected `{want}` in {err}");
+        run_refused(&args, want);
         assert!(files(&bad).is_empty(), "{args:?} wrote {:?}", files(&bad));
     }
     // A shard whose cells were tampered with is refused too.
@@ -428,165 +336,54 @@ fn chart_shards_merge_into_the_unsharded_chart() {
         std::fs::copy(shards.join(&f), tampered.join(&f)).expect("copy");
     }
     let path = tampered.join("chart.shard-2-of-2.csv");
-    let text = std::fs::read_to_string(&path).expect("csv");
+    let text = read(&path);
     let mut lines: Vec<&str> = text.lines().collect();
     let duplicate = lines[1];
     lines.push(duplicate);
     std::fs::write(&path, lines.join("\n") + "\n").expect("write");
-    let (code, _, err) = run(&["merge", "--output", b, tampered.to_str().expect("utf8")]);
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("appears twice"), "{err}");
+    run_refused(&["merge", "--output", b, utf8(&tampered)], "appears twice");
     assert!(files(&bad).is_empty());
 }
 
 #[test]
 fn bad_ranges_exit_2_without_output() {
-    let tmp = tempfile::tempdir().expect("tempdir");
+    let tmp = tempdir();
     let out = tmp.path().join("out");
-    let o = out.to_str().expect("utf8");
+    let o = utf8(&out);
     let file = tmp.path().join("h.csv");
-    let f = file.to_str().expect("utf8");
+    let f = utf8(&file);
+    let shard =
+        |k: &'static str| [chart_ranges("1:2:3", "0:0.01:3", o), vec!["--shard", k]].concat();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (
-            vec![
-                "chart",
-                "--frequency-hz",
-                "1:2",
-                "--amplitude-m",
-                "0:0.01:3",
-                "--output",
-                o,
-            ],
+            chart_ranges("1:2", "0:0.01:3", o),
             "expected START:END:COUNT",
         ),
+        (chart_ranges("1:2:0", "0:0.01:3", o), "at least 1"),
+        (chart_ranges("1:2:x", "0:0.01:3", o), "not a whole number"),
+        (chart_ranges("1:1:3", "0:0.01:3", o), "must differ"),
+        (chart_ranges("-1:2:3", "0:0.01:3", o), "finite and positive"),
+        (chart_ranges("1:2:3", "-0.01:0.01:3", o), "not negative"),
+        (chart_ranges("1:inf:3", "0:0.01:3", o), "finite"),
+        (shard("3/2"), "K/N"),
+        (shard("0/2"), "K/N"),
         (
-            vec![
-                "chart",
-                "--frequency-hz",
-                "1:2:0",
-                "--amplitude-m",
-                "0:0.01:3",
-                "--output",
-                o,
-            ],
-            "at least 1",
-        ),
-        (
-            vec![
-                "chart",
-                "--frequency-hz",
-                "1:2:x",
-                "--amplitude-m",
-                "0:0.01:3",
-                "--output",
-                o,
-            ],
-            "not a whole number",
-        ),
-        (
-            vec![
-                "chart",
-                "--frequency-hz",
-                "1:1:3",
-                "--amplitude-m",
-                "0:0.01:3",
-                "--output",
-                o,
-            ],
-            "must differ",
-        ),
-        (
-            vec![
-                "chart",
-                "--frequency-hz",
-                "-1:2:3",
-                "--amplitude-m",
-                "0:0.01:3",
-                "--output",
-                o,
-            ],
-            "finite and positive",
-        ),
-        (
-            vec![
-                "chart",
-                "--frequency-hz",
-                "1:2:3",
-                "--amplitude-m",
-                "-0.01:0.01:3",
-                "--output",
-                o,
-            ],
-            "not negative",
-        ),
-        (
-            vec![
-                "chart",
-                "--frequency-hz",
-                "1:inf:3",
-                "--amplitude-m",
-                "0:0.01:3",
-                "--output",
-                o,
-            ],
-            "finite",
-        ),
-        (
-            vec![
-                "chart",
-                "--frequency-hz",
-                "1:2:3",
-                "--amplitude-m",
-                "0:0.01:3",
-                "--output",
-                o,
-                "--shard",
-                "3/2",
-            ],
-            "K/N",
-        ),
-        (
-            vec![
-                "chart",
-                "--frequency-hz",
-                "1:2:3",
-                "--amplitude-m",
-                "0:0.01:3",
-                "--output",
-                o,
-                "--shard",
-                "0/2",
-            ],
-            "K/N",
-        ),
-        (
-            vec!["response", "--frequency-hz", "0.5:a:3", "--output", f],
+            argv_with("response --frequency-hz 0.5:a:3 --output", &[f]),
             "not a number",
         ),
         (
-            vec!["response", "--frequency-hz", "-0.5:1:3", "--output", f],
+            argv_with("response --frequency-hz -0.5:1:3 --output", &[f]),
             "not negative",
         ),
+        (argv("threshold --frequency-hz 0"), "finite and positive"),
         (
-            vec!["threshold", "--frequency-hz", "0"],
-            "finite and positive",
-        ),
-        (
-            vec![
-                "threshold",
-                "--frequency-hz",
-                "1",
-                "--amplitude-max-m",
-                "-1",
-            ],
+            argv("threshold --frequency-hz 1 --amplitude-max-m -1"),
             "finite and positive",
         ),
     ];
     for (args, want) in cases {
-        let (code, stdout, err) = run(&args);
-        assert_eq!(code, 2, "{args:?}: {err}");
-        assert!(err.contains(want), "{args:?}: expected `{want}` in {err}");
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        let (stdout, err) = run_refused(&args, want);
+        assert_one_line(&err);
         assert!(stdout.is_empty());
         assert!(!out.exists() && !file.exists(), "{args:?} left output");
     }
@@ -711,12 +508,7 @@ fn floquet_threshold_matches_the_growth_of_long_rk4_runs() {
 
 #[test]
 fn resonances_ranks_the_tuned_bounce_sway_pair_first() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_carbody"))
-        .args(["resonances", "--preset", "tuned", "--format", "json"])
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(0));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let v = json(&argv("resonances --preset tuned --format json"));
     let first = &v["internal"]["pairs"][0];
     assert_eq!(first["driver"]["dominant_dof"], "z_c");
     let ratio = first["frequency_ratio"].as_f64().expect("ratio");
@@ -724,9 +516,5 @@ fn resonances_ranks_the_tuned_bounce_sway_pair_first() {
     let a = first["threshold"].as_f64().expect("threshold");
     // The exact-projection MMS threshold at the bounce frequency.
     assert!((a - 3.99e-3).abs() < 0.02e-3, "{a}");
-    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_carbody"))
-        .args(["resonances", "--ratio-tolerance", "-1"])
-        .output()
-        .expect("runs");
-    assert_eq!(bad.status.code(), Some(2));
+    run_expecting(2, &argv("resonances --ratio-tolerance -1"));
 }
