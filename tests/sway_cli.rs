@@ -3,36 +3,17 @@
 //! `sweep` and `study` files, bad inputs, and the reproduction's sway
 //! section in quick mode.
 
+mod cli_support;
+
 use std::collections::BTreeSet;
-use std::f64::consts::PI;
-use std::path::Path;
-use std::process::Command;
 
 use carbody::reproduce::{self, Context, Status};
 use carbody::sway::{MMS_CSV_HEADER, STUDY_CSV_COLUMNS, SWEEP_CSV_HEADER};
+use cli_support::{
+    argv, argv_with, assert_one_line, assert_sane_file, files, json, num, read_json, run_ok,
+    run_refused, tempdir, tuned_bounce_hz, utf8, Csv,
+};
 use serde_json::Value;
-
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_carbody"))
-        .args(args)
-        .output()
-        .expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn json(args: &[&str]) -> Value {
-    let (code, out, err) = run(args);
-    assert_eq!(code, 0, "{args:?}: {err}");
-    serde_json::from_str(&out).expect("json")
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
 
 fn keys(v: &Value) -> BTreeSet<String> {
     v.as_object()
@@ -40,59 +21,23 @@ fn keys(v: &Value) -> BTreeSet<String> {
         .unwrap_or_default()
 }
 
-/// The tuned preset's bounce frequency (Hz) from `carbody params`.
-fn tuned_bounce_hz() -> String {
-    let p = json(&["params", "--preset", "tuned", "--format", "json"]);
-    format!(
-        "{}",
-        (4.0 * num(&p["k_z"]) / num(&p["m_c"])).sqrt() / (2.0 * PI)
-    )
-}
-
 /// Short numerical runs (900 s of 2 ms steps, fit after 500 s) over a
 /// bracket around the threshold: the same estimate as the defaults to
 /// about 1e-4 (the rate is nearly linear in the amplitude there).
-const FAST_NUMERICAL: [&str; 16] = [
-    "--amplitude-min-m",
-    "0.003",
-    "--amplitude-max-m",
-    "0.006",
-    "--scan-points",
-    "4",
-    "--refine-rounds",
-    "1",
-    "--refine-points",
-    "3",
-    "--dt-s",
-    "2e-3",
-    "--duration-s",
-    "900",
-    "--fit-from-s",
-    "500",
-];
+const FAST_NUMERICAL: &str = "--amplitude-min-m 0.003 --amplitude-max-m 0.006 --scan-points 4 \
+    --refine-rounds 1 --refine-points 3 --dt-s 2e-3 --duration-s 900 --fit-from-s 500";
 
 #[test]
 fn the_three_threshold_methods_share_one_json_contract() {
     let f = tuned_bounce_hz();
-    let base = [
-        "threshold",
-        "--preset",
-        "tuned",
-        "--frequency-hz",
-        &f,
-        "--format",
-        "json",
-        "--method",
-    ];
-    let with = |method: &str, extra: &[&str]| {
-        let mut args: Vec<&str> = base.to_vec();
-        args.push(method);
-        args.extend_from_slice(extra);
-        json(&args)
+    let with = |method: &str, extra: &str| {
+        json(&argv(&format!(
+            "threshold --preset tuned --frequency-hz {f} --format json --method {method} {extra}"
+        )))
     };
-    let mms = with("mms", &[]);
-    let floquet = with("floquet", &[]);
-    let numerical = with("numerical", &FAST_NUMERICAL);
+    let mms = with("mms", "");
+    let floquet = with("floquet", "");
+    let numerical = with("numerical", FAST_NUMERICAL);
     let reports = [&mms, &floquet, &numerical];
     for (r, m) in reports.iter().zip(["mms", "floquet", "numerical"]) {
         assert_eq!(r["method"], m);
@@ -145,61 +90,25 @@ fn the_three_threshold_methods_share_one_json_contract() {
     assert!(num(&bracket[0]) <= a_numerical && a_numerical <= num(&bracket[1]));
 
     // The literal projection, as printed in Eqs. 14/15.
-    let literal = with("mms", &["--projection", "literal"]);
+    let literal = with("mms", "--projection literal");
     let a_literal = num(&literal["threshold_amplitude_m"]);
     assert!((a_literal / 0.142 - 1.0).abs() < 0.01, "{a_literal}");
     assert_eq!(literal["settings"]["projection"], "literal");
 }
 
-fn files(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
-    v.sort();
-    v
-}
-
-fn non_empty(path: &Path) -> bool {
-    std::fs::metadata(path).is_ok_and(|m| m.len() > 0)
-}
-
 #[test]
 fn sweep_writes_both_directions_and_the_mms_curve() {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = tempdir();
     let out = dir.path().join("sweep");
     let f = tuned_bounce_hz();
-    let (code, stdout, err) = run(&[
-        "sweep",
-        "--model",
-        "three-dof",
-        "--preset",
-        "tuned",
-        "--over",
-        "amplitude",
-        "--from",
-        "0",
-        "--to",
-        "0.008",
-        "--steps",
-        "3",
-        "--frequency-hz",
-        &f,
-        "--direction",
-        "both",
-        "--dt-s",
-        "5e-3",
-        "--max-time-s",
-        "300",
-        "--min-time-s",
-        "50",
-        "--output",
-        out.to_str().expect("utf8"),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let (stdout, _) = run_ok(&argv_with(
+        &format!(
+            "sweep --model three-dof --preset tuned --over amplitude --from 0 --to 0.008 \
+             --steps 3 --frequency-hz {f} --direction both --dt-s 5e-3 --max-time-s 300 \
+             --min-time-s 50 --output"
+        ),
+        &[utf8(&out)],
+    ));
     assert!(stdout.is_empty());
     let want = [
         "sweep.csv",
@@ -214,12 +123,11 @@ fn sweep_writes_both_directions_and_the_mms_curve() {
     ];
     assert_eq!(files(&out), want);
     for f in want {
-        assert!(non_empty(&out.join(f)), "{f} is empty");
+        assert_sane_file(&out.join(f));
     }
-    let csv = std::fs::read_to_string(out.join("sweep.csv")).expect("csv");
-    let mut lines = csv.lines();
-    assert_eq!(lines.next(), Some(SWEEP_CSV_HEADER));
-    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let csv = Csv::read(&out.join("sweep.csv"));
+    assert_eq!(csv.header, SWEEP_CSV_HEADER);
+    let rows = &csv.rows;
     assert_eq!(rows.len(), 6);
     let columns = SWEEP_CSV_HEADER.split(',').count();
     assert!(rows.iter().all(|r| r.len() == columns));
@@ -236,13 +144,10 @@ fn sweep_writes_both_directions_and_the_mms_curve() {
     assert!(rows.iter().all(|r| r[columns - 1] == "0.0001"));
     assert!(rows[0][11] == "true" && rows[3][11] == "true");
 
-    let mms = std::fs::read_to_string(out.join("sweep_mms.csv")).expect("mms");
-    let mut lines = mms.lines();
-    assert_eq!(lines.next(), Some(MMS_CSV_HEADER));
-    assert_eq!(lines.count(), 21);
-    let meta: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).expect("json"))
-            .expect("json");
+    let mms = Csv::read(&out.join("sweep_mms.csv"));
+    assert_eq!(mms.header, MMS_CSV_HEADER);
+    assert_eq!(mms.rows.len(), 21);
+    let meta = read_json(&out.join("sweep.json"));
     assert_eq!(num(&meta["initial_roll_rad"]), 1e-4);
     assert_eq!(meta["over"], "amplitude");
     assert_eq!(meta["points"], 6);
@@ -250,27 +155,14 @@ fn sweep_writes_both_directions_and_the_mms_curve() {
 
 #[test]
 fn study_writes_json_or_csv_and_a_figure() {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = tempdir();
     let out = dir.path().join("json");
-    let v = {
-        let (code, _, err) = run(&[
-            "study",
-            "--preset",
-            "tuned",
-            "--vary",
-            "c_z=5e3:1.5e4:3",
-            "--at-resonance",
-            "--method",
-            "mms",
-            "--format",
-            "json",
-            "--output",
-            out.to_str().expect("utf8"),
-        ]);
-        assert_eq!(code, 0, "{err}");
-        let text = std::fs::read_to_string(out.join("study.json")).expect("study.json");
-        serde_json::from_str::<Value>(&text).expect("json")
-    };
+    run_ok(&argv_with(
+        "study --preset tuned --vary c_z=5e3:1.5e4:3 --at-resonance --method mms --format json \
+         --output",
+        &[utf8(&out)],
+    ));
+    let v = read_json(&out.join("study.json"));
     assert_eq!(files(&out), ["study.json", "study.png", "study.svg"]);
     assert_eq!(v["vary"]["name"], "c_z");
     assert_eq!(v["vary"]["unit"], "N s/m");
@@ -296,38 +188,22 @@ fn study_writes_json_or_csv_and_a_figure() {
 
     // CSV, Floquet, a fixed frequency and the preset's k_z held.
     let out = dir.path().join("csv");
-    let f = tuned_bounce_hz();
-    let (code, _, err) = run(&[
-        "study",
-        "--preset",
-        "tuned",
-        "--vary",
-        "k_arb=1.8e6:2.2e6:3",
-        "--frequency-hz",
-        &f,
-        "--hold-kz",
-        "--method",
-        "floquet",
-        "--format",
-        "csv",
-        "--threads",
-        "2",
-        "--output",
-        out.to_str().expect("utf8"),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let f = tuned_bounce_hz().to_string();
+    run_ok(&argv_with(
+        &format!(
+            "study --preset tuned --vary k_arb=1.8e6:2.2e6:3 --frequency-hz {f} --hold-kz \
+             --method floquet --format csv --threads 2 --output"
+        ),
+        &[utf8(&out)],
+    ));
     assert_eq!(files(&out), ["study.csv", "study.png", "study.svg"]);
-    let csv = std::fs::read_to_string(out.join("study.csv")).expect("csv");
-    let mut lines = csv.lines();
-    assert_eq!(
-        lines.next(),
-        Some(format!("k_arb,{STUDY_CSV_COLUMNS}").as_str())
-    );
-    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let csv = Csv::read(&out.join("study.csv"));
+    assert_eq!(csv.header, format!("k_arb,{STUDY_CSV_COLUMNS}"));
+    let rows = &csv.rows;
     assert_eq!(rows.len(), 3);
-    let kz: BTreeSet<&str> = rows.iter().map(|r| r[1]).collect();
+    let kz: BTreeSet<&str> = rows.iter().map(|r| r[1].as_str()).collect();
     assert_eq!(kz.len(), 1, "k_z held: {kz:?}");
-    assert!(rows.iter().all(|r| r[2] == f && r[8] == "found"), "{csv}");
+    assert!(rows.iter().all(|r| r[2] == f && r[8] == "found"), "{csv:?}");
     // At a fixed frequency the threshold is least where the sway is tuned
     // to 2:1 (the preset's own k_arb): detuning either way raises it.
     let t: Vec<f64> = rows
@@ -339,244 +215,98 @@ fn study_writes_json_or_csv_and_a_figure() {
 
 #[test]
 fn bad_inputs_exit_2_and_write_nothing() {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = tempdir();
     let out = dir.path().join("out");
-    let o = out.to_str().expect("utf8");
-    let sweep = |extra: &[&'static str]| -> Vec<&'static str> {
-        let mut v = vec!["sweep", "--preset", "tuned"];
-        v.extend_from_slice(extra);
-        v
-    };
-    let study = |extra: &[&'static str]| -> Vec<&'static str> {
-        let mut v = vec!["study", "--preset", "tuned"];
-        v.extend_from_slice(extra);
-        v
-    };
-    let cases: Vec<(Vec<&str>, &str)> = vec![
+    let o = utf8(&out);
+    let frequency_sweep = "sweep --preset tuned --over frequency --from";
+    let amplitude_sweep = "sweep --preset tuned --over amplitude --from 0 --to 0.01";
+    let study = "study --preset tuned --vary";
+    let cases: Vec<(String, &str)> = vec![
         (
-            sweep(&[
-                "--over",
-                "frequency",
-                "--from",
-                "1",
-                "--to",
-                "1.1",
-                "--steps",
-                "3",
-            ]),
+            format!("{frequency_sweep} 1 --to 1.1 --steps 3"),
             "needs `--amplitude-m`",
         ),
         (
-            sweep(&[
-                "--over",
-                "amplitude",
-                "--from",
-                "0",
-                "--to",
-                "0.01",
-                "--steps",
-                "3",
-                "--frequency-hz",
-                "1",
-                "--amplitude-m",
-                "0.004",
-            ]),
+            format!("{amplitude_sweep} --steps 3 --frequency-hz 1 --amplitude-m 0.004"),
             "not `--amplitude-m`",
         ),
         (
-            sweep(&[
-                "--over",
-                "amplitude",
-                "--from",
-                "0",
-                "--to",
-                "0.01",
-                "--steps",
-                "0",
-                "--frequency-hz",
-                "1",
-            ]),
+            format!("{amplitude_sweep} --steps 0 --frequency-hz 1"),
             "`--steps`",
         ),
         (
-            sweep(&[
-                "--over",
-                "frequency",
-                "--from",
-                "1",
-                "--to",
-                "1",
-                "--steps",
-                "3",
-                "--amplitude-m",
-                "0.004",
-            ]),
+            format!("{frequency_sweep} 1 --to 1 --steps 3 --amplitude-m 0.004"),
             "must differ",
         ),
         (
-            sweep(&[
-                "--over",
-                "frequency",
-                "--from",
-                "-1",
-                "--to",
-                "1",
-                "--steps",
-                "3",
-                "--amplitude-m",
-                "0.004",
-            ]),
+            format!("{frequency_sweep} -1 --to 1 --steps 3 --amplitude-m 0.004"),
             "positive",
         ),
         (
-            sweep(&[
-                "--over",
-                "amplitude",
-                "--from",
-                "0",
-                "--to",
-                "0.01",
-                "--steps",
-                "3",
-                "--frequency-hz",
-                "1",
-                "--dt-s",
-                "-1",
-            ]),
+            format!("{amplitude_sweep} --steps 3 --frequency-hz 1 --dt-s -1"),
             "`--dt-s`",
         ),
         (
-            sweep(&[
-                "--over",
-                "amplitude",
-                "--from",
-                "0",
-                "--to",
-                "0.01",
-                "--steps",
-                "3",
-                "--frequency-hz",
-                "1",
-                "--initial-roll-rad",
-                "0",
-            ]),
+            format!("{amplitude_sweep} --steps 3 --frequency-hz 1 --initial-roll-rad 0"),
             "`--initial-roll-rad`",
         ),
         (
-            vec![
-                "sweep",
-                "--model",
-                "ten-dof",
-                "--over",
-                "amplitude",
-                "--from",
-                "0",
-                "--to",
-                "0.01",
-                "--steps",
-                "3",
-                "--frequency-hz",
-                "1",
-            ],
+            "sweep --model ten-dof --over amplitude --from 0 --to 0.01 --steps 3 --frequency-hz 1"
+                .into(),
             "ten-dof",
         ),
         (
-            vec![
-                "sweep",
-                "--preset",
-                "tunde",
-                "--over",
-                "amplitude",
-                "--from",
-                "0",
-                "--to",
-                "0.01",
-                "--steps",
-                "3",
-                "--frequency-hz",
-                "1",
-            ],
+            "sweep --preset tunde --over amplitude --from 0 --to 0.01 --steps 3 --frequency-hz 1"
+                .into(),
             "unknown preset",
         ),
         (
-            study(&["--vary", "k_q=1:2:3", "--at-resonance"]),
+            format!("{study} k_q=1:2:3 --at-resonance"),
             "unknown parameter `k_q`",
         ),
-        (study(&["--vary", "c_z=1:2", "--at-resonance"]), "`--vary`"),
+        (format!("{study} c_z=1:2 --at-resonance"), "`--vary`"),
+        (format!("{study} c_z --at-resonance"), "NAME=FROM:TO:N"),
         (
-            study(&["--vary", "c_z", "--at-resonance"]),
-            "NAME=FROM:TO:N",
-        ),
-        (
-            study(&["--vary", "c_z=1e4:2e4:3", "--frequency-hz", "-1"]),
+            format!("{study} c_z=1e4:2e4:3 --frequency-hz -1"),
             "`--frequency-hz`",
         ),
         (
-            study(&[
-                "--vary",
-                "c_z=1e4:2e4:3",
-                "--at-resonance",
-                "--method",
-                "numerical",
-                "--initial-roll-rad",
-                "0",
-            ]),
+            format!("{study} c_z=1e4:2e4:3 --at-resonance --method numerical --initial-roll-rad 0"),
             "`--initial-roll-rad`",
         ),
         (
-            study(&[
-                "--vary",
-                "c_z=1e4:2e4:3",
-                "--at-resonance",
-                "--frequency-hz",
-                "1",
-            ]),
+            format!("{study} c_z=1e4:2e4:3 --at-resonance --frequency-hz 1"),
             "cannot be used with",
         ),
-        (study(&["--vary", "c_z=1e4:2e4:3"]), "--frequency-hz"),
+        (format!("{study} c_z=1e4:2e4:3"), "--frequency-hz"),
     ];
-    for (mut args, want) in cases {
-        args.extend_from_slice(&["--output", o]);
-        let (code, stdout, err) = run(&args);
-        assert_eq!(code, 2, "{args:?}: {err}");
-        assert!(err.contains(want), "{args:?}: expected `{want}` in {err}");
+    for (line, want) in &cases {
+        let args = argv_with(line, &["--output", o]);
+        let (stdout, _) = run_refused(&args, want);
         assert!(stdout.is_empty());
         assert!(!out.exists(), "{args:?} left output");
     }
     // The threshold command writes to stdout: nothing there on bad input.
     let f = tuned_bounce_hz();
-    for (extra, want) in [
+    for (flags, want) in [
         (
-            vec!["--method", "numerical", "--initial-roll-rad", "0"],
+            "--method numerical --initial-roll-rad 0",
             "`--initial-roll-rad`",
         ),
-        (
-            vec!["--method", "numerical", "--fit-from-s", "2000"],
-            "`--fit-from-s`",
-        ),
-        (
-            vec!["--method", "numerical", "--refine-points", "0"],
-            "`--refine-points`",
-        ),
-        (
-            vec!["--method", "mms", "--amplitude-max-m", "-1"],
-            "`--amplitude-max-m`",
-        ),
+        ("--method numerical --fit-from-s 2000", "`--fit-from-s`"),
+        ("--method numerical --refine-points 0", "`--refine-points`"),
+        ("--method mms --amplitude-max-m -1", "`--amplitude-max-m`"),
     ] {
-        let mut args = vec!["threshold", "--preset", "tuned", "--frequency-hz", &f];
-        args.extend_from_slice(&extra);
-        args.extend_from_slice(&["--format", "json"]);
-        let (code, stdout, err) = run(&args);
-        assert_eq!(code, 2, "{args:?}: {err}");
-        assert!(err.contains(want), "{args:?}: expected `{want}` in {err}");
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        let line = format!("threshold --preset tuned --frequency-hz {f} {flags} --format json");
+        let (stdout, err) = run_refused(&argv(&line), want);
+        assert_one_line(&err);
         assert!(stdout.is_empty());
     }
 }
 
 #[test]
 fn the_quick_sway_section_writes_its_files_and_claims() {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = tempdir();
     let ctx = Context {
         out: dir.path().to_path_buf(),
         quick: true,
@@ -589,11 +319,7 @@ fn the_quick_sway_section_writes_its_files_and_claims() {
     assert_eq!(report.name, "sway");
     assert!(report.files.len() > 60, "{} files", report.files.len());
     for f in &report.files {
-        assert!(
-            non_empty(&dir.path().join(f)),
-            "{} missing or empty",
-            f.display()
-        );
+        assert_sane_file(&dir.path().join(f));
     }
     for stem in [
         "fig6_relative_bounce",
