@@ -2,59 +2,42 @@
 //! `stiffness` and `fit`, the closed-orifice limit against the closed
 //! form, bad input, and the `reproduce` section `airspring`.
 
-use std::path::Path;
-use std::process::Command;
+mod cli_support;
 
+use cli_support::{
+    argv, argv_with, assert_sane_file, json, num_at, read, read_json, run_expecting, run_ok,
+    run_refused, tempdir, utf8, Csv,
+};
 use serde_json::Value;
 
-fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_carbody"))
-        .args(args)
-        .output()
-        .expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn json(args: &[&str]) -> Value {
-    let (code, out, err) = run(args);
-    assert_eq!(code, 0, "{args:?}: {err}");
-    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
-}
-
-fn num(v: &Value, key: &str) -> f64 {
-    v[key]
-        .as_f64()
-        .unwrap_or_else(|| panic!("`{key}` is not a number in {v}"))
-}
-
 /// Light settings for the test profile.
-const FAST: [&str; 4] = ["--tolerance", "1e-3", "--samples-per-period", "32"];
+const FAST: &str = "--tolerance 1e-3 --samples-per-period 32";
 
-fn stiffness(extra: &[&str]) -> Value {
-    let mut args = vec!["airspring", "stiffness", "--format", "json"];
-    args.extend_from_slice(&FAST);
-    args.extend_from_slice(extra);
-    json(&args)
+/// `carbody airspring`, the flags of `line` and `tail`, then the light
+/// settings.
+fn airspring_args<'a>(line: &'a str, tail: &[&'a str]) -> Vec<&'a str> {
+    [vec!["airspring"], argv_with(line, tail), argv(FAST)].concat()
+}
+
+fn stiffness(flags: &str) -> Value {
+    let line = format!("stiffness --format json {flags}");
+    json(&airspring_args(&line, &[]))
 }
 
 #[test]
 fn a_frequency_sweep_has_the_documented_json() {
-    let v = stiffness(&["--frequency-hz", "0.5:2:4", "--amplitude-m", "0.01"]);
+    let v = stiffness("--frequency-hz 0.5:2:4 --amplitude-m 0.01");
     assert_eq!(v["command"], "airspring stiffness");
     assert_eq!(v["gas_model"], "energy-balance");
-    assert_eq!(num(&v["params"], "orifice_diameter"), 0.014);
-    assert_eq!(num(&v["settings"], "tolerance"), 1e-3);
+    assert_eq!(num_at(&v["params"], "orifice_diameter"), 0.014);
+    assert_eq!(num_at(&v["settings"], "tolerance"), 1e-3);
     let points = v["points"].as_array().expect("points");
-    let f: Vec<f64> = points.iter().map(|p| num(p, "frequency_hz")).collect();
+    let f: Vec<f64> = points.iter().map(|p| num_at(p, "frequency_hz")).collect();
     assert_eq!(f, [0.5, 1.0, 1.5, 2.0]);
     let lim = &v["limits_n_per_m"];
     let (lo, hi) = (
-        num(lim, "combined_volume_isothermal"),
-        num(lim, "closed_chamber_adiabatic"),
+        num_at(lim, "combined_volume_isothermal"),
+        num_at(lim, "closed_chamber_adiabatic"),
     );
     let mut last = 0.0;
     for p in points {
@@ -71,40 +54,37 @@ fn a_frequency_sweep_has_the_documented_json() {
             assert!(p[key].is_number(), "{key} in {p}");
         }
         assert_eq!(p["converged"], true);
-        assert_eq!(num(p, "amplitude_m"), 0.01);
-        let k = num(p, "stiffness_n_per_m");
+        assert_eq!(num_at(p, "amplitude_m"), 0.01);
+        let k = num_at(p, "stiffness_n_per_m");
         assert!(k > lo && k < hi && k > last, "{k}");
         last = k;
         // |K| and the loss angle from the storage and loss parts.
-        let (ks, kl) = (num(p, "storage_n_per_m"), num(p, "loss_n_per_m"));
+        let (ks, kl) = (num_at(p, "storage_n_per_m"), num_at(p, "loss_n_per_m"));
         assert!((ks.hypot(kl) - k).abs() < 1e-9 * k);
-        assert!((kl.atan2(ks).to_degrees() - num(p, "loss_angle_deg")).abs() < 1e-9);
+        assert!((kl.atan2(ks).to_degrees() - num_at(p, "loss_angle_deg")).abs() < 1e-9);
     }
     // The model's 1 Hz, 10 mm value (556.8 kN/m at the default accuracy).
-    let k1 = num(&points[1], "stiffness_n_per_m");
+    let k1 = num_at(&points[1], "stiffness_n_per_m");
     assert!((k1 - 556.8e3).abs() < 0.005 * 556.8e3, "{k1}");
 }
 
 #[test]
 fn an_amplitude_sweep_and_a_log_range() {
-    let v = stiffness(&["--frequency-hz", "1", "--amplitude-m", "0.002:0.01:3"]);
+    let v = stiffness("--frequency-hz 1 --amplitude-m 0.002:0.01:3");
     let points = v["points"].as_array().expect("points");
-    let x: Vec<f64> = points.iter().map(|p| num(p, "amplitude_m")).collect();
+    let x: Vec<f64> = points.iter().map(|p| num_at(p, "amplitude_m")).collect();
     assert_eq!(x, [0.002, 0.006, 0.01]);
-    let k: Vec<f64> = points.iter().map(|p| num(p, "stiffness_n_per_m")).collect();
+    let k: Vec<f64> = points
+        .iter()
+        .map(|p| num_at(p, "stiffness_n_per_m"))
+        .collect();
     assert!(k[0] < k[1] && k[1] < k[2], "{k:?}");
-    let v = stiffness(&[
-        "--frequency-hz",
-        "0.1:10:3",
-        "--log",
-        "--amplitude-m",
-        "0.005",
-    ]);
+    let v = stiffness("--frequency-hz 0.1:10:3 --log --amplitude-m 0.005");
     let f: Vec<f64> = v["points"]
         .as_array()
         .expect("points")
         .iter()
-        .map(|p| num(p, "frequency_hz"))
+        .map(|p| num_at(p, "frequency_hz"))
         .collect();
     assert_eq!(f.len(), 3);
     assert!(
@@ -115,28 +95,15 @@ fn an_amplitude_sweep_and_a_log_range() {
 
 #[test]
 fn csv_output_matches_the_json_points() {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = tempdir();
     let path = dir.path().join("k.csv");
-    let p = path.to_str().expect("utf-8 path");
-    let mut args = vec![
-        "airspring",
-        "stiffness",
-        "--frequency-hz",
-        "0.3:3:3",
-        "--amplitude-m",
-        "0.005",
-        "--format",
-        "csv",
-        "--output",
-        p,
-    ];
-    args.extend_from_slice(&FAST);
-    let (code, out, err) = run(&args);
-    assert_eq!(code, 0, "{err}");
+    let (out, _) = run_ok(&airspring_args(
+        "stiffness --frequency-hz 0.3:3:3 --amplitude-m 0.005 --format csv --output",
+        &[utf8(&path)],
+    ));
     assert!(out.is_empty());
-    let text = std::fs::read_to_string(&path).expect("csv");
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let csv = Csv::read(&path);
+    let header = csv.columns();
     assert_eq!(
         header,
         [
@@ -152,16 +119,14 @@ fn csv_output_matches_the_json_points() {
             "converged"
         ]
     );
-    let rows: Vec<Vec<String>> = lines
-        .map(|l| l.split(',').map(str::to_owned).collect())
-        .collect();
+    let rows = &csv.rows;
     assert_eq!(rows.len(), 3);
-    let v = stiffness(&["--frequency-hz", "0.3:3:3", "--amplitude-m", "0.005"]);
+    let v = stiffness("--frequency-hz 0.3:3:3 --amplitude-m 0.005");
     for (row, point) in rows.iter().zip(v["points"].as_array().expect("points")) {
         assert_eq!(row.len(), header.len());
         for (i, key) in header.iter().enumerate().take(8) {
             let x: f64 = row[i].parse().expect("number");
-            assert_eq!(x, num(point, key), "{key}");
+            assert_eq!(x, num_at(point, key), "{key}");
         }
         assert_eq!(row[9], "true");
     }
@@ -170,7 +135,7 @@ fn csv_output_matches_the_json_points() {
 /// `mu p_0 A_0^2 / V_b0 + (p_0 - p_atm) dA/dz` from the reported
 /// parameters, `p_0 = p_atm + F_static / A_0`.
 fn closed_chamber_adiabatic(params: &Value) -> f64 {
-    let g = |k: &str| num(params, k);
+    let g = |k: &str| num_at(params, k);
     let p0 = g("atmospheric_pressure") + g("static_load") / g("area");
     g("heat_capacity_ratio") * p0 * g("area").powi(2) / g("volume_main")
         + (p0 - g("atmospheric_pressure")) * g("area_rate")
@@ -179,67 +144,49 @@ fn closed_chamber_adiabatic(params: &Value) -> f64 {
 #[test]
 fn a_closed_orifice_gives_the_closed_chamber_stiffness() {
     // Without heat transfer: adiabatic at any frequency.
-    let v = stiffness(&[
-        "--frequency-hz",
-        "1",
-        "--amplitude-m",
-        "0.001",
-        "--set",
-        "orifice_diameter=0",
-        "--set",
-        "heat_transfer_coefficient=0",
-    ]);
-    assert_eq!(num(&v["params"], "orifice_diameter"), 0.0);
+    let v = stiffness(
+        "--frequency-hz 1 --amplitude-m 0.001 --set orifice_diameter=0 \
+         --set heat_transfer_coefficient=0",
+    );
+    assert_eq!(num_at(&v["params"], "orifice_diameter"), 0.0);
     let want = closed_chamber_adiabatic(&v["params"]);
-    let k = num(&v["points"][0], "stiffness_n_per_m");
+    let k = num_at(&v["points"][0], "stiffness_n_per_m");
     println!("closed, adiabatic: {k:.1} N/m vs {want:.1} N/m");
     assert!((k - want).abs() < 0.01 * want);
-    assert!(num(&v["points"][0], "loss_angle_deg").abs() < 0.1);
+    assert!(num_at(&v["points"][0], "loss_angle_deg").abs() < 0.1);
 
     // The same from a parameter file, with heat transfer, well above the
     // thermal corner (time constants of seconds).
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = tempdir();
     let file = dir.path().join("closed.toml");
     std::fs::write(&file, "orifice_diameter = 0\n").expect("write");
-    let v = stiffness(&[
-        "--frequency-hz",
-        "5",
-        "--amplitude-m",
-        "0.001",
-        "--params",
-        file.to_str().expect("utf-8 path"),
-    ]);
-    assert_eq!(num(&v["params"], "heat_transfer_coefficient"), 200.0);
+    let v = json(&airspring_args(
+        "stiffness --format json --frequency-hz 5 --amplitude-m 0.001 --params",
+        &[utf8(&file)],
+    ));
+    assert_eq!(num_at(&v["params"], "heat_transfer_coefficient"), 200.0);
     let want = closed_chamber_adiabatic(&v["params"]);
-    let k = num(&v["points"][0], "stiffness_n_per_m");
+    let k = num_at(&v["points"][0], "stiffness_n_per_m");
     println!("closed, heat transfer, 5 Hz: {k:.1} N/m vs {want:.1} N/m");
     assert!((k - want).abs() < 0.01 * want);
 }
 
 #[test]
 fn the_fit_reports_si_and_the_eq7_readings() {
-    let mut args = vec![
-        "airspring",
-        "fit",
-        "--frequency-hz",
-        "2",
-        "--amplitude-m",
-        "0.002:0.02:4",
-        "--format",
-        "json",
-    ];
-    args.extend_from_slice(&FAST);
-    let v = json(&args);
+    let v = json(&airspring_args(
+        "fit --frequency-hz 2 --amplitude-m 0.002:0.02:4 --format json",
+        &[],
+    ));
     assert_eq!(v["command"], "airspring fit");
-    assert_eq!(num(&v, "frequency_hz"), 2.0);
+    assert_eq!(num_at(&v, "frequency_hz"), 2.0);
     let si = &v["si"];
     assert_eq!(si["a0"]["unit"], "N/m");
     assert_eq!(si["k_z"]["unit"], "N/m^2");
     assert_eq!(si["a"]["unit"], "N/m^3");
     let (c0, c1, c2) = (
-        num(&si["a0"], "value"),
-        num(&si["k_z"], "value"),
-        num(&si["a"], "value"),
+        num_at(&si["a0"], "value"),
+        num_at(&si["k_z"], "value"),
+        num_at(&si["a"], "value"),
     );
     // The residuals are those of the reported points and coefficients.
     let points = v["points"].as_array().expect("points");
@@ -247,8 +194,8 @@ fn the_fit_reports_si_and_the_eq7_readings() {
     assert_eq!(points.len(), 4);
     assert_eq!(residuals.len(), 4);
     for (p, r) in points.iter().zip(residuals) {
-        let x = num(p, "amplitude_m");
-        let k = num(p, "stiffness_n_per_m");
+        let x = num_at(p, "amplitude_m");
+        let k = num_at(p, "stiffness_n_per_m");
         let r = r.as_f64().expect("number");
         assert!((k - (c0 + c1 * x + c2 * x * x) - r).abs() < 1e-6 * k);
     }
@@ -258,12 +205,12 @@ fn the_fit_reports_si_and_the_eq7_readings() {
     assert_eq!(cm["k_z"]["unit"], "MN/m/cm");
     assert_eq!(cm["a"]["unit"], "MN/m/cm^2");
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-300);
-    assert!(close(num(&cm["a0"], "value"), c0 * 1e-6));
-    assert!(close(num(&cm["k_z"], "value"), c1 * 1e-8));
-    assert!(close(num(&cm["a"], "value"), c2 * 1e-10));
-    assert_eq!(num(&v["paper_eq7"], "a0"), 0.2526);
-    assert_eq!(num(&v["paper_eq7"], "k_z"), -0.0008);
-    assert_eq!(num(&v["paper_eq7"], "a"), 0.0413);
+    assert!(close(num_at(&cm["a0"], "value"), c0 * 1e-6));
+    assert!(close(num_at(&cm["k_z"], "value"), c1 * 1e-8));
+    assert!(close(num_at(&cm["a"], "value"), c2 * 1e-10));
+    assert_eq!(num_at(&v["paper_eq7"], "a0"), 0.2526);
+    assert_eq!(num_at(&v["paper_eq7"], "k_z"), -0.0008);
+    assert_eq!(num_at(&v["paper_eq7"], "a"), 0.0413);
     // The closest reading is the one with the smallest RMS difference.
     let readings = v["readings"].as_array().expect("readings");
     let units: Vec<&str> = readings
@@ -274,188 +221,92 @@ fn the_fit_reports_si_and_the_eq7_readings() {
     let best = readings
         .iter()
         .min_by(|a, b| {
-            num(a, "rms_difference_to_paper_n_per_m")
-                .total_cmp(&num(b, "rms_difference_to_paper_n_per_m"))
+            num_at(a, "rms_difference_to_paper_n_per_m")
+                .total_cmp(&num_at(b, "rms_difference_to_paper_n_per_m"))
         })
         .expect("readings");
     assert_eq!(v["closest_reading"]["x_unit"], best["x_unit"]);
     // The computed stiffness at 2 Hz is concave in the amplitude, unlike
     // Eq. 7 in any reading.
     assert!(c0 > 0.0 && c1 > 0.0 && c2 < 0.0, "{c0} {c1} {c2}");
-    assert!(num(&v["closest_reading"], "relative_to_a0") > 0.1);
+    assert!(num_at(&v["closest_reading"], "relative_to_a0") > 0.1);
     let odd = &v["odd_force_law"];
-    assert_eq!(num(odd, "k_n_per_m"), c0);
-    assert!((num(odd, "gamma_n_per_m3") - 4.0 * c2 / 3.0).abs() < 1e-9 * c2.abs());
+    assert_eq!(num_at(odd, "k_n_per_m"), c0);
+    assert!((num_at(odd, "gamma_n_per_m3") - 4.0 * c2 / 3.0).abs() < 1e-9 * c2.abs());
 
     // Text and CSV forms.
-    let mut args = vec![
-        "airspring",
-        "fit",
-        "--amplitude-m",
-        "0.002:0.02:4",
-        "--format",
-        "csv",
-    ];
-    args.extend_from_slice(&FAST);
-    let (code, out, err) = run(&args);
-    assert_eq!(code, 0, "{err}");
+    let (out, _) = run_ok(&airspring_args(
+        "fit --amplitude-m 0.002:0.02:4 --format csv",
+        &[],
+    ));
     assert!(out
         .lines()
         .next()
         .is_some_and(|h| h.ends_with(",fitted_n_per_m,residual_n_per_m")));
     assert_eq!(out.lines().count(), 5);
-    let mut args = vec![
-        "airspring",
-        "fit",
-        "--amplitude-m",
-        "0.002:0.02:4",
-        "--format",
-        "text",
-    ];
-    args.extend_from_slice(&FAST);
-    let (code, out, _) = run(&args);
-    assert_eq!(code, 0);
+    let (out, _) = run_ok(&airspring_args(
+        "fit --amplitude-m 0.002:0.02:4 --format text",
+        &[],
+    ));
     assert!(out.contains("Closest reading of Eq. 7"), "{out}");
+}
+
+/// `carbody airspring stiffness` at 1 Hz and 10 mm, then `flags`.
+fn stiffness_at_1hz<'a>(flags: &[&'a str]) -> Vec<&'a str> {
+    argv_with(
+        "airspring stiffness --frequency-hz 1 --amplitude-m 0.01",
+        flags,
+    )
 }
 
 #[test]
 fn bad_input_exits_2_and_writes_nothing() {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = tempdir();
     let target = dir.path().join("out.json");
-    let t = target.to_str().expect("utf-8 path");
     let missing = dir.path().join("missing.toml");
-    let m = missing.to_str().expect("utf-8 path");
     let cases: Vec<Vec<&str>> = vec![
-        vec![
-            "stiffness",
-            "--frequency-hz",
-            "1",
-            "--amplitude-m",
-            "0.01",
-            "--set",
-            "bogus=1",
-        ],
-        vec![
-            "stiffness",
-            "--frequency-hz",
-            "1",
-            "--amplitude-m",
-            "0.01",
-            "--set",
-            "area=-1",
-        ],
-        vec![
-            "stiffness",
-            "--frequency-hz",
-            "1",
-            "--amplitude-m",
-            "0.01",
-            "--set",
-            "area",
-        ],
-        vec![
-            "stiffness",
-            "--frequency-hz",
-            "1",
-            "--amplitude-m",
-            "0.01",
-            "--params",
-            m,
-        ],
-        vec!["stiffness", "--frequency-hz", "0", "--amplitude-m", "0.01"],
-        vec!["stiffness", "--frequency-hz", "-1", "--amplitude-m", "0.01"],
-        vec![
-            "stiffness",
-            "--frequency-hz",
-            "1:2",
-            "--amplitude-m",
-            "0.01",
-        ],
-        vec!["stiffness", "--frequency-hz", "x", "--amplitude-m", "0.01"],
-        vec!["stiffness", "--frequency-hz", "1", "--amplitude-m", "0.1"],
-        vec![
-            "stiffness",
-            "--frequency-hz",
-            "1",
-            "--amplitude-m",
-            "0.01",
-            "--tolerance",
-            "0",
-        ],
-        vec![
-            "stiffness",
-            "--frequency-hz",
-            "1",
-            "--amplitude-m",
-            "0.01",
-            "--format",
-            "xml",
-        ],
-        vec!["stiffness", "--frequency-hz", "1"],
-        vec!["fit", "--amplitude-m", "0.01:0.02:2"],
-        vec![
-            "fit",
-            "--frequency-hz",
-            "1:2:3",
-            "--amplitude-m",
-            "0.01:0.02:3",
-        ],
-        vec!["fit", "--amplitude-m", "0.01"],
+        stiffness_at_1hz(&["--set", "bogus=1"]),
+        stiffness_at_1hz(&["--set", "area=-1"]),
+        stiffness_at_1hz(&["--set", "area"]),
+        stiffness_at_1hz(&["--params", utf8(&missing)]),
+        argv("airspring stiffness --frequency-hz 0 --amplitude-m 0.01"),
+        argv("airspring stiffness --frequency-hz -1 --amplitude-m 0.01"),
+        argv("airspring stiffness --frequency-hz 1:2 --amplitude-m 0.01"),
+        argv("airspring stiffness --frequency-hz x --amplitude-m 0.01"),
+        argv("airspring stiffness --frequency-hz 1 --amplitude-m 0.1"),
+        stiffness_at_1hz(&["--tolerance", "0"]),
+        stiffness_at_1hz(&["--format", "xml"]),
+        argv("airspring stiffness --frequency-hz 1"),
+        argv("airspring fit --amplitude-m 0.01:0.02:2"),
+        argv("airspring fit --frequency-hz 1:2:3 --amplitude-m 0.01:0.02:3"),
+        argv("airspring fit --amplitude-m 0.01"),
     ];
-    for case in cases {
-        let mut args = vec!["airspring"];
-        args.extend_from_slice(&case);
-        args.extend_from_slice(&["--output", t]);
-        let (code, out, err) = run(&args);
-        assert_eq!(code, 2, "{case:?}: {err}");
-        assert!(out.is_empty(), "{case:?}: {out}");
-        assert!(!err.is_empty(), "{case:?}");
-        assert!(!target.exists(), "{case:?} wrote {}", target.display());
+    for mut args in cases {
+        args.extend(["--output", utf8(&target)]);
+        let (out, err) = run_expecting(2, &args);
+        assert!(out.is_empty(), "{args:?}: {out}");
+        assert!(!err.is_empty(), "{args:?}");
+        assert!(!target.exists(), "{args:?} wrote {}", target.display());
     }
     // An unknown name lists the valid ones.
-    let (_, _, err) = run(&[
-        "airspring",
-        "stiffness",
-        "--frequency-hz",
-        "1",
-        "--amplitude-m",
-        "0.01",
-        "--set",
-        "orifice=0",
-    ]);
-    assert!(
-        err.contains("unknown parameter `orifice`") && err.contains("orifice_diameter"),
-        "{err}"
+    let (_, err) = run_refused(
+        &stiffness_at_1hz(&["--set", "orifice=0"]),
+        "unknown parameter `orifice`",
     );
-}
-
-fn csv_rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap_or_default()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(str::to_owned).collect())
-        .collect();
-    (header, rows)
+    assert!(err.contains("orifice_diameter"), "{err}");
 }
 
 #[test]
 fn the_reproduce_section_writes_sane_files_in_quick_mode() {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let dir = tempdir();
     let out = dir.path().join("out");
-    let o = out.to_str().expect("utf-8 path");
-    let (code, stdout, err) = run(&["reproduce", "--quick", "--only", "airspring", "--out", o]);
-    assert_eq!(code, 0, "{err}");
+    let (stdout, _) = run_ok(&argv_with(
+        "reproduce --quick --only airspring --out",
+        &[utf8(&out)],
+    ));
     assert!(stdout.contains("airspring_eq7_coefficients"), "{stdout}");
 
-    let summary: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).expect("summary"))
-            .expect("json");
+    let summary = read_json(&out.join("summary.json"));
     let sections = summary["sections"].as_array().expect("sections");
     assert_eq!(sections.len(), 1);
     let s = &sections[0];
@@ -467,14 +318,7 @@ fn the_reproduce_section_writes_sane_files_in_quick_mode() {
         .filter_map(Value::as_str)
         .collect();
     for f in &files {
-        let p = out.join(f);
-        let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("{f}: {e}"));
-        assert!(!bytes.is_empty(), "{f}");
-        if f.ends_with(".png") {
-            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{f}");
-        } else if f.ends_with(".svg") {
-            assert!(String::from_utf8_lossy(&bytes).contains("<svg"), "{f}");
-        }
+        assert_sane_file(&out.join(f));
     }
     for stem in [
         "fig2_stiffness",
@@ -488,9 +332,10 @@ fn the_reproduce_section_writes_sane_files_in_quick_mode() {
 
     // Fig. 2: two amplitudes x seven frequencies, stiffness between the
     // physical limits, rising with frequency.
-    let (h, rows) = csv_rows(&out.join("fig2_stiffness_vs_frequency.csv"));
+    let fig2 = Csv::read(&out.join("fig2_stiffness_vs_frequency.csv"));
+    let rows = &fig2.rows;
     assert_eq!(
-        h[..4],
+        fig2.columns()[..4],
         [
             "frequency_hz",
             "amplitude_m",
@@ -503,35 +348,29 @@ fn the_reproduce_section_writes_sane_files_in_quick_mode() {
     assert!(k.iter().all(|k| *k > 1.5e5 && *k < 8.5e5), "{k:?}");
     assert!(k[..7].windows(2).all(|w| w[1] > w[0]));
     // Fig. 4: the fitted stiffness and the residual add up.
-    let (h, rows) = csv_rows(&out.join("fig4_fit_2hz.csv"));
-    let col = |n: &str| {
-        h.iter()
-            .position(|c| c == n)
-            .unwrap_or_else(|| panic!("{n}"))
-    };
+    let fig4 = Csv::read(&out.join("fig4_fit_2hz.csv"));
+    let rows = &fig4.rows;
     let (ik, ifit, ires) = (
-        col("stiffness_n_per_m"),
-        col("fitted_n_per_m"),
-        col("residual_n_per_m"),
+        fig4.column("stiffness_n_per_m"),
+        fig4.column("fitted_n_per_m"),
+        fig4.column("residual_n_per_m"),
     );
     assert_eq!(rows.len(), 5);
-    for r in &rows {
+    for r in rows {
         let v = |i: usize| -> f64 { r[i].parse().expect("number") };
         assert!((v(ik) - v(ifit) - v(ires)).abs() < 1e-6 * v(ik));
     }
     // The vehicle comparison.
-    let (h, rows) = csv_rows(&out.join("airspring_vehicle_thresholds.csv"));
-    assert_eq!(h[0], "model");
+    let vehicle = Csv::read(&out.join("airspring_vehicle_thresholds.csv"));
+    let rows = &vehicle.rows;
+    assert_eq!(vehicle.columns()[0], "model");
     assert!(rows
         .iter()
         .any(|r| r[0] == "air spring" && r[1] == "2 f_sway"));
     assert!(rows
         .iter()
         .any(|r| r[0] == "quadratic tuned" && r[3] == "found"));
-    let c: Value = serde_json::from_str(
-        &std::fs::read_to_string(out.join("airspring_vehicle.json")).expect("json"),
-    )
-    .expect("json");
+    let c = read_json(&out.join("airspring_vehicle.json"));
     assert_eq!(
         c["air_modes"]["eigenvalues"].as_array().map(Vec::len),
         Some(14)
@@ -568,6 +407,6 @@ fn the_reproduce_section_writes_sane_files_in_quick_mode() {
         .iter()
         .filter_map(Value::as_str)
         .any(|n| n.contains("second harmonic")));
-    let report = std::fs::read_to_string(out.join("report.md")).expect("report");
+    let report = read(&out.join("report.md"));
     assert!(report.contains("## airspring"));
 }
