@@ -19,6 +19,19 @@ fn airspring_args<'a>(line: &'a str, tail: &[&'a str]) -> Vec<&'a str> {
     [vec!["airspring"], argv_with(line, tail), argv(FAST)].concat()
 }
 
+/// The numbers of a stiffness point after its frequency, in the order
+/// of the CSV columns.
+const POINT_NUMBERS: [&str; 8] = [
+    "amplitude_m",
+    "stiffness_n_per_m",
+    "loss_angle_deg",
+    "storage_n_per_m",
+    "loss_n_per_m",
+    "mean_force_change_n",
+    "quadratic_coefficient_n_per_m2",
+    "periods",
+];
+
 fn stiffness(flags: &str) -> Value {
     let line = format!("stiffness --format json {flags}");
     json(&airspring_args(&line, &[]))
@@ -41,16 +54,7 @@ fn a_frequency_sweep_has_the_documented_json() {
     );
     let mut last = 0.0;
     for p in points {
-        for key in [
-            "amplitude_m",
-            "stiffness_n_per_m",
-            "loss_angle_deg",
-            "storage_n_per_m",
-            "loss_n_per_m",
-            "mean_force_change_n",
-            "quadratic_coefficient_n_per_m2",
-            "periods",
-        ] {
+        for key in POINT_NUMBERS {
             assert!(p[key].is_number(), "{key} in {p}");
         }
         assert_eq!(p["converged"], true);
@@ -106,18 +110,7 @@ fn csv_output_matches_the_json_points() {
     let header = csv.columns();
     assert_eq!(
         header,
-        [
-            "frequency_hz",
-            "amplitude_m",
-            "stiffness_n_per_m",
-            "loss_angle_deg",
-            "storage_n_per_m",
-            "loss_n_per_m",
-            "mean_force_change_n",
-            "quadratic_coefficient_n_per_m2",
-            "periods",
-            "converged"
-        ]
+        [&["frequency_hz"][..], &POINT_NUMBERS, &["converged"]].concat()
     );
     let rows = &csv.rows;
     assert_eq!(rows.len(), 3);
