@@ -264,6 +264,18 @@ impl<const NU: usize> WheelsetTrack<NU> {
         })
     }
 
+    /// The same track (speed, wavelength, lags) with the amplitude
+    /// `amplitude_m` (m): the excitation family of an amplitude search.
+    ///
+    /// Not checked, like [`crate::Harmonic`]'s amplitude: a non-finite
+    /// amplitude gives non-finite inputs, which the integrators report as
+    /// a non-finite state.
+    #[must_use]
+    pub fn with_amplitude(mut self, amplitude_m: f64) -> Self {
+        self.amplitude_m = amplitude_m;
+        self
+    }
+
     /// Track amplitude `A0` (m).
     pub fn amplitude_m(&self) -> f64 {
         self.amplitude_m
@@ -731,6 +743,17 @@ mod tests {
             Some((later.value[2], later.rate[2]))
         );
         assert_eq!(tr.value_rate(3, t), None);
+    }
+
+    #[test]
+    fn with_amplitude_scales_the_inputs_only() {
+        let d = two_bogie_distances(1.25, 9.0);
+        let tr = WheelsetTrack::from_wavelength(250.0 / 3.6, 0.0, 28.74, d).expect("valid");
+        let a = tr.with_amplitude(0.02);
+        let direct = WheelsetTrack::from_wavelength(250.0 / 3.6, 0.02, 28.74, d).expect("valid");
+        assert_eq!(a, direct);
+        assert_eq!(a.sample(0.37), direct.sample(0.37));
+        assert_eq!(tr.sample(0.37).value, InputSample::<4>::zero().value);
     }
 
     #[test]
