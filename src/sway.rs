@@ -4,7 +4,9 @@
 //! histories, and parameter studies of the threshold.
 //!
 //! The excitation is always the bogie frame bounce `z0 = A cos(2 pi f t)`
-//! of the [`ThreeDof`] (input `z0`), `A` in m, `f` in Hz.
+//! of the [`ThreeDof`] (input `z0`), `A` in m, `f` in Hz. The Floquet and
+//! numerical searches themselves take any model and any family of
+//! excitations of one period indexed by their amplitude.
 //!
 //! # Threshold methods ([`threshold`])
 //! - [`ThresholdMethod::Mms`]: the first-order multiple-scales threshold
@@ -62,12 +64,13 @@ use std::f64::consts::PI;
 use model_core::analysis::{
     floquet, mms_steady_states, mms_threshold, modal_analysis, static_equilibrium, steady_response,
     threshold_amplitude, AnalysisError, CarBodyParams, CoupledExistence, Detuning,
-    EquilibriumOptions, MmsCoefficients, MmsSteadyState, ModalOptions, PeriodicForcing, Probe,
-    Projection, SteadyOptions, SwayKind, SwayShape, SweepDirection, Threshold, ThresholdOptions,
+    EquilibriumOptions, LabelRule, MmsCoefficients, MmsSteadyState, ModalOptions, Motion,
+    PeriodicForcing, Probe, Projection, RailwayNames, SteadyOptions, SwayKind, SwayShape,
+    SweepDirection, Threshold, ThresholdOptions,
 };
 use model_core::integrate::rk4_step_inplace;
-use model_core::nalgebra::{SMatrix, SVector};
-use model_core::{Harmonic, InputSample, Model, ParamError};
+use model_core::nalgebra::{DMatrix, SMatrix, SVector};
+use model_core::{Excitation, Harmonic, InputSample, Model, ParamError};
 use rayon::prelude::*;
 use serde::Serialize;
 use serde_json::{json, Value};
@@ -122,6 +125,14 @@ pub enum SwayError {
     /// An analysis failed.
     #[error(transparent)]
     Analysis(#[from] AnalysisError),
+    /// The method does not apply to the model.
+    #[error("{reason}")]
+    MethodNotApplicable {
+        /// The method, as the command line spells it.
+        method: &'static str,
+        /// Why, and which methods apply.
+        reason: String,
+    },
 }
 
 impl SwayError {
@@ -129,7 +140,7 @@ impl SwayError {
     /// name or value), not by the computation.
     pub fn is_bad_input(&self) -> bool {
         match self {
-            Self::InvalidSetting { .. } | Self::Param(_) => true,
+            Self::InvalidSetting { .. } | Self::Param(_) | Self::MethodNotApplicable { .. } => true,
             Self::Preset(e) => matches!(e, PresetError::Unknown { .. }),
             Self::Analysis(e) => matches!(
                 e,
@@ -218,8 +229,8 @@ pub fn car_body_params(p: &ThreeDofParams) -> CarBodyParams {
     }
 }
 
-/// A sway mode of the linearized 3-DOF about its rest state, with the
-/// bounce frequency beside it.
+/// A sway mode of a linearized model about its rest state, with the car
+/// body bounce frequency beside it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SwayMode {
     /// Lower-centre (`rho > 0`) or upper-centre (`rho < 0`) sway.
@@ -248,17 +259,25 @@ impl SwayMode {
     }
 }
 
-/// The sway mode of `kind` from the modal analysis of `model` about its
-/// rest state (the static equilibrium: deflections are measured from it).
+/// The sway mode of `kind` from the modal analysis of `model` (any model
+/// with the car body DOFs `z_c`, `y_c` and `theta_c`) about its rest
+/// state (the static equilibrium: deflections are measured from it).
 ///
 /// Bounce is the mode with the largest kinetic-energy share of `z_c`;
-/// among the other modes whose sway radius has the sign of `kind`, the
-/// one with the largest share of `y_c` plus `theta_c`.
+/// among the other modes whose car body sway radius `y_c / theta_c` has
+/// the sign of `kind`, the one with the largest share of `y_c` plus
+/// `theta_c`.
 ///
 /// # Errors
 /// [`SwayError::Analysis`] when the modal analysis fails,
 /// [`SwayError::NoSwayMode`] when no mode of that kind exists.
-pub fn sway_mode(model: &ThreeDof, kind: SwayKind) -> Result<SwayMode, SwayError> {
+pub fn sway_mode<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    kind: SwayKind,
+) -> Result<SwayMode, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+{
     let modal = modal_analysis(
         model,
         &model.rest_state(),
@@ -325,6 +344,59 @@ pub fn seeded_state(sway: &SwayMode, roll: f64) -> SVector<f64, 6> {
     x[THETA_C] = roll;
     x[Y_C] = sway.rho_m * roll;
     x
+}
+
+/// [`seeded_state`] for any model with the car body DOFs `y_c` and
+/// `theta_c`: its rest state with `theta_c = roll` (rad) and
+/// `y_c = rho roll`, the other coordinates and rates at rest.
+///
+/// # Errors
+/// [`SwayError::NoSwayMode`] when the model lacks `y_c` or `theta_c`.
+pub fn seeded_rest_state<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    sway: &SwayMode,
+    roll: f64,
+) -> Result<SVector<f64, NX>, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let (Some(iy), Some(it)) = (M::state_index("y_c"), M::state_index("theta_c")) else {
+        return Err(SwayError::NoSwayMode {
+            kind: kind_name(sway.kind),
+            detail: ": the model lacks `y_c` or `theta_c`".into(),
+        });
+    };
+    let mut x = model.rest_state();
+    x[it] = roll;
+    x[iy] = sway.rho_m * roll;
+    Ok(x)
+}
+
+/// The static equilibrium of `model` at zero input with `theta_c` (when
+/// the model has a car body roll DOF) raised by `roll` (rad): the initial
+/// guess of the Floquet analyses. `theta_c = y_c = 0` is invariant; the
+/// roll lets a guess off it show a sway that grows.
+///
+/// # Errors
+/// [`SwayError::Analysis`] when the static equilibrium is not found.
+pub fn rolled_equilibrium<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    roll: f64,
+) -> Result<SVector<f64, NX>, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let eq = static_equilibrium(
+        model,
+        &SVector::zeros(),
+        &SVector::zeros(),
+        &EquilibriumOptions::default(),
+    )?;
+    let mut x = eq.x;
+    if let Some(i) = M::state_index("theta_c") {
+        x[i] += roll;
+    }
+    Ok(x)
 }
 
 // ---------------------------------------------------------------------------
@@ -501,7 +573,7 @@ impl ThresholdRequest {
         }
     }
 
-    fn validate(&self) -> Result<(), SwayError> {
+    pub(crate) fn validate(&self) -> Result<(), SwayError> {
         check_positive("--frequency-hz", self.frequency_hz)?;
         check_non_negative("--amplitude-min-m", self.amplitude_min_m)?;
         check_positive("--amplitude-max-m", self.amplitude_max_m)?;
@@ -796,42 +868,75 @@ struct BlockModuli {
     sway: f64,
 }
 
-/// The block moduli of a 3-DOF monodromy matrix on the invariant
-/// manifold `theta_c = y_c = 0`: `(z_c, z_c')` and `(y_c, theta_c, y_c',
-/// theta_c')`. The coupling blocks are proportional to `theta_c` and
-/// vanish there.
-fn block_moduli(m: &SMatrix<f64, 6, 6>) -> BlockModuli {
-    const BOUNCE: [usize; 2] = [Z_C, 3];
-    const SWAY: [usize; 4] = [Y_C, THETA_C, Y_C_DOT, THETA_C_DOT];
-    let b = SMatrix::<f64, 2, 2>::from_fn(|i, j| m[(BOUNCE[i], BOUNCE[j])]);
-    let s = SMatrix::<f64, 4, 4>::from_fn(|i, j| m[(SWAY[i], SWAY[j])]);
-    let largest = |v: &[model_core::nalgebra::Complex<f64>]| {
-        v.iter().map(|c| c.norm()).fold(0.0f64, f64::max)
+/// True for the states of the sway block of a model: its lateral, roll
+/// and yaw DOFs (by [`RailwayNames`]) and their rates. The rest (bounce,
+/// pitch, longitudinal DOFs, their rates and any internal state) is the
+/// bounce block: `(z_c, z_c')` for the 3-DOF, the vertical motions of the
+/// car body and bogies for the 10-DOF.
+fn sway_states<M, const NQ: usize, const NX: usize, const NU: usize>() -> [bool; NX]
+where
+    M: Model<NQ, NX, NU>,
+{
+    let swaying = |dof: &str| {
+        RailwayNames
+            .role(dof)
+            .is_some_and(|r| matches!(r.motion, Motion::Lateral | Motion::Roll | Motion::Yaw))
+    };
+    core::array::from_fn(|i| {
+        let dof = if i < NQ { i } else { i.wrapping_sub(NQ) };
+        dof < NQ && i < 2 * NQ && swaying(M::DOF_NAMES[dof])
+    })
+}
+
+/// The block moduli of a monodromy matrix on the invariant manifold of no
+/// sway ([`sway_states`]): there the coupling blocks are proportional to
+/// the sway (the roll moment of the air springs `a (d_r^2 - d_l^2)` to
+/// `theta_c`) and vanish.
+fn block_moduli<M, const NQ: usize, const NX: usize, const NU: usize>(
+    m: &SMatrix<f64, NX, NX>,
+) -> BlockModuli
+where
+    M: Model<NQ, NX, NU>,
+{
+    let sway = sway_states::<M, NQ, NX, NU>();
+    let largest = |keep: bool| {
+        let idx: Vec<usize> = (0..NX).filter(|&i| sway[i] == keep).collect();
+        if idx.is_empty() {
+            return 0.0;
+        }
+        let block = DMatrix::from_fn(idx.len(), idx.len(), |i, j| m[(idx[i], idx[j])]);
+        block
+            .complex_eigenvalues()
+            .iter()
+            .map(|c| c.norm())
+            .fold(0.0f64, f64::max)
     };
     BlockModuli {
-        bounce: largest(b.complex_eigenvalues().as_slice()),
-        sway: largest(s.complex_eigenvalues().as_slice()),
+        bounce: largest(false),
+        sway: largest(true),
     }
 }
 
 /// Which block loses stability between `lower` (stable) and `upper`
-/// (unstable): the periodic orbit is found again at `lower` from `guess`
-/// and at `upper` from it. `None` when either shooting escapes.
-fn classify_instability(
-    model: &ThreeDof,
-    f: f64,
+/// (unstable) under `family`: the periodic orbit is found again at
+/// `lower` from `guess` and at `upper` from it. `None` when either
+/// shooting escapes.
+#[allow(clippy::too_many_arguments)]
+fn classify_instability<M, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    family: &F,
+    period: f64,
     lower: f64,
     upper: f64,
-    guess: &SVector<f64, 6>,
+    guess: &SVector<f64, NX>,
     options: &model_core::analysis::FloquetOptions,
-) -> Result<Option<(BlockModuli, BlockModuli)>, SwayError> {
-    let run = |a: f64, g: &SVector<f64, 6>| match floquet(
-        model,
-        &Harmonic::from_hz(a, f),
-        1.0 / f,
-        g,
-        options,
-    ) {
+) -> Result<Option<(BlockModuli, BlockModuli)>, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64) -> E,
+{
+    let run = |a: f64, g: &SVector<f64, NX>| match floquet(model, &family(a), period, g, options) {
         Ok(fl) => Ok(Some(fl)),
         Err(e) if e.is_escape() => Ok(None),
         Err(e) => Err(SwayError::from(e)),
@@ -843,8 +948,8 @@ fn classify_instability(
         return Ok(None);
     };
     Ok(Some((
-        block_moduli(&lo.orbit.monodromy),
-        block_moduli(&hi.orbit.monodromy),
+        block_moduli::<M, NQ, NX, NU>(&lo.orbit.monodromy),
+        block_moduli::<M, NQ, NX, NU>(&hi.orbit.monodromy),
     )))
 }
 
@@ -853,19 +958,31 @@ fn floquet_method(
     r: &ThresholdRequest,
     sway: SwayMode,
 ) -> Result<ThresholdReport, SwayError> {
-    let eq = static_equilibrium(
-        model,
-        &SVector::zeros(),
-        &SVector::zeros(),
-        &EquilibriumOptions::default(),
-    )?;
-    let mut guess = eq.x;
-    guess[THETA_C] += r.initial_roll_rad;
     let f = r.frequency_hz;
+    floquet_search(model, |a| Harmonic::from_hz(a, f), 1.0 / f, r, sway)
+}
+
+/// The Floquet threshold (module docs) of `model` under the excitations
+/// `family(A)` of period `period` (s), from [`rolled_equilibrium`] with
+/// `r.initial_roll_rad`, over `r`'s amplitude range; the report carries
+/// `r.frequency_hz` and `sway`.
+pub(crate) fn floquet_search<M, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    family: F,
+    period: f64,
+    r: &ThresholdRequest,
+    sway: SwayMode,
+) -> Result<ThresholdReport, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64) -> E,
+{
+    let guess = rolled_equilibrium(model, r.initial_roll_rad)?;
     let t = threshold_amplitude(
         model,
-        |a| Harmonic::from_hz(a, f),
-        1.0 / f,
+        &family,
+        period,
         &guess,
         r.amplitude_min_m,
         r.amplitude_max_m,
@@ -899,7 +1016,7 @@ fn floquet_method(
             d.max_multiplier_below = Some(max_modulus_lower);
             d.max_multiplier_above = Some(max_modulus_upper);
             d.evaluations = Some(evaluations);
-            match classify_instability(model, f, lower, upper, &guess, &o.floquet)? {
+            match classify_instability(model, &family, period, lower, upper, &guess, &o.floquet)? {
                 Some((below, above)) => {
                     d.evaluations = Some(evaluations + 2);
                     d.sway_multipliers = Some([below.sway, above.sway]);
@@ -983,7 +1100,7 @@ fn floquet_method(
     };
     Ok(ThresholdReport {
         method: ThresholdMethod::Floquet,
-        frequency_hz: f,
+        frequency_hz: r.frequency_hz,
         threshold_amplitude_m: threshold,
         outcome,
         reason,
@@ -1032,23 +1149,29 @@ fn period_steps(period: f64, dt: f64) -> Result<(usize, f64), SwayError> {
     Ok((n as usize, period / n))
 }
 
-/// One numerical run of the threshold method: the roll envelope per
-/// window of two periods, its growth rate (module docs).
-fn growth_sample(
-    model: &ThreeDof,
-    frequency_hz: f64,
+/// One numerical run of the threshold method under `excitation` of
+/// period `period` (s) from `x0`: the envelope of the roll (state
+/// `roll`) per window of two periods, its growth rate (module docs).
+#[allow(clippy::too_many_arguments)]
+fn growth_sample<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    excitation: &E,
+    period: f64,
     amplitude: f64,
-    x0: &SVector<f64, 6>,
+    x0: &SVector<f64, NX>,
+    roll: usize,
     roll0: f64,
     s: &NumericalSettings,
-) -> Result<GrowthSample, SwayError> {
-    let period = 1.0 / frequency_hz;
+) -> Result<GrowthSample, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
     let (n, h) = period_steps(period, s.dt_s)?;
     let per_window = 2 * n;
     let window = 2.0 * period;
     let windows = (s.duration_s / window + 1e-9).floor() as usize;
     let cap = s.cap_factor * roll0.abs();
-    let excitation = Harmonic::from_hz(amplitude, frequency_hz);
     let mut x = *x0;
     let mut envelope: Vec<(f64, f64)> = Vec::with_capacity(windows);
     let mut cap_reached = None;
@@ -1059,10 +1182,10 @@ fn growth_sample(
         let first = k * per_window;
         for j in 0..per_window {
             let t = (first + j) as f64 * h;
-            let th = x[THETA_C];
+            let th = x[roll];
             lo = lo.min(th);
             hi = hi.max(th);
-            rk4_step_inplace(model, &excitation, t, &mut x, h);
+            rk4_step_inplace(model, excitation, t, &mut x, h);
         }
         t_end = (first + per_window) as f64 * h;
         if x.iter().any(|v| !v.is_finite()) {
@@ -1105,25 +1228,43 @@ fn growth_sample(
     })
 }
 
-fn growth_samples(
-    model: &ThreeDof,
+/// The runs of a numerical search (in parallel) at `amplitudes`.
+fn growth_samples<M, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+    drive: &Drive<'_, M, F, NX>,
     r: &ThresholdRequest,
-    x0: &SVector<f64, 6>,
     amplitudes: &[f64],
-) -> Result<Vec<GrowthSample>, SwayError> {
+) -> Result<Vec<GrowthSample>, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64) -> E + Sync,
+{
     amplitudes
         .par_iter()
         .map(|&a| {
             growth_sample(
-                model,
-                r.frequency_hz,
+                drive.model,
+                &(drive.family)(a),
+                drive.period,
                 a,
-                x0,
+                &drive.x0,
+                drive.roll,
                 r.initial_roll_rad,
                 &r.numerical,
             )
         })
         .collect()
+}
+
+/// What the runs of a numerical search integrate: `model` under
+/// `family(A)` of period `period` (s) from `x0`, the roll being state
+/// `roll`.
+struct Drive<'m, M, F, const NX: usize> {
+    model: &'m M,
+    family: F,
+    period: f64,
+    x0: SVector<f64, NX>,
+    roll: usize,
 }
 
 /// The first sample in amplitude order that grows or escapes.
@@ -1136,8 +1277,28 @@ fn numerical_method(
     r: &ThresholdRequest,
     sway: SwayMode,
 ) -> Result<ThresholdReport, SwayError> {
+    let f = r.frequency_hz;
+    numerical_search(model, |a| Harmonic::from_hz(a, f), 1.0 / f, r, sway)
+}
+
+/// The numerical threshold (module docs) of `model` under the excitations
+/// `family(A)` of period `period` (s), each run from
+/// [`seeded_rest_state`] with `r.initial_roll_rad` along `sway`; the
+/// report carries `r.frequency_hz`.
+pub(crate) fn numerical_search<M, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    family: F,
+    period: f64,
+    r: &ThresholdRequest,
+    sway: SwayMode,
+) -> Result<ThresholdReport, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64) -> E + Sync,
+{
     let s = r.numerical;
-    let window = 2.0 / r.frequency_hz;
+    let window = 2.0 * period;
     if s.duration_s - s.fit_from_s < 3.0 * window {
         return Err(invalid(
             "--duration-s",
@@ -1149,9 +1310,20 @@ fn numerical_method(
             ),
         ));
     }
-    let x0 = seeded_state(&sway, r.initial_roll_rad);
+    let x0 = seeded_rest_state(model, &sway, r.initial_roll_rad)?;
+    let roll = M::state_index("theta_c").ok_or_else(|| SwayError::NoSwayMode {
+        kind: kind_name(sway.kind),
+        detail: ": the model lacks `theta_c`".into(),
+    })?;
+    let drive = Drive {
+        model,
+        family,
+        period,
+        x0,
+        roll,
+    };
     let scan = linspace(r.amplitude_min_m, r.amplitude_max_m, s.scan_points);
-    let mut all = growth_samples(model, r, &x0, &scan)?;
+    let mut all = growth_samples(&drive, r, &scan)?;
     let mut current = all.clone();
     let mut details = NumericalDetails {
         settings: s,
@@ -1240,7 +1412,7 @@ fn numerical_method(
                     + (hi.amplitude_m - lo.amplitude_m) * j as f64 / (s.refine_points + 1) as f64
             })
             .collect();
-        let fresh = growth_samples(model, r, &x0, &inner)?;
+        let fresh = growth_samples(&drive, r, &inner)?;
         all.extend(fresh.iter().cloned());
         current = std::iter::once(lo.clone())
             .chain(fresh)
@@ -1302,13 +1474,18 @@ pub fn sway_json(s: &SwayMode) -> Value {
     })
 }
 
-/// The resolved parameters of a 3-DOF as a JSON object, name -> SI value.
+/// The resolved parameters of a model as a JSON object, name -> SI value.
 ///
 /// # Errors
 /// [`SwayError::Param`] (not expected: the names are the model's own).
-pub fn params_json(model: &ThreeDof) -> Result<Value, SwayError> {
+pub fn params_json<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+) -> Result<Value, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+{
     let mut map = serde_json::Map::new();
-    for p in ThreeDof::PARAMS {
+    for p in M::PARAMS {
         map.insert(p.name.to_owned(), json!(model.param(p.name)?));
     }
     Ok(Value::Object(map))
@@ -1357,6 +1534,37 @@ pub fn threshold_json(
     request: &ThresholdRequest,
     report: &ThresholdReport,
 ) -> Result<Value, SwayError> {
+    let head = ThresholdHead {
+        model: ThreeDof::NAME,
+        preset,
+        params: params_json(model)?,
+        excitation: excitation_json(),
+        extra: Vec::new(),
+    };
+    Ok(threshold_json_of(head, request, report))
+}
+
+/// What the threshold JSON says about the model and its excitation.
+pub(crate) struct ThresholdHead<'a> {
+    /// Model name.
+    pub model: &'static str,
+    /// Preset name.
+    pub preset: &'a str,
+    /// Resolved parameters.
+    pub params: Value,
+    /// The `excitation` object.
+    pub excitation: Value,
+    /// Further fields of this kind of excitation, placed after
+    /// `frequency_hz`.
+    pub extra: Vec<(&'static str, Value)>,
+}
+
+/// The threshold JSON of [`threshold_json`] for any model and excitation.
+pub(crate) fn threshold_json_of(
+    head: ThresholdHead<'_>,
+    request: &ThresholdRequest,
+    report: &ThresholdReport,
+) -> Value {
     let null = Value::Null;
     let (mut below, mut above, mut escape, mut last_stable, mut evaluations) = (
         null.clone(),
@@ -1418,13 +1626,17 @@ pub fn threshold_json(
     } else {
         json!(request.initial_roll_rad)
     };
-    Ok(json!({
-        "model": ThreeDof::NAME,
-        "preset": preset,
-        "params": params_json(model)?,
-        "method": method.name(),
-        "frequency_hz": report.frequency_hz,
-        "excitation": excitation_json(),
+    let mut out = serde_json::Map::new();
+    out.insert("model".into(), json!(head.model));
+    out.insert("preset".into(), json!(head.preset));
+    out.insert("params".into(), head.params);
+    out.insert("method".into(), json!(method.name()));
+    out.insert("frequency_hz".into(), json!(report.frequency_hz));
+    for (k, v) in head.extra {
+        out.insert(k.into(), v);
+    }
+    out.insert("excitation".into(), head.excitation);
+    let rest = json!({
         "amplitude_min_m": request.amplitude_min_m,
         "amplitude_max_m": request.amplitude_max_m,
         "initial_roll_rad": initial_roll,
@@ -1442,7 +1654,11 @@ pub fn threshold_json(
         "floquet": floquet_json,
         "mms": mms,
         "numerical": numerical,
-    }))
+    });
+    if let Value::Object(rest) = rest {
+        out.extend(rest);
+    }
+    Value::Object(out)
 }
 
 // ---------------------------------------------------------------------------

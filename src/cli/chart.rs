@@ -66,10 +66,10 @@ use super::common::{
     each, json_text, non_negative, params_json, parse_range, positive, ten_dof, three_dof,
     ModelArgs, ModelName,
 };
-use super::threshold::rolled_equilibrium;
 use super::CliError;
 use crate::figures::{Figure, HeatMap};
 use crate::output::write_atomic;
+use crate::sway::rolled_equilibrium;
 
 /// Version tag of the chart metadata format.
 pub const FORMAT: &str = "carbody-chart-1";

@@ -48,11 +48,7 @@
 //! `--refine-rounds` times.
 
 use clap::{Args, ValueEnum};
-use model_core::analysis::{
-    static_equilibrium, EquilibriumOptions, FloquetOptions, ThresholdOptions,
-};
-use model_core::nalgebra::SVector;
-use model_core::Model;
+use model_core::analysis::{FloquetOptions, ThresholdOptions};
 use serde_json::Value;
 
 use super::common::{emit, json_text, non_negative, positive, three_dof, ModelArgs, ModelName};
@@ -212,28 +208,6 @@ pub fn run(a: &ThresholdArgs) -> Result<(), CliError> {
                 .into(),
         )),
     }
-}
-
-/// The static equilibrium at zero input with `theta_c` set to `roll`
-/// (when the model has a car body roll DOF).
-pub(crate) fn rolled_equilibrium<M, const NQ: usize, const NX: usize, const NU: usize>(
-    model: &M,
-    roll: f64,
-) -> Result<SVector<f64, NX>, CliError>
-where
-    M: Model<NQ, NX, NU>,
-{
-    let eq = static_equilibrium(
-        model,
-        &SVector::zeros(),
-        &SVector::zeros(),
-        &EquilibriumOptions::default(),
-    )?;
-    let mut x = eq.x;
-    if let Some(i) = M::state_index("theta_c") {
-        x[i] += roll;
-    }
-    Ok(x)
 }
 
 fn summary(r: &Value) -> String {
