@@ -44,6 +44,7 @@ pub mod output;
 pub mod presets;
 pub mod reproduce;
 pub mod sway;
+pub mod track_sway;
 
 /// Declares a vehicle model; see the crate documentation and
 /// `ARCHITECTURE.md` for the language.

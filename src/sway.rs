@@ -6,7 +6,8 @@
 //! The excitation is always the bogie frame bounce `z0 = A cos(2 pi f t)`
 //! of the [`ThreeDof`] (input `z0`), `A` in m, `f` in Hz. The Floquet and
 //! numerical searches themselves take any model and any family of
-//! excitations of one period indexed by their amplitude.
+//! excitations of one period indexed by their amplitude;
+//! [`crate::track_sway`] runs them on the 10-DOF over a sine track.
 //!
 //! # Threshold methods ([`threshold`])
 //! - [`ThresholdMethod::Mms`]: the first-order multiple-scales threshold

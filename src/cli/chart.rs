@@ -58,7 +58,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use model_core::analysis::{floquet, AnalysisError, FloquetOptions};
 use model_core::nalgebra::SVector;
-use model_core::{Excitation, Harmonic, Model, WheelsetTrack};
+use model_core::{Excitation, Harmonic, Model};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -70,6 +70,7 @@ use super::CliError;
 use crate::figures::{Figure, HeatMap};
 use crate::output::write_atomic;
 use crate::sway::rolled_equilibrium;
+use crate::track_sway::{SineTrack, TrackPitch};
 
 /// Version tag of the chart metadata format.
 pub const FORMAT: &str = "carbody-chart-1";
@@ -585,8 +586,7 @@ fn track_chart(
     // Validate every cell's track before the parallel work.
     for &v in &grid.rows.values {
         for &l in &grid.columns.values {
-            WheelsetTrack::from_wavelength(v / 3.6, amplitude_m, l, distances)
-                .map_err(|e| CliError::BadInput(e.to_string()))?;
+            SineTrack::new(model, v, TrackPitch::WavelengthM(l), false)?;
         }
     }
     let meta = ChartMeta {
@@ -603,13 +603,10 @@ fn track_chart(
         shard,
     };
     // Every cell was validated above; the fallback is never used.
-    let fallback =
-        WheelsetTrack::in_phase(amplitude_m, 1.0).map_err(|e| CliError::BadInput(e.to_string()))?;
+    let fallback = SineTrack::new(model, 1.0, TrackPitch::FrequencyHz(1.0), true)?;
     run_chart(model, &meta, &a.output, &guess, options, |v, l| {
-        let track =
-            WheelsetTrack::from_wavelength(v / 3.6, amplitude_m, l, distances).unwrap_or(fallback);
-        let period = track.period_s();
-        (track, period)
+        let shape = SineTrack::new(model, v, TrackPitch::WavelengthM(l), false).unwrap_or(fallback);
+        (shape.at(amplitude_m), shape.period_s())
     })
 }
 

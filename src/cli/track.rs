@@ -3,11 +3,12 @@
 
 use std::path::Path;
 
-use model_core::{two_bogie_distances, ProfileTrack, TrackProfile, WheelsetTrack};
+use model_core::{ProfileTrack, TrackProfile, WheelsetTrack};
 
 use super::common::positive;
 use super::CliError;
 use crate::models::TenDof;
+use crate::track_sway::{wheelset_distances, SineTrack, TrackPitch};
 
 /// The track wavelength printed in the paper for 250 km/h and 2.5 Hz (m);
 /// `v / f` gives 27.78 m.
@@ -20,7 +21,40 @@ pub fn speed_mps(speed_kmh: f64) -> Result<f64, CliError> {
 
 /// The wheelset distances behind the first from the model's `l_b`, `l_c`.
 pub fn distances(model: &TenDof) -> [f64; 4] {
-    two_bogie_distances(model.params.l_b, model.params.l_c)
+    wheelset_distances(model)
+}
+
+/// The length of a sine track from `--frequency-hz` or `--wavelength-m`
+/// (exactly one, finite and positive).
+pub fn track_pitch(
+    frequency_hz: Option<f64>,
+    wavelength_m: Option<f64>,
+) -> Result<TrackPitch, CliError> {
+    match (frequency_hz, wavelength_m) {
+        (Some(f), None) => Ok(TrackPitch::FrequencyHz(positive("--frequency-hz", f)?)),
+        (None, Some(l)) => Ok(TrackPitch::WavelengthM(positive("--wavelength-m", l)?)),
+        (Some(_), Some(_)) => Err(CliError::BadInput(
+            "give either `--frequency-hz` or `--wavelength-m`, not both".into(),
+        )),
+        (None, None) => Err(CliError::BadInput(
+            "the track needs `--frequency-hz` or `--wavelength-m` with `--speed-kmh`".into(),
+        )),
+    }
+}
+
+/// The sine track under `model` at `speed_kmh` (km/h) with either the
+/// excitation frequency or the wavelength given (exactly one), the
+/// wheelsets lagging or, with `in_phase`, all in phase.
+pub fn sine_track_shape(
+    model: &TenDof,
+    speed_kmh: f64,
+    frequency_hz: Option<f64>,
+    wavelength_m: Option<f64>,
+    in_phase: bool,
+) -> Result<SineTrack, CliError> {
+    speed_mps(speed_kmh)?;
+    let pitch = track_pitch(frequency_hz, wavelength_m)?;
+    Ok(SineTrack::new(model, speed_kmh, pitch, in_phase)?)
 }
 
 /// A sinusoidal track at `speed_kmh` with either the excitation frequency
@@ -32,24 +66,10 @@ pub fn sine_track(
     wavelength_m: Option<f64>,
     amplitude_m: f64,
 ) -> Result<WheelsetTrack<4>, CliError> {
-    let v = speed_mps(speed_kmh)?;
+    speed_mps(speed_kmh)?;
     let a = positive("--amplitude-m", amplitude_m)?;
-    let d = distances(model);
-    let track = match (frequency_hz, wavelength_m) {
-        (Some(f), None) => WheelsetTrack::from_frequency(v, a, positive("--frequency-hz", f)?, d)?,
-        (None, Some(l)) => WheelsetTrack::from_wavelength(v, a, positive("--wavelength-m", l)?, d)?,
-        (Some(_), Some(_)) => {
-            return Err(CliError::BadInput(
-                "give either `--frequency-hz` or `--wavelength-m`, not both".into(),
-            ))
-        }
-        (None, None) => {
-            return Err(CliError::BadInput(
-                "the track needs `--frequency-hz` or `--wavelength-m` with `--speed-kmh`".into(),
-            ))
-        }
-    };
-    Ok(track)
+    let shape = sine_track_shape(model, speed_kmh, frequency_hz, wavelength_m, false)?;
+    Ok(shape.at(a))
 }
 
 /// A sampled track profile run over at `speed_kmh`, checked to cover
