@@ -1,6 +1,10 @@
 //! `carbody threshold`: the bogie frame bounce amplitude `A` of
 //! `z0 = A cos(2 pi f t)` at which the periodic response at frequency `f`
-//! loses stability (the sway starts to grow).
+//! loses stability (the sway starts to grow); with `--model ten-dof` the
+//! track amplitude `A` of the sine track `z_tk = A sin(2 pi f t - beta_k)`
+//! run over at `--speed-kmh V` with `--wavelength-m L` or
+//! `--frequency-hz F` (`f = v / L`, the lags `beta_k = 2 pi d_k / L` of
+//! Eq. 41, none with `--in-phase`), see [`crate::track_sway`].
 //!
 //! JSON (`--format json`); every method fills the same fields, `null`
 //! where a field does not apply to it:
@@ -26,6 +30,14 @@
 //!   "numerical": {"samples": [{amplitude_m, growth_rate_per_s, grows, ..}], "interpolation",
 //!                 "initial_state", "envelope"} or null }
 //! ```
+//! The 10-DOF adds `"speed_kmh"`, `"wavelength_m"` and `"in_phase"`
+//! after `"frequency_hz"` (the track's `v / L`), and its `"excitation"`
+//! has the `"wheelset_distances_m"` and `"phase_lags_rad"` of the track;
+//! its `"sway"` is the car body sway mode of the 10-DOF, `"floquet"`'s
+//! `bounce` block the vertical motions of the car body and both bogies.
+//! Methods `floquet` and `numerical` only: `mms` is the 3-DOF's
+//! one-mode-pair theory (exit code 2).
+//!
 //! The methods are those of [`crate::sway`] (see its docs for the
 //! formulas, the run length and the initial perturbation).
 //! Method `floquet`: the largest Floquet multiplier modulus of the
@@ -51,10 +63,14 @@ use clap::{Args, ValueEnum};
 use model_core::analysis::{FloquetOptions, ThresholdOptions};
 use serde_json::Value;
 
-use super::common::{emit, json_text, non_negative, positive, three_dof, ModelArgs, ModelName};
+use super::common::{
+    emit, json_text, non_negative, positive, ten_dof, three_dof, ModelArgs, ModelName,
+};
 use super::study::SwayMethodArgs;
+use super::track::sine_track_shape;
 use super::CliError;
 use crate::sway;
+use crate::track_sway::{track_threshold, track_threshold_json};
 
 /// How the threshold is computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -89,9 +105,20 @@ enum ThresholdFormat {
 pub struct ThresholdArgs {
     #[command(flatten)]
     model: ModelArgs,
-    /// Excitation frequency f of z0 = A cos(2 pi f t) [Hz].
+    /// Excitation frequency f [Hz]: of z0 = A cos(2 pi f t) (3-DOF), or of
+    /// the track, L = v / f (10-DOF, instead of `--wavelength-m`).
     #[arg(long, value_name = "F", allow_hyphen_values = true)]
-    frequency_hz: f64,
+    frequency_hz: Option<f64>,
+    /// Vehicle speed v on the sine track [km/h] (10-DOF).
+    #[arg(long, value_name = "V", allow_hyphen_values = true)]
+    speed_kmh: Option<f64>,
+    /// Track wavelength L [m] (10-DOF, instead of `--frequency-hz`).
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
+    wavelength_m: Option<f64>,
+    /// All four wheelsets in phase at the frequency v / L, without the
+    /// lags of Eq. 41 (10-DOF).
+    #[arg(long)]
+    in_phase: bool,
     /// Method.
     #[arg(long, value_enum, default_value = "floquet")]
     method: ThresholdMethod,
@@ -186,34 +213,75 @@ impl SearchArgs {
 }
 
 pub fn run(a: &ThresholdArgs) -> Result<(), CliError> {
-    let frequency_hz = positive("--frequency-hz", a.frequency_hz)?;
+    let report = match a.model.model {
+        ModelName::ThreeDof => {
+            for (given, flag) in [
+                (a.speed_kmh.is_some(), "--speed-kmh"),
+                (a.wavelength_m.is_some(), "--wavelength-m"),
+                (a.in_phase, "--in-phase"),
+            ] {
+                if given {
+                    return Err(CliError::BadInput(format!(
+                        "`{flag}` is for the sine track of `--model ten-dof`; the 3-DOF takes \
+                         `--frequency-hz F` of z0 = A cos(2 pi f t)"
+                    )));
+                }
+            }
+            let f = a.frequency_hz.ok_or_else(|| {
+                CliError::BadInput("the 3-DOF threshold needs `--frequency-hz F`".into())
+            })?;
+            let request = request(a, positive("--frequency-hz", f)?)?;
+            let model = three_dof(&a.model)?;
+            let result = sway::threshold(&model, &request)?;
+            sway::threshold_json(&model, &a.model.preset, &request, &result)?
+        }
+        ModelName::TenDof => {
+            let speed = a.speed_kmh.ok_or_else(|| {
+                CliError::BadInput(
+                    "the 10-DOF threshold needs the track: `--speed-kmh V` with \
+                     `--wavelength-m L` or `--frequency-hz F`"
+                        .into(),
+                )
+            })?;
+            let model = ten_dof(&a.model)?;
+            let track =
+                sine_track_shape(&model, speed, a.frequency_hz, a.wavelength_m, a.in_phase)?;
+            let request = request(a, track.frequency_hz())?;
+            let result = track_threshold(&model, &track, &request)?;
+            track_threshold_json(&model, &a.model.preset, &track, &request, &result)?
+        }
+    };
+    let text = match a.format {
+        ThresholdFormat::Json => json_text(&report)?,
+        ThresholdFormat::Text => summary(&report),
+    };
+    emit(&text, None)
+}
+
+/// The threshold request of the command line at the excitation
+/// frequency `frequency_hz` (Hz).
+fn request(a: &ThresholdArgs, frequency_hz: f64) -> Result<sway::ThresholdRequest, CliError> {
     let mut request = sway::ThresholdRequest::new(a.method.into(), frequency_hz);
     a.search.apply(&mut request)?;
     a.sway.apply(&mut request, a.search.scan_points);
-    match a.model.model {
-        ModelName::ThreeDof => {
-            let model = three_dof(&a.model)?;
-            let result = sway::threshold(&model, &request)?;
-            let report = sway::threshold_json(&model, &a.model.preset, &request, &result)?;
-            let text = match a.format {
-                ThresholdFormat::Json => json_text(&report)?,
-                ThresholdFormat::Text => summary(&report),
-            };
-            emit(&text, None)
-        }
-        ModelName::TenDof => Err(CliError::BadInput(
-            "`threshold` drives one input with A cos(2 pi f t); `--model ten-dof` has four \
-             wheelset inputs and needs the speed x wavelength track excitation, not \
-             implemented yet (use `compare` or `simulate` for it)"
-                .into(),
-        )),
-    }
+    Ok(request)
 }
 
 fn summary(r: &Value) -> String {
     let f = r["frequency_hz"].as_f64().unwrap_or(f64::NAN);
+    let track = match (r["speed_kmh"].as_f64(), r["wavelength_m"].as_f64()) {
+        (Some(v), Some(l)) => format!(
+            " (track at {v} km/h, L = {l} m, {})",
+            if r["in_phase"] == true {
+                "all wheelsets in phase"
+            } else {
+                "wheelsets lagging"
+            }
+        ),
+        _ => String::new(),
+    };
     let head = format!(
-        "{} (preset `{}`), {} at {f} Hz, method {}:",
+        "{} (preset `{}`), {} at {f} Hz{track}, method {}:",
         r["model"].as_str().unwrap_or("?"),
         r["preset"].as_str().unwrap_or("?"),
         r["excitation"]["form"].as_str().unwrap_or("?"),
