@@ -41,12 +41,16 @@
 //!   exponent, rate about `-mu2`, has then fallen by `e^-11` for the
 //!   `tuned` preset). A run whose envelope exceeds `cap_factor` times the
 //!   initial roll is stopped there and counts as growing (its rate is
-//!   fitted over the second half of the windows before the cap). The
-//!   amplitudes of a scan over the range are run first (in parallel); the
-//!   bracket of the first sign change is then refined `refine_rounds`
-//!   times with `refine_points` amplitudes inside it, and the threshold is
-//!   the linear interpolation of the rate between the final bracket's
-//!   ends.
+//!   fitted over the second half of the windows before the cap). Windows
+//!   whose envelope has fallen below [`DECAYED_ROLL_FRACTION`] (`1e-9`)
+//!   of the initial roll are not fitted: that sway has decayed, and the
+//!   envelope of a roll near the rounding of the deflections stops
+//!   falling without growing; a run without 3 windows left has no rate
+//!   and does not grow. The amplitudes of a scan over the range are run
+//!   first (in parallel); the bracket of the first sign change is then
+//!   refined `refine_rounds` times with `refine_points` amplitudes inside
+//!   it, and the threshold is the linear interpolation of the rate
+//!   between the final bracket's ends.
 //!
 //! The invariant manifold `theta_c = y_c = 0` (no sway) would hide the
 //! instability from a time integration: numerical runs always carry the
@@ -94,6 +98,15 @@ const THETA_C_DOT: usize = 5;
 /// Largest initial roll (rad) a numerical run accepts: the perturbation
 /// must stay in the linear range of the sway.
 pub const MAX_INITIAL_ROLL_RAD: f64 = 1e-2;
+
+/// A numerical run's roll envelope below this fraction of the initial
+/// roll is not fitted: the sway has decayed. Far below it the roll is
+/// lost in the rounding of the air spring deflections
+/// `z_c +/- b theta_c - z_b` (their last bit, about `1e-16` of the
+/// vertical deflection, is about `1e-18` rad of roll at a centimetre of
+/// bounce), the roll stiffness of the springs vanishes from the computed
+/// forces and the envelope stops falling at that level.
+pub const DECAYED_ROLL_FRACTION: f64 = 1e-9;
 
 /// A sway computation could not be done.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -715,7 +728,9 @@ pub struct GrowthSample {
     /// Excitation amplitude (m).
     pub amplitude_m: f64,
     /// Growth rate of the roll envelope (1/s); `None` when it cannot be
-    /// fitted (an escape, or fewer than 3 windows).
+    /// fitted (an escape, or fewer than 3 windows, not counting those
+    /// where the envelope has decayed below [`DECAYED_ROLL_FRACTION`] of
+    /// the initial roll).
     pub growth_rate_per_s: Option<f64>,
     /// True when the sway grows: a positive rate, or the envelope reached
     /// the cap.
@@ -1173,6 +1188,7 @@ where
     let window = 2.0 * period;
     let windows = (s.duration_s / window + 1e-9).floor() as usize;
     let cap = s.cap_factor * roll0.abs();
+    let floor = DECAYED_ROLL_FRACTION * roll0.abs();
     let mut x = *x0;
     let mut envelope: Vec<(f64, f64)> = Vec::with_capacity(windows);
     let mut cap_reached = None;
@@ -1213,7 +1229,7 @@ where
         let pts: Vec<(f64, f64)> = envelope
             .iter()
             .copied()
-            .filter(|p| p.0 >= s.fit_from_s)
+            .filter(|p| p.0 >= s.fit_from_s && p.1 > floor)
             .collect();
         log_slope(&pts)
     };

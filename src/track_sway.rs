@@ -262,6 +262,36 @@ mod tests {
         }
     }
 
+    /// In phase at 250 km/h on 28.74 m the tuned 10-DOF's sway decays by
+    /// 1e14 within 100 s, down to the rounding of the air spring
+    /// deflections, where its envelope stops falling: that is no growth.
+    #[test]
+    fn a_roll_decayed_to_the_rounding_is_no_growth() {
+        let m = model("tuned");
+        let t = SineTrack::new(&m, 250.0, TrackPitch::WavelengthM(28.74), true).expect("valid");
+        let mut r = ThresholdRequest::new(ThresholdMethod::Numerical, 1.0);
+        r.amplitude_min_m = 0.0284;
+        r.amplitude_max_m = 0.0285;
+        r.numerical.scan_points = 2;
+        r.numerical.refine_rounds = 0;
+        r.numerical.duration_s = 200.0;
+        r.numerical.fit_from_s = 100.0;
+        let report = match track_threshold(&m, &t, &r) {
+            Ok(v) => v,
+            Err(e) => panic!("{e}"),
+        };
+        let crate::sway::ThresholdDetails::Numerical(d) = &report.details else {
+            panic!("numerical details");
+        };
+        for s in &d.samples {
+            assert!(s.final_roll_rad < 1e-15, "{s:?}");
+            assert_eq!(s.growth_rate_per_s, None, "{s:?}");
+            assert!(!s.grows, "{s:?}");
+        }
+        assert_eq!(report.outcome, crate::sway::Outcome::StableUpToMax);
+        assert_eq!(report.threshold_amplitude_m, None);
+    }
+
     #[test]
     fn mms_is_not_a_ten_dof_method() {
         let m = model("paper");
