@@ -10,16 +10,10 @@ use std::collections::BTreeSet;
 use carbody::reproduce::{self, Context, Status};
 use carbody::sway::{MMS_CSV_HEADER, STUDY_CSV_COLUMNS, SWEEP_CSV_HEADER};
 use cli_support::{
-    argv, argv_with, assert_one_line, assert_sane_file, files, json, num, read_json, run_ok,
+    argv, argv_with, assert_one_line, assert_sane_file, files, json, keys, num, read_json, run_ok,
     run_refused, tempdir, tuned_bounce_hz, utf8, Csv,
 };
 use serde_json::Value;
-
-fn keys(v: &Value) -> BTreeSet<String> {
-    v.as_object()
-        .map(|o| o.keys().cloned().collect())
-        .unwrap_or_default()
-}
 
 /// Short numerical runs (900 s of 2 ms steps, fit after 500 s) over a
 /// bracket around the threshold: the same estimate as the defaults to

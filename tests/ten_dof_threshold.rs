@@ -2,39 +2,15 @@
 //! the 10-DOF on a sine track against `carbody chart` at the same cell,
 //! bad input, and the JSON contract shared with the 3-DOF.
 
-use std::collections::BTreeSet;
-use std::process::{Command, Output};
+mod cli_support;
+
 use std::sync::OnceLock;
 
+use cli_support::{
+    argv, argv_with, assert_one_line, json, keys, num, run, run_expecting, run_ok, run_refused,
+    tempdir, utf8, Csv,
+};
 use serde_json::Value;
-
-fn carbody(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_carbody"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// The JSON a successful command prints.
-fn json(args: &[&str]) -> Value {
-    let o = carbody(args);
-    assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
-    serde_json::from_slice(&o.stdout).expect("JSON on stdout")
-}
-
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
-}
-
-fn keys(v: &Value) -> BTreeSet<String> {
-    v.as_object()
-        .map(|o| o.keys().cloned().collect())
-        .unwrap_or_default()
-}
 
 /// One chart cell: a model (preset and overrides), a speed and a wavelength.
 struct Cell {
@@ -65,15 +41,14 @@ impl Cell {
     /// The largest Floquet multiplier `carbody chart` reports at amplitude
     /// `a` (m); `None` without a periodic response.
     fn chart_multiplier(&self, a: f64) -> Option<f64> {
-        let dir = tempfile::tempdir().expect("tempdir");
+        let dir = tempdir();
         let out = dir.path().join("chart");
         let (v, l, amp) = (
             format!("{0}:{0}:1", self.speed_kmh),
             format!("{0}:{0}:1", self.wavelength_m),
             format!("{a}"),
         );
-        let mut args = vec!["chart", "--model", "ten-dof"];
-        args.extend_from_slice(self.model);
+        let mut args = argv_with("chart --model ten-dof", self.model);
         args.extend([
             "--speed-kmh",
             &v,
@@ -82,30 +57,31 @@ impl Cell {
             "--amplitude-m",
             &amp,
             "--output",
-            out.to_str().expect("utf8"),
+            utf8(&out),
         ]);
-        let o = carbody(&args);
-        let csv = std::fs::read_to_string(out.join("chart.csv")).expect("chart.csv");
-        let row = csv.lines().nth(1).expect("one cell");
-        let field = row.split(',').nth(2).expect("max_multiplier");
+        let (code, _, err) = run(&args);
+        let csv = Csv::read(&out.join("chart.csv"));
+        let row = csv.rows.first().expect("one cell");
+        let field = row
+            .get(csv.column("max_multiplier"))
+            .expect("max_multiplier");
         if field.is_empty() {
             // A chart whose only cell has no periodic response has
             // nothing to draw: its CSV is written, its figure fails.
             assert!(
-                stderr(&o).contains("no periodic response at 1 cells"),
-                "{args:?}: {}",
-                stderr(&o)
+                err.contains("no periodic response at 1 cells"),
+                "{args:?}: {err}"
             );
             return None;
         }
-        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+        assert_eq!(code, 0, "{args:?}: {err}");
         Some(field.parse().expect("a number"))
     }
 
-    /// `carbody threshold --format json` at this cell with `extra` options.
-    fn threshold(&self, extra: &[&str]) -> Value {
-        let mut args = vec!["threshold", "--model", "ten-dof"];
-        args.extend_from_slice(self.model);
+    /// `carbody threshold --format json` at this cell with the options
+    /// `extra` (words separated by whitespace).
+    fn threshold(&self, extra: &str) -> Value {
+        let mut args = argv_with("threshold --model ten-dof", self.model);
         args.extend([
             "--speed-kmh",
             self.speed_kmh,
@@ -114,7 +90,7 @@ impl Cell {
             "--format",
             "json",
         ]);
-        args.extend_from_slice(extra);
+        args.extend(argv(extra));
         json(&args)
     }
 
@@ -140,7 +116,7 @@ impl Cell {
 /// The Floquet threshold at [`SWAY_CELL`] over the default range, computed once.
 fn sway_threshold() -> &'static Value {
     static V: OnceLock<Value> = OnceLock::new();
-    V.get_or_init(|| SWAY_CELL.threshold(&["--method", "floquet"]))
+    V.get_or_init(|| SWAY_CELL.threshold("--method floquet"))
 }
 
 fn steps(step: f64, n: usize) -> Vec<f64> {
@@ -166,9 +142,7 @@ fn the_threshold_lies_between_a_stable_and_an_unstable_chart_amplitude() {
 #[test]
 fn a_vertical_loss_of_stability_lies_between_the_same_chart_amplitudes() {
     let (v, (b1, b2)) = std::thread::scope(|s| {
-        let v = s.spawn(|| {
-            BOUNCE_CELL.threshold(&["--method", "floquet", "--relative-tolerance", "1e-3"])
-        });
+        let v = s.spawn(|| BOUNCE_CELL.threshold("--method floquet --relative-tolerance 1e-3"));
         let bracket = BOUNCE_CELL.chart_bracket(&steps(5e-3, 6));
         (v.join().expect("threshold"), bracket)
     });
@@ -208,94 +182,62 @@ fn the_chart_agrees_just_below_and_just_above_the_threshold() {
 
 #[test]
 fn bad_input_exits_with_2_and_one_line() {
-    let track = ["--speed-kmh", "250", "--wavelength-m", "28.74"];
-    fn ten<'a>(extra: &[&'a str]) -> Vec<&'a str> {
-        let mut v = vec!["threshold", "--model", "ten-dof"];
-        v.extend_from_slice(extra);
-        v
-    }
-    let mut cases: Vec<(Vec<&str>, &str)> = vec![
+    let ten = "threshold --model ten-dof";
+    let track = "--speed-kmh 250 --wavelength-m 28.74";
+    let mms = format!("{ten} {track} --method mms");
+    let mut cases: Vec<(String, &str)> = [
+        ("--speed-kmh -250 --wavelength-m 28.74", "--speed-kmh"),
+        ("--speed-kmh 0 --frequency-hz 2.5", "--speed-kmh"),
+        ("--speed-kmh 250 --wavelength-m 0", "--wavelength-m"),
+        ("--speed-kmh 250 --frequency-hz NaN", "--frequency-hz"),
         (
-            ten(&["--speed-kmh", "-250", "--wavelength-m", "28.74"]),
-            "--speed-kmh",
-        ),
-        (
-            ten(&["--speed-kmh", "0", "--frequency-hz", "2.5"]),
-            "--speed-kmh",
-        ),
-        (
-            ten(&["--speed-kmh", "250", "--wavelength-m", "0"]),
-            "--wavelength-m",
-        ),
-        (
-            ten(&["--speed-kmh", "250", "--frequency-hz", "NaN"]),
-            "--frequency-hz",
-        ),
-        (
-            ten(&[
-                "--speed-kmh",
-                "250",
-                "--wavelength-m",
-                "28.74",
-                "--frequency-hz",
-                "2.5",
-            ]),
+            "--speed-kmh 250 --wavelength-m 28.74 --frequency-hz 2.5",
             "not both",
         ),
-        (ten(&["--speed-kmh", "250"]), "--wavelength-m"),
-        (ten(&["--speed-kmh", "250", "--in-phase"]), "--wavelength-m"),
-        (ten(&["--wavelength-m", "28.74"]), "--speed-kmh"),
-        (
-            ten(&[&track[..], &["--amplitude-max-m", "-0.01"]].concat()),
-            "--amplitude-max-m",
-        ),
-        (ten(&[&track[..], &["--preset", "tunde"]].concat()), "tunde"),
-        (ten(&[&track[..], &["--set", "k_q=1"]].concat()), "k_q"),
-        (
-            ten(&[
-                &track[..],
-                &["--method", "numerical", "--initial-roll-rad", "0"],
-            ]
-            .concat()),
-            "--initial-roll-rad",
-        ),
-        (
-            vec![
-                "threshold",
-                "--model",
-                "three-dof",
-                "--frequency-hz",
-                "1",
-                "--speed-kmh",
-                "250",
-            ],
-            "ten-dof",
-        ),
-        (
-            vec![
-                "threshold",
-                "--model",
-                "three-dof",
-                "--wavelength-m",
-                "28.74",
-            ],
-            "ten-dof",
-        ),
-        (vec!["threshold", "--model", "three-dof"], "--frequency-hz"),
-    ];
+        ("--speed-kmh 250", "--wavelength-m"),
+        ("--speed-kmh 250 --in-phase", "--wavelength-m"),
+        ("--wavelength-m 28.74", "--speed-kmh"),
+    ]
+    .into_iter()
+    .map(|(extra, want)| (format!("{ten} {extra}"), want))
+    .collect();
+    cases.extend(
+        [
+            ("--amplitude-max-m -0.01", "--amplitude-max-m"),
+            ("--preset tunde", "tunde"),
+            ("--set k_q=1", "k_q"),
+            (
+                "--method numerical --initial-roll-rad 0",
+                "--initial-roll-rad",
+            ),
+        ]
+        .into_iter()
+        .map(|(extra, want)| (format!("{ten} {track} {extra}"), want)),
+    );
+    cases.extend(
+        [
+            (
+                "threshold --model three-dof --frequency-hz 1 --speed-kmh 250",
+                "ten-dof",
+            ),
+            (
+                "threshold --model three-dof --wavelength-m 28.74",
+                "ten-dof",
+            ),
+            ("threshold --model three-dof", "--frequency-hz"),
+        ]
+        .map(|(line, want)| (line.to_owned(), want)),
+    );
     // The multiple-scales theory is the 3-DOF's: the message names the
     // methods that work.
-    cases.push((ten(&[&track[..], &["--method", "mms"]].concat()), "floquet"));
-    for (args, needle) in &cases {
-        let o = carbody(args);
-        let err = stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(o.stdout.is_empty(), "{args:?} printed a result");
-        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
-        assert!(err.contains(needle), "{args:?}: `{needle}` not in {err}");
+    cases.push((mms.clone(), "floquet"));
+    for (line, want) in &cases {
+        let args = argv(line);
+        let (stdout, err) = run_refused(&args, want);
+        assert!(stdout.is_empty(), "{args:?} printed a result");
+        assert_one_line(&err);
     }
-    let o = carbody(&ten(&[&track[..], &["--method", "mms"]].concat()));
-    let err = stderr(&o);
+    let (_, err) = run_expecting(2, &argv(&mms));
     assert!(
         err.contains("numerical") && err.contains("Eq. 16") && err.contains("three-dof"),
         "{err}"
@@ -304,25 +246,15 @@ fn bad_input_exits_with_2_and_one_line() {
 
 #[test]
 fn the_json_is_the_three_dof_contract_with_the_track() {
-    let three = json(&[
-        "threshold",
-        "--model",
-        "three-dof",
-        "--preset",
-        "tuned",
-        "--frequency-hz",
-        "1",
-        "--method",
-        "mms",
-        "--format",
-        "json",
-    ]);
+    let three = json(&argv(
+        "threshold --model three-dof --preset tuned --frequency-hz 1 --method mms --format json",
+    ));
     let cell = Cell {
         model: &["--preset", "paper"],
         speed_kmh: "250",
         wavelength_m: "28.74",
     };
-    let ten = cell.threshold(&["--method", "floquet", "--amplitude-max-m", "0.01"]);
+    let ten = cell.threshold("--method floquet --amplitude-max-m 0.01");
     let mut expected = keys(&three);
     expected.extend(["speed_kmh", "wavelength_m", "in_phase"].map(String::from));
     assert_eq!(keys(&ten), expected, "top-level keys");
@@ -364,7 +296,7 @@ fn the_json_is_the_three_dof_contract_with_the_track() {
     assert_eq!(ten["numerical"], Value::Null);
 
     // In phase: the same frequency, no lags.
-    let p = cell.threshold(&["--in-phase", "--amplitude-max-m", "0.01"]);
+    let p = cell.threshold("--in-phase --amplitude-max-m 0.01");
     assert_eq!(p["in_phase"], true);
     assert_eq!(num(&p["wavelength_m"]), 28.74);
     assert!((num(&p["frequency_hz"]) / f - 1.0).abs() < 1e-12);
@@ -372,40 +304,19 @@ fn the_json_is_the_three_dof_contract_with_the_track() {
     assert!(lags.iter().all(|b| num(b) == 0.0), "{lags:?}");
 
     // Given by its frequency, the wavelength is v / f.
-    let g = json(&[
-        "threshold",
-        "--model",
-        "ten-dof",
-        "--speed-kmh",
-        "250",
-        "--frequency-hz",
-        "2.5",
-        "--amplitude-max-m",
-        "0.01",
-        "--format",
-        "json",
-    ]);
+    let g = json(&argv(
+        "threshold --model ten-dof --speed-kmh 250 --frequency-hz 2.5 --amplitude-max-m 0.01 \
+         --format json",
+    ));
     assert!((num(&g["wavelength_m"]) - 250.0 / 3.6 / 2.5).abs() < 1e-9);
     assert!((num(&g["frequency_hz"]) - 2.5).abs() < 1e-12);
 
     // The numerical method shares the contract (short runs: the contract,
     // not the number).
-    let n = cell.threshold(&[
-        "--method",
-        "numerical",
-        "--amplitude-max-m",
-        "0.01",
-        "--scan-points",
-        "2",
-        "--refine-rounds",
-        "0",
-        "--duration-s",
-        "10",
-        "--fit-from-s",
-        "5",
-        "--dt-s",
-        "0.005",
-    ]);
+    let n = cell.threshold(
+        "--method numerical --amplitude-max-m 0.01 --scan-points 2 --refine-rounds 0 \
+         --duration-s 10 --fit-from-s 5 --dt-s 0.005",
+    );
     assert_eq!(keys(&n), expected, "numerical keys");
     assert_eq!(n["method"], "numerical");
     assert_eq!(n["numerical"]["samples"].as_array().map(Vec::len), Some(2));
@@ -426,20 +337,10 @@ fn the_json_is_the_three_dof_contract_with_the_track() {
 
 #[test]
 fn text_names_the_track() {
-    let o = carbody(&[
-        "threshold",
-        "--model",
-        "ten-dof",
-        "--speed-kmh",
-        "250",
-        "--wavelength-m",
-        "28.74",
-        "--in-phase",
-        "--amplitude-max-m",
-        "0.01",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let text = String::from_utf8_lossy(&o.stdout);
+    let (text, _) = run_ok(&argv(
+        "threshold --model ten-dof --speed-kmh 250 --wavelength-m 28.74 --in-phase \
+         --amplitude-max-m 0.01",
+    ));
     assert!(text.starts_with("TenDof (preset `paper`)"), "{text}");
     assert!(
         text.contains("250 km/h") && text.contains("in phase"),

@@ -7,6 +7,7 @@
 //! dead-code lint, which sees one crate at a time, is silenced here once.
 #![allow(dead_code)]
 
+use std::collections::BTreeSet;
 use std::f64::consts::PI;
 use std::path::Path;
 use std::process::Command;
@@ -92,6 +93,13 @@ pub fn num_at(v: &Value, key: &str) -> f64 {
     v[key]
         .as_f64()
         .unwrap_or_else(|| panic!("`{key}` is not a number in {v}"))
+}
+
+/// The keys of the object `v`; none if it is no object.
+pub fn keys(v: &Value) -> BTreeSet<String> {
+    v.as_object()
+        .map(|o| o.keys().cloned().collect())
+        .unwrap_or_default()
 }
 
 /// The tuned preset's bounce frequency `sqrt(4 k_z / M_c) / 2 pi` (Hz)
