@@ -386,6 +386,27 @@ where
     Ok(x)
 }
 
+/// The static equilibrium of `model` at zero input, searched from the
+/// zero state: the state about which the modal, frequency-response and
+/// Floquet analyses linearise or start.
+///
+/// # Errors
+/// [`AnalysisError`] when the static equilibrium is not found.
+pub fn zero_input_equilibrium<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+) -> Result<SVector<f64, NX>, AnalysisError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let eq = static_equilibrium(
+        model,
+        &SVector::zeros(),
+        &SVector::zeros(),
+        &EquilibriumOptions::default(),
+    )?;
+    Ok(eq.x)
+}
+
 /// The static equilibrium of `model` at zero input with `theta_c` (when
 /// the model has a car body roll DOF) raised by `roll` (rad): the initial
 /// guess of the Floquet analyses. `theta_c = y_c = 0` is invariant; the
@@ -400,13 +421,7 @@ pub fn rolled_equilibrium<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU>,
 {
-    let eq = static_equilibrium(
-        model,
-        &SVector::zeros(),
-        &SVector::zeros(),
-        &EquilibriumOptions::default(),
-    )?;
-    let mut x = eq.x;
+    let mut x = zero_input_equilibrium(model)?;
     if let Some(i) = M::state_index("theta_c") {
         x[i] += roll;
     }
@@ -811,10 +826,12 @@ pub fn threshold(
 ) -> Result<ThresholdReport, SwayError> {
     request.validate()?;
     let sway = sway_mode(model, request.sway)?;
+    let f = request.frequency_hz;
+    let family = move |a: f64| Harmonic::from_hz(a, f);
     match request.method {
         ThresholdMethod::Mms => mms_method(model, request, sway),
-        ThresholdMethod::Floquet => floquet_method(model, request, sway),
-        ThresholdMethod::Numerical => numerical_method(model, request, sway),
+        ThresholdMethod::Floquet => floquet_search(model, family, 1.0 / f, request, sway),
+        ThresholdMethod::Numerical => numerical_search(model, family, 1.0 / f, request, sway),
     }
 }
 
@@ -967,15 +984,6 @@ where
         block_moduli::<M, NQ, NX, NU>(&lo.orbit.monodromy),
         block_moduli::<M, NQ, NX, NU>(&hi.orbit.monodromy),
     )))
-}
-
-fn floquet_method(
-    model: &ThreeDof,
-    r: &ThresholdRequest,
-    sway: SwayMode,
-) -> Result<ThresholdReport, SwayError> {
-    let f = r.frequency_hz;
-    floquet_search(model, |a| Harmonic::from_hz(a, f), 1.0 / f, r, sway)
 }
 
 /// The Floquet threshold (module docs) of `model` under the excitations
@@ -1287,15 +1295,6 @@ struct Drive<'m, M, F, const NX: usize> {
 /// The first sample in amplitude order that grows or escapes.
 fn first_change(samples: &[GrowthSample]) -> Option<usize> {
     samples.iter().position(|s| s.grows || s.escaped.is_some())
-}
-
-fn numerical_method(
-    model: &ThreeDof,
-    r: &ThresholdRequest,
-    sway: SwayMode,
-) -> Result<ThresholdReport, SwayError> {
-    let f = r.frequency_hz;
-    numerical_search(model, |a| Harmonic::from_hz(a, f), 1.0 / f, r, sway)
 }
 
 /// The numerical threshold (module docs) of `model` under the excitations

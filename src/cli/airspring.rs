@@ -73,6 +73,7 @@ use serde_json::{json, Map, Value};
 
 use super::common::{emit, json_text, parse_assignment, parse_range, read_params_file};
 use super::CliError;
+use crate::sway::params_json;
 
 impl From<AirSpringError> for CliError {
     fn from(e: AirSpringError) -> Self {
@@ -305,14 +306,6 @@ fn check_amplitudes(spring: &AirSpring, amplitudes: &[f64], flag: &str) -> Resul
         ))),
         None => Ok(()),
     }
-}
-
-fn params_json(spring: &AirSpring) -> Result<Value, CliError> {
-    let mut m = Map::new();
-    for p in <AirSpring as Model<0, 4, 1>>::PARAMS {
-        m.insert(p.name.to_owned(), json!(spring.param(p.name)?));
-    }
-    Ok(Value::Object(m))
 }
 
 fn settings_json(o: &StiffnessOptions) -> Value {

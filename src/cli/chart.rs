@@ -63,13 +63,12 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::common::{
-    each, json_text, non_negative, params_json, parse_range, positive, ten_dof, three_dof,
-    ModelArgs, ModelName,
+    each, json_text, non_negative, parse_range, positive, ten_dof, three_dof, ModelArgs, ModelName,
 };
 use super::CliError;
 use crate::figures::{Figure, HeatMap};
 use crate::output::write_atomic;
-use crate::sway::rolled_equilibrium;
+use crate::sway::{params_json, rolled_equilibrium};
 use crate::track_sway::{SineTrack, TrackPitch};
 
 /// Version tag of the chart metadata format.

@@ -215,20 +215,6 @@ pub fn non_negative(name: &str, v: f64) -> Result<f64, CliError> {
     }
 }
 
-/// The resolved parameters of a model as a JSON object, name -> SI value.
-pub fn params_json<M, const NQ: usize, const NX: usize, const NU: usize>(
-    model: &M,
-) -> Result<serde_json::Value, CliError>
-where
-    M: Model<NQ, NX, NU>,
-{
-    let mut map = serde_json::Map::new();
-    for p in M::PARAMS {
-        map.insert(p.name.to_owned(), serde_json::json!(model.param(p.name)?));
-    }
-    Ok(serde_json::Value::Object(map))
-}
-
 /// Pretty JSON text with a final newline.
 pub fn json_text(v: &serde_json::Value) -> Result<String, CliError> {
     let mut s = serde_json::to_string_pretty(v)

@@ -25,16 +25,14 @@
 //! paper studies).
 
 use clap::{Args, ValueEnum};
-use model_core::analysis::{
-    modal_analysis, static_equilibrium, EquilibriumOptions, ModalAnalysis, ModalOptions, Mode,
-    SwayKind,
-};
+use model_core::analysis::{modal_analysis, ModalAnalysis, ModalOptions, Mode, SwayKind};
 use model_core::nalgebra::SVector;
 use model_core::{InputSample, Model};
 use serde_json::{json, Map, Value};
 
-use super::common::{emit, json_text, params_json, ten_dof, three_dof, ModelArgs, ModelName};
+use super::common::{emit, json_text, ten_dof, three_dof, ModelArgs, ModelName};
 use super::CliError;
+use crate::sway::{params_json, zero_input_equilibrium};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ModesFormat {
@@ -82,14 +80,9 @@ fn analyse<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU>,
 {
-    let eq = static_equilibrium(
-        model,
-        &SVector::zeros(),
-        &SVector::zeros(),
-        &EquilibriumOptions::default(),
-    )?;
-    let modal = modal_analysis(model, &eq.x, &InputSample::zero(), &ModalOptions::default())?;
-    Ok((eq.x, modal))
+    let x = zero_input_equilibrium(model)?;
+    let modal = modal_analysis(model, &x, &InputSample::zero(), &ModalOptions::default())?;
+    Ok((x, modal))
 }
 
 fn named(names: &[String], values: &[f64]) -> Value {

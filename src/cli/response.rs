@@ -19,18 +19,15 @@
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use model_core::analysis::{
-    frequency_response, static_equilibrium, EquilibriumOptions, FrequencyResponse,
-};
-use model_core::nalgebra::SVector;
+use model_core::analysis::{frequency_response, FrequencyResponse};
 use model_core::{InputSample, Model};
 use serde_json::{json, Map, Value};
 
 use super::common::{
-    each, emit, json_text, non_negative, params_json, parse_range, ten_dof, three_dof, ModelArgs,
-    ModelName,
+    each, emit, json_text, non_negative, parse_range, ten_dof, three_dof, ModelArgs, ModelName,
 };
 use super::CliError;
+use crate::sway::{params_json, zero_input_equilibrium};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ResponseFormat {
@@ -74,18 +71,8 @@ fn compute<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU>,
 {
-    let eq = static_equilibrium(
-        model,
-        &SVector::zeros(),
-        &SVector::zeros(),
-        &EquilibriumOptions::default(),
-    )?;
-    Ok(frequency_response(
-        model,
-        &eq.x,
-        &InputSample::zero(),
-        freqs,
-    )?)
+    let x = zero_input_equilibrium(model)?;
+    Ok(frequency_response(model, &x, &InputSample::zero(), freqs)?)
 }
 
 fn response_text<M, const NQ: usize, const NX: usize, const NU: usize>(

@@ -13,7 +13,7 @@ use model_core::{Excitation, Harmonic, Model, WheelsetTrack};
 use super::common::{
     parse_assignment, positive, ten_dof, three_dof, write_trajectory, ModelArgs, ModelName,
 };
-use super::track::{describe, profile_track, sine_track};
+use super::track::{describe, profile_track, sine_track, SineTrackArgs};
 use super::CliError;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -32,17 +32,8 @@ pub struct SimulateArgs {
     /// (three-dof), or of the track z_tk = A0 sin(w t - beta_k) (ten-dof).
     #[arg(long, value_name = "A", allow_hyphen_values = true)]
     amplitude_m: Option<f64>,
-    /// Excitation frequency f [Hz]; for the ten-dof, the track wavelength
-    /// is then L_r = v / f.
-    #[arg(long, value_name = "F", allow_hyphen_values = true)]
-    frequency_hz: Option<f64>,
-    /// Vehicle speed v [km/h] (ten-dof).
-    #[arg(long, value_name = "V", allow_hyphen_values = true)]
-    speed_kmh: Option<f64>,
-    /// Track wavelength L_r [m] (ten-dof), instead of `--frequency-hz`:
-    /// f = v / L_r.
-    #[arg(long, value_name = "L", allow_hyphen_values = true)]
-    wavelength_m: Option<f64>,
+    #[command(flatten)]
+    track: SineTrackArgs,
     /// All four wheelsets in phase, z_tk = A0 sin(2 pi f t): the limit of
     /// an infinite wavelength (ten-dof; with `--frequency-hz`, no speed).
     #[arg(long)]
@@ -99,8 +90,8 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
     match a.model.model {
         ModelName::ThreeDof => {
             for (given, flag) in [
-                (a.speed_kmh.is_some(), "--speed-kmh"),
-                (a.wavelength_m.is_some(), "--wavelength-m"),
+                (a.track.speed_kmh.is_some(), "--speed-kmh"),
+                (a.track.wavelength_m.is_some(), "--wavelength-m"),
                 (a.in_phase, "--in-phase"),
                 (a.track_profile.is_some(), "--track-profile"),
             ] {
@@ -113,7 +104,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
             let amplitude = positive("--amplitude-m", required(a.amplitude_m, "--amplitude-m")?)?;
             let frequency = positive(
                 "--frequency-hz",
-                required(a.frequency_hz, "--frequency-hz")?,
+                required(a.track.frequency_hz, "--frequency-hz")?,
             )?;
             let model = three_dof(&a.model)?;
             let mut x0 = SVector::<f64, 6>::zeros();
@@ -129,8 +120,8 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
             let traj = if let Some(path) = &a.track_profile {
                 for (given, flag) in [
                     (a.amplitude_m.is_some(), "--amplitude-m"),
-                    (a.frequency_hz.is_some(), "--frequency-hz"),
-                    (a.wavelength_m.is_some(), "--wavelength-m"),
+                    (a.track.frequency_hz.is_some(), "--frequency-hz"),
+                    (a.track.wavelength_m.is_some(), "--wavelength-m"),
                     (a.in_phase, "--in-phase"),
                 ] {
                     if given {
@@ -139,7 +130,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
                         )));
                     }
                 }
-                let speed = required(a.speed_kmh, "--speed-kmh")?;
+                let speed = required(a.track.speed_kmh, "--speed-kmh")?;
                 let track = profile_track(&model, path, speed, duration)?;
                 let note = format!(
                     "track: profile `{}` ({} samples over [{} m, {} m]) at v = {:.3} m/s",
@@ -153,19 +144,25 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
             } else {
                 let amplitude = required(a.amplitude_m, "--amplitude-m")?;
                 let track = if a.in_phase {
-                    if a.speed_kmh.is_some() || a.wavelength_m.is_some() {
+                    if a.track.speed_kmh.is_some() || a.track.wavelength_m.is_some() {
                         return Err(CliError::BadInput(
                             "`--in-phase` takes `--frequency-hz` only, not `--speed-kmh` or `--wavelength-m`".into(),
                         ));
                     }
                     let f = positive(
                         "--frequency-hz",
-                        required(a.frequency_hz, "--frequency-hz")?,
+                        required(a.track.frequency_hz, "--frequency-hz")?,
                     )?;
                     WheelsetTrack::in_phase(positive("--amplitude-m", amplitude)?, f)?
                 } else {
-                    let speed = required(a.speed_kmh, "--speed-kmh")?;
-                    sine_track(&model, speed, a.frequency_hz, a.wavelength_m, amplitude)?
+                    let speed = required(a.track.speed_kmh, "--speed-kmh")?;
+                    sine_track(
+                        &model,
+                        speed,
+                        a.track.frequency_hz,
+                        a.track.wavelength_m,
+                        amplitude,
+                    )?
                 };
                 run_model(&model, a, x0, &track, Some(&describe(&track)), duration, dt)?
             };

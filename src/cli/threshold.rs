@@ -67,7 +67,7 @@ use super::common::{
     emit, json_text, non_negative, positive, ten_dof, three_dof, ModelArgs, ModelName,
 };
 use super::study::SwayMethodArgs;
-use super::track::sine_track_shape;
+use super::track::{sine_track_shape, SineTrackArgs};
 use super::CliError;
 use crate::sway;
 use crate::track_sway::{track_threshold, track_threshold_json};
@@ -105,16 +105,8 @@ enum ThresholdFormat {
 pub struct ThresholdArgs {
     #[command(flatten)]
     model: ModelArgs,
-    /// Excitation frequency f [Hz]: of z0 = A cos(2 pi f t) (3-DOF), or of
-    /// the track, L = v / f (10-DOF, instead of `--wavelength-m`).
-    #[arg(long, value_name = "F", allow_hyphen_values = true)]
-    frequency_hz: Option<f64>,
-    /// Vehicle speed v on the sine track [km/h] (10-DOF).
-    #[arg(long, value_name = "V", allow_hyphen_values = true)]
-    speed_kmh: Option<f64>,
-    /// Track wavelength L [m] (10-DOF, instead of `--frequency-hz`).
-    #[arg(long, value_name = "L", allow_hyphen_values = true)]
-    wavelength_m: Option<f64>,
+    #[command(flatten)]
+    track: SineTrackArgs,
     /// All four wheelsets in phase at the frequency v / L, without the
     /// lags of Eq. 41 (10-DOF).
     #[arg(long)]
@@ -216,8 +208,8 @@ pub fn run(a: &ThresholdArgs) -> Result<(), CliError> {
     let report = match a.model.model {
         ModelName::ThreeDof => {
             for (given, flag) in [
-                (a.speed_kmh.is_some(), "--speed-kmh"),
-                (a.wavelength_m.is_some(), "--wavelength-m"),
+                (a.track.speed_kmh.is_some(), "--speed-kmh"),
+                (a.track.wavelength_m.is_some(), "--wavelength-m"),
                 (a.in_phase, "--in-phase"),
             ] {
                 if given {
@@ -227,7 +219,7 @@ pub fn run(a: &ThresholdArgs) -> Result<(), CliError> {
                     )));
                 }
             }
-            let f = a.frequency_hz.ok_or_else(|| {
+            let f = a.track.frequency_hz.ok_or_else(|| {
                 CliError::BadInput("the 3-DOF threshold needs `--frequency-hz F`".into())
             })?;
             let request = request(a, positive("--frequency-hz", f)?)?;
@@ -236,7 +228,7 @@ pub fn run(a: &ThresholdArgs) -> Result<(), CliError> {
             sway::threshold_json(&model, &a.model.preset, &request, &result)?
         }
         ModelName::TenDof => {
-            let speed = a.speed_kmh.ok_or_else(|| {
+            let speed = a.track.speed_kmh.ok_or_else(|| {
                 CliError::BadInput(
                     "the 10-DOF threshold needs the track: `--speed-kmh V` with \
                      `--wavelength-m L` or `--frequency-hz F`"
@@ -244,8 +236,13 @@ pub fn run(a: &ThresholdArgs) -> Result<(), CliError> {
                 )
             })?;
             let model = ten_dof(&a.model)?;
-            let track =
-                sine_track_shape(&model, speed, a.frequency_hz, a.wavelength_m, a.in_phase)?;
+            let track = sine_track_shape(
+                &model,
+                speed,
+                a.track.frequency_hz,
+                a.track.wavelength_m,
+                a.in_phase,
+            )?;
             let request = request(a, track.frequency_hz())?;
             let result = track_threshold(&model, &track, &request)?;
             track_threshold_json(&model, &a.model.preset, &track, &request, &result)?

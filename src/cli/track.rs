@@ -1,8 +1,9 @@
 //! The wheelset track inputs of the 10-DOF vehicle from command-line
-//! values, shared by `simulate` and `compare`.
+//! values, shared by `simulate`, `threshold` and `compare`.
 
 use std::path::Path;
 
+use clap::Args;
 use model_core::{ProfileTrack, TrackProfile, WheelsetTrack};
 
 use super::common::positive;
@@ -13,6 +14,25 @@ use crate::track_sway::{wheelset_distances, SineTrack, TrackPitch};
 /// The track wavelength printed in the paper for 250 km/h and 2.5 Hz (m);
 /// `v / f` gives 27.78 m.
 pub const PAPER_WAVELENGTH_M: f64 = 28.74;
+
+/// The excitation frequency and the sine track flags of `simulate` and
+/// `threshold`: the frequency alone (3-DOF), or the speed with either the
+/// frequency or the wavelength (10-DOF).
+#[derive(Debug, Args)]
+pub struct SineTrackArgs {
+    /// Excitation frequency f [Hz]: of the bogie frame bounce
+    /// z0 = A cos(2 pi f t) (three-dof), or of the track, whose wavelength
+    /// is then L = v / f (ten-dof, instead of `--wavelength-m`).
+    #[arg(long, value_name = "F", allow_hyphen_values = true)]
+    pub frequency_hz: Option<f64>,
+    /// Vehicle speed v on the track [km/h] (ten-dof).
+    #[arg(long, value_name = "V", allow_hyphen_values = true)]
+    pub speed_kmh: Option<f64>,
+    /// Track wavelength L [m] (ten-dof, instead of `--frequency-hz`):
+    /// f = v / L.
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
+    pub wavelength_m: Option<f64>,
+}
 
 /// Speed in m/s from a `--speed-kmh` value.
 pub fn speed_mps(speed_kmh: f64) -> Result<f64, CliError> {
