@@ -83,6 +83,7 @@ use serde_json::{json, Value};
 use crate::figures::{LinePlot, Series, SeriesStyle};
 use crate::models::{ThreeDof, ThreeDofParams};
 use crate::presets::{self, PresetError};
+use crate::reproduce::sig;
 
 /// State index of `z_c` in [`ThreeDof`].
 const Z_C: usize = 0;
@@ -1054,10 +1055,12 @@ where
                             None,
                             Outcome::BounceUnstable,
                             Some(format!(
-                                "the forced bounce response loses stability at {amplitude} m \
+                                "the forced bounce response loses stability at {} mm \
                                  (bounce |multiplier| {:.6}, sway {:.6}) before the sway does: \
                                  no sway threshold below it",
-                                above.bounce, above.sway
+                                sig(1e3 * amplitude, 4),
+                                above.bounce,
+                                above.sway
                             )),
                             Some([lower, upper]),
                         )

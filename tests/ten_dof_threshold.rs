@@ -158,6 +158,20 @@ fn a_vertical_loss_of_stability_lies_between_the_same_chart_amplitudes() {
         b1 <= lo && lo < hi && hi <= b2,
         "[{lo}, {hi}] outside [{b1}, {b2}]"
     );
+    // The reason names the amplitude in mm, to 4 significant digits.
+    let reason = v["reason"].as_str().expect("reason");
+    let stated = reason
+        .split_once("loses stability at ")
+        .and_then(|(_, rest)| rest.split_once(" mm "))
+        .map(|(a, _)| a)
+        .unwrap_or_else(|| panic!("no amplitude in mm: {reason}"));
+    let digits = stated.trim_start_matches(['0', '.']).replace('.', "");
+    assert!(digits.len() <= 4, "{stated}: more than 4 digits");
+    let a_mm: f64 = stated.parse().expect("a number");
+    assert!(
+        1e3 * lo * (1.0 - 5e-4) <= a_mm && a_mm <= 1e3 * hi * (1.0 + 5e-4),
+        "{a_mm} mm outside [{lo}, {hi}] m"
+    );
 }
 
 #[test]
