@@ -3,7 +3,8 @@
 
 use approx::{assert_abs_diff_eq, assert_relative_eq};
 use model_core::integrate::{
-    rk4_step, rk4_step_inplace, Dopri5, DopriOutput, Outcome, Rk4, Stats, Tolerances, Trajectory,
+    rk4_step, rk4_step_inplace, Dopri5, DopriOutput, Outcome, Rk4, Rodas4, Stats, StepControl,
+    Tolerances, Trajectory,
 };
 use model_core::nalgebra::{Complex, SMatrix, SVector};
 use model_core::{
@@ -940,6 +941,205 @@ fn dp5_rejects_invalid_settings() {
         r,
         Err(IntegrationError::InvalidSetting { name: "t_end", .. })
     ));
+}
+
+/// Asserts that `r` is the `InvalidSetting` error with this name, value
+/// (bit for bit, so NaN compares) and reason.
+#[track_caller]
+fn assert_invalid<T: std::fmt::Debug>(
+    r: Result<T, IntegrationError>,
+    name: &str,
+    value: f64,
+    reason: &str,
+) {
+    match r {
+        Err(IntegrationError::InvalidSetting {
+            name: n,
+            value: v,
+            reason: why,
+        }) if n == name && v.to_bits() == value.to_bits() && why == reason => {}
+        other => panic!("expected `{name}` = {value}: {reason}, got {other:?}"),
+    }
+}
+
+#[test]
+fn invalid_settings_report_name_value_and_reason() {
+    let p = damped();
+    let (m, e, x0) = (&p.model, &p.excitation, p.x0);
+
+    // RK4: `every` before `dt`, `dt` before the span.
+    let rk4 = |r: Rk4, t0: f64, t_end: f64| r.integrate(m, e, t0, x0, t_end);
+    let positive = "must be finite and positive";
+    assert_invalid(rk4(Rk4::new(0.0), 0.0, 1.0), "dt", 0.0, positive);
+    assert_invalid(rk4(Rk4::new(-1e-3), 0.0, 1.0), "dt", -1e-3, positive);
+    assert_invalid(rk4(Rk4::new(f64::NAN), 0.0, 1.0), "dt", f64::NAN, positive);
+    let inf = f64::INFINITY;
+    assert_invalid(rk4(Rk4::new(inf), 0.0, 1.0), "dt", inf, positive);
+    let every0 = Rk4::new(0.0).with_every(0);
+    assert_invalid(rk4(every0, 0.0, 1.0), "every", 0.0, "must be at least 1");
+    let finite = "must be finite";
+    assert_invalid(rk4(Rk4::new(0.01), f64::NAN, 1.0), "t0", f64::NAN, finite);
+    assert_invalid(rk4(Rk4::new(0.01), -inf, 1.0), "t0", -inf, finite);
+    assert_invalid(rk4(Rk4::new(0.01), 0.0, inf), "t_end", inf, finite);
+    assert_invalid(
+        rk4(Rk4::new(0.01), 0.0, f64::NAN),
+        "t_end",
+        f64::NAN,
+        finite,
+    );
+    let before = "must not be before t0";
+    assert_invalid(rk4(Rk4::new(0.01), 1.0, 0.5), "t_end", 0.5, before);
+    let too_small = "too small for the time span";
+    assert_invalid(rk4(Rk4::new(1e-300), 0.0, 1e10), "dt", 1e-300, too_small);
+    let fin = Rk4::new(0.0).integrate_final(m, e, 0.0, x0, 1.0);
+    assert_invalid(fin, "dt", 0.0, positive);
+    let obs = Rk4::new(0.01).integrate_observe(m, e, 1.0, x0, 0.5, |_, _| {});
+    assert_invalid(obs, "t_end", 0.5, before);
+
+    // DOPRI5: the grid spacing first, then tolerances, controller, step
+    // sizes, the span and the sample times.
+    let dp = |d: Dopri5, t0: f64, t_end: f64| d.integrate(m, e, t0, x0, t_end);
+    let dp5 = Dopri5::default;
+    let non_negative = "must be finite and non-negative";
+    assert_invalid(
+        dp(dp5().with_rtol(-1.0), 0.0, 1.0),
+        "rtol",
+        -1.0,
+        non_negative,
+    );
+    assert_invalid(
+        dp(dp5().with_rtol(inf), 0.0, 1.0),
+        "rtol",
+        inf,
+        non_negative,
+    );
+    assert_invalid(dp(dp5().with_atol(0.0), 0.0, 1.0), "atol", 0.0, positive);
+    assert_invalid(
+        dp(dp5().with_atol(f64::NAN), 0.0, 1.0),
+        "atol",
+        f64::NAN,
+        positive,
+    );
+    let control = |c: StepControl| dp(dp5().with_control(c), 0.0, 1.0);
+    let c0 = StepControl::default;
+    let unit = "must be in (0, 1]";
+    assert_invalid(control(c0().with_safety(0.0)), "control.safety", 0.0, unit);
+    assert_invalid(control(c0().with_safety(1.5)), "control.safety", 1.5, unit);
+    let nan_min = c0().with_factors(f64::NAN, 10.0);
+    assert_invalid(control(nan_min), "control.fac_min", f64::NAN, unit);
+    let small_max = c0().with_factors(0.2, 0.5);
+    let at_least = "must be finite and at least 1";
+    assert_invalid(control(small_max), "control.fac_max", 0.5, at_least);
+    let inf_max = c0().with_factors(0.2, inf);
+    assert_invalid(control(inf_max), "control.fac_max", inf, at_least);
+    let beta = "must be in [0, 0.2)";
+    assert_invalid(control(c0().with_beta(0.2)), "control.beta", 0.2, beta);
+    assert_invalid(control(c0().with_beta(-0.1)), "control.beta", -0.1, beta);
+    assert_invalid(dp(dp5().with_h0(0.0), 0.0, 1.0), "h0", 0.0, positive);
+    assert_invalid(dp(dp5().with_h0(inf), 0.0, 1.0), "h0", inf, positive);
+    assert_invalid(
+        dp(dp5().with_h_min(-1.0), 0.0, 1.0),
+        "h_min",
+        -1.0,
+        non_negative,
+    );
+    assert_invalid(
+        dp(dp5().with_h_min(inf), 0.0, 1.0),
+        "h_min",
+        inf,
+        non_negative,
+    );
+    let h_max = "must be positive";
+    assert_invalid(dp(dp5().with_h_max(0.0), 0.0, 1.0), "h_max", 0.0, h_max);
+    let nan_max = dp5().with_h_max(f64::NAN);
+    assert_invalid(dp(nan_max, 0.0, 1.0), "h_max", f64::NAN, h_max);
+    let above = dp5().with_h_min(1.0).with_h_max(0.1);
+    assert_invalid(dp(above, 0.0, 1.0), "h_min", 1.0, "must not exceed h_max");
+    assert_invalid(dp(dp5(), f64::NAN, 1.0), "t0", f64::NAN, finite);
+    assert_invalid(dp(dp5(), 0.0, inf), "t_end", inf, finite);
+    assert_invalid(dp(dp5(), 1.0, 0.5), "t_end", 0.5, before);
+    let grid = |dt: f64| dp5().with_output(DopriOutput::Grid { dt });
+    assert_invalid(dp(grid(0.0), 0.0, 1.0), "output.dt", 0.0, positive);
+    let grid_first = grid(f64::NAN).with_rtol(-1.0);
+    assert_invalid(dp(grid_first, 1.0, 0.5), "output.dt", f64::NAN, positive);
+    assert_invalid(
+        dp(grid(0.1).with_rtol(-1.0), 0.0, 1.0),
+        "rtol",
+        -1.0,
+        non_negative,
+    );
+    assert_invalid(dp(grid(1e-300), 0.0, 1e10), "output.dt", 1e-300, too_small);
+    let times = |t: Vec<f64>| dp5().with_output(DopriOutput::Times(t));
+    let within = "sample times must be finite and within [t0, t_end]";
+    let decreasing = "sample times must be non-decreasing";
+    let bad_times = times(vec![0.5, 2.0]);
+    assert_invalid(dp(bad_times, 0.0, 1.0), "output.times", 2.0, within);
+    let nan_times = times(vec![f64::NAN]);
+    assert_invalid(dp(nan_times, 0.0, 1.0), "output.times", f64::NAN, within);
+    let back_times = times(vec![0.5, 0.2]);
+    assert_invalid(dp(back_times, 0.0, 1.0), "output.times", 0.2, decreasing);
+    let times_late = times(vec![0.5]).with_rtol(-1.0);
+    assert_invalid(dp(times_late, 0.0, 1.0), "rtol", -1.0, non_negative);
+    let fin = dp5().with_h0(-1.0).integrate_final(m, e, 0.0, x0, 1.0);
+    assert_invalid(fin, "h0", -1.0, positive);
+    let obs = dp5().integrate_observe(m, e, 0.0, x0, f64::NAN, |_| {});
+    assert_invalid(obs, "t_end", f64::NAN, finite);
+    let dense = dp5().integrate_dense(m, e, 2.0, x0, 1.0);
+    assert_invalid(dense, "t_end", 1.0, before);
+
+    // RODAS4: `validate` in field order, then the start and the end.
+    let ro = |r: Rodas4, t0: f64, t_end: f64| r.integrate(m, e, t0, x0, t_end);
+    let r0 = Rodas4::default;
+    let ge0 = "must be finite and >= 0";
+    assert_invalid(r0().with_rtol(-1.0).validate(), "rtol", -1.0, ge0);
+    assert_invalid(
+        ro(r0().with_rtol(f64::NAN), 0.0, 1.0),
+        "rtol",
+        f64::NAN,
+        ge0,
+    );
+    assert_invalid(ro(r0().with_atol(-1.0), 0.0, 1.0), "atol", -1.0, ge0);
+    assert_invalid(ro(r0().with_atol(inf), 0.0, 1.0), "atol", inf, ge0);
+    let zeros = r0().with_rtol(0.0).with_atol(0.0);
+    let both = "rtol and atol may not both be zero";
+    assert_invalid(ro(zeros, 0.0, 1.0), "atol", 0.0, both);
+    assert_invalid(ro(r0().with_h_init(-1.0), 0.0, 1.0), "h_init", -1.0, ge0);
+    assert_invalid(ro(r0().with_h_init(inf), 0.0, 1.0), "h_init", inf, ge0);
+    assert_invalid(ro(r0().with_h_min(-1.0), 0.0, 1.0), "h_min", -1.0, ge0);
+    assert_invalid(ro(r0().with_h_min(inf), 0.0, 1.0), "h_min", inf, ge0);
+    let h_max = "must be > 0 and >= h_min";
+    assert_invalid(ro(r0().with_h_max(0.0), 0.0, 1.0), "h_max", 0.0, h_max);
+    let nan_max = r0().with_h_max(f64::NAN);
+    assert_invalid(ro(nan_max, 0.0, 1.0), "h_max", f64::NAN, h_max);
+    let below = r0().with_h_min(1.0).with_h_max(0.5);
+    assert_invalid(ro(below, 0.0, 1.0), "h_max", 0.5, h_max);
+    let steps0 = r0().with_max_steps(0);
+    assert_invalid(ro(steps0, 0.0, 1.0), "max_steps", 0.0, "must be at least 1");
+    assert_invalid(ro(r0(), f64::NAN, 1.0), "t0", f64::NAN, finite);
+    assert_invalid(ro(r0(), inf, 1.0), "t0", inf, finite);
+    let not_before = "must be finite and not before the start time";
+    assert_invalid(ro(r0(), 1.0, 0.5), "t_end", 0.5, not_before);
+    assert_invalid(ro(r0(), 0.0, inf), "t_end", inf, not_before);
+    assert_invalid(ro(r0(), 0.0, f64::NAN), "t_end", f64::NAN, not_before);
+    let at = |times: &[f64]| r0().integrate_at(m, e, x0, times);
+    assert_invalid(at(&[]), "times", 0.0, "needs at least one time");
+    assert_invalid(at(&[f64::NAN, 1.0]), "t0", f64::NAN, finite);
+    assert_invalid(at(&[0.0, 1.0, 0.5]), "t_end", 0.5, not_before);
+    assert_invalid(at(&[0.0, 1.0, inf]), "t_end", inf, not_before);
+    let mut stepper = r0()
+        .stepper(m, e, 1.0, x0)
+        .unwrap_or_else(|err| panic!("{err}"));
+    assert_invalid(stepper.step(0.5), "t_end", 0.5, not_before);
+    assert_invalid(stepper.advance_to(f64::NAN), "t_end", f64::NAN, not_before);
+
+    // The message shows the same three parts.
+    let Err(err) = Rk4::new(-1e-3).integrate(m, e, 0.0, x0, 1.0) else {
+        panic!("dt = -1e-3 accepted")
+    };
+    assert_eq!(
+        err.to_string(),
+        "invalid integration setting `dt` = -0.001: must be finite and positive"
+    );
 }
 
 // ---------------------------------------------------------------------------
