@@ -62,8 +62,9 @@
 
 use nalgebra::SVector;
 
-use super::rk4::{check_finite, check_span, grid_intervals, grid_time, FinalState};
+use super::rk4::{grid_intervals, grid_time, FinalState};
 use super::trajectory::{Outcome, Stats, Trajectory};
+use super::validate::{finite_positive, finite_state, is_finite_non_negative, require, span};
 use crate::error::IntegrationError;
 use crate::excitation::Excitation;
 use crate::model::Model;
@@ -112,6 +113,9 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
+/// The reason given for a negative or non-finite `rtol` or `h_min`.
+const NON_NEGATIVE: &str = "must be finite and non-negative";
+
 /// Order of the error estimator plus one: the exponent in `err^(-1/5)`.
 const ESTIMATOR_ORDER: f64 = 5.0;
 
@@ -157,22 +161,14 @@ impl Tolerances {
     }
 
     fn validate(&self) -> Result<(), IntegrationError> {
-        if !(self.rtol.is_finite() && self.rtol >= 0.0) {
-            return Err(IntegrationError::InvalidSetting {
-                name: "rtol",
-                value: self.rtol,
-                reason: "must be finite and non-negative",
-            });
-        }
+        require(
+            is_finite_non_negative(self.rtol),
+            "rtol",
+            self.rtol,
+            NON_NEGATIVE,
+        )?;
         // A zero atol divides by zero where a component and its update vanish.
-        if !(self.atol.is_finite() && self.atol > 0.0) {
-            return Err(IntegrationError::InvalidSetting {
-                name: "atol",
-                value: self.atol,
-                reason: "must be finite and positive",
-            });
-        }
-        Ok(())
+        finite_positive("atol", self.atol)
     }
 }
 
@@ -253,13 +249,7 @@ impl StepControl {
             ),
         ];
         for (name, value, ok, reason) in checks {
-            if !ok {
-                return Err(IntegrationError::InvalidSetting {
-                    name,
-                    value,
-                    reason,
-                });
-            }
+            require(ok, name, value, reason)?;
         }
         Ok(())
     }
@@ -532,13 +522,7 @@ impl Dopri5 {
             }
             DopriOutput::Grid { dt } => {
                 let dt = *dt;
-                if !(dt.is_finite() && dt > 0.0) {
-                    return Err(IntegrationError::InvalidSetting {
-                        name: "output.dt",
-                        value: dt,
-                        reason: "must be finite and positive",
-                    });
-                }
+                finite_positive("output.dt", dt)?;
                 self.validate(t0, t_end)?;
                 let n = grid_intervals(t0, t_end, dt, "output.dt")?;
                 let time = |i: usize| grid_time(t0, t_end, dt, i, n);
@@ -682,36 +666,13 @@ impl Dopri5 {
         self.tol.validate()?;
         self.control.validate()?;
         if let Some(h0) = self.h0 {
-            if !(h0.is_finite() && h0 > 0.0) {
-                return Err(IntegrationError::InvalidSetting {
-                    name: "h0",
-                    value: h0,
-                    reason: "must be finite and positive",
-                });
-            }
+            finite_positive("h0", h0)?;
         }
-        if !(self.h_min.is_finite() && self.h_min >= 0.0) {
-            return Err(IntegrationError::InvalidSetting {
-                name: "h_min",
-                value: self.h_min,
-                reason: "must be finite and non-negative",
-            });
-        }
-        if self.h_max.is_nan() || self.h_max <= 0.0 {
-            return Err(IntegrationError::InvalidSetting {
-                name: "h_max",
-                value: self.h_max,
-                reason: "must be positive",
-            });
-        }
-        if self.h_min > self.h_max {
-            return Err(IntegrationError::InvalidSetting {
-                name: "h_min",
-                value: self.h_min,
-                reason: "must not exceed h_max",
-            });
-        }
-        check_span(t0, t_end)
+        let (h_min, h_max) = (self.h_min, self.h_max);
+        require(is_finite_non_negative(h_min), "h_min", h_min, NON_NEGATIVE)?;
+        require(h_max > 0.0, "h_max", h_max, "must be positive")?;
+        require(h_min <= h_max, "h_min", h_min, "must not exceed h_max")?;
+        span(t0, t_end)
     }
 
     /// The stepping loop (settings already validated). Calls `on_step`
@@ -734,7 +695,7 @@ impl Dopri5 {
         F: FnMut(&DenseStep<NX>),
     {
         let names = &M::STATE_NAMES;
-        check_finite(names, t0, &x0)?;
+        finite_state(names, t0, &x0)?;
         let mut stats = Stats::default();
         let mut t = t0;
         let mut x = x0;
@@ -755,7 +716,7 @@ impl Dopri5 {
         let mut k1 = model.rhs(&x, &excitation.sample(t));
         stats.rhs_evals += 1;
         // No step size can cure a non-finite derivative at an accepted state.
-        check_finite(names, t, &k1)?;
+        finite_state(names, t, &k1)?;
         let mut h = match self.h0 {
             Some(h0) => h0,
             None => initial_step(model, excitation, t, &x, &k1, tol, &mut stats),
@@ -822,8 +783,8 @@ impl Dopri5 {
             // `err <= 1` is false for NaN: a non-finite trial is rejected.
             if err <= 1.0 {
                 stats.steps += 1;
-                check_finite(names, t_new, &x_new)?;
-                check_finite(names, t_new, &k7)?;
+                finite_state(names, t_new, &x_new)?;
+                finite_state(names, t_new, &k7)?;
                 if dense {
                     let diff = x_new - x;
                     let bspl = k1 * h_step - diff;
@@ -941,20 +902,15 @@ where
 fn check_times(times: &[f64], t0: f64, t_end: f64) -> Result<(), IntegrationError> {
     let mut prev = t0;
     for &t in times {
-        if !(t >= t0 && t <= t_end) {
-            return Err(IntegrationError::InvalidSetting {
-                name: "output.times",
-                value: t,
-                reason: "sample times must be finite and within [t0, t_end]",
-            });
-        }
-        if t < prev {
-            return Err(IntegrationError::InvalidSetting {
-                name: "output.times",
-                value: t,
-                reason: "sample times must be non-decreasing",
-            });
-        }
+        let name = "output.times";
+        let within = t >= t0 && t <= t_end;
+        require(
+            within,
+            name,
+            t,
+            "sample times must be finite and within [t0, t_end]",
+        )?;
+        require(t >= prev, name, t, "sample times must be non-decreasing")?;
         prev = t;
     }
     Ok(())

@@ -15,6 +15,7 @@ mod dopri5;
 mod rk4;
 mod rosenbrock;
 mod trajectory;
+mod validate;
 
 pub use dopri5::{DenseSolution, DenseStep, Dopri5, DopriOutput, StepControl, Tolerances};
 pub use rk4::{rk4_step, rk4_step_inplace, FinalState, Rk4};

@@ -27,6 +27,7 @@
 use nalgebra::SVector;
 
 use super::trajectory::{Outcome, Stats, Trajectory};
+use super::validate::{at_least_one, finite_positive, finite_state, require, span};
 use crate::error::IntegrationError;
 use crate::excitation::Excitation;
 use crate::model::Model;
@@ -120,13 +121,7 @@ impl Rk4 {
         M: Model<NQ, NX, NU>,
         E: Excitation<NU>,
     {
-        if self.every == 0 {
-            return Err(IntegrationError::InvalidSetting {
-                name: "every",
-                value: 0.0,
-                reason: "must be at least 1",
-            });
-        }
+        at_least_one("every", self.every)?;
         let n = self.step_count(t0, t_end)?;
         let every = self.every;
         let mut traj = Trajectory::new(M::STATE_NAMES);
@@ -193,14 +188,8 @@ impl Rk4 {
     /// Validates the settings and the time span and returns the number of
     /// steps from `t0` to `t_end`.
     fn step_count(&self, t0: f64, t_end: f64) -> Result<usize, IntegrationError> {
-        if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(IntegrationError::InvalidSetting {
-                name: "dt",
-                value: self.dt,
-                reason: "must be finite and positive",
-            });
-        }
-        check_span(t0, t_end)?;
+        finite_positive("dt", self.dt)?;
+        span(t0, t_end)?;
         grid_intervals(t0, t_end, self.dt, "dt")
     }
 
@@ -222,7 +211,7 @@ impl Rk4 {
         E: Excitation<NU>,
         F: FnMut(usize, f64, &SVector<f64, NX>),
     {
-        check_finite(&M::STATE_NAMES, t0, &x0)?;
+        finite_state(&M::STATE_NAMES, t0, &x0)?;
         let mut x = x0;
         let mut t = t0;
         on_sample(0, t, &x);
@@ -231,7 +220,7 @@ impl Rk4 {
             let t_next = grid_time(t0, t_end, self.dt, i, n);
             rk4_step_inplace(model, excitation, t, &mut x, t_next - t);
             t = t_next;
-            check_finite(&M::STATE_NAMES, t, &x)?;
+            finite_state(&M::STATE_NAMES, t, &x)?;
             on_sample(i, t, &x);
         }
         Ok(FinalState {
@@ -298,47 +287,6 @@ pub fn rk4_step_inplace<M, E, const NQ: usize, const NX: usize, const NU: usize>
     }
 }
 
-/// `NonFinite` at time `t` naming the first non-finite component of `v`.
-pub(super) fn check_finite<const NX: usize>(
-    names: &[&'static str; NX],
-    t: f64,
-    v: &SVector<f64, NX>,
-) -> Result<(), IntegrationError> {
-    match v.iter().position(|c| !c.is_finite()) {
-        None => Ok(()),
-        Some(i) => Err(IntegrationError::NonFinite {
-            t,
-            component: names[i],
-        }),
-    }
-}
-
-/// Checks that `t0` and `t_end` are finite and `t_end >= t0`.
-pub(super) fn check_span(t0: f64, t_end: f64) -> Result<(), IntegrationError> {
-    if !t0.is_finite() {
-        return Err(IntegrationError::InvalidSetting {
-            name: "t0",
-            value: t0,
-            reason: "must be finite",
-        });
-    }
-    if !t_end.is_finite() {
-        return Err(IntegrationError::InvalidSetting {
-            name: "t_end",
-            value: t_end,
-            reason: "must be finite",
-        });
-    }
-    if t_end < t0 {
-        return Err(IntegrationError::InvalidSetting {
-            name: "t_end",
-            value: t_end,
-            reason: "must not be before t0",
-        });
-    }
-    Ok(())
-}
-
 /// Number of intervals of a grid of spacing `dt` from `t0` to `t_end`
 /// (validated): `ceil((t_end - t0) / dt - 1e-9)`, at least 1 for a
 /// non-empty span. `name` is the setting reported when `dt` is too small
@@ -354,13 +302,12 @@ pub(super) fn grid_intervals(
     }
     let ratio = (t_end - t0) / dt;
     // Beyond 2^53 intervals the grid times are no longer distinct.
-    if ratio.is_nan() || ratio >= 9.007_199_254_740_992e15 {
-        return Err(IntegrationError::InvalidSetting {
-            name,
-            value: dt,
-            reason: "too small for the time span",
-        });
-    }
+    require(
+        ratio < 9.007_199_254_740_992e15,
+        name,
+        dt,
+        "too small for the time span",
+    )?;
     // In range by the check above; the cast cannot truncate.
     Ok(((ratio - GRID_SLACK).ceil() as usize).max(1))
 }

@@ -76,6 +76,7 @@
 
 use nalgebra::{Const, DimMin, SMatrix, SVector};
 
+use super::validate::{at_least_one, finite, finite_state, is_finite_non_negative, require};
 use crate::error::IntegrationError;
 use crate::excitation::Excitation;
 use crate::integrate::{Outcome, Stats, Trajectory};
@@ -229,35 +230,31 @@ impl Rodas4 {
     /// # Errors
     /// [`IntegrationError::InvalidSetting`] naming the first bad setting.
     pub fn validate(&self) -> Result<(), IntegrationError> {
-        let bad = |name, value, reason| {
-            Err(IntegrationError::InvalidSetting {
+        let non_negative = |name, value| {
+            require(
+                is_finite_non_negative(value),
                 name,
                 value,
-                reason,
-            })
+                "must be finite and >= 0",
+            )
         };
-        if !(self.rtol.is_finite() && self.rtol >= 0.0) {
-            return bad("rtol", self.rtol, "must be finite and >= 0");
-        }
-        if !(self.atol.is_finite() && self.atol >= 0.0) {
-            return bad("atol", self.atol, "must be finite and >= 0");
-        }
-        if self.rtol == 0.0 && self.atol == 0.0 {
-            return bad("atol", self.atol, "rtol and atol may not both be zero");
-        }
-        if !(self.h_init.is_finite() && self.h_init >= 0.0) {
-            return bad("h_init", self.h_init, "must be finite and >= 0");
-        }
-        if !(self.h_min.is_finite() && self.h_min >= 0.0) {
-            return bad("h_min", self.h_min, "must be finite and >= 0");
-        }
-        if !(self.h_max > 0.0 && self.h_max >= self.h_min) {
-            return bad("h_max", self.h_max, "must be > 0 and >= h_min");
-        }
-        if self.max_steps == 0 {
-            return bad("max_steps", 0.0, "must be at least 1");
-        }
-        Ok(())
+        non_negative("rtol", self.rtol)?;
+        non_negative("atol", self.atol)?;
+        require(
+            self.rtol != 0.0 || self.atol != 0.0,
+            "atol",
+            self.atol,
+            "rtol and atol may not both be zero",
+        )?;
+        non_negative("h_init", self.h_init)?;
+        non_negative("h_min", self.h_min)?;
+        require(
+            self.h_max > 0.0 && self.h_max >= self.h_min,
+            "h_max",
+            self.h_max,
+            "must be > 0 and >= h_min",
+        )?;
+        at_least_one("max_steps", self.max_steps)
     }
 
     /// A stepper at `(t0, x0)` that integrates `model` driven by
@@ -280,14 +277,8 @@ impl Rodas4 {
         Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
     {
         self.validate()?;
-        if !t0.is_finite() {
-            return Err(IntegrationError::InvalidSetting {
-                name: "t0",
-                value: t0,
-                reason: "must be finite",
-            });
-        }
-        check_finite::<M, NQ, NX, NU>(t0, &x0)?;
+        finite("t0", t0)?;
+        finite_state(&M::STATE_NAMES, t0, &x0)?;
         Ok(Rodas4Stepper {
             method: *self,
             model,
@@ -386,32 +377,15 @@ impl Rodas4 {
     }
 }
 
+/// Checks that `t_end` is finite and not before `t0` (the start time or
+/// the current time of a stepper).
 fn check_end(t0: f64, t_end: f64) -> Result<(), IntegrationError> {
-    if t_end.is_finite() && t_end >= t0 {
-        Ok(())
-    } else {
-        Err(IntegrationError::InvalidSetting {
-            name: "t_end",
-            value: t_end,
-            reason: "must be finite and not before the start time",
-        })
-    }
-}
-
-fn check_finite<M, const NQ: usize, const NX: usize, const NU: usize>(
-    t: f64,
-    x: &SVector<f64, NX>,
-) -> Result<(), IntegrationError>
-where
-    M: Model<NQ, NX, NU>,
-{
-    match x.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(i) => Err(IntegrationError::NonFinite {
-            t,
-            component: M::STATE_NAMES[i],
-        }),
-    }
+    require(
+        t_end.is_finite() && t_end >= t0,
+        "t_end",
+        t_end,
+        "must be finite and not before the start time",
+    )
 }
 
 /// Jacobian, `f` and `f_t` at the current point, reused by rejected attempts.
