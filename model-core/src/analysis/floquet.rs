@@ -267,28 +267,51 @@ where
         });
     }
     let h = period / steps as f64;
+    let half = 0.5 * h;
+    let sixth = h / 6.0;
     let mut x = *x0;
     let mut phi = SMatrix::<f64, NX, NX>::identity();
     for n in 0..steps {
         let t = t0 + n as f64 * h;
         let u1 = excitation.sample(t);
-        let u2 = excitation.sample(t + 0.5 * h);
+        let u2 = excitation.sample(t + half);
         let u4 = excitation.sample(t + h);
 
+        // Component loops rather than vector and matrix expressions: the
+        // same arithmetic in the same order (bit for bit), without the
+        // temporaries. The products with the Jacobian stay nalgebra's.
+        let x_stage = |k: &SVector<f64, NX>, c: f64| {
+            let mut y = x;
+            for j in 0..NX {
+                y[j] += k[j] * c;
+            }
+            y
+        };
+        let phi_stage = |p: &SMatrix<f64, NX, NX>, c: f64| {
+            let mut m = phi;
+            for j in 0..NX * NX {
+                m[j] += p[j] * c;
+            }
+            m
+        };
         let k1 = model.rhs(&x, &u1);
         let p1 = model.jacobian(&x, &u1) * phi;
-        let x2 = x + k1 * (0.5 * h);
+        let x2 = x_stage(&k1, half);
         let k2 = model.rhs(&x2, &u2);
-        let p2 = model.jacobian(&x2, &u2) * (phi + p1 * (0.5 * h));
-        let x3 = x + k2 * (0.5 * h);
+        let p2 = model.jacobian(&x2, &u2) * phi_stage(&p1, half);
+        let x3 = x_stage(&k2, half);
         let k3 = model.rhs(&x3, &u2);
-        let p3 = model.jacobian(&x3, &u2) * (phi + p2 * (0.5 * h));
-        let x4 = x + k3 * h;
+        let p3 = model.jacobian(&x3, &u2) * phi_stage(&p2, half);
+        let x4 = x_stage(&k3, h);
         let k4 = model.rhs(&x4, &u4);
-        let p4 = model.jacobian(&x4, &u4) * (phi + p3 * h);
+        let p4 = model.jacobian(&x4, &u4) * phi_stage(&p3, h);
 
-        x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
-        phi += (p1 + (p2 + p3) * 2.0 + p4) * (h / 6.0);
+        for j in 0..NX {
+            x[j] += (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * sixth;
+        }
+        for j in 0..NX * NX {
+            phi[j] += (p1[j] + (p2[j] + p3[j]) * 2.0 + p4[j]) * sixth;
+        }
         if let Some(e) = non_finite::<Mo, NQ, NX, NU>(t + h, &x, Some(&phi)) {
             return Err(e);
         }
