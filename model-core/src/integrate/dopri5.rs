@@ -670,6 +670,7 @@ impl Dopri5 {
         }
         let (h_min, h_max) = (self.h_min, self.h_max);
         require(is_finite_non_negative(h_min), "h_min", h_min, NON_NEGATIVE)?;
+        // The comparisons are false for NaN, which they reject with the rest.
         require(h_max > 0.0, "h_max", h_max, "must be positive")?;
         require(h_min <= h_max, "h_min", h_min, "must not exceed h_max")?;
         span(t0, t_end)

@@ -301,7 +301,8 @@ pub(super) fn grid_intervals(
         return Ok(0);
     }
     let ratio = (t_end - t0) / dt;
-    // Beyond 2^53 intervals the grid times are no longer distinct.
+    // Beyond 2^53 intervals the grid times are no longer distinct; a NaN
+    // ratio fails the comparison too.
     require(
         ratio < 9.007_199_254_740_992e15,
         name,
