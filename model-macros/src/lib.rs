@@ -8,7 +8,9 @@
 //! 2. [`validate`]: names resolved, every mistake collected with its span;
 //! 3. [`ir`]: the resolved model, references as typed indices;
 //! 4. [`sym`] and [`equations`]: the symbolic equations of motion from
-//!    virtual work, simplified and differentiated;
+//!    virtual work, simplified and differentiated, then rewritten into an
+//!    evaluation form (parameter-only coefficients grouped, like terms
+//!    combined, Horner's scheme);
 //! 5. [`codegen`]: monomorphized `impl Model` on nalgebra fixed sizes.
 //!
 //! The macro is normally used through `carbody::vehicle_model!`, which
