@@ -3,9 +3,9 @@
 //! 10-DOF vehicle. Run with `--nocapture` to see the tables.
 
 use carbody::model_core::analysis::{
-    mms_threshold, modal_quadratics, stiffness_gradient_from_jacobian, AnalysisError,
-    CarBodyParams, Detuning, InputPattern, MmsCoefficients, ModalOptions, ModalQuadratics,
-    ParametricResonance, Projection, ResonanceOptions, ResonancePair, ResonanceTable, SwayShape,
+    mms_threshold, modal_quadratics, stiffness_gradient_from_jacobian, AnalysisError, Detuning,
+    InputPattern, MmsCoefficients, ModalOptions, ModalQuadratics, ParametricResonance, Projection,
+    ResonanceOptions, ResonancePair, ResonanceTable, SwayShape,
 };
 use carbody::model_core::nalgebra::SVector;
 use carbody::model_core::{InputSample, Model};
@@ -175,19 +175,7 @@ fn three_dof_tuned_ranks_bounce_and_lower_sway_first() {
         assert_eq!((top.driver.index, top.parametric.index), (bounce, lower));
     }
     let p = model.params;
-    let params = CarBodyParams {
-        m_c: p.m_c,
-        j_cx: p.j_cx,
-        h: p.h,
-        b: p.b,
-        k_z: p.k_z,
-        a: p.a,
-        c_z: p.c_z,
-        k_y: p.k_y,
-        c_y: p.c_y,
-        k_arb: p.k_arb,
-        g: p.g,
-    };
+    let params = carbody::sway::car_body_params(&p);
     let phi = &mq.modes[lower].mass_normalized_shape;
     let c = ok(MmsCoefficients::new(
         &params,

@@ -7,42 +7,18 @@
 use model_core::analysis::{
     mms_threshold, modal_quadratics, stiffness_gradient_from_jacobian, CarBodyParams, Detuning,
     InputPattern, MmsCoefficients, ModalOptions, ModalQuadratics, NoThreshold, Projection,
-    ResonanceOptions, ResonancePair, SwayShape,
+    ResonanceOptions, ResonancePair, SwayKind, SwayShape,
 };
 use model_core::nalgebra::SVector;
 use model_core::{InputSample, Model};
 
 mod common;
 
-use common::{lateral_roll_modes, ok, table2, Eq13};
+use common::{ok, table2, tune_kz, Eq13};
 
-/// `k_z` such that the bounce `w1^2 = 4 k_z / M_c` equals 4 times the
-/// lower-centre sway `w^2`: bisection on `ln k_z` over [1e3, 1e9] N/m.
+/// The Table 2 car body tuned to 2:1 on its lower-centre sway.
 fn tuned() -> CarBodyParams {
-    let mut p = table2();
-    let residual = |p: &CarBodyParams| {
-        let sway = lateral_roll_modes(p)
-            .into_iter()
-            .find(|m| m.1 > 0.0)
-            .map_or(f64::NAN, |m| m.0);
-        (4.0 * p.k_z / p.m_c).sqrt() - 2.0 * sway.sqrt()
-    };
-    let (mut lo, mut hi) = (1e3f64.ln(), 1e9f64.ln());
-    p.k_z = lo.exp();
-    let r_lo = residual(&p);
-    p.k_z = hi.exp();
-    assert!(r_lo * residual(&p) < 0.0, "2:1 not bracketed");
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        p.k_z = mid.exp();
-        if residual(&p).signum() == r_lo.signum() {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    p.k_z = (0.5 * (lo + hi)).exp();
-    p
+    tune_kz(table2(), SwayKind::LowerCentre)
 }
 
 fn quadratics(p: CarBodyParams) -> ModalQuadratics<3, 6, 1> {

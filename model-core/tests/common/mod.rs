@@ -3,7 +3,7 @@
 //! reference, with the Table 2 parameter set and a 2x2 modal helper.
 #![allow(dead_code)]
 
-use model_core::analysis::{AnalysisError, CarBodyParams};
+use model_core::analysis::{AnalysisError, CarBodyParams, SwayKind};
 use model_core::nalgebra::{SMatrix, SVector};
 use model_core::{InputJacobian, InputSample, LinearMck, Model, ParamError, ParamInfo};
 
@@ -244,4 +244,36 @@ pub fn ok<T>(r: Result<T, AnalysisError>) -> T {
         Ok(v) => v,
         Err(e) => panic!("{e}"),
     }
+}
+
+/// `k_z` such that the bounce `w1^2 = 4 k_z / M_c` equals `4 w_sway^2` of
+/// the sway mode of `kind` of the 2x2 lateral-roll block: bisection on
+/// `ln k_z` over [1e3, 1e9] N/m of `w1 - 2 w_sway`.
+pub fn tune_kz(mut p: CarBodyParams, kind: SwayKind) -> CarBodyParams {
+    let residual = |p: &CarBodyParams| {
+        let sway = lateral_roll_modes(p)
+            .into_iter()
+            .find(|m| match kind {
+                SwayKind::LowerCentre => m.1 > 0.0,
+                SwayKind::UpperCentre => m.1 < 0.0,
+            })
+            .map_or(f64::NAN, |m| m.0);
+        (4.0 * p.k_z / p.m_c).sqrt() - 2.0 * sway.sqrt()
+    };
+    let (mut lo, mut hi) = (1e3f64.ln(), 1e9f64.ln());
+    p.k_z = lo.exp();
+    let r_lo = residual(&p);
+    p.k_z = hi.exp();
+    assert!(r_lo * residual(&p) < 0.0, "2:1 not bracketed");
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        p.k_z = mid.exp();
+        if residual(&p).signum() == r_lo.signum() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    p.k_z = (0.5 * (lo + hi)).exp();
+    p
 }
