@@ -54,7 +54,7 @@ use nalgebra::{DMatrix, SMatrix, SVector};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::{dense_eigenvalues, to_dynamic, AnalysisError};
+use super::{dense_eigenvalues, non_negative, to_dynamic, AnalysisError};
 use crate::error::IntegrationError;
 use crate::excitation::Excitation;
 use crate::model::Model;
@@ -758,13 +758,7 @@ where
     E: Excitation<NU>,
     F: Fn(f64) -> E,
 {
-    if !(min_amplitude.is_finite() && min_amplitude >= 0.0) {
-        return Err(AnalysisError::InvalidSetting {
-            name: "min_amplitude",
-            value: min_amplitude,
-            reason: "must be finite and non-negative",
-        });
-    }
+    non_negative("min_amplitude", min_amplitude)?;
     if !(max_amplitude.is_finite() && max_amplitude > min_amplitude) {
         return Err(AnalysisError::InvalidSetting {
             name: "max_amplitude",

@@ -3,7 +3,7 @@
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use serde::Serialize;
 
-use super::AnalysisError;
+use super::{non_negative, AnalysisError};
 use crate::model::{InputSample, LinearMck, Model};
 
 /// Settings of the Newton iteration of [`static_equilibrium`].
@@ -58,13 +58,7 @@ impl EquilibriumOptions {
             ("residual_tolerance", self.residual_tolerance),
             ("step_tolerance", self.step_tolerance),
         ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(AnalysisError::InvalidSetting {
-                    name,
-                    value,
-                    reason: "must be finite and non-negative",
-                });
-            }
+            non_negative(name, value)?;
         }
         Ok(())
     }

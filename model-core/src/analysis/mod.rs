@@ -184,6 +184,19 @@ pub enum AnalysisError {
     Integration(#[from] IntegrationError),
 }
 
+/// `InvalidSetting` unless `value` is finite and non-negative.
+pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<(), AnalysisError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(AnalysisError::InvalidSetting {
+            name,
+            value,
+            reason: "must be finite and non-negative",
+        })
+    }
+}
+
 impl AnalysisError {
     /// True when the error means that the forced response left every
     /// neighbourhood of a periodic orbit: the integration produced a

@@ -46,7 +46,7 @@ use nalgebra::{Cholesky, Complex, DMatrix, DVector, SMatrix, SVector, SymmetricE
 use serde::Serialize;
 
 use super::linear::linearize;
-use super::{dense_eigenvalues, null_vector, to_dynamic, AnalysisError};
+use super::{dense_eigenvalues, non_negative, null_vector, to_dynamic, AnalysisError};
 use crate::model::{InputSample, LinearMck, Model};
 
 /// The kind of motion of a DOF, for labels.
@@ -281,13 +281,7 @@ impl<'r> ModalOptions<'r> {
                 });
             }
         }
-        if !(self.symmetry_tolerance.is_finite() && self.symmetry_tolerance >= 0.0) {
-            return Err(AnalysisError::InvalidSetting {
-                name: "symmetry_tolerance",
-                value: self.symmetry_tolerance,
-                reason: "must be finite and non-negative",
-            });
-        }
+        non_negative("symmetry_tolerance", self.symmetry_tolerance)?;
         Ok(())
     }
 }
@@ -374,13 +368,7 @@ pub fn undamped_modes<const NQ: usize>(
     K: &SMatrix<f64, NQ, NQ>,
     symmetry_tolerance: f64,
 ) -> Result<Vec<UndampedMode>, AnalysisError> {
-    if !(symmetry_tolerance.is_finite() && symmetry_tolerance >= 0.0) {
-        return Err(AnalysisError::InvalidSetting {
-            name: "symmetry_tolerance",
-            value: symmetry_tolerance,
-            reason: "must be finite and non-negative",
-        });
-    }
+    non_negative("symmetry_tolerance", symmetry_tolerance)?;
     if M.iter().chain(K.iter()).any(|v| !v.is_finite()) {
         return Err(AnalysisError::NonFinite {
             context: "mass or stiffness matrix",

@@ -153,7 +153,7 @@ use serde::Serialize;
 use super::linear::{linearize, StateSpace};
 use super::modes::{modal_analysis_of, ModalOptions};
 use super::response::phasor_response;
-use super::AnalysisError;
+use super::{non_negative, AnalysisError};
 use crate::model::{InputSample, LinearMck, Model};
 
 /// Relative step of the central differences of `K` over the inputs.
@@ -322,13 +322,7 @@ impl ResonanceOptions {
             ("frequency_tolerance", self.frequency_tolerance),
             ("coupling_floor", self.coupling_floor),
         ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(AnalysisError::InvalidSetting {
-                    name,
-                    value,
-                    reason: "must be finite and non-negative",
-                });
-            }
+            non_negative(name, value)?;
         }
         Ok(())
     }

@@ -29,7 +29,7 @@ use nalgebra::{Complex, DMatrix, SMatrix, SVector};
 use serde::Serialize;
 
 use super::linear::{state_space, StateSpace};
-use super::AnalysisError;
+use super::{non_negative, AnalysisError};
 use crate::model::{InputSample, Model};
 
 /// Context of the singular-matrix error of a frequency response solve.
@@ -184,13 +184,7 @@ where
     let ss = state_space(model, x, u)?;
     let mut transfer = Vec::with_capacity(frequencies_hz.len());
     for &f in frequencies_hz {
-        if !(f.is_finite() && f >= 0.0) {
-            return Err(AnalysisError::InvalidSetting {
-                name: "frequency_hz",
-                value: f,
-                reason: "must be finite and non-negative",
-            });
-        }
+        non_negative("frequency_hz", f)?;
         transfer.push(transfer_matrix(&ss, 2.0 * std::f64::consts::PI * f)?);
     }
     Ok(FrequencyResponse {

@@ -84,7 +84,7 @@ use nalgebra::SVector;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::AnalysisError;
+use super::{non_negative, AnalysisError};
 use crate::error::IntegrationError;
 use crate::excitation::Excitation;
 use crate::integrate::{rk4_step_inplace, Dopri5, Outcome};
@@ -609,13 +609,7 @@ fn check_probes<const NX: usize, const NU: usize>(probes: &[Probe]) -> Result<()
                 reason: "input index out of range",
             });
         }
-        if !(p.floor.is_finite() && p.floor >= 0.0) {
-            return Err(AnalysisError::InvalidSetting {
-                name: "probe.floor",
-                value: p.floor,
-                reason: "must be finite and non-negative",
-            });
-        }
+        non_negative("probe.floor", p.floor)?;
     }
     Ok(())
 }
@@ -1014,13 +1008,7 @@ impl Reseed {
                 });
             }
         }
-        if !(self.below.is_finite() && self.below >= 0.0) {
-            return Err(AnalysisError::InvalidSetting {
-                name: "reseed.below",
-                value: self.below,
-                reason: "must be finite and non-negative",
-            });
-        }
+        non_negative("reseed.below", self.below)?;
         Ok(())
     }
 }
