@@ -362,10 +362,9 @@ impl EvalForm {
                 Some((_, m)) if m >= n => best,
                 _ => Some((b, n)),
             });
-        let Some((x, n)) = best.filter(|(_, n)| *n >= 2) else {
+        let Some((x, _)) = best.filter(|(_, n)| *n >= 2) else {
             return self.group(a, list);
         };
-        debug_assert!(n >= 2);
         let (with, without): (Vec<_>, Vec<_>) = list
             .into_iter()
             .partition(|(_, mono)| mono.iter().any(|(b, _)| *b == x));
