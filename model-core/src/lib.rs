@@ -38,6 +38,8 @@ pub mod error;
 pub mod excitation;
 pub mod integrate;
 pub mod model;
+pub mod registry;
+pub mod roles;
 pub mod track;
 
 pub use element::{ForcePartials, StatePartials, StatefulElement};
@@ -45,6 +47,8 @@ pub use error::{IntegrationError, ParamError};
 pub use excitation::{Excitation, FnExcitation, Harmonic, PhasedHarmonic, Rest};
 pub use model::{InputJacobian, InputSample, LinearMck, Model, ParamInfo};
 pub use nalgebra;
+pub use registry::{DeclaredModel, ModelVisitor};
+pub use roles::Roles;
 pub use track::{
     two_bogie_distances, ProfileTrack, TrackError, TrackGeometry, TrackProfile, WheelsetTrack,
 };

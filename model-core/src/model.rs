@@ -3,6 +3,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::ParamError;
+use crate::roles::Roles;
 
 /// Values and rates of a model's inputs at one instant.
 ///
@@ -95,6 +96,9 @@ pub trait Model<const NQ: usize, const NX: usize, const NU: usize>: Sync {
     const INPUT_NAMES: [&'static str; NU];
     /// Declared parameters in declaration order.
     const PARAMS: &'static [ParamInfo];
+    /// The DOFs the declaration gives a role (`roles { ... }`); none by
+    /// default.
+    const ROLES: Roles = Roles::NONE;
 
     /// The parameter set.
     fn params(&self) -> &Self::Params;

@@ -713,6 +713,12 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
             }
         }
 
+        impl #cr::registry::DeclaredModel for #name {
+            fn accept<V: #cr::registry::ModelVisitor>(visitor: V) -> V::Output {
+                visitor.visit::<Self, #nq, #nx, #nu>()
+            }
+        }
+
         #allow
         impl #cr::Model<#nq, #nx, #nu> for #name {
             type Params = #params_name;
