@@ -39,6 +39,7 @@ pub use model_macros;
 pub mod airspring_vehicle;
 pub mod cli;
 pub mod figures;
+pub mod format;
 pub mod models;
 pub mod output;
 pub mod presets;

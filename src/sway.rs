@@ -75,15 +75,15 @@ use model_core::analysis::{
 };
 use model_core::integrate::rk4_step_inplace;
 use model_core::nalgebra::{DMatrix, SMatrix, SVector};
-use model_core::{Excitation, Harmonic, InputSample, Model, ParamError};
+use model_core::{Excitation, Harmonic, InputSample, Model, ParamError, Roles};
 use rayon::prelude::*;
 use serde::Serialize;
 use serde_json::{json, Value};
 
 use crate::figures::{LinePlot, Series, SeriesStyle};
+use crate::format::sig;
 use crate::models::{ThreeDof, ThreeDofParams};
 use crate::presets::{self, PresetError};
-use crate::reproduce::sig;
 
 /// State index of `z_c` in [`ThreeDof`].
 const Z_C: usize = 0;
@@ -303,9 +303,11 @@ where
         kind: kind_name(kind),
         detail: detail.to_owned(),
     };
-    let index = |n: &str| modal.dof_names.iter().position(|d| d == n);
-    let (Some(iz), Some(iy), Some(it)) = (index("z_c"), index("y_c"), index("theta_c")) else {
-        return Err(missing(": the model lacks `z_c`, `y_c` or `theta_c`"));
+    let roles = roles_of::<M, NQ, NX, NU>();
+    let (Some(iz), Some(iy), Some(it)) = (roles.bounce, roles.lateral, roles.roll) else {
+        return Err(missing(
+            ": the model declares no bounce, lateral and roll roles (`roles { bounce: .., lateral: .., roll: .. }`)",
+        ));
     };
     let bounce = modal
         .modes
@@ -333,6 +335,25 @@ where
         frequency_hz: sway.1.frequency_hz,
         bounce_frequency_hz: bounce.1.frequency_hz,
     })
+}
+
+/// The roles of a model's DOFs: those it declares, or for a model that
+/// declares none, the car body's `z_c`, `y_c`, `theta_c` and `psi_c` by
+/// name.
+pub fn roles_of<M, const NQ: usize, const NX: usize, const NU: usize>() -> Roles
+where
+    M: Model<NQ, NX, NU>,
+{
+    if !M::ROLES.is_empty() {
+        return M::ROLES;
+    }
+    Roles {
+        bounce: M::dof_index("z_c"),
+        lateral: M::dof_index("y_c"),
+        roll: M::dof_index("theta_c"),
+        pitch: M::dof_index("phi_c"),
+        yaw: M::dof_index("psi_c"),
+    }
 }
 
 /// The coefficients of Eq. 16 for `model` and its sway mode `sway`.
@@ -375,10 +396,10 @@ pub fn seeded_rest_state<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU>,
 {
-    let (Some(iy), Some(it)) = (M::state_index("y_c"), M::state_index("theta_c")) else {
+    let Some((iy, it)) = roles_of::<M, NQ, NX, NU>().sway_pair() else {
         return Err(SwayError::NoSwayMode {
             kind: kind_name(sway.kind),
-            detail: ": the model lacks `y_c` or `theta_c`".into(),
+            detail: ": the model declares no lateral and roll roles".into(),
         });
     };
     let mut x = model.rest_state();
@@ -423,7 +444,7 @@ where
     M: Model<NQ, NX, NU>,
 {
     let mut x = zero_input_equilibrium(model)?;
-    if let Some(i) = M::state_index("theta_c") {
+    if let Some(i) = roles_of::<M, NQ, NX, NU>().roll {
         x[i] += roll;
     }
     Ok(x)
@@ -836,6 +857,73 @@ pub fn threshold(
     }
 }
 
+/// The Floquet or numerical threshold of any model under
+/// `u = A cos(2 pi f t)` on its input `input` (the others at rest), `A`
+/// in that input's unit. The sway mode is the model's (by its roles); a
+/// model without bounce, lateral and roll roles reports no sway mode
+/// (`NaN` fields, `null` in JSON) and its instability is not classified
+/// by blocks.
+///
+/// # Errors
+/// As [`threshold`]; [`SwayError::InvalidSetting`] for method `mms`.
+pub fn generic_threshold<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    input: usize,
+    request: &ThresholdRequest,
+) -> Result<ThresholdReport, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    request.validate()?;
+    let sway = match sway_mode(model, request.sway) {
+        Ok(s) => s,
+        Err(SwayError::NoSwayMode { .. }) => SwayMode {
+            kind: request.sway,
+            rho_m: f64::NAN,
+            frequency_hz: f64::NAN,
+            bounce_frequency_hz: f64::NAN,
+        },
+        Err(e) => return Err(e),
+    };
+    let f = request.frequency_hz;
+    let family = move |a: f64| Harmonic::from_hz(a, f).on_input::<NU>(input);
+    match request.method {
+        ThresholdMethod::Floquet => floquet_search(model, family, 1.0 / f, request, sway),
+        ThresholdMethod::Numerical => numerical_search(model, family, 1.0 / f, request, sway),
+        ThresholdMethod::Mms => Err(invalid(
+            "method",
+            f64::NAN,
+            "mms is the 3-DOF car body's theory; use floquet or numerical",
+        )),
+    }
+}
+
+/// The threshold JSON of [`generic_threshold`] (the contract of
+/// `carbody threshold`).
+///
+/// # Errors
+/// [`SwayError::Param`] (not expected).
+pub fn generic_threshold_json<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    preset: &str,
+    input: usize,
+    request: &ThresholdRequest,
+    report: &ThresholdReport,
+) -> Result<Value, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let name = M::INPUT_NAMES.get(input).copied().unwrap_or("?");
+    let head = ThresholdHead {
+        model: M::NAME,
+        preset,
+        params: params_json(model)?,
+        excitation: json!({"input": name, "form": format!("{name} = A cos(2 pi f t)")}),
+        extra: Vec::new(),
+    };
+    Ok(threshold_json_of(head, request, report))
+}
+
 fn mms_method(
     model: &ThreeDof,
     r: &ThresholdRequest,
@@ -911,14 +999,19 @@ fn sway_states<M, const NQ: usize, const NX: usize, const NU: usize>() -> [bool;
 where
     M: Model<NQ, NX, NU>,
 {
-    let swaying = |dof: &str| {
-        RailwayNames
-            .role(dof)
-            .is_some_and(|r| matches!(r.motion, Motion::Lateral | Motion::Roll | Motion::Yaw))
+    let roles = M::ROLES;
+    let swaying = |dof: usize| {
+        if roles.is_empty() {
+            RailwayNames
+                .role(M::DOF_NAMES[dof])
+                .is_some_and(|r| matches!(r.motion, Motion::Lateral | Motion::Roll | Motion::Yaw))
+        } else {
+            [roles.lateral, roles.roll, roles.yaw].contains(&Some(dof))
+        }
     };
     core::array::from_fn(|i| {
         let dof = if i < NQ { i } else { i.wrapping_sub(NQ) };
-        dof < NQ && i < 2 * NQ && swaying(M::DOF_NAMES[dof])
+        dof < NQ && i < 2 * NQ && swaying(dof)
     })
 }
 
@@ -1041,7 +1134,13 @@ where
             d.max_multiplier_below = Some(max_modulus_lower);
             d.max_multiplier_above = Some(max_modulus_upper);
             d.evaluations = Some(evaluations);
-            match classify_instability(model, &family, period, lower, upper, &guess, &o.floquet)? {
+            // A model without sway states has no blocks to tell apart.
+            let classified = if sway_states::<M, NQ, NX, NU>().contains(&true) {
+                classify_instability(model, &family, period, lower, upper, &guess, &o.floquet)?
+            } else {
+                None
+            };
+            match classified {
                 Some((below, above)) => {
                     d.evaluations = Some(evaluations + 2);
                     d.sway_multipliers = Some([below.sway, above.sway]);

@@ -43,6 +43,29 @@ impl Harmonic {
         }
     }
 
+    /// `A cos(w t)` from an amplitude and a circular frequency in rad/s.
+    pub fn from_rad_s(amplitude: f64, omega_rad_s: f64) -> Self {
+        Self {
+            amplitude,
+            omega: omega_rad_s,
+            phase: 0.0,
+        }
+    }
+
+    /// The frequency `w / (2 pi)` (Hz).
+    pub fn frequency_hz(&self) -> f64 {
+        self.omega / (2.0 * std::f64::consts::PI)
+    }
+
+    /// This harmonic on input `input` of a model with `NU` inputs, the
+    /// others at rest.
+    pub fn on_input<const NU: usize>(self, input: usize) -> InputHarmonic<NU> {
+        InputHarmonic {
+            input,
+            harmonic: self,
+        }
+    }
+
     /// Value and rate at time `t`.
     pub fn value_rate(&self, t: f64) -> (f64, f64) {
         let arg = self.omega * t + self.phase;
@@ -60,6 +83,29 @@ impl Excitation<1> for Harmonic {
     fn sample(&self, t: f64) -> InputSample<1> {
         let (v, r) = self.value_rate(t);
         InputSample::new(SVector::from([v]), SVector::from([r]))
+    }
+}
+
+/// One harmonic input of a model with several inputs, the others at
+/// rest at zero. An `input` index outside the model's inputs moves none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputHarmonic<const NU: usize> {
+    /// Index of the excited input.
+    pub input: usize,
+    /// Its motion.
+    pub harmonic: Harmonic,
+}
+
+impl<const NU: usize> Excitation<NU> for InputHarmonic<NU> {
+    #[inline]
+    fn sample(&self, t: f64) -> InputSample<NU> {
+        let mut s = InputSample::zero();
+        if self.input < NU {
+            let (v, r) = self.harmonic.value_rate(t);
+            s.value[self.input] = v;
+            s.rate[self.input] = r;
+        }
+        s
     }
 }
 

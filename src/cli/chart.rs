@@ -451,13 +451,19 @@ pub fn meta_text(meta: &ChartMeta) -> Result<String, CliError> {
 #[derive(Debug, Args)]
 pub struct ChartArgs {
     #[command(flatten)]
-    model: ModelArgs,
+    pub(crate) model: ModelArgs,
     /// Excitation frequencies F0:F1:N [Hz] (the rows, 3-DOF): N values, both ends included.
     #[arg(long, value_name = "F0:F1:N", allow_hyphen_values = true)]
     frequency_hz: Option<String>,
-    /// Amplitudes A0:A1:K of z0 = A cos(2 pi f t) [m] (the columns, 3-DOF);
-    /// for the 10-DOF one track amplitude A0 [m].
-    #[arg(long, value_name = "A0:A1:K", allow_hyphen_values = true)]
+    /// Amplitudes A0:A1:K of z0 = A cos(2 pi f t) [m] (the columns, 3-DOF,
+    /// and of `--input` for other models, in its unit); for the 10-DOF one
+    /// track amplitude A0 [m].
+    #[arg(
+        long,
+        visible_alias = "amplitude",
+        value_name = "A0:A1:K",
+        allow_hyphen_values = true
+    )]
     amplitude_m: String,
     /// Vehicle speeds V0:V1:N [km/h] (the rows, 10-DOF).
     #[arg(long, value_name = "V0:V1:N", allow_hyphen_values = true)]
@@ -465,6 +471,10 @@ pub struct ChartArgs {
     /// Track wavelengths L0:L1:K [m] (the columns, 10-DOF).
     #[arg(long, value_name = "L0:L1:K", allow_hyphen_values = true)]
     wavelength_m: Option<String>,
+    /// The input moved by A cos(2 pi f t) (models other than ten-dof;
+    /// default: the first input); the amplitudes are in its unit.
+    #[arg(long, value_name = "NAME")]
+    input: Option<String>,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     output: PathBuf,
@@ -491,7 +501,8 @@ pub struct ChartArgs {
     threads: usize,
 }
 
-pub fn run(a: &ChartArgs) -> Result<(), CliError> {
+/// The shard, options and thread pool of a chart command.
+fn setup(a: &ChartArgs) -> Result<(Option<Shard>, ChartOptions, rayon::ThreadPool), CliError> {
     let shard = a.shard.as_deref().map(Shard::parse).transpose()?;
     if !a.initial_roll_rad.is_finite() {
         return Err(CliError::BadInput(
@@ -510,21 +521,52 @@ pub fn run(a: &ChartArgs) -> Result<(), CliError> {
         .num_threads(a.threads)
         .build()
         .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
-    match a.model.model {
+    Ok((shard, options, pool))
+}
+
+/// The frequency x amplitude grid of a harmonic chart.
+fn harmonic_grid(a: &ChartArgs) -> Result<Grid, CliError> {
+    if a.speed_kmh.is_some() || a.wavelength_m.is_some() {
+        return Err(CliError::BadInput(
+            "`--speed-kmh` and `--wavelength-m` are for `--model ten-dof`; this chart takes `--frequency-hz F0:F1:N`".into(),
+        ));
+    }
+    let f = a
+        .frequency_hz
+        .as_deref()
+        .ok_or_else(|| CliError::BadInput("the chart needs `--frequency-hz F0:F1:N`".into()))?;
+    let freqs = parse_range(f, "--frequency-hz")?;
+    each(&freqs, |f| positive("--frequency-hz", f))?;
+    let amps = parse_range(&a.amplitude_m, "--amplitude-m")?;
+    each(&amps, |x| non_negative("--amplitude-m", x))?;
+    Ok(Grid::frequency_amplitude(freqs, amps))
+}
+
+/// `chart` for any registered model: frequency rows and amplitude
+/// columns of `u = A cos(2 pi f t)` on `--input`.
+pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
+    b: &super::app::Built<M>,
+    a: &ChartArgs,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let (shard, options, pool) = setup(a)?;
+    let input = super::simulate::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
+    let grid = harmonic_grid(a)?;
+    pool.install(|| input_chart(b, input, a, grid, shard, &options))
+}
+
+pub fn run(a: &ChartArgs) -> Result<(), CliError> {
+    let (shard, options, pool) = setup(a)?;
+    match a.model.builtin()? {
         ModelName::ThreeDof => {
-            if a.speed_kmh.is_some() || a.wavelength_m.is_some() {
+            if a.input.is_some() {
                 return Err(CliError::BadInput(
-                    "`--speed-kmh` and `--wavelength-m` are for `--model ten-dof`; the 3-DOF chart takes `--frequency-hz F0:F1:N`".into(),
+                    "the 3-DOF has one input, z0; `--input` is for other models".into(),
                 ));
             }
-            let f = a.frequency_hz.as_deref().ok_or_else(|| {
-                CliError::BadInput("the 3-DOF chart needs `--frequency-hz F0:F1:N`".into())
-            })?;
-            let freqs = parse_range(f, "--frequency-hz")?;
-            each(&freqs, |f| positive("--frequency-hz", f))?;
-            let amps = parse_range(&a.amplitude_m, "--amplitude-m")?;
-            each(&amps, |x| non_negative("--amplitude-m", x))?;
-            let grid = Grid::frequency_amplitude(freqs, amps);
+            let grid = harmonic_grid(a)?;
             let model = three_dof(&a.model)?;
             pool.install(|| harmonic_chart(&model, a, grid, shard, &options))
         }
@@ -638,6 +680,40 @@ where
     };
     run_chart(model, &meta, &a.output, &guess, options, |f, amp| {
         (Harmonic::from_hz(amp, f), 1.0 / f)
+    })
+}
+
+/// A frequency x amplitude chart of any model under `u = A cos(2 pi f t)`
+/// on its input `input`.
+fn input_chart<M, const NQ: usize, const NX: usize, const NU: usize>(
+    b: &super::app::Built<M>,
+    input: usize,
+    a: &ChartArgs,
+    grid: Grid,
+    shard: Option<Shard>,
+    options: &ChartOptions,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let model = &b.model;
+    let guess = rolled_equilibrium(model, a.initial_roll_rad)?;
+    let name = M::INPUT_NAMES[input];
+    let meta = ChartMeta {
+        format: FORMAT.into(),
+        model: M::NAME.into(),
+        preset: b.preset.clone(),
+        params: params_json(model)?,
+        excitation: format!(
+            "{name} = A cos(2 pi f t), other inputs at rest, period 1 / f; f from the rows, A from the columns"
+        ),
+        grid,
+        initial_roll_rad: a.initial_roll_rad,
+        floquet: FloquetMeta::from(options),
+        shard,
+    };
+    run_chart(model, &meta, &a.output, &guess, options, |f, amp| {
+        (Harmonic::from_hz(amp, f).on_input::<NU>(input), 1.0 / f)
     })
 }
 

@@ -20,14 +20,26 @@ pub enum ModelName {
     TenDof,
 }
 
+impl ModelName {
+    /// The name on the command line (`three-dof`, `ten-dof`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::ThreeDof => "three-dof",
+            Self::TenDof => "ten-dof",
+        }
+    }
+}
+
+/// The model of a command, its preset and parameter overrides.
 #[derive(Debug, Args)]
 pub struct ModelArgs {
-    /// Model to use.
-    #[arg(long, value_enum, default_value = "three-dof")]
-    pub model: ModelName,
-    /// Parameter preset: `paper` (Table 2 as printed for the 3-DOF, Table 3
-    /// for the 10-DOF) or `tuned` (2:1 tuned 3-DOF; the 10-DOF takes its
-    /// k_z and a, see docs).
+    /// Model to use (see the list of models below).
+    #[arg(long, default_value = "three-dof")]
+    pub model: String,
+    /// Parameter preset: `default` (the declared values) and each model's
+    /// own; carbody's models: `paper` (Table 2 as printed for the 3-DOF,
+    /// Table 3 for the 10-DOF) or `tuned` (2:1 tuned 3-DOF; the 10-DOF
+    /// takes its k_z and a, see docs).
     #[arg(long, default_value = "paper")]
     pub preset: String,
     /// TOML file of parameter values (SI), all or some of them, applied after the preset.
@@ -37,6 +49,21 @@ pub struct ModelArgs {
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
 }
+impl ModelArgs {
+    /// The paper's model named by `--model`.
+    ///
+    /// # Errors
+    /// [`CliError::BadInput`] for any other model.
+    pub fn builtin(&self) -> Result<ModelName, CliError> {
+        <ModelName as ValueEnum>::from_str(&self.model, false).map_err(|_| {
+            CliError::BadInput(format!(
+                "model `{}` has no built-in implementation of this command",
+                self.model
+            ))
+        })
+    }
+}
+
 pub fn parse_assignment(s: &str, what: &str) -> Result<(String, f64), CliError> {
     let Some((name, value)) = s.split_once('=') else {
         return Err(CliError::BadInput(format!(

@@ -329,7 +329,7 @@ pub fn compare(a: &CompareArgs, output: Option<&Path>) -> Result<Value, CliError
         return Err(CliError::BadInput("`--every` must be at least 1".into()));
     }
     let args = |model: ModelName, set: &[String]| ModelArgs {
-        model,
+        model: model.name().into(),
         preset: a.preset.clone(),
         params: None,
         set: set.to_vec(),

@@ -12,9 +12,12 @@ use model_core::{IntegrationError, ParamError, TrackError};
 use crate::presets::PresetError;
 
 mod airspring;
+mod app;
+mod builtin;
 pub mod chart;
 mod common;
 pub mod compare;
+mod generic;
 mod merge;
 mod modes;
 mod params;
@@ -23,10 +26,13 @@ mod resonances;
 mod response;
 mod simulate;
 mod study;
+mod sway_args;
 mod sweep;
 pub mod threshold;
 mod track;
+mod tune;
 
+pub use app::{App, ModelSpec};
 pub use common::ModelName;
 
 /// A failure of a command, with its exit code.
@@ -95,19 +101,40 @@ impl From<AnalysisError> for CliError {
 /// body sway.
 #[derive(Debug, Parser)]
 #[command(name = "carbody", version, about, long_about = None)]
-pub struct Cli {
+pub(crate) struct Cli {
     #[command(subcommand)]
-    command: Command,
+    pub(crate) command: Command,
 }
 
+/// The command line of an [`App`] without the paper's own subcommands.
+#[derive(Debug, Parser)]
+#[command(version, about = "Generated railway vehicle models and their analyses.", long_about = None)]
+pub(crate) struct ModelCli {
+    #[command(subcommand)]
+    pub(crate) command: ModelCommand,
+}
+
+/// The `carbody` subcommands: those of every registered model, and the
+/// paper's own.
 #[derive(Debug, Subcommand)]
-enum Command {
-    /// Integrate a model under a harmonic input (3-DOF) or on a track (10-DOF) and write the time history as CSV.
+pub(crate) enum Command {
+    #[command(flatten)]
+    Model(ModelCommand),
+    /// Run the 3-DOF and the 10-DOF under the same track excitation (Fig. 11): amplitudes, bogie phases, figures.
+    Compare(compare::CompareArgs),
+    /// Every result of the paper into one directory: CSV, figures, report.md and summary.json.
+    Reproduce(reproduce::ReproduceArgs),
+    /// The thermodynamic air spring alone: dynamic stiffness sweeps (Figs. 2-3) and the quadratic fit (Fig. 4, Eq. 7).
+    Airspring(airspring::AirspringArgs),
+}
+
+/// The subcommands every registered model gets.
+#[derive(Debug, Subcommand)]
+pub(crate) enum ModelCommand {
+    /// Integrate a model under a harmonic input (the 10-DOF: on a track) and write the time history as CSV.
     Simulate(simulate::SimulateArgs),
     /// Print the resolved parameters of a model and preset.
     Params(params::ParamsArgs),
-    /// Run the 3-DOF and the 10-DOF under the same track excitation (Fig. 11): amplitudes, bogie phases, figures.
-    Compare(compare::CompareArgs),
     /// Natural frequencies, damping, mode shapes and sway radii about the static equilibrium.
     Modes(modes::ModesArgs),
     /// Linear frequency response (magnitude and phase) from each input to each DOF.
@@ -120,42 +147,73 @@ enum Command {
     Merge(merge::MergeArgs),
     /// Mode pairs near 2:1 and modes at half an excitation frequency, with their quadratic couplings and thresholds.
     Resonances(resonances::ResonancesArgs),
-    /// Every result of the paper into one directory: CSV, figures, report.md and summary.json.
-    Reproduce(reproduce::ReproduceArgs),
-    /// The thermodynamic air spring alone: dynamic stiffness sweeps (Figs. 2-3) and the quadratic fit (Fig. 4, Eq. 7).
-    Airspring(airspring::AirspringArgs),
     /// Steady amplitudes along a frequency or amplitude sweep, up and down, beside the multiple-scales curves.
     Sweep(sweep::SweepArgs),
     /// The sway threshold against one parameter (mms, floquet or numerical), CSV or JSON and a figure.
     Study(study::StudyArgs),
+    /// Solve one parameter so that two modes stand in a given frequency ratio.
+    Tune(tune::TuneArgs),
 }
 
-/// Runs the command line and returns the process exit code.
-pub fn main() -> i32 {
-    let cli = Cli::parse();
-    match run(cli) {
-        Ok(()) => 0,
-        Err(e) => {
-            eprintln!("error: {e}");
-            e.exit_code()
+impl ModelCommand {
+    /// The model arguments of a subcommand that works on one model.
+    pub(crate) fn model_args(&self) -> Option<&common::ModelArgs> {
+        Some(match self {
+            Self::Simulate(a) => &a.model,
+            Self::Params(a) => &a.model,
+            Self::Modes(a) => &a.model,
+            Self::Response(a) => &a.model,
+            Self::Threshold(a) => &a.model,
+            Self::Chart(a) => &a.model,
+            Self::Resonances(a) => &a.model,
+            Self::Sweep(a) => &a.model,
+            Self::Study(a) => &a.model,
+            Self::Tune(a) => &a.model,
+            Self::Merge(_) => return None,
+        })
+    }
+
+    /// The subcommand's name.
+    pub(crate) fn name(&self) -> &'static str {
+        match self {
+            Self::Simulate(_) => "simulate",
+            Self::Params(_) => "params",
+            Self::Modes(_) => "modes",
+            Self::Response(_) => "response",
+            Self::Threshold(_) => "threshold",
+            Self::Chart(_) => "chart",
+            Self::Merge(_) => "merge",
+            Self::Resonances(_) => "resonances",
+            Self::Sweep(_) => "sweep",
+            Self::Study(_) => "study",
+            Self::Tune(_) => "tune",
         }
     }
 }
 
-fn run(cli: Cli) -> Result<(), CliError> {
-    match cli.command {
-        Command::Simulate(a) => simulate::run(&a),
-        Command::Params(a) => params::run(&a),
+/// Runs the `carbody` command line (`std::env::args`) and returns the
+/// process exit code.
+pub fn main() -> i32 {
+    App::carbody().run_from(std::env::args_os())
+}
+
+/// The subcommands that work on no model.
+fn run_tool(cmd: &ModelCommand) -> Result<(), CliError> {
+    match cmd {
+        ModelCommand::Merge(a) => merge::run(a),
+        other => Err(CliError::BadInput(format!(
+            "`{}` needs a model",
+            other.name()
+        ))),
+    }
+}
+
+/// The paper's own subcommands.
+fn run_paper(cmd: Command) -> Result<(), CliError> {
+    match cmd {
         Command::Compare(a) => compare::run(&a),
-        Command::Modes(a) => modes::run(&a),
-        Command::Response(a) => response::run(&a),
-        Command::Threshold(a) => threshold::run(&a),
-        Command::Chart(a) => chart::run(&a),
-        Command::Merge(a) => merge::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
-        Command::Resonances(a) => resonances::run(&a),
         Command::Airspring(a) => airspring::run(&a),
-        Command::Sweep(a) => sweep::run(&a),
-        Command::Study(a) => study::run(&a),
+        Command::Model(_) => Err(CliError::BadInput("not a paper subcommand".into())),
     }
 }

@@ -45,14 +45,14 @@ enum ModesFormat {
 #[derive(Debug, Args)]
 pub struct ModesArgs {
     #[command(flatten)]
-    model: ModelArgs,
+    pub(crate) model: ModelArgs,
     /// Output format.
     #[arg(long, value_enum, default_value = "table")]
     format: ModesFormat,
 }
 
 pub fn run(a: &ModesArgs) -> Result<(), CliError> {
-    match a.model.model {
+    match a.model.builtin()? {
         ModelName::ThreeDof => print_modes(&three_dof(&a.model)?, a),
         ModelName::TenDof => print_modes(&ten_dof(&a.model)?, a),
     }
@@ -239,4 +239,15 @@ fn table(report: &Value) -> String {
         );
     }
     s
+}
+
+/// `modes` for any registered model.
+pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
+    b: &super::app::Built<M>,
+    a: &ModesArgs,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    print_modes(&b.model, a)
 }

@@ -17,13 +17,13 @@ enum ParamsFormat {
 #[derive(Debug, Args)]
 pub struct ParamsArgs {
     #[command(flatten)]
-    model: ModelArgs,
+    pub(crate) model: ModelArgs,
     /// Output format.
     #[arg(long, value_enum, default_value = "json")]
     format: ParamsFormat,
 }
 pub fn run(a: &ParamsArgs) -> Result<(), CliError> {
-    match a.model.model {
+    match a.model.builtin()? {
         ModelName::ThreeDof => {
             let model = three_dof(&a.model)?;
             print_params(&model, &a.model.preset, a.format)
@@ -66,4 +66,15 @@ where
         }
     }
     Ok(())
+}
+
+/// `params` for any registered model.
+pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
+    b: &super::app::Built<M>,
+    a: &ParamsArgs,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    print_params(&b.model, &b.preset, a.format)
 }

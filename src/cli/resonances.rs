@@ -22,7 +22,7 @@ enum Format {
 #[derive(Debug, Args)]
 pub struct ResonancesArgs {
     #[command(flatten)]
-    model: ModelArgs,
+    pub(crate) model: ModelArgs,
     /// Also search the modes excited at this frequency [Hz] (drivers near
     /// it, parametric modes near half of it).
     #[arg(long, value_name = "F", allow_hyphen_values = true)]
@@ -44,36 +44,60 @@ pub struct ResonancesArgs {
 /// [`CliError::BadInput`] for bad settings, [`CliError::Failed`] when the
 /// analysis fails.
 pub fn run(a: &ResonancesArgs) -> Result<(), CliError> {
+    let options = options(a)?;
+    let (internal, at) = match a.model.builtin()? {
+        ModelName::ThreeDof => tables(&three_dof(&a.model)?, a.frequency_hz, &options)?,
+        ModelName::TenDof => tables(&ten_dof(&a.model)?, a.frequency_hz, &options)?,
+    };
+    report(a, &a.model.model, &a.model.preset, &internal, at.as_ref())
+}
+
+fn options(a: &ResonancesArgs) -> Result<ResonanceOptions, CliError> {
     positive("--ratio-tolerance", a.ratio_tolerance)?;
     positive("--frequency-tolerance", a.frequency_tolerance)?;
     if let Some(f) = a.frequency_hz {
         positive("--frequency-hz", f)?;
     }
-    let options = ResonanceOptions {
+    Ok(ResonanceOptions {
         ratio_tolerance: a.ratio_tolerance,
         frequency_tolerance: a.frequency_tolerance,
         ..ResonanceOptions::default()
-    };
-    let (internal, at) = match a.model.model {
-        ModelName::ThreeDof => tables(&three_dof(&a.model)?, a.frequency_hz, &options)?,
-        ModelName::TenDof => tables(&ten_dof(&a.model)?, a.frequency_hz, &options)?,
-    };
+    })
+}
+
+/// `resonances` for any registered model.
+pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
+    b: &super::app::Built<M>,
+    a: &ResonancesArgs,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let options = options(a)?;
+    let (internal, at) = tables(&b.model, a.frequency_hz, &options)?;
+    report(a, &b.name, &b.preset, &internal, at.as_ref())
+}
+
+fn report(
+    a: &ResonancesArgs,
+    model: &str,
+    preset: &str,
+    internal: &ResonanceTable,
+    at: Option<&ResonanceTable>,
+) -> Result<(), CliError> {
     match a.format {
         Format::Json => {
             let v = serde_json::json!({
-                "model": match a.model.model {
-                    ModelName::ThreeDof => "three-dof",
-                    ModelName::TenDof => "ten-dof",
-                },
-                "preset": a.model.preset,
+                "model": model,
+                "preset": preset,
                 "internal": internal,
                 "at_frequency": at,
             });
             println!("{}", json_text(&v)?);
         }
         Format::Text => {
-            print_table("internal 2:1 pairs (each at w = w_a)", &internal);
-            if let Some(t) = &at {
+            print_table("internal 2:1 pairs (each at w = w_a)", internal);
+            if let Some(t) = at {
                 print_table(&format!("at {} Hz", a.frequency_hz.unwrap_or_default()), t);
             }
         }

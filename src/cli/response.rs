@@ -40,7 +40,7 @@ enum ResponseFormat {
 #[derive(Debug, Args)]
 pub struct ResponseArgs {
     #[command(flatten)]
-    model: ModelArgs,
+    pub(crate) model: ModelArgs,
     /// Frequencies F0:F1:N [Hz]: N equally spaced values, both ends included.
     #[arg(long, value_name = "F0:F1:N", allow_hyphen_values = true)]
     frequency_hz: String,
@@ -55,7 +55,7 @@ pub struct ResponseArgs {
 pub fn run(a: &ResponseArgs) -> Result<(), CliError> {
     let freqs = parse_range(&a.frequency_hz, "--frequency-hz")?;
     each(&freqs, |f| non_negative("--frequency-hz", f))?;
-    let text = match a.model.model {
+    let text = match a.model.builtin()? {
         ModelName::ThreeDof => {
             response_text(&three_dof(&a.model)?, &a.model.preset, &freqs, a.format)?
         }
@@ -132,4 +132,18 @@ where
             }))
         }
     }
+}
+
+/// `response` for any registered model.
+pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
+    b: &super::app::Built<M>,
+    a: &ResponseArgs,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let freqs = parse_range(&a.frequency_hz, "--frequency-hz")?;
+    each(&freqs, |f| non_negative("--frequency-hz", f))?;
+    let text = response_text(&b.model, &b.preset, &freqs, a.format)?;
+    emit(&text, a.output.as_deref())
 }

@@ -27,11 +27,21 @@ enum IntegratorName {
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
     #[command(flatten)]
-    model: ModelArgs,
-    /// Amplitude A0 [m]: of the bogie frame bounce z0 = A0 cos(2 pi f t)
-    /// (three-dof), or of the track z_tk = A0 sin(w t - beta_k) (ten-dof).
-    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    pub(crate) model: ModelArgs,
+    /// Amplitude A0, in the unit of the excited input: of the bogie frame
+    /// bounce z0 = A0 cos(2 pi f t) [m] (three-dof, and any model's
+    /// `--input`), or of the track z_tk = A0 sin(w t - beta_k) [m] (ten-dof).
+    #[arg(
+        long,
+        visible_alias = "amplitude",
+        value_name = "A",
+        allow_hyphen_values = true
+    )]
     amplitude_m: Option<f64>,
+    /// The input moved by the harmonic excitation (models other than
+    /// ten-dof; default: the model's first input); the others stay at rest.
+    #[arg(long, value_name = "NAME")]
+    input: Option<String>,
     #[command(flatten)]
     track: SineTrackArgs,
     /// All four wheelsets in phase, z_tk = A0 sin(2 pi f t): the limit of
@@ -87,7 +97,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
         positive("--rtol", a.rtol)?;
         positive("--atol", a.atol)?;
     }
-    match a.model.model {
+    match a.model.builtin()? {
         ModelName::ThreeDof => {
             for (given, flag) in [
                 (a.track.speed_kmh.is_some(), "--speed-kmh"),
@@ -110,7 +120,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
             let mut x0 = SVector::<f64, 6>::zeros();
             x0[2] = 1e-4;
             let exc = Harmonic::from_hz(amplitude, frequency);
-            let traj = run_model(&model, a, x0, &exc, None, duration, dt)?;
+            let traj = run_model_with(&model, a, x0, &exc, None, duration, dt)?;
             write_trajectory(&traj, &a.output)
         }
         ModelName::TenDof => {
@@ -140,7 +150,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
                     track.profile().end_m(),
                     track.speed_mps()
                 );
-                run_model(&model, a, x0, &track, Some(&note), duration, dt)?
+                run_model_with(&model, a, x0, &track, Some(&note), duration, dt)?
             } else {
                 let amplitude = required(a.amplitude_m, "--amplitude-m")?;
                 let track = if a.in_phase {
@@ -164,7 +174,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
                         amplitude,
                     )?
                 };
-                run_model(&model, a, x0, &track, Some(&describe(&track)), duration, dt)?
+                run_model_with(&model, a, x0, &track, Some(&describe(&track)), duration, dt)?
             };
             write_trajectory(&traj, &a.output)
         }
@@ -176,7 +186,7 @@ fn required(v: Option<f64>, flag: &str) -> Result<f64, CliError> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn run_model<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+fn run_model_with<M, E, const NQ: usize, const NX: usize, const NU: usize>(
     model: &M,
     a: &SimulateArgs,
     mut x0: SVector<f64, NX>,
@@ -230,4 +240,90 @@ where
             .integrate(model, exc, 0.0, x0, duration)?,
     };
     Ok(traj)
+}
+
+/// The input of a generic model's harmonic excitation: `--input NAME`
+/// or the first.
+pub(super) fn input_index<M, const NQ: usize, const NX: usize, const NU: usize>(
+    name: Option<&str>,
+) -> Result<usize, CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    if NU == 0 {
+        return Err(CliError::BadInput(format!(
+            "model `{}` has no inputs to excite",
+            M::NAME
+        )));
+    }
+    match name {
+        None => Ok(0),
+        Some(n) => M::INPUT_NAMES.iter().position(|i| *i == n).ok_or_else(|| {
+            CliError::BadInput(format!(
+                "unknown input `{n}` in --input; declared: {}",
+                M::INPUT_NAMES.join(", ")
+            ))
+        }),
+    }
+}
+
+/// Refuses the flags of the 10-DOF's track excitation for a model
+/// excited harmonically through one input.
+pub(super) fn no_track_flags(flags: &[(bool, &str)]) -> Result<(), CliError> {
+    match flags.iter().find(|(given, _)| *given) {
+        Some((_, flag)) => Err(CliError::BadInput(format!(
+            "`{flag}` is for the sine track of `--model ten-dof`; this model takes \
+             `--input NAME --amplitude A --frequency-hz F`"
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// `simulate` for any registered model: `--input` moved by
+/// `A cos(2 pi f t)`, from rest with the roll role (when declared) at
+/// 1e-4 rad.
+pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
+    b: &super::app::Built<M>,
+    a: &SimulateArgs,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let duration = positive("--duration-s", a.duration_s)?;
+    let dt = positive("--dt-s", a.dt_s)?;
+    if a.every == 0 {
+        return Err(CliError::BadInput("`--every` must be at least 1".into()));
+    }
+    if a.integrator == IntegratorName::Dopri5 {
+        positive("--rtol", a.rtol)?;
+        positive("--atol", a.atol)?;
+    }
+    no_track_flags(&[
+        (a.track.speed_kmh.is_some(), "--speed-kmh"),
+        (a.track.wavelength_m.is_some(), "--wavelength-m"),
+        (a.in_phase, "--in-phase"),
+        (a.track_profile.is_some(), "--track-profile"),
+    ])?;
+    let input = input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
+    let amplitude = required(a.amplitude_m, "--amplitude")?;
+    if !amplitude.is_finite() {
+        return Err(CliError::BadInput(format!(
+            "`--amplitude` must be finite, got {amplitude}"
+        )));
+    }
+    let frequency = positive(
+        "--frequency-hz",
+        required(a.track.frequency_hz, "--frequency-hz")?,
+    )?;
+    let mut x0 = b.model.rest_state();
+    if let Some(roll) = crate::sway::roles_of::<M, NQ, NX, NU>().roll {
+        x0[roll] += 1e-4;
+    }
+    let exc = Harmonic::from_hz(amplitude, frequency).on_input::<NU>(input);
+    let note = format!(
+        "excitation: {} = {amplitude} cos(2 pi {frequency} t), other inputs at rest",
+        M::INPUT_NAMES[input]
+    );
+    let traj = run_model_with(&b.model, a, x0, &exc, Some(&note), duration, dt)?;
+    write_trajectory(&traj, &a.output)
 }

@@ -23,92 +23,20 @@
 //!   `k_z,frequency_hz,bounce_frequency_hz,sway_frequency_hz,sway_radius_m,threshold_amplitude_m,outcome,reason`;
 //! - `study.svg`, `study.png`: the threshold (mm) against the parameter
 //!   (left out, with a note, when no point has a threshold).
-//!
-//! This module also holds the settings shared by `threshold` and `study`
-//! ([`SwayMethodArgs`]) and the conversion of [`SwayError`] into a
-//! [`CliError`].
 
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use model_core::analysis::{Detuning, Projection, SwayKind};
 use model_core::Model;
 use serde_json::json;
 
 use super::common::{json_text, parse_range, three_dof, ModelArgs, ModelName};
-use super::threshold::SearchArgs;
+use super::sway_args::{SearchArgs, SwayMethodArgs};
 use super::CliError;
 use crate::figures::Figure;
 use crate::models::ThreeDof;
 use crate::output::write_atomic;
-use crate::sway::{
-    self, kind_name, NumericalSettings, StudyFrequency, SwayError, ThresholdMethod,
-    ThresholdRequest,
-};
-
-impl From<SwayError> for CliError {
-    fn from(e: SwayError) -> Self {
-        if e.is_bad_input() {
-            CliError::BadInput(e.to_string())
-        } else {
-            CliError::Failed(e.to_string())
-        }
-    }
-}
-
-/// Which sway mode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum SwayArg {
-    /// Lower-centre sway (lateral and roll in phase).
-    Lower,
-    /// Upper-centre sway (lateral and roll in anti-phase).
-    Upper,
-}
-
-impl From<SwayArg> for SwayKind {
-    fn from(s: SwayArg) -> Self {
-        match s {
-            SwayArg::Lower => SwayKind::LowerCentre,
-            SwayArg::Upper => SwayKind::UpperCentre,
-        }
-    }
-}
-
-/// The one-mode projection of the multiple-scales analysis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ProjectionArg {
-    /// Exact projection on the sway mode (lever `rho - h`).
-    Exact,
-    /// The paper's Eqs. 14/15 as printed.
-    Literal,
-}
-
-impl From<ProjectionArg> for Projection {
-    fn from(p: ProjectionArg) -> Self {
-        match p {
-            ProjectionArg::Exact => Projection::Exact,
-            ProjectionArg::Literal => Projection::Literal,
-        }
-    }
-}
-
-/// The detuning of the coupled branch (Eqs. 35-37).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum DetuningArg {
-    /// `sigma1 + sigma2`, consistent with Eq. 31.
-    Consistent,
-    /// `sigma1 - sigma2` as printed.
-    Literal,
-}
-
-impl From<DetuningArg> for Detuning {
-    fn from(d: DetuningArg) -> Self {
-        match d {
-            DetuningArg::Consistent => Detuning::Consistent,
-            DetuningArg::Literal => Detuning::Literal,
-        }
-    }
-}
+use crate::sway::{self, kind_name, StudyFrequency, ThresholdMethod, ThresholdRequest};
 
 /// The threshold methods of `study`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -131,71 +59,6 @@ impl From<MethodArg> for ThresholdMethod {
     }
 }
 
-/// Settings of the multiple-scales and numerical thresholds (shared by
-/// `threshold` and `study`).
-#[derive(Debug, Clone, Args)]
-pub struct SwayMethodArgs {
-    /// Sway mode: the projection of `mms`, the initial shape of `numerical`.
-    #[arg(long, value_enum, default_value = "lower")]
-    pub sway: SwayArg,
-    /// Projection of Eq. 13 on the sway mode (mms).
-    #[arg(long, value_enum, default_value = "exact")]
-    pub projection: ProjectionArg,
-    /// Detuning of Eqs. 35-37 (mms).
-    #[arg(long, value_enum, default_value = "consistent")]
-    pub detuning: DetuningArg,
-    /// Largest RK4 step of each run (numerical) [s].
-    #[arg(
-        long,
-        value_name = "S",
-        default_value_t = 1e-3,
-        allow_hyphen_values = true
-    )]
-    pub dt_s: f64,
-    /// Length of each run (numerical) [s].
-    #[arg(
-        long,
-        value_name = "S",
-        default_value_t = 1200.0,
-        allow_hyphen_values = true
-    )]
-    pub duration_s: f64,
-    /// Start of the windows whose roll envelope is fitted (numerical) [s].
-    #[arg(
-        long,
-        value_name = "S",
-        default_value_t = 700.0,
-        allow_hyphen_values = true
-    )]
-    pub fit_from_s: f64,
-    /// Refinements of the bracket of the first sign change (numerical).
-    #[arg(long, value_name = "N", default_value_t = 2)]
-    pub refine_rounds: usize,
-    /// Amplitudes inside the bracket per refinement (numerical), at least 1.
-    #[arg(long, value_name = "N", default_value_t = 4)]
-    pub refine_points: usize,
-}
-
-impl SwayMethodArgs {
-    /// Fills the multiple-scales and numerical settings of `r`;
-    /// `scan_points` is the scan of the amplitude range (floquet and
-    /// numerical).
-    pub fn apply(&self, r: &mut ThresholdRequest, scan_points: usize) {
-        r.sway = self.sway.into();
-        r.projection = self.projection.into();
-        r.detuning = self.detuning.into();
-        r.numerical = NumericalSettings {
-            dt_s: self.dt_s,
-            duration_s: self.duration_s,
-            fit_from_s: self.fit_from_s,
-            scan_points,
-            refine_rounds: self.refine_rounds,
-            refine_points: self.refine_points,
-            ..NumericalSettings::default()
-        };
-    }
-}
-
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum StudyFormat {
     /// `study.json`.
@@ -207,7 +70,7 @@ enum StudyFormat {
 #[derive(Debug, Args)]
 pub struct StudyArgs {
     #[command(flatten)]
-    model: ModelArgs,
+    pub(crate) model: ModelArgs,
     /// The parameter and its values, NAME=FROM:TO:N (SI), e.g. c_z=5e3:2e4:7.
     #[arg(long, value_name = "NAME=FROM:TO:N")]
     vary: String,
@@ -268,7 +131,7 @@ fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
 
 pub fn run(a: &StudyArgs) -> Result<(), CliError> {
     let (name, values) = parse_vary(&a.vary)?;
-    if a.model.model == ModelName::TenDof {
+    if a.model.builtin()? == ModelName::TenDof {
         return Err(CliError::BadInput(
             "`study` works on the 3-DOF car body (the multiple-scales analysis is of Eq. 13); \
              use `--model three-dof`"

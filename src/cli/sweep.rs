@@ -41,7 +41,7 @@ use model_core::Model;
 use serde_json::json;
 
 use super::common::{json_text, three_dof, ModelArgs, ModelName};
-use super::study::{DetuningArg, ProjectionArg, SwayArg};
+use super::sway_args::{DetuningArg, ProjectionArg, SwayArg};
 use super::CliError;
 use crate::figures::Figure;
 use crate::models::ThreeDof;
@@ -71,7 +71,7 @@ enum DirectionArg {
 #[derive(Debug, Args)]
 pub struct SweepArgs {
     #[command(flatten)]
-    model: ModelArgs,
+    pub(crate) model: ModelArgs,
     /// The swept quantity.
     #[arg(long, value_enum)]
     over: OverArg,
@@ -243,7 +243,7 @@ fn sweep_values(a: &SweepArgs) -> Result<(SweepOver, Vec<f64>, f64), CliError> {
 
 pub fn run(a: &SweepArgs) -> Result<(), CliError> {
     let (over, vs, fixed) = sweep_values(a)?;
-    if a.model.model == ModelName::TenDof {
+    if a.model.builtin()? == ModelName::TenDof {
         return Err(CliError::BadInput(
             "`sweep` drives the 3-DOF bogie frame bounce z0 = A cos(2 pi f t); `--model \
              ten-dof` has four wheelset inputs (use `compare` or `simulate` for it)"

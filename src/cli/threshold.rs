@@ -60,13 +60,11 @@
 //! `--refine-rounds` times.
 
 use clap::{Args, ValueEnum};
-use model_core::analysis::{FloquetOptions, ThresholdOptions};
+use model_core::Model;
 use serde_json::Value;
 
-use super::common::{
-    emit, json_text, non_negative, positive, ten_dof, three_dof, ModelArgs, ModelName,
-};
-use super::study::SwayMethodArgs;
+use super::common::{emit, json_text, positive, ten_dof, three_dof, ModelArgs, ModelName};
+use super::sway_args::{SearchArgs, SwayMethodArgs};
 use super::track::{sine_track_shape, SineTrackArgs};
 use super::CliError;
 use crate::sway;
@@ -104,13 +102,17 @@ enum ThresholdFormat {
 #[derive(Debug, Args)]
 pub struct ThresholdArgs {
     #[command(flatten)]
-    model: ModelArgs,
+    pub(crate) model: ModelArgs,
     #[command(flatten)]
     track: SineTrackArgs,
     /// All four wheelsets in phase at the frequency v / L, without the
     /// lags of Eq. 41 (10-DOF).
     #[arg(long)]
     in_phase: bool,
+    /// The input moved by A cos(2 pi f t) (models other than ten-dof;
+    /// default: the first input); the amplitudes are in its unit.
+    #[arg(long, value_name = "NAME")]
+    input: Option<String>,
     /// Method.
     #[arg(long, value_enum, default_value = "floquet")]
     method: ThresholdMethod,
@@ -123,89 +125,8 @@ pub struct ThresholdArgs {
     sway: SwayMethodArgs,
 }
 
-/// The amplitude search of the Floquet and numerical thresholds, shared
-/// by `threshold` and `study`.
-#[derive(Debug, Args)]
-pub struct SearchArgs {
-    /// Smallest amplitude searched (floquet, numerical) [m].
-    #[arg(
-        long,
-        value_name = "A",
-        default_value_t = 0.0,
-        allow_hyphen_values = true
-    )]
-    pub amplitude_min_m: f64,
-    /// Largest amplitude searched (floquet, numerical) [m].
-    #[arg(
-        long,
-        value_name = "A",
-        default_value_t = 0.05,
-        allow_hyphen_values = true
-    )]
-    pub amplitude_max_m: f64,
-    /// Roll of the initial state [rad]: the start of the shooting (floquet)
-    /// or the perturbation whose growth is measured (numerical).
-    #[arg(
-        long,
-        value_name = "RAD",
-        default_value_t = 1e-4,
-        allow_hyphen_values = true
-    )]
-    pub initial_roll_rad: f64,
-    /// Minimum RK4 steps per excitation period (floquet).
-    #[arg(long, value_name = "N", default_value_t = 256)]
-    pub steps_per_period: usize,
-    /// Equally spaced amplitudes scanned before bisecting (floquet, numerical), at least 2.
-    #[arg(long, value_name = "N", default_value_t = 9)]
-    pub scan_points: usize,
-    /// Bisection stops when the bracket is below this fraction of the amplitude (floquet).
-    #[arg(long, value_name = "TOL", default_value_t = 1e-4)]
-    pub relative_tolerance: f64,
-}
-
-impl SearchArgs {
-    /// Checks the settings and writes them into `request`.
-    ///
-    /// # Errors
-    /// [`CliError::BadInput`] for an invalid setting.
-    pub fn apply(&self, request: &mut sway::ThresholdRequest) -> Result<(), CliError> {
-        let amplitude_min_m = non_negative("--amplitude-min-m", self.amplitude_min_m)?;
-        let amplitude_max_m = positive("--amplitude-max-m", self.amplitude_max_m)?;
-        if amplitude_max_m <= amplitude_min_m {
-            return Err(CliError::BadInput(format!(
-                "`--amplitude-max-m` ({amplitude_max_m}) must be above `--amplitude-min-m` \
-                 ({amplitude_min_m})"
-            )));
-        }
-        if !self.initial_roll_rad.is_finite() {
-            return Err(CliError::BadInput(
-                "`--initial-roll-rad` must be finite".into(),
-            ));
-        }
-        if self.steps_per_period == 0 {
-            return Err(CliError::BadInput(
-                "`--steps-per-period` must be at least 1".into(),
-            ));
-        }
-        if self.scan_points < 2 {
-            return Err(CliError::BadInput(
-                "`--scan-points` must be at least 2".into(),
-            ));
-        }
-        positive("--relative-tolerance", self.relative_tolerance)?;
-        request.amplitude_min_m = amplitude_min_m;
-        request.amplitude_max_m = amplitude_max_m;
-        request.initial_roll_rad = self.initial_roll_rad;
-        request.floquet = ThresholdOptions::default()
-            .floquet(FloquetOptions::default().steps_per_period(self.steps_per_period))
-            .scan_points(self.scan_points)
-            .relative_tolerance(self.relative_tolerance);
-        Ok(())
-    }
-}
-
 pub fn run(a: &ThresholdArgs) -> Result<(), CliError> {
-    let report = match a.model.model {
+    let report = match a.model.builtin()? {
         ModelName::ThreeDof => {
             for (given, flag) in [
                 (a.track.speed_kmh.is_some(), "--speed-kmh"),
@@ -262,6 +183,44 @@ fn request(a: &ThresholdArgs, frequency_hz: f64) -> Result<sway::ThresholdReques
     a.search.apply(&mut request)?;
     a.sway.apply(&mut request, a.search.scan_points);
     Ok(request)
+}
+
+/// `threshold` for any registered model: the amplitude `A` of
+/// `u = A cos(2 pi f t)` on `--input` at which the periodic response
+/// loses stability (methods `floquet` and `numerical`).
+pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
+    b: &super::app::Built<M>,
+    a: &ThresholdArgs,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    super::simulate::no_track_flags(&[
+        (a.track.speed_kmh.is_some(), "--speed-kmh"),
+        (a.track.wavelength_m.is_some(), "--wavelength-m"),
+        (a.in_phase, "--in-phase"),
+    ])?;
+    if a.method == ThresholdMethod::Mms {
+        return Err(CliError::BadInput(format!(
+            "method `mms` is the 3-DOF car body's multiple-scales theory (`--model three-dof`); \
+             for `{}` use `--method floquet` or `--method numerical`, or `carbody resonances` \
+             for the first-order thresholds of its 2:1 pairs",
+            b.name
+        )));
+    }
+    let f = a
+        .track
+        .frequency_hz
+        .ok_or_else(|| CliError::BadInput("the threshold needs `--frequency-hz F`".into()))?;
+    let input = super::simulate::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
+    let request = request(a, positive("--frequency-hz", f)?)?;
+    let report = sway::generic_threshold(&b.model, input, &request)?;
+    let json = sway::generic_threshold_json(&b.model, &b.preset, input, &request, &report)?;
+    let text = match a.format {
+        ThresholdFormat::Json => json_text(&json)?,
+        ThresholdFormat::Text => summary(&json),
+    };
+    emit(&text, None)
 }
 
 fn summary(r: &Value) -> String {

@@ -43,6 +43,7 @@ pub mod modes;
 pub mod resonance;
 pub mod response;
 pub mod steady;
+pub mod tune;
 
 #[cfg(test)]
 mod test_models;
@@ -78,6 +79,7 @@ pub use steady::{
     SteadyOptions, SteadyResponse, StepMethod, SweepBranch, SweepDirection, SweepPoint,
     WindowAmplitude,
 };
+pub use tune::{select_mode, tune_frequency_ratio, ModeSelector, TuneOptions, TunedMode, Tuning};
 
 /// An analysis could not produce its result.
 ///
@@ -182,6 +184,25 @@ pub enum AnalysisError {
     /// The time integration failed (typically: the response diverged).
     #[error(transparent)]
     Integration(#[from] IntegrationError),
+    /// No mode matches a mode selector.
+    #[error("no mode matches `{selector}`; modes: {available}")]
+    ModeNotFound {
+        /// The selector as given.
+        selector: String,
+        /// The modes' labels in frequency order, numbered from 1.
+        available: String,
+    },
+    /// A parameter tuning has no solution in its search range.
+    #[error("cannot tune `{param}`: {reason}")]
+    TuningFailed {
+        /// The tuned parameter.
+        param: String,
+        /// Why.
+        reason: String,
+    },
+    /// A parameter name is not one of the model's.
+    #[error(transparent)]
+    Param(#[from] crate::ParamError),
 }
 
 /// `InvalidSetting` unless `value` is finite and non-negative.

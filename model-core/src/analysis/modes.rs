@@ -124,8 +124,10 @@ where
 /// Motion prefixes: `z` bounce, `y` lateral, `x` longitudinal, `theta`
 /// roll, `phi` pitch, `psi` yaw (the project's convention: the car body's
 /// `phi_c` is pitch and `theta_c` roll, a bogie's `phi_b1` is pitch).
-/// Body suffixes: `c` car body, `b<n>` bogie n, `w<n>` wheelset n; any
-/// other suffix is used as the body name. So `y_b2` is "bogie 2 lateral".
+/// Body suffixes: `c` car body, `b<n>` bogie n, `w<n>` wheelset n; a
+/// DOF with any other name has no role and is labelled by its own name
+/// (a quarter car's `z_s` is "z_s", not a body "s"). So `y_b2` is
+/// "bogie 2 lateral".
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct RailwayNames;
 
@@ -158,10 +160,9 @@ impl LabelRule for RailwayNames {
             "car body".to_owned()
         } else if let Some(b) = numbered("b", "bogie") {
             b
-        } else if let Some(w) = numbered("w", "wheelset") {
-            w
         } else {
-            suffix.to_owned()
+            // Not a railway body: the DOF is labelled by its own name.
+            numbered("w", "wheelset")?
         };
         Some(DofRole { body, motion })
     }
@@ -602,7 +603,43 @@ where
     Mo: Model<NQ, NX, NU>,
 {
     let lin = linearize(model, x, u)?;
-    let mut result = modal_analysis_of(&Mo::DOF_NAMES, &lin.mck(), &lin.state_space.A, options)?;
+    let roles = Mo::ROLES;
+    let mut result = if roles.is_empty() {
+        modal_analysis_of(&Mo::DOF_NAMES, &lin.mck(), &lin.state_space.A, options)?
+    } else {
+        // The declared roles name the car body's DOFs (labels, and the
+        // sway pair unless the options name another); the options' rule
+        // labels the other DOFs.
+        let names = Mo::DOF_NAMES;
+        let base = options.label_rule;
+        let rule = move |dof: &str| -> Option<DofRole> {
+            let by_role = names
+                .iter()
+                .position(|n| *n == dof)
+                .and_then(|i| roles.role_of(i))
+                .map(|role| {
+                    let motion = match role {
+                        "bounce" => Motion::Bounce,
+                        "lateral" => Motion::Lateral,
+                        "roll" => Motion::Roll,
+                        "pitch" => Motion::Pitch,
+                        _ => Motion::Yaw,
+                    };
+                    DofRole::new("car body", motion)
+                });
+            by_role.or_else(|| base.role(dof))
+        };
+        let mut opts = options.clone().label_rule(&rule);
+        if opts.sway_pair == SwayPair::CarBody {
+            if let Some((l, r)) = roles.sway_pair() {
+                opts.sway_pair = SwayPair::Named {
+                    lateral: names[l].to_owned(),
+                    roll: names[r].to_owned(),
+                };
+            }
+        }
+        modal_analysis_of(&Mo::DOF_NAMES, &lin.mck(), &lin.state_space.A, &opts)?
+    };
     result.model = Some(Mo::NAME.to_owned());
     Ok(result)
 }

@@ -1,0 +1,40 @@
+//! The subcommands of any registered model: each module's `run_model`
+//! on the model that the registry built from `--model`, `--preset`,
+//! `--params` and `--set`.
+
+use model_core::Model;
+
+use super::app::Built;
+use super::common::ModelArgs;
+use super::{
+    chart, modes, params, resonances, response, simulate, threshold, tune, CliError, ModelCommand,
+};
+
+/// Runs `cmd` on the model built by `build`.
+pub(super) fn run<M, F, const NQ: usize, const NX: usize, const NU: usize>(
+    cmd: &ModelCommand,
+    build: F,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU> + Clone + Default + Send + 'static,
+    F: Fn(&ModelArgs) -> Result<Built<M>, CliError>,
+{
+    match cmd {
+        ModelCommand::Params(a) => params::run_model(&build(&a.model)?, a),
+        ModelCommand::Modes(a) => modes::run_model(&build(&a.model)?, a),
+        ModelCommand::Response(a) => response::run_model(&build(&a.model)?, a),
+        ModelCommand::Resonances(a) => resonances::run_model(&build(&a.model)?, a),
+        ModelCommand::Tune(a) => tune::run_model(&build(&a.model)?, a),
+        ModelCommand::Simulate(a) => simulate::run_model(&build(&a.model)?, a),
+        ModelCommand::Threshold(a) => threshold::run_model(&build(&a.model)?, a),
+        ModelCommand::Chart(a) => chart::run_model(&build(&a.model)?, a),
+        ModelCommand::Merge(_) => super::run_tool(cmd),
+        other => {
+            let model = other.model_args().map(|m| m.model.as_str()).unwrap_or("?");
+            Err(CliError::BadInput(format!(
+                "`{}` is not available for model `{model}`",
+                other.name()
+            )))
+        }
+    }
+}

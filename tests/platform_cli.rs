@@ -1,0 +1,353 @@
+//! The command line of a user's own models (`examples/my_vehicles.rs`,
+//! built with `carbody::cli::App`), end to end, against numbers derived
+//! here independently of the code under test: the closed-form modes and
+//! frequency response of a quarter car, a damped Mathieu oscillator's
+//! Floquet threshold from a hand-written monodromy, and the built-in
+//! `carbody` command on the same physics under other names.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use serde_json::Value;
+
+/// The example binary, built by `cargo test` beside this test's binary.
+fn example() -> PathBuf {
+    let exe = std::env::current_exe().expect("test binary path");
+    let dir = exe
+        .parent()
+        .and_then(|deps| deps.parent())
+        .expect("target profile directory");
+    let path = dir
+        .join("examples")
+        .join(format!("my_vehicles{}", std::env::consts::EXE_SUFFIX));
+    assert!(
+        path.exists(),
+        "{} is missing: run the tests with `cargo test` (which builds the examples), \
+         or `cargo build --example my_vehicles` first",
+        path.display()
+    );
+    path
+}
+
+fn run(bin: &PathBuf, args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(bin).args(args).output().expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(bin: &PathBuf, args: &[&str]) -> Value {
+    let (code, out, err) = run(bin, args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{args:?}: {e}\n{out}"))
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// The quarter car's undamped frequencies: `det(K - w^2 M) = 0`,
+/// `ms mu w^4 - (ks mu + (ks + kt) ms) w^2 + ks kt = 0`.
+fn quarter_car_frequencies_hz() -> [f64; 2] {
+    let (ms, mu, ks, kt) = (400.0f64, 40.0f64, 20_000.0f64, 200_000.0f64);
+    let a = ms * mu;
+    let b = -(ks * mu + (ks + kt) * ms);
+    let c = ks * kt;
+    let disc = (b * b - 4.0 * a * c).sqrt();
+    let w2 = [(-b - disc) / (2.0 * a), (-b + disc) / (2.0 * a)];
+    w2.map(|w| w.sqrt() / (2.0 * std::f64::consts::PI))
+}
+
+#[test]
+fn quarter_car_modes_match_the_closed_form() {
+    let bin = example();
+    let m = json(
+        &bin,
+        &["modes", "--model", "quarter-car", "--format", "json"],
+    );
+    let want = quarter_car_frequencies_hz();
+    let modes = m["modes"].as_array().expect("modes");
+    assert_eq!(modes.len(), 2);
+    for (mode, f) in modes.iter().zip(want) {
+        let got = mode["frequency_hz"].as_f64().expect("frequency");
+        // Both from a 2 x 2 eigenproblem in double precision.
+        assert!(rel(got, f) < 1e-10, "{got} vs {f}");
+    }
+    // DOFs that are not railway bodies keep their own names in labels.
+    assert_eq!(modes[0]["label"], "z_s");
+    assert_eq!(modes[1]["label"], "z_u");
+    assert_eq!(m["model"], "QuarterCar");
+}
+
+#[test]
+fn quarter_car_frequency_response_matches_the_closed_form() {
+    let bin = example();
+    let r = json(
+        &bin,
+        &[
+            "response",
+            "--model",
+            "quarter-car",
+            "--frequency-hz",
+            "0.5:15:30",
+            "--format",
+            "json",
+        ],
+    );
+    let (ms, mu, ks, cs, kt) = (400.0f64, 40.0f64, 20_000.0f64, 1_500.0f64, 200_000.0f64);
+    let freqs: Vec<f64> = r["frequency_hz"]
+        .as_array()
+        .expect("frequencies")
+        .iter()
+        .map(|v| v.as_f64().expect("number"))
+        .collect();
+    let mags = |dof: &str| -> Vec<f64> {
+        r["response"]["road"][dof]["magnitude"]
+            .as_array()
+            .expect("magnitudes")
+            .iter()
+            .map(|v| v.as_f64().expect("number"))
+            .collect()
+    };
+    let (zs, zu) = (mags("z_s"), mags("z_u"));
+    for (k, f) in freqs.iter().enumerate() {
+        // Complex amplitudes by Cramer's rule on
+        // [ks + i w cs - w^2 ms, -(ks + i w cs); -(ks + i w cs), ks + kt + i w cs - w^2 mu] z = [0; kt].
+        let w = 2.0 * std::f64::consts::PI * f;
+        let (sr, si) = (ks, w * cs);
+        let (a_r, a_i) = (sr - w * w * ms, si);
+        let (d_r, d_i) = (sr + kt - w * w * mu, si);
+        let det_r = a_r * d_r - a_i * d_i - (sr * sr - si * si);
+        let det_i = a_r * d_i + a_i * d_r - 2.0 * sr * si;
+        let det = (det_r * det_r + det_i * det_i).sqrt();
+        let hs = kt * (sr * sr + si * si).sqrt() / det;
+        let hu = kt * (a_r * a_r + a_i * a_i).sqrt() / det;
+        assert!(rel(zs[k], hs) < 1e-9, "z_s at {f} Hz: {} vs {hs}", zs[k]);
+        assert!(rel(zu[k], hu) < 1e-9, "z_u at {f} Hz: {} vs {hu}", zu[k]);
+    }
+}
+
+/// The largest Floquet multiplier modulus of
+/// `x'' + (c/m) x' + (k0/m)(1 + A cos(W t)) x = 0` over one period, from
+/// a hand-written RK4 monodromy with `n` steps.
+fn mathieu_max_multiplier(amplitude: f64, omega: f64, n: usize) -> f64 {
+    let (m, k0, c) = (1.0f64, 39.47841760435743f64, 0.12566370614359174f64);
+    let f = |t: f64, x: [f64; 2]| -> [f64; 2] {
+        let k = k0 * (1.0 + amplitude * (omega * t).cos());
+        [x[1], -(c * x[1] + k * x[0]) / m]
+    };
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let h = period / n as f64;
+    let mut cols = [[1.0, 0.0], [0.0, 1.0]];
+    for col in &mut cols {
+        let mut t = 0.0;
+        let mut x = *col;
+        for _ in 0..n {
+            let k1 = f(t, x);
+            let k2 = f(
+                t + h / 2.0,
+                [x[0] + h / 2.0 * k1[0], x[1] + h / 2.0 * k1[1]],
+            );
+            let k3 = f(
+                t + h / 2.0,
+                [x[0] + h / 2.0 * k2[0], x[1] + h / 2.0 * k2[1]],
+            );
+            let k4 = f(t + h, [x[0] + h * k3[0], x[1] + h * k3[1]]);
+            for i in 0..2 {
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            t += h;
+        }
+        *col = x;
+    }
+    // Eigenvalues of the 2 x 2 monodromy [[a, b], [c, d]] (columns above).
+    let (a, b, cc, d) = (cols[0][0], cols[1][0], cols[0][1], cols[1][1]);
+    let tr = a + d;
+    let det = a * d - b * cc;
+    let disc = tr * tr / 4.0 - det;
+    if disc >= 0.0 {
+        (tr / 2.0).abs() + disc.sqrt()
+    } else {
+        det.sqrt()
+    }
+}
+
+#[test]
+fn mathieu_threshold_matches_an_independent_floquet_bisection() {
+    let bin = example();
+    let omega = 2.0 * std::f64::consts::PI * 2.0;
+    // Bisection of the hand-written monodromy's largest multiplier = 1
+    // (the first-order theory gives 4 zeta = 0.04).
+    let (mut lo, mut hi) = (0.0, 0.2);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if mathieu_max_multiplier(mid, omega, 4000) < 1.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let want = 0.5 * (lo + hi);
+    assert!((want - 0.04).abs() < 1e-3, "first-order check: {want}");
+    let t = json(
+        &bin,
+        &[
+            "threshold",
+            "--model",
+            "mathieu",
+            "--frequency-hz",
+            "2",
+            "--method",
+            "floquet",
+            "--amplitude-max",
+            "0.2",
+            "--relative-tolerance",
+            "1e-9",
+            "--steps-per-period",
+            "2048",
+            "--format",
+            "json",
+        ],
+    );
+    let got = t["threshold_amplitude_m"].as_f64().expect("a threshold");
+    // Two RK4 monodromies (4000 and >= 2048 steps per period) agree to
+    // ~1e-9 in the multiplier; 1e-6 relative in the amplitude is far
+    // above that and far below the 2e-5 of the first-order formula.
+    assert!(rel(got, want) < 1e-6, "{got} vs {want}");
+    assert_eq!(t["outcome"], "found");
+    assert_eq!(t["excitation"]["input"], "u");
+}
+
+#[test]
+fn a_renamed_car_body_gets_the_built_in_numbers() {
+    let bin = example();
+    let carbody = PathBuf::from(env!("CARGO_BIN_EXE_carbody"));
+    // tune: the renamed model's kz against the built-in preset's k_z,
+    // solved by the preset's own bisection.
+    let t = json(
+        &bin,
+        &[
+            "tune",
+            "--model",
+            "sway-body",
+            "--param",
+            "kz",
+            "--ratio",
+            "2",
+            "--mode",
+            "2",
+            "--mode",
+            "1",
+            "--format",
+            "json",
+        ],
+    );
+    let p = json(
+        &carbody,
+        &["params", "--model", "three-dof", "--preset", "tuned"],
+    );
+    let kz = t["value"].as_f64().expect("value");
+    let k_z = p["k_z"].as_f64().expect("k_z");
+    // Two bisections to 1e-12 of the same root.
+    assert!(rel(kz, k_z) < 1e-9, "{kz} vs {k_z}");
+    assert!(rel(t["ratio"].as_f64().expect("ratio"), 2.0) < 1e-9);
+    // modes: the same frequencies and damping in the same order.
+    let mine = json(
+        &bin,
+        &[
+            "modes",
+            "--model",
+            "sway-body",
+            "--preset",
+            "tuned",
+            "--format",
+            "json",
+        ],
+    );
+    let built = json(
+        &carbody,
+        &[
+            "modes",
+            "--model",
+            "three-dof",
+            "--preset",
+            "tuned",
+            "--format",
+            "json",
+        ],
+    );
+    for (a, b) in mine["modes"]
+        .as_array()
+        .expect("modes")
+        .iter()
+        .zip(built["modes"].as_array().expect("modes"))
+    {
+        for key in ["frequency_hz", "damped_frequency_hz", "damping_ratio"] {
+            let (x, y) = (a[key].as_f64().expect(key), b[key].as_f64().expect(key));
+            assert!(rel(x, y) < 1e-9, "{key}: {x} vs {y}");
+        }
+    }
+    // threshold: the Floquet threshold at the tuned bounce frequency.
+    let args = |model: &'static str| {
+        vec![
+            "threshold",
+            "--model",
+            model,
+            "--preset",
+            "tuned",
+            "--method",
+            "floquet",
+            "--frequency-hz",
+            "1.0194130127711776",
+            "--format",
+            "json",
+        ]
+    };
+    let mine = json(&bin, &args("sway-body"));
+    let built = json(&carbody, &args("three-dof"));
+    let (x, y) = (
+        mine["threshold_amplitude_m"].as_f64().expect("threshold"),
+        built["threshold_amplitude_m"].as_f64().expect("threshold"),
+    );
+    // Same equations, same search: equal to the bisection's tolerance.
+    assert!(rel(x, y) < 1e-6, "{x} vs {y}");
+    assert_eq!(mine["outcome"], built["outcome"]);
+}
+
+#[test]
+fn a_user_command_line_refuses_bad_input_with_exit_code_2() {
+    let bin = example();
+    for args in [
+        vec!["modes", "--model", "no-such-model"],
+        vec!["modes", "--model", "mathieu", "--preset", "tuned"],
+        vec!["modes", "--model", "mathieu", "--set", "k9=1"],
+        vec![
+            "tune", "--model", "mathieu", "--param", "k0", "--ratio", "2", "--mode", "1",
+        ],
+        vec![
+            "threshold",
+            "--model",
+            "mathieu",
+            "--frequency-hz",
+            "2",
+            "--input",
+            "v",
+        ],
+        vec![
+            "threshold",
+            "--model",
+            "mathieu",
+            "--frequency-hz",
+            "2",
+            "--speed-kmh",
+            "250",
+        ],
+        vec!["reproduce"],
+    ] {
+        let (code, _, err) = run(&bin, &args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(!err.trim().is_empty(), "{args:?}: no message");
+    }
+}
