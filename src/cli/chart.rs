@@ -649,6 +649,7 @@ fn track_chart(
         let shape = SineTrack::new(model, v, TrackPitch::WavelengthM(l), false).unwrap_or(fallback);
         (shape.at(amplitude_m), shape.period_s())
     })
+    .map(drop)
 }
 
 /// A frequency x amplitude chart of a single-input model under
@@ -663,24 +664,76 @@ fn harmonic_chart<M, const NQ: usize, const NX: usize>(
 where
     M: Model<NQ, NX, 1>,
 {
-    let guess = rolled_equilibrium(model, a.initial_roll_rad)?;
+    let request = HarmonicChart {
+        preset: a.model.preset.clone(),
+        grid,
+        initial_roll_rad: a.initial_roll_rad,
+        options: *options,
+        shard,
+    };
+    harmonic_chart_into(model, &request, &a.output).map(drop)
+}
+
+/// A frequency x amplitude chart of a single-input model: what to compute.
+#[derive(Debug, Clone)]
+pub struct HarmonicChart {
+    /// The preset's name (for `chart.json`).
+    pub preset: String,
+    /// Frequency rows [Hz] and amplitude columns [m].
+    pub grid: Grid,
+    /// Roll of the initial guess of each row's first analysis (rad).
+    pub initial_roll_rad: f64,
+    /// Settings of the analyses.
+    pub options: ChartOptions,
+    /// Only this shard, or the whole chart.
+    pub shard: Option<Shard>,
+}
+
+/// Computes the chart of `request` for `model` under
+/// `u = A cos(2 pi f t)`, writes its files into `dir` (see the module
+/// docs), and returns the metadata and the rows.
+///
+/// # Errors
+/// [`CliError::BadInput`] for an invalid grid or setting,
+/// [`CliError::Failed`] when an analysis or a write fails.
+pub fn harmonic_chart_into<M, const NQ: usize, const NX: usize>(
+    model: &M,
+    request: &HarmonicChart,
+    dir: &Path,
+) -> Result<(ChartMeta, Vec<ChartRow>), CliError>
+where
+    M: Model<NQ, NX, 1>,
+{
+    for &f in &request.grid.rows.values {
+        positive("--frequency-hz", f)?;
+    }
+    for &x in &request.grid.columns.values {
+        non_negative("--amplitude-m", x)?;
+    }
+    if !request.initial_roll_rad.is_finite() {
+        return Err(CliError::BadInput(
+            "`--initial-roll-rad` must be finite".into(),
+        ));
+    }
+    let guess = rolled_equilibrium(model, request.initial_roll_rad)?;
     let input = M::INPUT_NAMES[0];
     let meta = ChartMeta {
         format: FORMAT.into(),
         model: M::NAME.into(),
-        preset: a.model.preset.clone(),
+        preset: request.preset.clone(),
         params: params_json(model)?,
         excitation: format!(
             "{input} = A cos(2 pi f t), period 1 / f; f from the rows, A from the columns"
         ),
-        grid,
-        initial_roll_rad: a.initial_roll_rad,
-        floquet: FloquetMeta::from(options),
-        shard,
+        grid: request.grid.clone(),
+        initial_roll_rad: request.initial_roll_rad,
+        floquet: FloquetMeta::from(&request.options),
+        shard: request.shard,
     };
-    run_chart(model, &meta, &a.output, &guess, options, |f, amp| {
+    let rows = run_chart(model, &meta, dir, &guess, &request.options, |f, amp| {
         (Harmonic::from_hz(amp, f), 1.0 / f)
-    })
+    })?;
+    Ok((meta, rows))
 }
 
 /// A frequency x amplitude chart of any model under `u = A cos(2 pi f t)`
@@ -715,6 +768,7 @@ where
     run_chart(model, &meta, &a.output, &guess, options, |f, amp| {
         (Harmonic::from_hz(amp, f).on_input::<NU>(input), 1.0 / f)
     })
+    .map(drop)
 }
 
 fn run_chart<Mo, E, F, const NQ: usize, const NX: usize, const NU: usize>(
@@ -724,7 +778,7 @@ fn run_chart<Mo, E, F, const NQ: usize, const NX: usize, const NU: usize>(
     guess: &SVector<f64, NX>,
     options: &ChartOptions,
     case: F,
-) -> Result<(), CliError>
+) -> Result<Vec<ChartRow>, CliError>
 where
     Mo: Model<NQ, NX, NU>,
     E: Excitation<NU>,
@@ -786,5 +840,5 @@ where
             .collect::<Vec<_>>()
             .join(", ")
     );
-    Ok(())
+    Ok(computed)
 }

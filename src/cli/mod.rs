@@ -33,7 +33,7 @@ mod track;
 mod tune;
 
 pub use app::{App, ModelSpec};
-pub use common::ModelName;
+pub use common::{parse_range, ModelName};
 
 /// A failure of a command, with its exit code.
 #[derive(Debug, thiserror::Error)]

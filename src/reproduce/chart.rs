@@ -1,18 +1,12 @@
 //! The stability chart (Ince-Strutt tongue) of the tuned 3-DOF around its
 //! 2:1 resonance: the narrow band of Conclusion 2.
 
-use clap::Parser;
-
 use super::{sig, Claim, Context, ReproduceError, SectionReport, Status};
-use crate::cli::chart::{self, ChartArgs};
+use crate::cli::chart::{self, CellValue, ChartOptions, Grid, HarmonicChart};
+use crate::cli::parse_range;
+use crate::presets;
 
 const SECTION: &str = "chart";
-
-#[derive(Debug, Parser)]
-struct Wrapper {
-    #[command(flatten)]
-    chart: ChartArgs,
-}
 
 /// The section: a frequency x amplitude Floquet chart of the tuned 3-DOF,
 /// and the width of its unstable band.
@@ -23,40 +17,40 @@ pub fn run(ctx: &Context) -> Result<SectionReport, ReproduceError> {
     let mut report = SectionReport::new(SECTION);
     let dir = ctx.out.join("chart");
     let (nf, na) = if ctx.quick { (21, 9) } else { (81, 41) };
-    let args = [
-        "chart".to_owned(),
-        "--model".into(),
-        "three-dof".into(),
-        "--preset".into(),
-        "tuned".into(),
-        "--frequency-hz".into(),
-        format!("0.99:1.05:{nf}"),
-        "--amplitude-m".into(),
-        format!("0:0.012:{na}"),
-        "--output".into(),
-        dir.display().to_string(),
-    ];
-    let w = Wrapper::try_parse_from(args).map_err(|e| ReproduceError::analysis(SECTION, e))?;
-    chart::run(&w.chart).map_err(|e| ReproduceError::analysis(SECTION, e))?;
+    let fail = |e: crate::cli::CliError| ReproduceError::analysis(SECTION, e);
+    let grid = Grid::frequency_amplitude(
+        parse_range(&format!("0.99:1.05:{nf}"), "--frequency-hz").map_err(fail)?,
+        parse_range(&format!("0:0.012:{na}"), "--amplitude-m").map_err(fail)?,
+    );
+    let model = presets::three_dof("tuned").map_err(|e| ReproduceError::analysis(SECTION, e))?;
+    let request = HarmonicChart {
+        preset: "tuned".into(),
+        grid,
+        initial_roll_rad: 1e-4,
+        options: ChartOptions::default(),
+        shard: None,
+    };
+    std::fs::create_dir_all(&dir).map_err(|source| ReproduceError::Io {
+        path: dir.clone(),
+        source,
+    })?;
+    let (meta, computed) = chart::harmonic_chart_into(&model, &request, &dir).map_err(fail)?;
     for f in ["chart.csv", "chart.json", "chart.svg", "chart.png"] {
         report.files.push(std::path::Path::new("chart").join(f));
     }
-    // The unstable band at the largest amplitude of the grid.
-    let csv_path = dir.join("chart.csv");
-    let text = std::fs::read_to_string(&csv_path).map_err(|source| ReproduceError::Io {
-        path: csv_path.clone(),
-        source,
-    })?;
+    // The unstable band at the largest amplitude of the grid: (f, A,
+    // unstable) of every cell, a cell without a periodic response counted
+    // as unstable, as the CSV's `stable` column does.
     let mut rows: Vec<(f64, f64, bool)> = Vec::new();
-    for line in text.lines().skip(1) {
-        let cols: Vec<&str> = line.split(',').collect();
-        if cols.len() < 5 {
-            continue;
+    for row in &computed {
+        let f = meta.grid.rows.values[row.index];
+        for (a, cell) in meta.grid.columns.values.iter().zip(&row.cells) {
+            let unstable = match cell {
+                CellValue::Periodic { max_multiplier, .. } => *max_multiplier >= 1.0,
+                CellValue::Escapes { .. } => true,
+            };
+            rows.push((f, *a, unstable));
         }
-        let (Ok(f), Ok(a)) = (cols[0].parse::<f64>(), cols[1].parse::<f64>()) else {
-            continue;
-        };
-        rows.push((f, a, cols[4] == "false"));
     }
     let a_max = rows.iter().map(|r| r.1).fold(0.0, f64::max);
     let unstable: Vec<f64> = rows
