@@ -20,6 +20,8 @@
 
 mod codegen;
 mod equations;
+#[cfg(test)]
+mod fuzz;
 mod ir;
 mod parse;
 mod suggest;

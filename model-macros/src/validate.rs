@@ -18,29 +18,42 @@ use crate::sym::Func;
 /// Collects errors; converts into one combined `syn::Error`.
 #[derive(Default)]
 pub struct Errors {
-    first: Option<syn::Error>,
+    all: Vec<syn::Error>,
 }
 
 impl Errors {
     pub fn push(&mut self, span: Span, msg: impl std::fmt::Display) {
-        let e = syn::Error::new(span, msg);
-        match &mut self.first {
-            Some(f) => f.combine(e),
-            None => self.first = Some(e),
-        }
+        self.all.push(syn::Error::new(span, msg));
     }
 
     pub fn push_spanned(&mut self, tokens: &dyn ToTokens, msg: impl std::fmt::Display) {
-        let e = syn::Error::new_spanned(tokens, msg);
-        match &mut self.first {
-            Some(f) => f.combine(e),
-            None => self.first = Some(e),
+        self.all.push(syn::Error::new_spanned(tokens, msg));
+    }
+
+    /// Takes over the errors of `other` whose message is not already
+    /// among those taken from it: the instances of one element report an
+    /// instance-independent mistake once, and each instance-dependent one
+    /// (whose message names the instance) for every instance.
+    pub fn absorb_unique(&mut self, other: Errors) {
+        let mut seen = HashSet::new();
+        for e in other.all {
+            if seen.insert(e.to_string()) {
+                self.all.push(e);
+            }
         }
     }
 
+    pub fn is_empty(&self) -> bool {
+        self.all.is_empty()
+    }
+
     pub fn finish(self) -> syn::Result<()> {
-        match self.first {
-            Some(e) => Err(e),
+        let mut it = self.all.into_iter();
+        match it.next() {
+            Some(mut first) => {
+                first.extend(it);
+                Err(first)
+            }
             None => Ok(()),
         }
     }
@@ -169,6 +182,8 @@ struct Scope<'a> {
     index_values: &'a [Expr],
     /// Closure argument names of a user law: deflection and rate.
     law_args: Option<(String, String)>,
+    /// The element instance being lowered, when its element has indices.
+    instance: Option<String>,
 }
 
 impl Scope<'_> {
@@ -459,10 +474,15 @@ fn lower_name(ident: &Ident, scope: &Scope<'_>, ctx: Ctx, errs: &mut Errors) -> 
             Sym::Index(i) => {
                 let value = scope.index_values.get(i).cloned().unwrap_or(Expr::Num(0.0));
                 if ctx != Ctx::Deflection && (contains_dof(&value) || contains_input(&value)) {
+                    let inst = scope
+                        .instance
+                        .as_ref()
+                        .map(|i| format!(" in instance `{i}`"))
+                        .unwrap_or_default();
                     errs.push(
                         ident.span(),
                         format!(
-                            "index variable `{name}` stands for an expression with a degree of freedom or an input, which cannot appear in {}",
+                            "index variable `{name}` stands for an expression with a degree of freedom or an input{inst}, which cannot appear in {}",
                             ctx.place()
                         ),
                     );
@@ -705,6 +725,7 @@ pub fn resolve(decl: &ModelDecl) -> syn::Result<ir::Model> {
         derived: Vec::new(),
         index_values: &[],
         law_args: None,
+        instance: None,
     };
     for d in &derived_d {
         // Only the derived quantities above are lowered yet; a use of a
@@ -880,6 +901,7 @@ fn resolve_element(
         derived: scope.derived.clone(),
         index_values: &[],
         law_args: None,
+        instance: None,
     };
     for idx in &el.indices {
         for var in &idx.vars {
@@ -997,33 +1019,43 @@ fn resolve_element(
 
     let mut out = Vec::new();
     let doc = doc_text(&el.attrs);
-    let mut silent = Errors::default();
-    for (ci, (combo, combo_labels)) in combos.iter().enumerate() {
-        // Report errors once, for the first instance only.
-        let sink: &mut Errors = if ci == 0 { &mut *errs } else { &mut silent };
+    // Every instance is lowered and reports its own errors; a mistake
+    // that does not depend on the instance is reported once.
+    let mut instance_errs = Errors::default();
+    for (combo, combo_labels) in &combos {
+        let sink = &mut instance_errs;
+        let label = if combo_labels.is_empty() {
+            el.name.to_string()
+        } else {
+            format!("{}[{}]", el.name, combo_labels.join(";"))
+        };
         let sc = Scope {
             names: scope.names.clone(),
             ambiguous: ambiguous.clone(),
             derived: scope.derived.clone(),
             index_values: combo,
             law_args: law_args.clone(),
+            instance: (!combo_labels.is_empty()).then(|| label.clone()),
         };
         let coef = |i: usize, sink: &mut Errors| lower(&el.args[i], &sc, Ctx::Coefficient, sink);
         let defl_arg = &el.args[el.args.len() - 1];
         let deflection = lower(defl_arg, &sc, Ctx::Deflection, sink);
         if let Some(d) = &deflection {
-            if !contains_dof(d) && ci == 0 {
+            if !contains_dof(d) {
                 let dofs: Vec<&str> = sc
                     .candidates(Ctx::Deflection)
                     .into_iter()
                     .filter(|(_, s)| matches!(s, Sym::Dof(_)))
                     .map(|(n, _)| n)
                     .collect();
+                let which = match &sc.instance {
+                    Some(i) => format!("instance `{i}`"),
+                    None => format!("element `{}`", el.name),
+                };
                 sink.push_spanned(
                     defl_arg,
                     format!(
-                        "the deflection of element `{}` involves no degree of freedom; it must depend on at least one of {}",
-                        el.name,
+                        "the deflection of {which} involves no degree of freedom; it must depend on at least one of {}",
                         backticked(dofs)
                     ),
                 );
@@ -1086,11 +1118,6 @@ fn resolve_element(
             },
         };
         if let (Some(law), Some(deflection)) = (law, deflection) {
-            let label = if combo_labels.is_empty() {
-                el.name.to_string()
-            } else {
-                format!("{}[{}]", el.name, combo_labels.join(";"))
-            };
             out.push(ir::Element {
                 name: label,
                 base: el.name.to_string(),
@@ -1101,6 +1128,20 @@ fn resolve_element(
             });
         }
     }
+    // An instance is left out only with an error that says why; this
+    // guard keeps a gap in that reasoning from becoming a silent drop.
+    if out.len() != combos.len() && errs.is_empty() && instance_errs.is_empty() {
+        errs.push(
+            el.name.span(),
+            format!(
+                "element `{}` declares {} instances but only {} could be lowered; this is a bug of the model compiler",
+                el.name,
+                combos.len(),
+                out.len()
+            ),
+        );
+    }
+    errs.absorb_unique(instance_errs);
     for n in &index_names {
         if matches!(scope.names.get(n), Some(Sym::Index(_))) {
             scope.names.remove(n);
