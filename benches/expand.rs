@@ -24,7 +24,7 @@ mod parse;
 mod suggest;
 #[path = "../model-macros/src/sym/mod.rs"]
 mod sym;
-#[path = "../model-macros/src/validate.rs"]
+#[path = "../model-macros/src/validate/mod.rs"]
 mod validate;
 
 use std::hint::black_box;

@@ -361,3 +361,197 @@ fn a_quadratic_spring_damper_is_the_quadratic_spring_and_the_damper() {
         assert!((model.energy(&x, &s) - e).abs() <= 1e-12 * e.abs().max(1e-9));
     }
 }
+
+carbody::vehicle_model! {
+    /// A damped Mathieu oscillator: the stiffness follows the input.
+    pub struct Mathieu {
+        params { m: f64 = 2.0, k0: f64 = 50.0, c: f64 = 0.3 }
+        inputs { u }
+        dofs { x: m }
+        elements {
+            spring: spring(k0 * (1.0 + u), x),
+            damper: damper(c, x),
+        }
+    }
+}
+
+#[test]
+fn a_parametric_stiffness_gives_the_mathieu_equation_and_its_energy() {
+    let m = Mathieu::default();
+    let p = m.params;
+    for k in 0..12 {
+        let (x, v) = (-0.3 + 0.05 * f64::from(k), 0.7 - 0.11 * f64::from(k));
+        let (u, ud) = (0.4 * (f64::from(k) * 0.7).sin(), 1.3 - 0.2 * f64::from(k));
+        let s = InputSample {
+            value: SVector::from([u]),
+            rate: SVector::from([ud]),
+        };
+        let st = SVector::from([x, v]);
+        // m x'' + c x' + k0 (1 + u) x = 0
+        let want = -(p.k0 * (1.0 + u) * x + p.c * v) / p.m;
+        let got = m.rhs(&st, &s);
+        assert_eq!(got[0], v);
+        assert!(
+            (got[1] - want).abs() <= 1e-13 * want.abs().max(1.0),
+            "{} vs {want}",
+            got[1]
+        );
+        let e = 0.5 * p.m * v * v + 0.5 * p.k0 * (1.0 + u) * x * x;
+        assert!((m.energy(&st, &s) - e).abs() <= 1e-13 * e.max(1.0));
+        let j = m.jacobian(&st, &s);
+        assert!((j[(1, 0)] + p.k0 * (1.0 + u) / p.m).abs() <= 1e-13 * p.k0);
+        assert!((j[(1, 1)] + p.c / p.m).abs() <= 1e-15);
+        // The input enters the stiffness, not the deflection: no rate term.
+        let ju = m.input_jacobian(&st, &s);
+        assert!((ju.value[(1, 0)] + p.k0 * x / p.m).abs() <= 1e-13 * p.k0);
+        assert_eq!(ju.rate[(1, 0)], 0.0);
+    }
+}
+
+carbody::vehicle_model! {
+    /// A forced Duffing oscillator with a quadratic term.
+    pub struct Duffing {
+        params {
+            m: f64 = 1.5, k: f64 = 20.0, k2: f64 = -3.0, k3: f64 = 400.0,
+            c: f64 = 0.2, f0: f64 = 7.0,
+        }
+        inputs { w }
+        dofs { x: m }
+        elements {
+            drive: force(f0 * w, x),
+            spring: polynomial_spring([k, k2, k3], x),
+            damper: damper(c, x),
+        }
+    }
+}
+
+#[test]
+fn a_forced_duffing_oscillator_has_its_closed_form_rhs_and_energy() {
+    let m = Duffing::default();
+    let p = m.params;
+    for k in 0..12 {
+        let (x, v) = (-0.25 + 0.045 * f64::from(k), -0.4 + 0.09 * f64::from(k));
+        let w = (0.9 * f64::from(k)).cos();
+        let s = InputSample {
+            value: SVector::from([w]),
+            rate: SVector::from([0.3]),
+        };
+        let st = SVector::from([x, v]);
+        // m x'' + c x' + k x + k2 x^2 + k3 x^3 = f0 w
+        let spring = p.k * x + p.k2 * x * x + p.k3 * x.powi(3);
+        let want = (p.f0 * w - spring - p.c * v) / p.m;
+        let got = m.rhs(&st, &s);
+        assert!(
+            (got[1] - want).abs() <= 1e-13 * want.abs().max(1.0),
+            "{} vs {want}",
+            got[1]
+        );
+        let e =
+            0.5 * p.m * v * v + p.k * x * x / 2.0 + p.k2 * x.powi(3) / 3.0 + p.k3 * x.powi(4) / 4.0;
+        assert!((m.energy(&st, &s) - e).abs() <= 1e-13 * e.abs().max(1.0));
+        let dk = p.k + 2.0 * p.k2 * x + 3.0 * p.k3 * x * x;
+        let j = m.jacobian(&st, &s);
+        assert!((j[(1, 0)] + dk / p.m).abs() <= 1e-12 * dk.abs().max(1.0));
+        let ju = m.input_jacobian(&st, &s);
+        assert!((ju.value[(1, 0)] - p.f0 / p.m).abs() <= 1e-14);
+        assert_eq!(ju.rate[(1, 0)], 0.0);
+        let f = m.element_forces(&st, &s);
+        assert!((f[0] - p.f0 * w).abs() <= 1e-14);
+        assert!((f[1] - spring).abs() <= 1e-13 * spring.abs().max(1.0));
+    }
+}
+
+carbody::vehicle_model! {
+    /// Bump stops: both ways, and one-sided ones at other gaps.
+    pub struct Stops {
+        params { m: f64 = 1.0, kb: f64 = 1000.0, gap: f64 = 0.05, gu: f64 = 0.02, gl: f64 = 0.08 }
+        dofs { y: m }
+        elements {
+            both: bump_stop(kb, gap, y),
+            upper: bump_stop_upper(2.0 * kb, gu, y),
+            lower: bump_stop_lower(3.0 * kb, gl, y),
+        }
+    }
+}
+
+#[test]
+fn bump_stops_act_beyond_their_gaps_with_the_jacobian_of_each_side() {
+    let m = Stops::default();
+    let p = m.params;
+    let ramp = |x: f64| x.max(0.0);
+    for k in 0..40 {
+        // Never exactly at a kink.
+        let y = -0.15 + 0.0077 * f64::from(k);
+        let st = SVector::from([y, 0.0]);
+        let s = InputSample::zero();
+        let both = p.kb * ramp(y.abs() - p.gap) * y.signum();
+        let upper = 2.0 * p.kb * ramp(y - p.gu);
+        let lower = -3.0 * p.kb * ramp(-y - p.gl);
+        let want = -(both + upper + lower) / p.m;
+        let got = m.rhs(&st, &s)[1];
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+            "y = {y}: {got} vs {want}"
+        );
+        let f = m.element_forces(&st, &s);
+        assert!(
+            (f[0] - both).abs() <= 1e-12
+                && (f[1] - upper).abs() <= 1e-12
+                && (f[2] - lower).abs() <= 1e-12
+        );
+        let e = 0.5 * p.kb * ramp(y.abs() - p.gap).powi(2)
+            + p.kb * ramp(y - p.gu).powi(2)
+            + 1.5 * p.kb * ramp(-y - p.gl).powi(2);
+        assert!((m.energy(&st, &s) - e).abs() <= 1e-12 * e.max(1.0));
+        let stiff = p.kb * f64::from(u8::from(y.abs() > p.gap))
+            + 2.0 * p.kb * f64::from(u8::from(y > p.gu))
+            + 3.0 * p.kb * f64::from(u8::from(-y > p.gl));
+        let j = m.jacobian(&st, &s);
+        assert!(
+            (j[(1, 0)] + stiff / p.m).abs() <= 1e-9,
+            "y = {y}: {} vs {}",
+            j[(1, 0)],
+            -stiff
+        );
+    }
+}
+
+carbody::vehicle_model! {
+    /// A hardening law with its potential.
+    pub struct Hardening {
+        params { m: f64 = 1.0, k: f64 = 30.0, k3: f64 = 500.0, c: f64 = 0.4 }
+        dofs { x: m }
+        elements {
+            spring: law(
+                |d, v| k * d + k3 * d.powi(3) + c * v,
+                2.0 * x,
+                potential = |d| 0.5 * k * d.powi(2) + 0.25 * k3 * d.powi(4)
+            ),
+        }
+    }
+}
+
+#[test]
+fn the_potential_of_a_law_enters_the_energy_and_is_the_integral_of_its_conservative_part() {
+    let m = Hardening::default();
+    let p = m.params;
+    for k in 0..10 {
+        let x = -0.2 + 0.043 * f64::from(k);
+        let s = InputSample::zero();
+        let d = 2.0 * x;
+        let v_pot = 0.5 * p.k * d * d + 0.25 * p.k3 * d.powi(4);
+        let e = m.energy(&SVector::from([x, 0.0]), &s);
+        assert!((e - v_pot).abs() <= 1e-13 * v_pot.max(1.0));
+        // dV/dd = f(d, 0): central differences of the energy over the
+        // deflection (d = 2 x) against the element force at rest.
+        let h = 1e-6;
+        let ep = m.energy(&SVector::from([x + h, 0.0]), &s);
+        let em = m.energy(&SVector::from([x - h, 0.0]), &s);
+        let dv_dd = (ep - em) / (2.0 * h) / 2.0;
+        let f0 = m.element_forces(&SVector::from([x, 0.0]), &s)[0];
+        assert!(
+            (dv_dd - f0).abs() <= 1e-6 * f0.abs().max(1.0),
+            "{dv_dd} vs {f0}"
+        );
+    }
+}

@@ -12,6 +12,7 @@ fn ui() {
         "sections",
         "multiple",
         "indices",
+        "roles",
     ] {
         t.compile_fail(format!("tests/ui/{category}/*.rs"));
     }

@@ -461,6 +461,24 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
     let input_units = str_array(&m.inputs.iter().map(|d| d.unit.clone()).collect::<Vec<_>>());
     let input_docs = str_array(&m.inputs.iter().map(|d| d.doc.clone()).collect::<Vec<_>>());
     let element_docs = str_array(&m.elements.iter().map(|d| d.doc.clone()).collect::<Vec<_>>());
+    let state_consts = m.state_constants().into_iter().map(|c| {
+        let n = format_ident!("{}", c.name, span = c.span);
+        let (i, doc) = (c.index, format!(" Index of {} in the state.", c.doc));
+        quote!(#[doc = #doc] pub const #n: usize = #i;)
+    });
+    let roles = {
+        let fields = ir::ROLE_NAMES.iter().zip(&m.roles).map(|(r, d)| {
+            let f = format_ident!("{}", r);
+            match d {
+                Some(d) => {
+                    let i = d.0;
+                    quote!(#f: ::core::option::Option::Some(#i),)
+                }
+                None => quote!(#f: ::core::option::Option::None,),
+            }
+        });
+        quote!(#cr::Roles { #(#fields)* })
+    };
 
     // Function bodies.
     let (rhs_pre, rhs_out) = block(a, &names, &eq.rhs);
@@ -685,6 +703,7 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
             pub const INPUT_UNITS: [&'static str; #nu] = #input_units;
             /// Doc text of each input.
             pub const INPUT_DOCS: [&'static str; #nu] = #input_docs;
+            #(#state_consts)*
 
             /// A model with the given parameters.
             pub fn new(params: #params_name) -> Self {
@@ -727,6 +746,7 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
             const STATE_NAMES: [&'static str; #nx] = #state_arr;
             const INPUT_NAMES: [&'static str; #nu] = #input_arr;
             const PARAMS: &'static [#cr::ParamInfo] = &[#(#param_infos),*];
+            const ROLES: #cr::Roles = #roles;
 
             fn params(&self) -> &#params_name {
                 &self.params

@@ -12,8 +12,8 @@
 //! `M, C, K` (`K = -dQ/dq`, `C = -dQ/dq'`) and the energy follow by
 //! symbolic differentiation of the same graph.
 
-use crate::ir::{self, BinOp, Expr, Law};
-use crate::sym::{Arena, EvalForm, ExtInfo, Id, Slot, Var};
+use crate::ir::{self, BinOp, Expr, Law, StopSide};
+use crate::sym::{Arena, EvalForm, ExtInfo, Func, Id, Slot, Var};
 
 /// All generated quantities as nodes of one arena.
 pub struct Equations {
@@ -62,10 +62,11 @@ pub struct StatefulInstance {
     pub base: String,
 }
 
-const DEFLECTION: Var = Var::Free(0);
-const RATE: Var = Var::Free(1);
+/// The deflection and its rate inside a user law.
+pub const DEFLECTION: Var = Var::Free(0);
+pub const RATE: Var = Var::Free(1);
 
-fn lower(a: &mut Arena, e: &Expr) -> Id {
+pub fn lower(a: &mut Arena, e: &Expr) -> Id {
     match e {
         Expr::Num(x) => a.num(*x),
         Expr::Param(p) => a.var(Var::P(p.0)),
@@ -128,14 +129,38 @@ fn quadratic(a: &mut Arena, k: &Expr, q: &Expr, d: Id) -> (Id, Id) {
     (f, e)
 }
 
-/// Force `f(d, d')` and potential `V(d)` of a law.
-fn law(a: &mut Arena, law: &Law, d: Id, v: Id) -> (Id, Id) {
-    match law {
+/// `max(x, 0)` as `(x + |x|) / 2`: its derivative `(1 + sign x) / 2` is
+/// the step, exact on each side of the kink.
+fn ramp(a: &mut Arena, x: Id) -> Id {
+    let ax = a.func(Func::Abs, x);
+    let s = a.add(&[x, ax]);
+    let half = a.num(0.5);
+    a.mul(&[half, s])
+}
+
+/// The restoring force `f(d, d')` of a law (`Q_i = -n f dd/dq_i`), its
+/// potential `V(d)`, and the force reported as the element's.
+fn law(a: &mut Arena, law: &Law, d: Id, v: Id) -> (Id, Id, Id) {
+    let (f, e) = match law {
         Law::Spring { k } | Law::Torsion { k } => {
             let k = lower(a, k);
             spring(a, k, d)
         }
         Law::QuadraticSpring { k, a: q } => quadratic(a, k, q, d),
+        Law::PolynomialSpring { k } => {
+            let mut fs = Vec::with_capacity(k.len());
+            let mut es = Vec::with_capacity(k.len());
+            for (i, ki) in k.iter().enumerate() {
+                let ki = lower(a, ki);
+                let p = i as i32 + 1;
+                let dp = a.pow(d, p);
+                fs.push(a.mul(&[ki, dp]));
+                let dp1 = a.pow(d, p + 1);
+                let w = a.num(1.0 / f64::from(p + 1));
+                es.push(a.mul(&[w, ki, dp1]));
+            }
+            (a.add(&fs), a.add(&es))
+        }
         Law::QuadraticSpringDamper { k, a: q, c } => {
             let (fs, e) = quadratic(a, k, q, d);
             let c = lower(a, c);
@@ -154,17 +179,55 @@ fn law(a: &mut Arena, law: &Law, d: Id, v: Id) -> (Id, Id) {
             let fc = a.mul(&[c, v]);
             (a.add(&[fk, fc]), e)
         }
+        Law::Force { f } => {
+            // Virtual work `F dd`: the restoring force is `-F`.
+            let shown = lower(a, f);
+            let zero = a.num(0.0);
+            return (a.neg(shown), zero, shown);
+        }
+        Law::BumpStop { k, gap, side } => {
+            let k = lower(a, k);
+            let gap = lower(a, gap);
+            let (over, dir) = match side {
+                StopSide::Both => {
+                    let ad = a.func(Func::Abs, d);
+                    let x = a.sub(ad, gap);
+                    (ramp(a, x), a.func(Func::Signum, d))
+                }
+                StopSide::Upper => {
+                    let x = a.sub(d, gap);
+                    (ramp(a, x), a.num(1.0))
+                }
+                StopSide::Lower => {
+                    let nd = a.neg(d);
+                    let x = a.sub(nd, gap);
+                    (ramp(a, x), a.num(-1.0))
+                }
+            };
+            let f = a.mul(&[k, over, dir]);
+            let half = a.num(0.5);
+            let o2 = a.pow(over, 2);
+            (f, a.mul(&[half, k, o2]))
+        }
         Law::Stateful { .. } => (a.num(0.0), a.num(0.0)),
-        Law::User { force } => {
+        Law::User { force, potential } => {
             let f = lower(a, force);
             let f = a.substitute(f, &|var| match var {
                 DEFLECTION => Some(d),
                 RATE => Some(v),
                 _ => None,
             });
-            (f, a.num(0.0))
+            let e = match potential {
+                Some(p) => {
+                    let e = lower(a, p);
+                    a.substitute(e, &|var| (var == DEFLECTION).then_some(d))
+                }
+                None => a.num(0.0),
+            };
+            (f, e)
         }
-    }
+    };
+    (f, e, f)
 }
 
 /// Builds the equations of a resolved model.
@@ -193,7 +256,7 @@ pub fn build(m: &ir::Model) -> Equations {
             rate_terms.push(a.mul(&[*g, ud]));
         }
         let v = a.add(&rate_terms);
-        let (f, e) = match el.law {
+        let (f, e, shown) = match el.law {
             Law::Stateful { ext } => {
                 let ns = m.externals[ext].states.len();
                 let idx = a.ext.len();
@@ -210,11 +273,12 @@ pub fn build(m: &ir::Model) -> Equations {
                     internal_rows.push(a.var(Var::Ext(idx, Slot::R(k))));
                 }
                 ni += ns;
-                (a.var(Var::Ext(idx, Slot::F)), a.num(0.0))
+                let f = a.var(Var::Ext(idx, Slot::F));
+                (f, a.num(0.0), f)
             }
             _ => law(&mut a, &el.law, d, v),
         };
-        element_forces.push(f);
+        element_forces.push(shown);
         let n = a.num(el.multiplicity);
         potential.push(a.mul(&[n, e]));
         let nf = a.num(-el.multiplicity);

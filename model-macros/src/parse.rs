@@ -1,15 +1,31 @@
 //! Syntax of a model declaration: `syn::Parse` impls only, no meaning.
 //!
 //! ```text
-//! model    := ("crate" "=" path ";")? attr* vis "struct" Ident "{" section* "}"
-//! section  := ("params" | "derived" | "inputs" | "dofs" | "elements") "{" entries "}"
-//! param    := doc* Ident ":" Type "=" Expr
-//! derived  := doc* Ident "=" Expr
-//! input    := doc* Ident
-//! dof      := doc* Ident ":" Expr                          // inertia
-//! element  := doc* Ident ("[" index (";" index)* "]")? ("*" Expr)? ":" Ident "(" args ")"
-//! index    := Ident "=" Expr ("," Expr)*
+//! model     := ("crate" "=" path ";")? attr* vis "struct" Ident "{" section* "}"
+//! section   := "params" "{" list(param) "}" | "derived" "{" list(derived) "}"
+//!            | "inputs" "{" list(input) "}" | "dofs" "{" list(dof) "}"
+//!            | "externals" "{" list(external) "}" | "elements" "{" list(element) "}"
+//!            | "roles" "{" list(role) "}"                  // each section at most once
+//! list(x)   := (x ("," x)* ","?)?
+//! param     := doc* Ident ":" Type "=" Expr                // Type `f64`, Expr a number literal
+//! derived   := doc* Ident "=" Expr
+//! input     := doc* Ident
+//! dof       := doc* Ident ":" Expr                         // inertia
+//! external  := doc* Ident ":" Type "{" list(Ident) "}"     // internal state names
+//! element   := doc* Ident ("[" index (";" index)* ";"? "]")? ("*" IntLit)? ":" Ident "(" args ")"
+//! index     := Ident "=" Expr ("," Expr)* ","?
+//!            | "(" list(Ident) ")" "=" tuple ("," tuple)* ","?
+//! tuple     := "(" list(Expr) ")"
+//! args      := list(Expr)                                  // per kind; see `ir::Kind::args`
+//!              // polynomial_spring: "[" list(Expr) "]" "," Expr
+//!              // law: closure "," Expr ("," "potential" "=" "|" Ident "|" Expr)?
+//! closure   := "|" Ident "," Ident "|" Expr                // deflection, rate
+//! role      := ("bounce" | "lateral" | "roll" | "pitch" | "yaw") ":" Ident
 //! ```
+//! Expressions (`Expr`) are Rust expressions restricted, in validation,
+//! to numbers, declared names, `+ - * /`, unary `-`, parentheses, the
+//! functions `sin cos tan sqrt exp ln abs tanh atan signum` (called as
+//! `f(x)` or `x.f()`), `x.powi(integer literal)` and `x.powf(e)`.
 //! Every identifier is kept as parsed so that later passes can point at it.
 
 use proc_macro2::{Span, TokenStream};
@@ -27,16 +43,18 @@ pub mod kw {
     syn::custom_keyword!(dofs);
     syn::custom_keyword!(elements);
     syn::custom_keyword!(externals);
+    syn::custom_keyword!(roles);
 }
 
 /// The section names, in the order a model usually declares them.
-const SECTIONS: [&str; 6] = [
+const SECTIONS: [&str; 7] = [
     "params",
     "derived",
     "inputs",
     "dofs",
     "externals",
     "elements",
+    "roles",
 ];
 
 /// A whole `vehicle_model!` invocation.
@@ -57,6 +75,13 @@ pub enum Section {
     Dofs(Ident, Vec<DofDecl>),
     Elements(Ident, Vec<ElementDecl>),
     Externals(Ident, Vec<ExternalDecl>),
+    Roles(Ident, Vec<RoleDecl>),
+}
+
+/// `role: dof`: what a degree of freedom is (`bounce: z_c`).
+pub struct RoleDecl {
+    pub role: Ident,
+    pub dof: Ident,
 }
 
 /// `name: Type { state, ... }`: a stateful element implementation (a field
@@ -199,6 +224,9 @@ impl Parse for Section {
                 Ident::new("externals", k.span),
                 entries(input)?,
             ))
+        } else if look.peek(kw::roles) {
+            let k: kw::roles = input.parse()?;
+            Ok(Section::Roles(Ident::new("roles", k.span), entries(input)?))
         } else if input.peek(Ident) {
             let found: Ident = input.parse()?;
             let name = found.to_string();
@@ -238,6 +266,15 @@ impl Parse for ExternalDecl {
             states,
             states_span: brace.span.join(),
         })
+    }
+}
+
+impl Parse for RoleDecl {
+    fn parse(input: ParseStream<'_>) -> syn::Result<Self> {
+        let role = input.parse()?;
+        input.parse::<Token![:]>()?;
+        let dof = input.parse()?;
+        Ok(Self { role, dof })
     }
 }
 

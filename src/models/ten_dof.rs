@@ -176,5 +176,7 @@ crate::vehicle_model! {
             /// Eq. 57: the overturning moment of the car body's gravity, +m_c g e theta_c.
             gravity_roll: torsion(-m_c * g * e, theta_c),
         }
+        // The car body DOFs, for the analyses.
+        roles { bounce: z_c, lateral: y_c, roll: theta_c, pitch: phi_c }
     }
 }

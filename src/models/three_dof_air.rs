@@ -59,5 +59,7 @@ crate::vehicle_model! {
             /// the overturning moment of gravity, -M_c g h
             gravity_roll: torsion(-m_c * g * h, theta_c),
         }
+        // What the car body DOFs are, for the analyses.
+        roles { bounce: z_c, lateral: y_c, roll: theta_c }
     }
 }

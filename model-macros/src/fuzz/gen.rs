@@ -3,7 +3,7 @@
 //! values naming DOFs and inputs) and nonlinear deflections.
 
 /// Whether the language accepts inputs in coefficients and force laws.
-pub const INPUTS_IN_COEFFICIENTS: bool = false;
+pub const INPUTS_IN_COEFFICIENTS: bool = true;
 
 /// SplitMix64: small, seeded, reproducible.
 pub struct Rng(pub u64);
@@ -137,7 +137,7 @@ fn element(rng: &mut Rng, n: &Names, e: usize) -> String {
         String::new()
     };
     let d = deflection(rng, n, &vars);
-    let kind = rng.below(7);
+    let kind = rng.below(13);
     let mut c = || coefficient(rng, n, &vars);
     let body = match kind {
         0 => format!("spring({}, {d})", c()),
@@ -146,13 +146,33 @@ fn element(rng: &mut Rng, n: &Names, e: usize) -> String {
         3 => format!("spring_damper({}, {}, {d})", c(), c()),
         4 => format!("quadratic_spring_damper({}, {}, {}, {d})", c(), c(), c()),
         5 => format!("torsion({}, {d})", c()),
-        _ => format!(
+        6 => format!(
             "law(|dd, vv| {} * dd + {} * dd.powi(3) + {} * vv + {} * (dd * vv).sin(), {d})",
             c(),
             c(),
             c(),
             c()
         ),
+        7 => {
+            let (k1, k3) = (c(), c());
+            format!(
+                "law(|dd, vv| {k1} * dd + {k3} * dd.powi(3) + {} * vv, {d}, potential = |dd| 0.5 * {k1} * dd.powi(2) + 0.25 * {k3} * dd.powi(4))",
+                c()
+            )
+        }
+        8 => format!("force({}, {d})", c()),
+        9 => {
+            let ks: Vec<String> = (0..1 + rng.below(4))
+                .map(|_| coefficient(rng, n, &vars))
+                .collect();
+            format!("polynomial_spring([{}], {d})", ks.join(", "))
+        }
+        k => {
+            let kind = ["bump_stop", "bump_stop_upper", "bump_stop_lower"][k - 10];
+            let gap = format!("{} * {}", rng.pick(&n.coefs), num(rng, 0.0, 0.4));
+            let k = coefficient(rng, n, &vars);
+            format!("{kind}({k}, {gap}, {d})")
+        }
     };
     format!("e{e}{idx}{mult}: {body}")
 }

@@ -1,4 +1,4 @@
-//! Numeric evaluation of a node (tests and constant checks).
+//! Numeric evaluation of a node (compile-time checks and tests).
 
 use super::{Arena, Id, Node, Var};
 

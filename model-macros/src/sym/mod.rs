@@ -16,11 +16,9 @@
 //! - functions of constants are folded.
 
 mod diff;
-#[cfg(test)]
 mod eval;
 mod evalform;
 
-#[cfg(test)]
 pub use eval::eval;
 #[cfg(test)]
 pub use evalform::state_op_count;
