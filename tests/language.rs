@@ -555,3 +555,18 @@ fn the_potential_of_a_law_enters_the_energy_and_is_the_integral_of_its_conservat
         );
     }
 }
+
+#[test]
+fn parameters_serialize_and_a_missing_field_takes_its_default() {
+    let p = DuffingParams {
+        k3: 123.0,
+        ..DuffingParams::default()
+    };
+    let json = serde_json::to_string(&p).expect("serializes");
+    let back: DuffingParams = serde_json::from_str(&json).expect("deserializes");
+    assert_eq!(back, p);
+    let partial: DuffingParams = serde_json::from_str(r#"{"k": 1.5}"#).expect("deserializes");
+    assert_eq!(partial.k, 1.5);
+    assert_eq!(partial.k3, DuffingParams::default().k3);
+    assert!(serde_json::from_str::<DuffingParams>(r#"{"kk": 1.0}"#).is_err());
+}

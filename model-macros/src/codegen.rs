@@ -399,19 +399,257 @@ fn str_array(items: &[String]) -> TokenStream {
     quote!([#(#items),*])
 }
 
+/// What every emitter needs: the model, its equations, the variable
+/// names and the sizes.
+struct Cx<'a> {
+    m: &'a ir::Model,
+    eq: &'a Equations,
+    names: Names<'a>,
+    nq: usize,
+    nx: usize,
+    nu: usize,
+}
+
+impl Cx<'_> {
+    fn block(&self, outputs: &[Id]) -> (TokenStream, Vec<TokenStream>) {
+        block(&self.eq.arena, &self.names, outputs)
+    }
+
+    /// `x: &SVector<f64, NX>, u: &InputSample<NU>`.
+    fn args(&self) -> TokenStream {
+        let (cr, nx, nu) = (&self.m.crate_path, self.nx, self.nu);
+        quote!(x: &#cr::nalgebra::SVector<f64, #nx>, u: &#cr::InputSample<#nu>)
+    }
+}
+
+fn emit_rhs(cx: &Cx<'_>) -> TokenStream {
+    let (cr, nx, args) = (&cx.m.crate_path, cx.nx, cx.args());
+    let (pre, out) = cx.block(&cx.eq.rhs);
+    quote! {
+        #[inline]
+        fn rhs(&self, #args) -> #cr::nalgebra::SVector<f64, #nx> {
+            #pre
+            #cr::nalgebra::SVector::<f64, #nx>::from([#(#out),*])
+        }
+    }
+}
+
+fn emit_jacobian(cx: &Cx<'_>) -> TokenStream {
+    let (cr, nx, args) = (&cx.m.crate_path, cx.nx, cx.args());
+    let flat: Vec<Id> = cx.eq.jac.iter().flatten().copied().collect();
+    let (pre, set) = matrix_body(&cx.eq.arena, &cx.names, &flat, nx, quote!(j));
+    quote! {
+        #[inline]
+        fn jacobian(&self, #args) -> #cr::nalgebra::SMatrix<f64, #nx, #nx> {
+            #pre
+            let mut j = #cr::nalgebra::SMatrix::<f64, #nx, #nx>::zeros();
+            #set
+            j
+        }
+    }
+}
+
+fn emit_input_jacobian(cx: &Cx<'_>) -> TokenStream {
+    let (cr, nx, nu, args) = (&cx.m.crate_path, cx.nx, cx.nu, cx.args());
+    let a = &cx.eq.arena;
+    let ju_flat: Vec<Id> = cx.eq.jac_u.iter().flatten().copied().collect();
+    let jud_flat: Vec<Id> = cx.eq.jac_ud.iter().flatten().copied().collect();
+    let mut both = ju_flat.clone();
+    both.extend(&jud_flat);
+    let (pre, outs) = cx.block(&both);
+    let mut set = TokenStream::new();
+    for (k, id) in both.iter().enumerate() {
+        if a.is_zero(*id) {
+            continue;
+        }
+        let e = &outs[k];
+        let (which, kk) = if k < ju_flat.len() {
+            (quote!(jv), k)
+        } else {
+            (quote!(jr), k - ju_flat.len())
+        };
+        let (r, c) = (kk / nu.max(1), kk % nu.max(1));
+        set.extend(quote!(#which[(#r, #c)] = #e;));
+    }
+    quote! {
+        fn input_jacobian(&self, #args) -> #cr::InputJacobian<#nx, #nu> {
+            #pre
+            let mut jv = #cr::nalgebra::SMatrix::<f64, #nx, #nu>::zeros();
+            let mut jr = #cr::nalgebra::SMatrix::<f64, #nx, #nu>::zeros();
+            #set
+            #cr::InputJacobian { value: jv, rate: jr }
+        }
+    }
+}
+
+fn emit_mass_matrix(cx: &Cx<'_>) -> TokenStream {
+    let (cr, nq, nx) = (&cx.m.crate_path, cx.nq, cx.nx);
+    let (pre, out) = cx.block(&cx.eq.mass);
+    let set = (0..nq).map(|i| {
+        let e = &out[i];
+        quote!(mm[(#i, #i)] = #e;)
+    });
+    quote! {
+        fn mass_matrix(
+            &self,
+            x: &#cr::nalgebra::SVector<f64, #nx>,
+        ) -> #cr::nalgebra::SMatrix<f64, #nq, #nq> {
+            #pre
+            let mut mm = #cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros();
+            #(#set)*
+            mm
+        }
+    }
+}
+
+fn emit_linear_mck(cx: &Cx<'_>) -> TokenStream {
+    let (cr, nq, args) = (&cx.m.crate_path, cx.nq, cx.args());
+    let a = &cx.eq.arena;
+    let mut ids = cx.eq.mass.clone();
+    ids.extend(cx.eq.stiffness.iter().flatten());
+    ids.extend(cx.eq.damping.iter().flatten());
+    let (pre, outs) = cx.block(&ids);
+    let mut set = TokenStream::new();
+    for (k, id) in ids.iter().enumerate() {
+        if a.is_zero(*id) {
+            continue;
+        }
+        let e = &outs[k];
+        if k < nq {
+            set.extend(quote!(mm[(#k, #k)] = #e;));
+        } else if k < nq + nq * nq {
+            let kk = k - nq;
+            let (r, c) = (kk / nq, kk % nq);
+            set.extend(quote!(kk[(#r, #c)] = #e;));
+        } else {
+            let kk = k - nq - nq * nq;
+            let (r, c) = (kk / nq, kk % nq);
+            set.extend(quote!(cc[(#r, #c)] = #e;));
+        }
+    }
+    quote! {
+        fn linear_mck(&self, #args) -> #cr::LinearMck<#nq> {
+            #pre
+            let mut mm = #cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros();
+            let mut kk = #cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros();
+            let mut cc = #cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros();
+            #set
+            #cr::LinearMck { M: mm, C: cc, K: kk }
+        }
+    }
+}
+
+/// Second derivatives through stateful elements are not available: such
+/// models keep the trait's finite-difference default.
+fn emit_stiffness_gradient(cx: &Cx<'_>) -> TokenStream {
+    let (cr, nq, args) = (&cx.m.crate_path, cx.nq, cx.args());
+    let a = &cx.eq.arena;
+    if a.opaque_second_order {
+        return quote!();
+    }
+    let flat: Vec<Id> = cx
+        .eq
+        .stiffness_gradient
+        .iter()
+        .flatten()
+        .flatten()
+        .copied()
+        .collect();
+    let (pre, outs) = cx.block(&flat);
+    let mut set = TokenStream::new();
+    for (n, id) in flat.iter().enumerate() {
+        if a.is_zero(*id) {
+            continue;
+        }
+        let e = &outs[n];
+        let k = n / (nq * nq);
+        let r = (n / nq) % nq;
+        let c = n % nq;
+        set.extend(quote!(dk[#k][(#r, #c)] = #e;));
+    }
+    quote! {
+        fn stiffness_gradient(&self, #args) -> [#cr::nalgebra::SMatrix<f64, #nq, #nq>; #nq] {
+            #pre
+            let mut dk = [#cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros(); #nq];
+            #set
+            dk
+        }
+    }
+}
+
+fn emit_rest_state(cx: &Cx<'_>) -> TokenStream {
+    let (cr, nq, nx) = (&cx.m.crate_path, cx.nq, cx.nx);
+    if cx.eq.stateful.is_empty() {
+        return quote!();
+    }
+    let blocks = cx.eq.stateful.iter().map(|inst| {
+        let ext = &cx.m.externals[inst.ext];
+        let (field, ty, ns) = (&ext.name, &ext.ty, inst.ns);
+        let base = 2 * nq + inst.s0;
+        quote! {
+            let s = <#ty as #cr::StatefulElement<#ns>>::rest_state(&self.#field);
+            for k in 0..#ns {
+                x[#base + k] = s[k];
+            }
+        }
+    });
+    quote! {
+        fn rest_state(&self) -> #cr::nalgebra::SVector<f64, #nx> {
+            let mut x = #cr::nalgebra::SVector::<f64, #nx>::zeros();
+            #(#blocks)*
+            x
+        }
+    }
+}
+
+fn emit_energy(cx: &Cx<'_>) -> TokenStream {
+    let args = cx.args();
+    let (pre, out) = cx.block(&[cx.eq.energy]);
+    let e = &out[0];
+    quote! {
+        fn energy(&self, #args) -> f64 {
+            #pre
+            #e
+        }
+    }
+}
+
+fn emit_element_forces(cx: &Cx<'_>) -> TokenStream {
+    let (ne, args) = (cx.m.elements.len(), cx.args());
+    let (pre, out) = cx.block(&cx.eq.element_forces);
+    quote! {
+        /// The force of one element of each instance (N or N m),
+        /// multiplicity not applied.
+        pub fn element_forces(&self, #args) -> [f64; #ne] {
+            #pre
+            [#(#out),*]
+        }
+    }
+}
+
+fn emit_generalized_forces(cx: &Cx<'_>) -> TokenStream {
+    let (cr, nq, args) = (&cx.m.crate_path, cx.nq, cx.args());
+    let (pre, out) = cx.block(&cx.eq.forces);
+    quote! {
+        /// Generalized forces `Q` of all elements (N or N m).
+        pub fn generalized_forces(&self, #args) -> #cr::nalgebra::SVector<f64, #nq> {
+            #pre
+            #cr::nalgebra::SVector::<f64, #nq>::from([#(#out),*])
+        }
+    }
+}
+
 /// The whole generated code of a model.
 pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
     let cr = &m.crate_path;
     let name = &m.name;
     let vis = &m.vis;
     let params_name = format_ident!("{}Params", name);
-    let serde_alias = format_ident!("__carbody_serde_{}", name.to_string().to_lowercase());
-    let serde_alias_str = serde_alias.to_string();
+    let params_name_str = params_name.to_string();
     let names = Names {
         m,
         stateful: &eq.stateful,
     };
-    let a = &eq.arena;
     let nq = eq.nq;
     let nx = 2 * nq + eq.ni;
     let nu = eq.nu;
@@ -427,6 +665,10 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
             format!(" {} [{}]", p.doc, p.unit)
         };
         quote!(#[doc = #doc] pub #n: f64,)
+    });
+    let mirror_fields = m.params.iter().map(|p| {
+        let n = &p.name;
+        quote!(#n: f64,)
     });
     let defaults = m.params.iter().map(|p| {
         let n = &p.name;
@@ -480,123 +722,26 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
         quote!(#cr::Roles { #(#fields)* })
     };
 
-    // Function bodies.
-    let (rhs_pre, rhs_out) = block(a, &names, &eq.rhs);
-
-    let jac_flat: Vec<Id> = eq.jac.iter().flatten().copied().collect();
-    let (jac_body, jac_set) = matrix_body(a, &names, &jac_flat, nx, nx, quote!(j));
-
-    let ju_flat: Vec<Id> = eq.jac_u.iter().flatten().copied().collect();
-    let jud_flat: Vec<Id> = eq.jac_ud.iter().flatten().copied().collect();
-    let mut both = ju_flat.clone();
-    both.extend(&jud_flat);
-    let (ju_pre, ju_outs) = block(a, &names, &both);
-    let mut ju_set = TokenStream::new();
-    for (k, id) in both.iter().enumerate() {
-        if a.is_zero(*id) {
-            continue;
-        }
-        let e = &ju_outs[k];
-        let (which, kk) = if k < ju_flat.len() {
-            (quote!(jv), k)
-        } else {
-            (quote!(jr), k - ju_flat.len())
-        };
-        let (r, c) = (kk / nu.max(1), kk % nu.max(1));
-        ju_set.extend(quote!(#which[(#r, #c)] = #e;));
-    }
-
-    let mass_diag: Vec<Id> = eq.mass.clone();
-    let (mass_pre, mass_out) = block(a, &names, &mass_diag);
-    let mass_set = (0..nq).map(|i| {
-        let e = &mass_out[i];
-        quote!(mm[(#i, #i)] = #e;)
-    });
-
-    let k_flat: Vec<Id> = eq.stiffness.iter().flatten().copied().collect();
-    let c_flat: Vec<Id> = eq.damping.iter().flatten().copied().collect();
-    let mut mck_ids = mass_diag.clone();
-    mck_ids.extend(&k_flat);
-    mck_ids.extend(&c_flat);
-    let (mck_pre, mck_outs) = block(a, &names, &mck_ids);
-    let mut mck_set = TokenStream::new();
-    for (k, id) in mck_ids.iter().enumerate() {
-        if a.is_zero(*id) {
-            continue;
-        }
-        let e = &mck_outs[k];
-        if k < nq {
-            mck_set.extend(quote!(mm[(#k, #k)] = #e;));
-        } else if k < nq + nq * nq {
-            let kk = k - nq;
-            let (r, c) = (kk / nq, kk % nq);
-            mck_set.extend(quote!(kk[(#r, #c)] = #e;));
-        } else {
-            let kk = k - nq - nq * nq;
-            let (r, c) = (kk / nq, kk % nq);
-            mck_set.extend(quote!(cc[(#r, #c)] = #e;));
-        }
-    }
-
-    let dk_flat: Vec<Id> = eq
-        .stiffness_gradient
-        .iter()
-        .flatten()
-        .flatten()
-        .copied()
-        .collect();
-    let (dk_pre, dk_outs) = block(a, &names, &dk_flat);
-    let mut dk_set = TokenStream::new();
-    for (n, id) in dk_flat.iter().enumerate() {
-        if a.is_zero(*id) {
-            continue;
-        }
-        let e = &dk_outs[n];
-        let k = n / (nq * nq);
-        let r = (n / nq) % nq;
-        let c = n % nq;
-        dk_set.extend(quote!(dk[#k][(#r, #c)] = #e;));
-    }
-    // Second derivatives through stateful elements are not available:
-    // such models keep the trait's finite-difference default.
-    let stiffness_gradient_fn = if a.opaque_second_order {
-        quote!()
-    } else {
-        quote! {
-            fn stiffness_gradient(
-                &self,
-                x: &#cr::nalgebra::SVector<f64, #nx>,
-                u: &#cr::InputSample<#nu>,
-            ) -> [#cr::nalgebra::SMatrix<f64, #nq, #nq>; #nq] {
-                #dk_pre
-                let mut dk = [#cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros(); #nq];
-                #dk_set
-                dk
-            }
-        }
+    let cx = Cx {
+        m,
+        eq,
+        names,
+        nq,
+        nx,
+        nu,
     };
-    let rest_state_fn = if eq.stateful.is_empty() {
-        quote!()
-    } else {
-        let blocks = eq.stateful.iter().map(|inst| {
-            let ext = &m.externals[inst.ext];
-            let (field, ty, ns) = (&ext.name, &ext.ty, inst.ns);
-            let base = 2 * nq + inst.s0;
-            quote! {
-                let s = <#ty as #cr::StatefulElement<#ns>>::rest_state(&self.#field);
-                for k in 0..#ns {
-                    x[#base + k] = s[k];
-                }
-            }
-        });
-        quote! {
-            fn rest_state(&self) -> #cr::nalgebra::SVector<f64, #nx> {
-                let mut x = #cr::nalgebra::SVector::<f64, #nx>::zeros();
-                #(#blocks)*
-                x
-            }
-        }
-    };
+    let functions = [
+        emit_rhs(&cx),
+        emit_jacobian(&cx),
+        emit_input_jacobian(&cx),
+        emit_mass_matrix(&cx),
+        emit_linear_mck(&cx),
+        emit_stiffness_gradient(&cx),
+        emit_rest_state(&cx),
+        emit_energy(&cx),
+    ];
+    let element_forces = emit_element_forces(&cx);
+    let generalized_forces = emit_generalized_forces(&cx);
     let ext_fields = m.externals.iter().map(|e| {
         let (n, ty) = (&e.name, &e.ty);
         let doc = format!(" {}", e.doc);
@@ -615,10 +760,6 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
     } else {
         quote!(#[derive(Debug, Clone, Default)])
     };
-    let (en_pre, en_out) = block(a, &names, &[eq.energy]);
-    let en = &en_out[0];
-    let (ef_pre, ef_out) = block(a, &names, &eq.element_forces);
-    let (gf_pre, gf_out) = block(a, &names, &eq.forces);
 
     let doc = if m.doc.is_empty() {
         format!(" Generated model `{name}`.")
@@ -629,15 +770,46 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
     let allow = quote!(#[allow(unused_variables, unused_parens, unused_mut, non_snake_case, clippy::all, clippy::pedantic)]);
 
     quote! {
-        #[allow(unused_imports)]
-        use #cr::__private::serde as #serde_alias;
-
         #[doc = #pdoc]
-        #[derive(Debug, Clone, Copy, PartialEq, #serde_alias::Serialize, #serde_alias::Deserialize)]
-        #[serde(crate = #serde_alias_str, deny_unknown_fields, default)]
+        #[derive(Debug, Clone, Copy, PartialEq)]
         #vis struct #params_name {
             #(#fields)*
         }
+
+        // serde through the runtime's re-export, with every helper name
+        // inside this block: a remote derive on a mirror of the struct.
+        const _: () = {
+            use #cr::__private::serde as __carbody_serde;
+
+            /// A missing field takes its declared default.
+            fn __carbody_default() -> #params_name {
+                ::core::default::Default::default()
+            }
+
+            #[allow(dead_code)]
+            #[derive(__carbody_serde::Serialize, __carbody_serde::Deserialize)]
+            #[serde(crate = "__carbody_serde", remote = #params_name_str, deny_unknown_fields, default = "__carbody_default")]
+            struct __Mirror {
+                #(#mirror_fields)*
+            }
+
+            impl __carbody_serde::Serialize for #params_name {
+                fn serialize<S: __carbody_serde::Serializer>(
+                    &self,
+                    serializer: S,
+                ) -> ::core::result::Result<S::Ok, S::Error> {
+                    __Mirror::serialize(self, serializer)
+                }
+            }
+
+            impl<'de> __carbody_serde::Deserialize<'de> for #params_name {
+                fn deserialize<D: __carbody_serde::Deserializer<'de>>(
+                    deserializer: D,
+                ) -> ::core::result::Result<Self, D::Error> {
+                    __Mirror::deserialize(deserializer)
+                }
+            }
+        };
 
         impl ::core::default::Default for #params_name {
             fn default() -> Self {
@@ -710,26 +882,9 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
                 Self { params, #(#ext_inits)* }
             }
 
-            /// The force of one element of each instance (N or N m),
-            /// multiplicity not applied.
-            pub fn element_forces(
-                &self,
-                x: &#cr::nalgebra::SVector<f64, #nx>,
-                u: &#cr::InputSample<#nu>,
-            ) -> [f64; #ne] {
-                #ef_pre
-                [#(#ef_out),*]
-            }
+            #element_forces
 
-            /// Generalized forces `Q` of all elements (N or N m).
-            pub fn generalized_forces(
-                &self,
-                x: &#cr::nalgebra::SVector<f64, #nx>,
-                u: &#cr::InputSample<#nu>,
-            ) -> #cr::nalgebra::SVector<f64, #nq> {
-                #gf_pre
-                #cr::nalgebra::SVector::<f64, #nq>::from([#(#gf_out),*])
-            }
+            #generalized_forces
         }
 
         impl #cr::registry::DeclaredModel for #name {
@@ -796,75 +951,7 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
                 }
             }
 
-            #[inline]
-            fn rhs(
-                &self,
-                x: &#cr::nalgebra::SVector<f64, #nx>,
-                u: &#cr::InputSample<#nu>,
-            ) -> #cr::nalgebra::SVector<f64, #nx> {
-                #rhs_pre
-                #cr::nalgebra::SVector::<f64, #nx>::from([#(#rhs_out),*])
-            }
-
-            #[inline]
-            fn jacobian(
-                &self,
-                x: &#cr::nalgebra::SVector<f64, #nx>,
-                u: &#cr::InputSample<#nu>,
-            ) -> #cr::nalgebra::SMatrix<f64, #nx, #nx> {
-                #jac_body
-                let mut j = #cr::nalgebra::SMatrix::<f64, #nx, #nx>::zeros();
-                #jac_set
-                j
-            }
-
-            fn input_jacobian(
-                &self,
-                x: &#cr::nalgebra::SVector<f64, #nx>,
-                u: &#cr::InputSample<#nu>,
-            ) -> #cr::InputJacobian<#nx, #nu> {
-                #ju_pre
-                let mut jv = #cr::nalgebra::SMatrix::<f64, #nx, #nu>::zeros();
-                let mut jr = #cr::nalgebra::SMatrix::<f64, #nx, #nu>::zeros();
-                #ju_set
-                #cr::InputJacobian { value: jv, rate: jr }
-            }
-
-            fn mass_matrix(
-                &self,
-                x: &#cr::nalgebra::SVector<f64, #nx>,
-            ) -> #cr::nalgebra::SMatrix<f64, #nq, #nq> {
-                #mass_pre
-                let mut mm = #cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros();
-                #(#mass_set)*
-                mm
-            }
-
-            fn linear_mck(
-                &self,
-                x: &#cr::nalgebra::SVector<f64, #nx>,
-                u: &#cr::InputSample<#nu>,
-            ) -> #cr::LinearMck<#nq> {
-                #mck_pre
-                let mut mm = #cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros();
-                let mut kk = #cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros();
-                let mut cc = #cr::nalgebra::SMatrix::<f64, #nq, #nq>::zeros();
-                #mck_set
-                #cr::LinearMck { M: mm, C: cc, K: kk }
-            }
-
-            #stiffness_gradient_fn
-
-            #rest_state_fn
-
-            fn energy(
-                &self,
-                x: &#cr::nalgebra::SVector<f64, #nx>,
-                u: &#cr::InputSample<#nu>,
-            ) -> f64 {
-                #en_pre
-                #en
-            }
+            #(#functions)*
         }
     }
 }
@@ -874,7 +961,6 @@ fn matrix_body(
     a: &Arena,
     names: &Names<'_>,
     flat: &[Id],
-    _rows: usize,
     cols: usize,
     target: TokenStream,
 ) -> (TokenStream, TokenStream) {
