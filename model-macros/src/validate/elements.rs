@@ -226,9 +226,12 @@ pub(super) fn resolve_element(
     let doc = doc_text(&el.attrs);
     // Every instance is lowered and reports its own errors; a mistake
     // that does not depend on the instance is reported once.
-    let mut instance_errs = Errors::default();
+    let mut instance_errs: Vec<Errors> = Vec::new();
     for (combo, combo_labels) in &combos {
-        let sink = &mut instance_errs;
+        instance_errs.push(Errors::default());
+        let Some(sink) = instance_errs.last_mut() else {
+            continue;
+        };
         let label = if combo_labels.is_empty() {
             el.name.to_string()
         } else {
@@ -401,7 +404,7 @@ pub(super) fn resolve_element(
     }
     // An instance is left out only with an error that says why; this
     // guard keeps a gap in that reasoning from becoming a silent drop.
-    if out.len() != combos.len() && errs.is_empty() && instance_errs.is_empty() {
+    if out.len() != combos.len() && errs.is_empty() && instance_errs.iter().all(Errors::is_empty) {
         errs.push(
             el.name.span(),
             format!(
@@ -412,7 +415,7 @@ pub(super) fn resolve_element(
             ),
         );
     }
-    errs.absorb_unique(instance_errs);
+    errs.absorb_instances(instance_errs);
     for n in &index_names {
         if matches!(scope.names.get(n), Some(Sym::Index(_))) {
             scope.names.remove(n);

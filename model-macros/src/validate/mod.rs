@@ -34,15 +34,29 @@ impl Errors {
         self.all.push(syn::Error::new_spanned(tokens, msg));
     }
 
-    /// Takes over the errors of `other` whose message is not already
-    /// among those taken from it: the instances of one element report an
-    /// instance-independent mistake once, and each instance-dependent one
-    /// (whose message names the instance) for every instance.
-    pub fn absorb_unique(&mut self, other: Errors) {
-        let mut seen = HashSet::new();
-        for e in other.all {
-            if seen.insert(e.to_string()) {
-                self.all.push(e);
+    /// Takes over the errors of the instances of one element: all of the
+    /// first instance's, and of every later instance those its first did
+    /// not report (as many times as it did). A mistake that does not
+    /// depend on the instance is so reported once, however often it
+    /// occurs in the declaration; an instance-dependent one, whose
+    /// message names the instance, for every instance.
+    pub fn absorb_instances(&mut self, instances: Vec<Errors>) {
+        let mut it = instances.into_iter();
+        let Some(first) = it.next() else {
+            return;
+        };
+        let mut counts: HashMap<String, usize> = HashMap::new();
+        for e in &first.all {
+            *counts.entry(e.to_string()).or_default() += 1;
+        }
+        self.all.extend(first.all);
+        for inst in it {
+            let mut left = counts.clone();
+            for e in inst.all {
+                match left.get_mut(&e.to_string()) {
+                    Some(n) if *n > 0 => *n -= 1,
+                    _ => self.all.push(e),
+                }
             }
         }
     }
@@ -372,6 +386,26 @@ mod tests {
             all.contains("unknown degree of freedom `xx`; did you mean `x`?"),
             "{all}"
         );
+    }
+
+    #[test]
+    fn a_mistake_repeated_in_one_element_is_reported_at_each_place_once() {
+        let errs = errors_of(quote! {
+            struct M {
+                params { m: f64 = 1.0, k: f64 = 1.0 }
+                dofs { x: m, y: m }
+                elements { s[c = 1.0, y; e = 1.0, 2.0]: spring(k * zz * c, x + zz) }
+            }
+        });
+        // `zz` twice, reported twice (not once per instance); `c` = `y`
+        // in the two instances that have it.
+        let zz = errs.iter().filter(|e| e.contains("`zz`")).count();
+        assert_eq!(zz, 2, "{errs:?}");
+        let named: Vec<&String> = errs.iter().filter(|e| e.contains("in instance")).collect();
+        assert_eq!(named.len(), 2, "{errs:?}");
+        assert!(named[0].contains("in instance `s[c=y;e=1]`"), "{errs:?}");
+        assert!(named[1].contains("in instance `s[c=y;e=2]`"), "{errs:?}");
+        assert_eq!(errs.len(), 4, "{errs:?}");
     }
 
     #[test]
