@@ -59,6 +59,9 @@ carbody::vehicle_model! {
             anti_roll: torsion(2.0 * bar, phi),
             gravity: torsion(-mass * grav * height, phi),
         }
+        // The car body's motions, for labels, the sway radius and the
+        // lateral-roll block of a sway instability.
+        roles { bounce: zb, lateral: lat, roll: phi }
     }
 }
 
@@ -105,8 +108,8 @@ carbody::vehicle_model! {
         dofs { /// displacement [m]
             x: m }
         elements {
-            /// force k0 (1 + u) x: the deflection x sqrt(1 + u) of a spring k0
-            modulated: spring(k0, x * (1.0 + u).sqrt()),
+            /// a parametric stiffness: force k0 (1 + u) x
+            modulated: spring(k0 * (1.0 + u), x),
             damping: damper(c, x),
         }
     }
@@ -119,8 +122,8 @@ fn tuned() -> Result<SwayBody, String> {
         &mut m,
         "kz",
         2.0,
-        &ModeSelector::parse("2"),
-        &ModeSelector::parse("1"),
+        &ModeSelector::parse("bounce"),
+        &ModeSelector::parse("lower-sway"),
         &TuneOptions::default(),
     )
     .map_err(|e| e.to_string())?;

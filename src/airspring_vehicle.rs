@@ -102,10 +102,15 @@ const KEEP: [usize; 12] = [0, 1, 2, 3, 4, 5, 6, 7, 9, 10, 11, 13];
 /// each side.
 const MASSES: [(usize, usize); 2] = [(6, 8), (10, 12)];
 
-/// State indices shared by both 3-DOF models.
-const Z_C: usize = 0;
-const Y_C: usize = 1;
-const THETA_C: usize = 2;
+/// State indices shared by both 3-DOF models, as generated.
+const Z_C: usize = ThreeDof::Z_C;
+const Y_C: usize = ThreeDof::Y_C;
+const THETA_C: usize = ThreeDof::THETA_C;
+const _: () = assert!(
+    Z_C == ThreeDofAirSpring::Z_C
+        && Y_C == ThreeDofAirSpring::Y_C
+        && THETA_C == ThreeDofAirSpring::THETA_C
+);
 
 /// Why a comparison failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

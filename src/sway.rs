@@ -85,16 +85,12 @@ use crate::format::sig;
 use crate::models::{ThreeDof, ThreeDofParams};
 use crate::presets::{self, PresetError};
 
-/// State index of `z_c` in [`ThreeDof`].
-const Z_C: usize = 0;
-/// State index of `y_c`.
-const Y_C: usize = 1;
-/// State index of `theta_c`.
-const THETA_C: usize = 2;
-/// State index of `y_c'`.
-const Y_C_DOT: usize = 4;
-/// State index of `theta_c'`.
-const THETA_C_DOT: usize = 5;
+/// State indices of [`ThreeDof`], as generated from its declaration.
+const Z_C: usize = ThreeDof::Z_C;
+const Y_C: usize = ThreeDof::Y_C;
+const THETA_C: usize = ThreeDof::THETA_C;
+const Y_C_DOT: usize = ThreeDof::Y_C_DOT;
+const THETA_C_DOT: usize = ThreeDof::THETA_C_DOT;
 
 /// Largest initial roll (rad) a numerical run accepts: the perturbation
 /// must stay in the linear range of the sway.
@@ -337,23 +333,13 @@ where
     })
 }
 
-/// The roles of a model's DOFs: those it declares, or for a model that
-/// declares none, the car body's `z_c`, `y_c`, `theta_c` and `psi_c` by
-/// name.
+/// The roles of a model's DOFs, as its declaration gives them
+/// (`roles { .. }`); none for a model that declares none.
 pub fn roles_of<M, const NQ: usize, const NX: usize, const NU: usize>() -> Roles
 where
     M: Model<NQ, NX, NU>,
 {
-    if !M::ROLES.is_empty() {
-        return M::ROLES;
-    }
-    Roles {
-        bounce: M::dof_index("z_c"),
-        lateral: M::dof_index("y_c"),
-        roll: M::dof_index("theta_c"),
-        pitch: M::dof_index("phi_c"),
-        yaw: M::dof_index("psi_c"),
-    }
+    M::ROLES
 }
 
 /// The coefficients of Eq. 16 for `model` and its sway mode `sway`.
@@ -1000,14 +986,14 @@ where
     M: Model<NQ, NX, NU>,
 {
     let roles = M::ROLES;
+    // The declared lateral, roll and yaw roles, and the other bodies'
+    // lateral, roll and yaw DOFs of the railway naming (a bogie's `y_b1`
+    // sways with the car body).
     let swaying = |dof: usize| {
-        if roles.is_empty() {
-            RailwayNames
+        [roles.lateral, roles.roll, roles.yaw].contains(&Some(dof))
+            || RailwayNames
                 .role(M::DOF_NAMES[dof])
                 .is_some_and(|r| matches!(r.motion, Motion::Lateral | Motion::Roll | Motion::Yaw))
-        } else {
-            [roles.lateral, roles.roll, roles.yaw].contains(&Some(dof))
-        }
     };
     core::array::from_fn(|i| {
         let dof = if i < NQ { i } else { i.wrapping_sub(NQ) };

@@ -288,7 +288,20 @@ fn a_renamed_car_body_gets_the_built_in_numbers() {
             let (x, y) = (a[key].as_f64().expect(key), b[key].as_f64().expect(key));
             assert!(rel(x, y) < 1e-9, "{key}: {x} vs {y}");
         }
+        // The roles give the same labels and sway radii as the built-in
+        // model's.
+        assert_eq!(a["label"], b["label"]);
+        assert_eq!(a["sway_kind"], b["sway_kind"]);
+        match (a["sway_radius_m"].as_f64(), b["sway_radius_m"].as_f64()) {
+            (Some(x), Some(y)) => assert!(rel(x, y) < 1e-9, "rho: {x} vs {y}"),
+            (x, y) => assert_eq!(x, y),
+        }
     }
+    let two = &mine["two_to_one"];
+    assert!(
+        rel(two["ratio"].as_f64().expect("ratio"), 2.0) < 1e-9,
+        "{two}"
+    );
     // threshold: the Floquet threshold at the tuned bounce frequency.
     let args = |model: &'static str| {
         vec![
@@ -314,6 +327,12 @@ fn a_renamed_car_body_gets_the_built_in_numbers() {
     // Same equations, same search: equal to the bisection's tolerance.
     assert!(rel(x, y) < 1e-6, "{x} vs {y}");
     assert_eq!(mine["outcome"], built["outcome"]);
+    assert_eq!(mine["floquet"]["unstable_block"], "sway");
+    let (x, y) = (
+        mine["sway"]["rho_m"].as_f64().expect("rho"),
+        built["sway"]["rho_m"].as_f64().expect("rho"),
+    );
+    assert!(rel(x, y) < 1e-9, "{x} vs {y}");
 }
 
 #[test]
