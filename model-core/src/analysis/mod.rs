@@ -12,6 +12,13 @@
 //!   multipliers), the excitation amplitude at which a periodic response
 //!   loses stability, and stability charts over a frequency x amplitude
 //!   grid.
+//! - [`continuation`](mod@continuation): periodic orbits of the forced
+//!   system followed by pseudo-arclength continuation in the excitation
+//!   frequency, amplitude or a model parameter (single and multiple
+//!   shooting), with their Floquet multipliers, folds, period doublings
+//!   and Neimark-Sacker points located, branch switching onto the
+//!   period-doubled branch, and two-parameter curves of folds and period
+//!   doublings.
 //! - [`response`](mod@response): the linear frequency response
 //!   `H(i w) = (i w I - A)^-1 (B + i w B_rate)` from every input (value and
 //!   rate) to every state, and the response to several phased inputs.
@@ -36,6 +43,7 @@ use thiserror::Error;
 
 use crate::error::IntegrationError;
 
+pub mod continuation;
 pub mod floquet;
 pub mod linear;
 pub mod mms;
@@ -47,6 +55,11 @@ pub mod steady;
 #[cfg(test)]
 mod test_models;
 
+pub use continuation::{
+    continue_bifurcation, continue_orbits, orbit_at, switch_at_period_doubling, Bifurcation,
+    BifurcationCurve, BifurcationKind, Branch, ContinuationError, ContinuationOptions,
+    ContinuationPoint, CurvePoint, Detect, Forcing, Parameter, StateMeasure, StopReason,
+};
 pub use floquet::{
     floquet, floquet_multipliers, monodromy, periodic_orbit, stability_chart, threshold_amplitude,
     CellOutcome, ChartCell, FloquetAnalysis, FloquetOptions, Monodromy, Multiplier, PeriodicOrbit,
