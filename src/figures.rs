@@ -27,6 +27,7 @@ use std::sync::OnceLock;
 
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
 
@@ -139,6 +140,9 @@ pub enum SeriesStyle {
     Points,
     /// A polyline and a marker at each point.
     LinePoints,
+    /// A dashed polyline through the points in order (e.g. the unstable
+    /// part of a branch).
+    Dashed,
 }
 
 /// One labelled series of `(x, y)` points. Non-finite points (and, on a
@@ -364,8 +368,19 @@ impl LinePlot {
         for (k, (s, pts)) in self.series.iter().zip(data).enumerate() {
             let colour = Palette99::pick(k).to_rgba();
             let style = colour.stroke_width(2);
+            let dashed = s.style == SeriesStyle::Dashed;
             let lines = matches!(s.style, SeriesStyle::Line | SeriesStyle::LinePoints);
             let marks = matches!(s.style, SeriesStyle::Points | SeriesStyle::LinePoints);
+            if dashed {
+                for run in pts.split(|p| p.is_none()) {
+                    let run: Vec<(f64, f64)> = run.iter().flatten().copied().collect();
+                    if run.len() >= 2 {
+                        chart
+                            .draw_series(DashedLineSeries::new(run, 8, 6, style))
+                            .map_err(|e| fail(&e))?;
+                    }
+                }
+            }
             if lines {
                 // One polyline per run of drawable points.
                 for run in pts.split(|p| p.is_none()) {
@@ -400,8 +415,14 @@ impl LinePlot {
                             colour.mix(0.0).stroke_width(0)
                         };
                         let mark = if marks { colour } else { colour.mix(0.0) };
+                        let dash = if dashed {
+                            style
+                        } else {
+                            colour.mix(0.0).stroke_width(0)
+                        };
                         EmptyElement::at((x, y))
                             + PathElement::new(vec![(0, 0), (24, 0)], line)
+                            + DashedPathElement::new(vec![(0, 0), (24, 0)], 6, 3, dash)
                             + Circle::new((12, 0), 3, mark.filled())
                     });
                 labelled = true;
