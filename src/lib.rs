@@ -38,6 +38,7 @@ pub use model_macros;
 
 pub mod airspring_vehicle;
 pub mod cli;
+pub mod continuation_cli;
 pub mod figures;
 pub mod models;
 pub mod output;

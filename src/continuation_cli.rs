@@ -1,0 +1,587 @@
+//! `carbody continue`: the continuation of a model's periodic responses
+//! ([`model_core::analysis::continuation`]) for any model the command
+//! line registers. This module holds the arguments and a generic runner;
+//! the model (its preset and parameters) and the input the harmonic
+//! excitation drives come from the caller.
+//!
+//! The excitation is `u_input = A cos(2 pi f t)` (every other input at
+//! rest). The branch starts at the model's rest state, continues in
+//! `--param` from `--from` to `--to`, and, with `--switch-at-pd`, follows
+//! the period-doubled branch from every period doubling; with
+//! `--two-param NAME2`, the first period doubling (or, without one, the
+//! first fold) is continued in the two parameters, `NAME2` over
+//! `--two-param-from` to `--two-param-to`.
+//!
+//! Written to `--output DIR`, each file atomically:
+//! - `points.csv`: one row per point of every branch ([`POINTS_CSV_COLUMNS`],
+//!   then per state its mean, peak-to-peak and harmonic amplitudes at `f`
+//!   and `f / 2`);
+//! - `continuation.json`: `{"parameter", "points": [...], "bifurcations":
+//!   [{"kind": "fold" | "period-doubling" | "neimark-sacker", "parameter",
+//!   ...}], "stop", "branches": [...], "curve"}`;
+//! - `diagram_<dof>.svg` and `.png` per DOF: half the peak-to-peak value
+//!   against the parameter, stable solid, unstable dashed, bifurcations
+//!   marked.
+//!
+//! `--format json` prints `continuation.json` to stdout, `text` a
+//! summary.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use clap::{Args, ValueEnum};
+use model_core::analysis::continuation::{MAX_POINTS, MAX_SEGMENTS};
+use model_core::analysis::{
+    continue_bifurcation, continue_orbits, switch_at_period_doubling, BifurcationCurve,
+    BifurcationKind, Branch, ContinuationError, ContinuationOptions, Forcing, Parameter,
+};
+use model_core::{Model, PhasedHarmonic};
+use serde_json::{json, Value};
+
+use crate::cli::CliError;
+use crate::figures::{Figure, LinePlot, Series, SeriesStyle};
+use crate::output::write_atomic;
+
+/// What `carbody continue` prints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ContinueFormat {
+    /// `continuation.json` on stdout.
+    Json,
+    /// A summary of the branches and bifurcations.
+    Text,
+}
+
+/// Arguments of `carbody continue` (module docs).
+#[derive(Debug, Clone, Args)]
+pub struct ContinueArgs {
+    /// The continuation parameter: `frequency` (Hz), `amplitude` (input
+    /// units, m for a displacement) or a model parameter name.
+    #[arg(long)]
+    pub param: String,
+    /// Start of the parameter range.
+    #[arg(long, allow_hyphen_values = true)]
+    pub from: f64,
+    /// End of the parameter range.
+    #[arg(long, allow_hyphen_values = true)]
+    pub to: f64,
+    /// Excitation frequency (Hz), unless `--param frequency`.
+    #[arg(long = "frequency-hz")]
+    pub frequency_hz: Option<f64>,
+    /// Excitation amplitude, unless `--param amplitude`.
+    #[arg(long)]
+    pub amplitude: Option<f64>,
+    /// Follow the period-doubled branch from every period doubling.
+    #[arg(long = "switch-at-pd")]
+    pub switch_at_pd: bool,
+    /// Continue the first period doubling (or fold) in this second
+    /// parameter too.
+    #[arg(long = "two-param", requires_all = ["two_param_from", "two_param_to"])]
+    pub two_param: Option<String>,
+    /// Start of the second parameter's range.
+    #[arg(long = "two-param-from", allow_hyphen_values = true)]
+    pub two_param_from: Option<f64>,
+    /// End of the second parameter's range.
+    #[arg(long = "two-param-to", allow_hyphen_values = true)]
+    pub two_param_to: Option<f64>,
+    /// Largest number of points per branch (at most 100 000).
+    #[arg(long = "max-points", default_value_t = 2000)]
+    pub max_points: usize,
+    /// Shooting segments (1: single shooting; at most 64).
+    #[arg(long, default_value_t = 1)]
+    pub segments: usize,
+    /// Output directory.
+    #[arg(long)]
+    pub output: PathBuf,
+    /// What to print.
+    #[arg(long, value_enum, default_value_t = ContinueFormat::Text)]
+    pub format: ContinueFormat,
+}
+
+/// The leading columns of `points.csv`.
+pub const POINTS_CSV_COLUMNS: &str =
+    "branch,period_multiple,parameter,frequency_hz,amplitude,stable,max_multiplier,arclength";
+
+fn cli_error(e: ContinuationError) -> CliError {
+    match e {
+        ContinuationError::InvalidSetting { .. }
+        | ContinuationError::TooLarge { .. }
+        | ContinuationError::Param(_)
+        | ContinuationError::SameParameters { .. }
+        | ContinuationError::WrongKind { .. } => CliError::BadInput(e.to_string()),
+        other => CliError::Failed(other.to_string()),
+    }
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    write_atomic(path, bytes)
+        .map_err(|e| CliError::Failed(format!("cannot write `{}`: {e}", path.display())))
+}
+
+/// The forcing of the parameters that are not continued.
+fn forcing_of(args: &ContinueArgs, parameter: &Parameter) -> Result<Forcing, CliError> {
+    let need = |v: Option<f64>, flag: &str| {
+        v.ok_or_else(|| {
+            CliError::BadInput(format!(
+                "`{flag}` is required when `--param` is `{}`",
+                parameter.name()
+            ))
+        })
+    };
+    let (f, a) = match parameter {
+        Parameter::Frequency => (args.from, need(args.amplitude, "--amplitude")?),
+        Parameter::Amplitude => (need(args.frequency_hz, "--frequency-hz")?, args.from),
+        Parameter::Model(_) => (
+            need(args.frequency_hz, "--frequency-hz")?,
+            need(args.amplitude, "--amplitude")?,
+        ),
+    };
+    if !(f.is_finite() && f > 0.0) {
+        return Err(CliError::BadInput(format!(
+            "the excitation frequency must be finite and positive, got {f} Hz"
+        )));
+    }
+    if !a.is_finite() {
+        return Err(CliError::BadInput(format!(
+            "the excitation amplitude must be finite, got {a}"
+        )));
+    }
+    Ok(Forcing::new(f, a))
+}
+
+/// Runs `carbody continue` on `model` with the harmonic excitation on
+/// input `input` (module docs).
+///
+/// # Errors
+/// [`CliError::BadInput`] for invalid arguments (an input index out of
+/// range, a missing `--frequency-hz` or `--amplitude`, an unknown
+/// parameter, a count above its limit); [`CliError::Failed`] when no
+/// first orbit is found or a file cannot be written.
+pub fn run_continue<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    input: usize,
+    args: &ContinueArgs,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU> + Clone,
+{
+    if input >= NU {
+        return Err(CliError::BadInput(format!(
+            "input index {input} out of range: the model has {NU} inputs"
+        )));
+    }
+    if args.max_points > MAX_POINTS {
+        return Err(CliError::BadInput(format!(
+            "--max-points {} is above the limit {MAX_POINTS}",
+            args.max_points
+        )));
+    }
+    if args.segments > MAX_SEGMENTS {
+        return Err(CliError::BadInput(format!(
+            "--segments {} is above the limit {MAX_SEGMENTS}",
+            args.segments
+        )));
+    }
+    let parameter = Parameter::parse(&args.param);
+    let forcing = forcing_of(args, &parameter)?;
+    let family = move |f: f64, a: f64| {
+        let mut amplitude = [0.0; NU];
+        amplitude[input] = a;
+        PhasedHarmonic {
+            amplitude,
+            omega: 2.0 * std::f64::consts::PI * f,
+            phase: [0.0; NU],
+        }
+    };
+    let options = ContinuationOptions::default()
+        .max_points(args.max_points)
+        .segments(args.segments);
+    let main = continue_orbits(
+        model,
+        family,
+        forcing,
+        &parameter,
+        args.from,
+        args.to,
+        &model.rest_state(),
+        &options,
+    )
+    .map_err(cli_error)?;
+    let mut branches = vec![main];
+    if args.switch_at_pd {
+        let pds: Vec<_> = branches[0]
+            .of_kind(BifurcationKind::PeriodDoubling)
+            .cloned()
+            .collect();
+        for pd in &pds {
+            let b = switch_at_period_doubling(model, family, &branches[0], pd, &options)
+                .map_err(cli_error)?;
+            branches.push(b);
+        }
+    }
+    let curve = match (&args.two_param, args.two_param_from, args.two_param_to) {
+        (Some(name), Some(lo), Some(hi)) => {
+            let main = &branches[0];
+            let start = main
+                .of_kind(BifurcationKind::PeriodDoubling)
+                .next()
+                .or_else(|| main.of_kind(BifurcationKind::Fold).next());
+            match start {
+                Some(b) => Some(
+                    continue_bifurcation(
+                        model,
+                        family,
+                        main,
+                        b,
+                        &Parameter::parse(name),
+                        lo,
+                        hi,
+                        &options,
+                    )
+                    .map_err(cli_error)?,
+                ),
+                None => {
+                    return Err(CliError::Failed(format!(
+                        "no period doubling or fold on the branch to continue in `{name}`"
+                    )))
+                }
+            }
+        }
+        (Some(_), _, _) => {
+            return Err(CliError::BadInput(
+                "`--two-param` needs `--two-param-from` and `--two-param-to`".into(),
+            ))
+        }
+        _ => None,
+    };
+    let dir = &args.output;
+    write(
+        &dir.join("points.csv"),
+        points_csv::<M, NQ, NX, NU>(&branches).as_bytes(),
+    )?;
+    let document = continuation_json(&parameter, &branches, curve.as_ref());
+    let text = serde_json::to_string_pretty(&document)
+        .map_err(|e| CliError::Failed(format!("cannot encode the JSON: {e}")))?;
+    write(&dir.join("continuation.json"), text.as_bytes())?;
+    for (q, dof) in M::DOF_NAMES.iter().enumerate() {
+        let plot = diagram(&parameter, &branches, q, dof);
+        plot.write(&dir.join(format!("diagram_{dof}")))
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+    }
+    match args.format {
+        ContinueFormat::Json => println!("{text}"),
+        ContinueFormat::Text => print!("{}", summary(&parameter, &branches, curve.as_ref())),
+    }
+    Ok(())
+}
+
+/// `points.csv` (module docs).
+pub fn points_csv<M, const NQ: usize, const NX: usize, const NU: usize>(
+    branches: &[Branch<NX>],
+) -> String
+where
+    M: Model<NQ, NX, NU>,
+{
+    let mut out = String::from(POINTS_CSV_COLUMNS);
+    for name in M::STATE_NAMES {
+        let _ = write!(
+            out,
+            ",{name}_mean,{name}_peak_to_peak,{name}_first_harmonic,{name}_half_harmonic"
+        );
+    }
+    out.push('\n');
+    for (k, b) in branches.iter().enumerate() {
+        for p in &b.points {
+            let _ = write!(
+                out,
+                "{k},{},{},{},{},{},{},{}",
+                b.period_multiple,
+                p.parameter,
+                p.frequency_hz,
+                p.amplitude,
+                p.stable,
+                p.max_modulus,
+                p.arclength
+            );
+            for m in &p.measures {
+                let _ = write!(
+                    out,
+                    ",{},{},{},{}",
+                    m.mean, m.peak_to_peak, m.first_harmonic, m.half_harmonic
+                );
+            }
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// `continuation.json` (module docs): the points and bifurcations of all
+/// branches, each tagged with its branch index, and the main branch's
+/// stop reason.
+pub fn continuation_json<const NX: usize>(
+    parameter: &Parameter,
+    branches: &[Branch<NX>],
+    curve: Option<&BifurcationCurve>,
+) -> Value {
+    let tag = |k: usize, v: Value| match v {
+        Value::Object(mut m) => {
+            m.insert("branch".into(), json!(k));
+            Value::Object(m)
+        }
+        other => other,
+    };
+    let mut points = Vec::new();
+    let mut bifurcations = Vec::new();
+    for (k, b) in branches.iter().enumerate() {
+        for p in &b.points {
+            points.push(tag(k, serde_json::to_value(p).unwrap_or(Value::Null)));
+        }
+        for f in &b.bifurcations {
+            bifurcations.push(tag(k, serde_json::to_value(f).unwrap_or(Value::Null)));
+        }
+    }
+    let summary: Vec<Value> = branches
+        .iter()
+        .map(|b| {
+            json!({
+                "period_multiple": b.period_multiple,
+                "from": b.from,
+                "to": b.to,
+                "forcing": b.forcing,
+                "steps_per_period": b.steps_per_period,
+                "segments": b.segments,
+                "points": b.points.len(),
+                "stop": b.stop,
+            })
+        })
+        .collect();
+    json!({
+        "parameter": parameter.name(),
+        "points": points,
+        "bifurcations": bifurcations,
+        "stop": branches.first().map(|b| serde_json::to_value(&b.stop).unwrap_or(Value::Null)),
+        "branches": summary,
+        "curve": curve.map(|c| serde_json::to_value(c).unwrap_or(Value::Null)),
+    })
+}
+
+/// The bifurcation diagram of DOF `q`: half the peak-to-peak value
+/// against the parameter, stable runs solid, unstable dashed, the
+/// bifurcations as markers.
+pub fn diagram<const NX: usize>(
+    parameter: &Parameter,
+    branches: &[Branch<NX>],
+    q: usize,
+    dof: &str,
+) -> LinePlot {
+    let mut stable = Vec::new();
+    let mut unstable = Vec::new();
+    for b in branches {
+        let mut previous: Option<bool> = None;
+        for p in &b.points {
+            let point = (p.parameter, 0.5 * p.measures[q].peak_to_peak);
+            match previous {
+                Some(s) if s != p.stable => {
+                    // Close the run at this point so that the line is
+                    // continuous, then break the other run.
+                    let (run, other) = if s {
+                        (&mut stable, &mut unstable)
+                    } else {
+                        (&mut unstable, &mut stable)
+                    };
+                    run.push(point);
+                    run.push((f64::NAN, f64::NAN));
+                    other.push(point);
+                }
+                _ => {
+                    if p.stable {
+                        stable.push(point);
+                    } else {
+                        unstable.push(point);
+                    }
+                }
+            }
+            previous = Some(p.stable);
+        }
+        stable.push((f64::NAN, f64::NAN));
+        unstable.push((f64::NAN, f64::NAN));
+    }
+    let mut plot = LinePlot::new(
+        format!("continuation in {parameter}: {dof}"),
+        match parameter {
+            Parameter::Frequency => "frequency [Hz]".to_owned(),
+            other => other.name().to_owned(),
+        },
+        format!("{dof}: half peak-to-peak"),
+    )
+    .series(Series::line("stable", stable))
+    .series(Series::line("unstable", unstable).style(SeriesStyle::Dashed));
+    for kind in [
+        BifurcationKind::Fold,
+        BifurcationKind::PeriodDoubling,
+        BifurcationKind::NeimarkSacker,
+    ] {
+        let marks: Vec<(f64, f64)> = branches
+            .iter()
+            .flat_map(|b| b.of_kind(kind))
+            .map(|f| (f.parameter, 0.5 * f.measures[q].peak_to_peak))
+            .collect();
+        if !marks.is_empty() {
+            plot = plot.series(Series::points(kind.name(), marks));
+        }
+    }
+    plot
+}
+
+/// The text summary.
+pub fn summary<const NX: usize>(
+    parameter: &Parameter,
+    branches: &[Branch<NX>],
+    curve: Option<&BifurcationCurve>,
+) -> String {
+    let mut out = String::new();
+    for (k, b) in branches.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "branch {k} (period {} T): {} points in {parameter} from {} to {}, stop: {}",
+            b.period_multiple,
+            b.points.len(),
+            b.from,
+            b.to,
+            serde_json::to_string(&b.stop).unwrap_or_default()
+        );
+        for f in &b.bifurcations {
+            let _ = writeln!(
+                out,
+                "  {} at {parameter} = {} (frequency {} Hz, amplitude {}), multiplier {:+.6} {:+.6}i",
+                f.kind, f.parameter, f.frequency_hz, f.amplitude, f.critical.re, f.critical.im
+            );
+        }
+    }
+    if let Some(c) = curve {
+        let _ = writeln!(
+            out,
+            "{} curve in ({}, {}): {} points, stops: {}",
+            c.kind,
+            c.first,
+            c.second,
+            c.points.len(),
+            serde_json::to_string(&c.stops).unwrap_or_default()
+        );
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::*;
+
+    #[derive(Debug, Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: ContinueArgs,
+    }
+
+    fn parse(line: &[&str]) -> Result<ContinueArgs, clap::Error> {
+        Cli::try_parse_from(std::iter::once("continue").chain(line.iter().copied())).map(|c| c.args)
+    }
+
+    /// The amplitude continuation of the tuned 3-DOF at its bounce
+    /// frequency writes the three kinds of output; the JSON names the
+    /// period doubling, the switched branch has period 2T, and a missing
+    /// `--frequency-hz` is bad input.
+    #[test]
+    fn writes_points_json_and_diagrams() {
+        let dir = match tempfile::tempdir() {
+            Ok(d) => d,
+            Err(e) => panic!("{e}"),
+        };
+        let out = dir.path().join("out");
+        let out_text = out.to_string_lossy().into_owned();
+        let args = match parse(&[
+            "--param",
+            "amplitude",
+            "--from",
+            "0.001",
+            "--to",
+            "0.006",
+            "--frequency-hz",
+            "1.0194130127711776",
+            "--switch-at-pd",
+            "--output",
+            &out_text,
+            "--format",
+            "json",
+        ]) {
+            Ok(a) => a,
+            Err(e) => panic!("{e}"),
+        };
+        let model = match crate::presets::three_dof("tuned") {
+            Ok(m) => m,
+            Err(e) => panic!("{e}"),
+        };
+        if let Err(e) = run_continue(&model, 0, &args) {
+            panic!("{e}");
+        }
+        let text = match std::fs::read_to_string(out.join("continuation.json")) {
+            Ok(t) => t,
+            Err(e) => panic!("{e}"),
+        };
+        let v: Value = match serde_json::from_str(&text) {
+            Ok(v) => v,
+            Err(e) => panic!("{e}"),
+        };
+        let bifurcations = v["bifurcations"].as_array().cloned().unwrap_or_default();
+        assert_eq!(bifurcations.len(), 1, "{bifurcations:?}");
+        assert_eq!(bifurcations[0]["kind"], "period-doubling");
+        let a = bifurcations[0]["parameter"].as_f64().unwrap_or(f64::NAN);
+        assert!(a > 0.001 && a < 0.006, "{a}");
+        assert_eq!(v["stop"]["kind"], "range-left");
+        assert_eq!(v["branches"][1]["period_multiple"], 2);
+        let csv = std::fs::read_to_string(out.join("points.csv")).unwrap_or_default();
+        assert!(csv.starts_with(POINTS_CSV_COLUMNS));
+        assert!(csv.lines().any(|l| l.starts_with("1,2,")));
+        for dof in ["z_c", "y_c", "theta_c"] {
+            for ext in ["svg", "png"] {
+                assert!(out.join(format!("diagram_{dof}.{ext}")).is_file());
+            }
+        }
+
+        let missing = match parse(&[
+            "--param",
+            "amplitude",
+            "--from",
+            "0.001",
+            "--to",
+            "0.01",
+            "--output",
+            "x",
+        ]) {
+            Ok(a) => a,
+            Err(e) => panic!("{e}"),
+        };
+        assert!(matches!(
+            run_continue(&model, 0, &missing),
+            Err(CliError::BadInput(_))
+        ));
+        assert!(matches!(
+            run_continue(&model, 1, &args),
+            Err(CliError::BadInput(_))
+        ));
+        assert!(parse(&[
+            "--param",
+            "frequency",
+            "--from",
+            "1",
+            "--to",
+            "2",
+            "--output",
+            "x",
+            "--two-param",
+            "amplitude"
+        ])
+        .is_err());
+    }
+}
