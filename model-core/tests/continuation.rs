@@ -750,3 +750,64 @@ fn model_parameter_multiple_shooting_and_max_points() {
         assert!((a.re - b.re).abs() < 1e-9 && (a.im - b.im).abs() < 1e-9);
     }
 }
+
+/// A Neimark-Sacker point in closed form: the forced linear oscillator
+/// (the Duffing model with `gamma = 0`) continued in its damping ratio
+/// from 0.1 to -0.1. Its multipliers are `exp(lambda T)`,
+/// `lambda = w0 (-zeta +- i sqrt(1 - zeta^2))`, so the complex pair
+/// crosses the unit circle at `zeta = 0` with the angle `w0 T = 2 pi f0 / f`
+/// (mod 2 pi). With 256 RK4 steps per period, `|h lambda| = 0.0189`:
+/// RK4's own damping `(h w0)^6 / 144` per step moves the crossing by
+/// about `1e-10` in `zeta`, and its phase error `(h w0)^5 / 120` per step
+/// shifts the angle by about `5e-9`: tolerance `1e-8` on both.
+#[test]
+fn neimark_sacker_of_the_undamped_linear_oscillator() {
+    let model = Duffing {
+        w0: 2.0 * PI,
+        zeta: 0.1,
+        gamma: 0.0,
+    };
+    let f = 1.3;
+    let branch = ok(continue_orbits(
+        &model,
+        harmonic,
+        Forcing::new(f, 0.05),
+        &Parameter::parse("zeta"),
+        0.1,
+        -0.1,
+        &SVector::zeros(),
+        &ContinuationOptions::default(),
+    ));
+    assert!(
+        matches!(branch.stop, StopReason::RangeLeft { .. }),
+        "{:?}",
+        branch.stop
+    );
+    let ns: Vec<_> = branch.of_kind(BifurcationKind::NeimarkSacker).collect();
+    assert_eq!(ns.len(), 1, "{:?}", branch.bifurcations);
+    assert_eq!(branch.bifurcations.len(), 1);
+    let angle = ns[0].critical.im.atan2(ns[0].critical.re);
+    let expected = {
+        let a = (2.0 * PI * 1.0 / f).rem_euclid(2.0 * PI);
+        if a > PI {
+            2.0 * PI - a
+        } else {
+            a
+        }
+    };
+    println!(
+        "neimark-sacker at zeta = {:.3e}, |mu| - 1 = {:.2e}, angle {angle:.10} (closed form {expected:.10})",
+        ns[0].parameter,
+        ns[0].critical.modulus - 1.0
+    );
+    assert!(ns[0].parameter.abs() < 1e-8);
+    assert!((angle - expected).abs() < 1e-8);
+    for p in &branch.points {
+        assert_eq!(
+            p.stable,
+            p.parameter > ns[0].parameter,
+            "zeta = {}",
+            p.parameter
+        );
+    }
+}
