@@ -572,6 +572,13 @@ pub enum StopReason {
         /// The number of points.
         points: usize,
     },
+    /// A period-doubled branch returned to the orbit of half its period
+    /// (it ends at another period doubling of the primary branch, where
+    /// the doubled map has the multiplier +1); the last point is there.
+    Rejoined {
+        /// The parameter value there.
+        parameter: f64,
+    },
 }
 
 /// Mean, peak-to-peak and harmonic amplitudes of one state along an orbit.
@@ -1285,7 +1292,24 @@ trait SystemOf<const NQ: usize, const NX: usize, const NU: usize> {
     }
 
     fn multiple(&self) -> usize;
+
+    /// `x(qT / 2) - x(0)` of the orbit at `y`: zero when an orbit of even
+    /// period multiple has half its period.
+    fn half_period_defect(&self, y: &DVector<f64>) -> Result<SVector<f64, NX>, Failure> {
+        let n = self.n();
+        let k = self.params().len();
+        let p: Vec<f64> = (0..k).map(|j| y[n + j]).collect();
+        let (model, exc, period, _) = self.instance(&p)?;
+        let x0 = self.nodes(y)[0];
+        let steps = self.segment_steps() * (n / NX) / 2;
+        let half = rk4_flow(&model, &exc, 0.0, 0.5 * period, &x0, steps, None)
+            .map_err(|e| Failure::from_analysis(&e))?;
+        Ok(half - x0)
+    }
 }
+
+/// A scalar test function of a corrected point and its monodromy.
+type TestFn<'t, const NX: usize> = dyn Fn(&DVector<f64>, &SMatrix<f64, NX, NX>) -> Option<f64> + 't;
 
 /// A callback that sees the state at the start of every RK4 step.
 type Sampler<'s, const NX: usize> = &'s mut dyn FnMut(usize, &SVector<f64, NX>);
@@ -1429,6 +1453,9 @@ struct Follow<'o, const NX: usize> {
     /// The shift of the test function `g` on a two-parameter curve.
     border_shift: Option<f64>,
     detect: bool,
+    /// On a period-doubled branch: stop where it returns to the orbit of
+    /// half its period.
+    rejoin: bool,
 }
 
 struct Followed<const NX: usize> {
@@ -1597,7 +1624,32 @@ impl<const NX: usize> Follow<'_, NX> {
                 };
             }
             if self.detect {
-                found.extend(self.detect_between(sys, &current, &next, index));
+                let located = self.detect_between(sys, &current, &next, index);
+                if self.rejoin {
+                    // Through the orbit of half its period the branch goes
+                    // on as the half-period shift of itself: the defect
+                    // `x(qT / 2) - x(0)` reverses. (The doubled map's
+                    // multiplier only touches +1 there, so `det(M - I)`
+                    // keeps its sign.)
+                    if let Some(l) = self.rejoin_between(sys, &current, &next, index) {
+                        found.extend(located.into_iter().filter(|x| x.sigma < l.sigma));
+                        let arclength = current.arclength + l.sigma;
+                        let parameter = l.y[n];
+                        points.push(Accepted {
+                            y: l.y,
+                            monodromy: l.monodromy,
+                            tangent: current.tangent.clone(),
+                            iterations: 0,
+                            arclength,
+                        });
+                        return Followed {
+                            points,
+                            found,
+                            stop: StopReason::Rejoined { parameter },
+                        };
+                    }
+                }
+                found.extend(located);
             }
             if let Some(b) = border.as_mut() {
                 if let Ok(nb) = Border::at(&next.monodromy, b.shift) {
@@ -1649,7 +1701,44 @@ impl<const NX: usize> Follow<'_, NX> {
         out
     }
 
-    /// Illinois regula falsi on the arclength from `a` toward `b`.
+    /// The point between `a` and `b` where the half-period defect
+    /// reverses, located.
+    fn rejoin_between<S, const NQ: usize, const NU: usize>(
+        &self,
+        sys: &S,
+        a: &Accepted<NX>,
+        b: &Accepted<NX>,
+        after: usize,
+    ) -> Option<Located<NX>>
+    where
+        S: SystemOf<NQ, NX, NU>,
+    {
+        let da = sys.half_period_defect(&a.y).ok()?;
+        let db = sys.half_period_defect(&b.y).ok()?;
+        let (fa, fb) = (da.dot(&da), da.dot(&db));
+        if !(fa > 0.0 && fb < 0.0) {
+            return None;
+        }
+        let test = |y: &DVector<f64>, _: &SMatrix<f64, NX, NX>| {
+            sys.half_period_defect(y).ok().map(|d| da.dot(&d))
+        };
+        let l = self.locate_by(
+            sys,
+            a,
+            b,
+            BifurcationKind::PeriodDoubling,
+            fa,
+            fb,
+            after,
+            &test,
+        )?;
+        // A reversal through zero, not a turn of the defect.
+        let dl = sys.half_period_defect(&l.y).ok()?;
+        (dl.amax() <= 1e-3 * da.amax().max(db.amax())).then_some(l)
+    }
+
+    /// Illinois regula falsi on the arclength from `a` toward `b` on the
+    /// test function `k`.
     #[allow(clippy::too_many_arguments)]
     fn locate<S, const NQ: usize, const NU: usize>(
         &self,
@@ -1660,6 +1749,28 @@ impl<const NX: usize> Follow<'_, NX> {
         fa: f64,
         fb: f64,
         after: usize,
+    ) -> Option<Located<NX>>
+    where
+        S: SystemOf<NQ, NX, NU>,
+    {
+        let test =
+            |_: &DVector<f64>, m: &SMatrix<f64, NX, NX>| test_functions(m).ok().map(|t| t[k]);
+        self.locate_by(sys, a, b, KINDS[k], fa, fb, after, &test)
+    }
+
+    /// Illinois regula falsi on the arclength from `a` toward `b` on the
+    /// scalar `test` of a corrected point and its monodromy.
+    #[allow(clippy::too_many_arguments)]
+    fn locate_by<S, const NQ: usize, const NU: usize>(
+        &self,
+        sys: &S,
+        a: &Accepted<NX>,
+        b: &Accepted<NX>,
+        kind: BifurcationKind,
+        fa: f64,
+        fb: f64,
+        after: usize,
+        test: &TestFn<'_, NX>,
     ) -> Option<Located<NX>>
     where
         S: SystemOf<NQ, NX, NU>,
@@ -1686,10 +1797,9 @@ impl<const NX: usize> Follow<'_, NX> {
             let Ok((y, ev, _)) = sys.correct(&anchor, &row, None, o) else {
                 break;
             };
-            let Ok(t) = test_functions(&ev.monodromy) else {
+            let Some(f) = test(&y, &ev.monodromy) else {
                 break;
             };
-            let f = t[k];
             if best.as_ref().map_or(true, |b| f.abs() <= b.1.abs()) {
                 best = Some((s, f, y, ev.monodromy));
             }
@@ -1715,7 +1825,7 @@ impl<const NX: usize> Follow<'_, NX> {
         }
         let (sigma, _, y, monodromy) = best?;
         Some(Located {
-            kind: KINDS[k],
+            kind,
             y,
             monodromy,
             after,
@@ -2095,6 +2205,7 @@ where
         ranges: vec![sorted(from, to)],
         border_shift: None,
         detect: true,
+        rejoin: false,
     };
     let followed = follow.run(&sys, first.clone(), 0);
     let (points, bifurcations, stop) = assemble(&sys, vec![first], followed);
@@ -2173,7 +2284,16 @@ fn period_doubling_direction<const NX: usize>(
 /// in the branch's parameter, within its range (module docs, "Branch
 /// switching"). The first point is the period-doubling orbit itself; no
 /// bifurcation is looked for between it and the second point (the doubled
-/// map has the multiplier +1 there).
+/// map has the multiplier +1 there). Where the branch returns to the
+/// orbit of half its period (where the half-period defect
+/// `x(qT) - x(0)` reverses its direction between two points: another
+/// period doubling of the primary branch), it ends there with
+/// [`StopReason::Rejoined`]. That point is a branch point of the doubled
+/// problem, where the corrector is singular: it is located on the
+/// projection of the defect only until the corrector fails or the defect
+/// is below `1e-3` of its neighbours', and since the parameter is
+/// quadratic in the arclength there, its value is an estimate; the
+/// period doubling of the primary branch gives it accurately.
 ///
 /// # Errors
 /// [`ContinuationError::WrongKind`] for another kind of bifurcation;
@@ -2265,6 +2385,7 @@ where
         ranges: vec![sorted(branch.from, branch.to)],
         border_shift: None,
         detect: true,
+        rejoin: multiple % 2 == 0,
     };
     // The first step, off the period-doubling orbit, without detection.
     let mut ds = options.initial_step;
@@ -2487,6 +2608,7 @@ where
         ranges: vec![sorted(branch.from, branch.to), (lo2, hi2)],
         border_shift: Some(shift),
         detect: false,
+        rejoin: false,
     };
     let start = |t: DVector<f64>| Accepted {
         y: y0.clone(),
