@@ -104,8 +104,8 @@ fn bench(c: &mut Criterion) {
     };
     let mut g = c.benchmark_group("continuation");
     g.sample_size(10)
-        .measurement_time(Duration::from_secs(20))
-        .warm_up_time(Duration::from_secs(2));
+        .measurement_time(Duration::from_secs(10))
+        .warm_up_time(Duration::from_secs(1));
     g.bench_function("frequency_response_8mm", |b| {
         b.iter(|| one.install(|| continuation(black_box(&model))))
     });

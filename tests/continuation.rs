@@ -13,10 +13,10 @@
 use std::f64::consts::PI;
 
 use carbody::model_core::analysis::{
-    continue_orbits, floquet, mms_steady_states, orbit_at, steady_response,
-    switch_at_period_doubling, BifurcationKind, ContinuationOptions, Detuning, FloquetOptions,
-    Forcing, Parameter, PeriodicForcing, Probe, Projection, SteadyOptions, StopReason, SwayKind,
-    ThresholdOptions,
+    continue_bifurcation, continue_orbits, floquet, mms_steady_states, orbit_at, steady_response,
+    switch_at_period_doubling, threshold_amplitude, BifurcationKind, ContinuationOptions, Detuning,
+    FloquetOptions, Forcing, Parameter, PeriodicForcing, Probe, Projection, SteadyOptions,
+    StopReason, SwayKind, Threshold, ThresholdOptions,
 };
 use carbody::model_core::Harmonic;
 use carbody::presets::three_dof;
@@ -266,5 +266,140 @@ fn frequency_response_finds_both_tongue_edges() {
         "8 mm frequency response: {} points, {} bifurcations in {elapsed:?}",
         branch.points.len(),
         branch.bifurcations.len()
+    );
+    // The swaying branches from both edges.
+    for pd in &pds {
+        let started = std::time::Instant::now();
+        let swaying = ok(switch_at_period_doubling(
+            &model, harmonic, &branch, pd, &options,
+        ));
+        let roll_max = swaying
+            .points
+            .iter()
+            .map(|p| p.measures[THETA_C].half_harmonic)
+            .fold(0.0, f64::max);
+        let stable = swaying.points.iter().filter(|p| p.stable).count();
+        println!(
+            "swaying branch from {:.9} Hz: {} points ({stable} stable), largest roll {roll_max:.4e} \
+             rad, bifurcations {:?}, stop {:?}, {:?}",
+            pd.parameter,
+            swaying.points.len(),
+            swaying
+                .bifurcations
+                .iter()
+                .map(|b| (b.kind, b.parameter))
+                .collect::<Vec<_>>(),
+            swaying.stop,
+            started.elapsed()
+        );
+        match swaying.stop {
+            StopReason::RangeLeft { .. } => {}
+            // Back on the forced response at its other period doubling.
+            // The rejoining point is a branch point of the period-2T
+            // problem, where the corrector is singular and the parameter
+            // quadratic in the arclength: it is an estimate, used here
+            // only to tell which period doubling (they are 6e-3 apart).
+            StopReason::Rejoined { parameter } => {
+                let other = pds
+                    .iter()
+                    .find(|p| (p.parameter - pd.parameter).abs() > 1e-6);
+                let other = other.map_or(f64::NAN, |p| p.parameter);
+                println!(
+                    "  rejoined at {parameter:.9} Hz, the other period doubling at {other:.9} Hz"
+                );
+                assert!(
+                    (parameter - other).abs() < 1e-5 * other,
+                    "rejoined at {parameter} Hz"
+                );
+            }
+            ref other => panic!("{other:?}"),
+        }
+        assert!(roll_max > 1e-3);
+    }
+}
+
+/// The 2:1 tongue as a curve: the period doubling of the amplitude
+/// response at the bounce frequency continued in amplitude and frequency
+/// (0.98-1.06 Hz, up to 12 mm). Every point of the curve lies on the
+/// Floquet threshold at its frequency (the search of `carbody threshold
+/// --method floquet`, bisected to `1e-9`): tolerance `1e-6` relative, as
+/// for the single threshold.
+#[test]
+fn tongue_boundary_by_two_parameter_continuation() {
+    let model = ok(three_dof("tuned"));
+    let guess = ok(rolled_equilibrium(&model, 1e-4));
+    let options = ContinuationOptions::default();
+    let started = std::time::Instant::now();
+    let branch = ok(continue_orbits(
+        &model,
+        harmonic,
+        Forcing::new(F_BOUNCE, 0.001),
+        &Parameter::Amplitude,
+        0.001,
+        0.012,
+        &guess,
+        &options,
+    ));
+    let pd = branch
+        .of_kind(BifurcationKind::PeriodDoubling)
+        .next()
+        .cloned()
+        .unwrap_or_else(|| panic!("no period doubling: {:?}", branch.bifurcations));
+    let curve = ok(continue_bifurcation(
+        &model,
+        harmonic,
+        &branch,
+        &pd,
+        &Parameter::Frequency,
+        0.98,
+        1.06,
+        &options,
+    ));
+    let elapsed = started.elapsed();
+    for stop in &curve.stops {
+        assert!(matches!(stop, StopReason::RangeLeft { .. }), "{stop:?}");
+    }
+    let threshold_options = ThresholdOptions::default().relative_tolerance(1e-9);
+    let mut worst = 0.0f64;
+    let lowest = curve
+        .points
+        .iter()
+        .min_by(|a, b| a.first.total_cmp(&b.first))
+        .cloned()
+        .unwrap_or_else(|| panic!("empty curve"));
+    for p in &curve.points {
+        let (a, f) = (p.first, p.second);
+        assert!((p.critical.re + 1.0).abs() < 1e-6, "{:?}", p.critical);
+        let t = ok(threshold_amplitude(
+            &model,
+            |x| harmonic(f, x),
+            1.0 / f,
+            &guess,
+            0.0,
+            0.05,
+            &threshold_options,
+        ));
+        let Threshold::Found { amplitude, .. } = t else {
+            panic!("{f} Hz: {t:?}");
+        };
+        let rel = (a - amplitude) / amplitude;
+        worst = worst.max(rel.abs());
+        assert!(
+            rel.abs() < 1e-6,
+            "{f} Hz: curve {a} m, floquet {amplitude} m"
+        );
+    }
+    println!(
+        "3-DOF tongue: {} points, from ({:.6} Hz, {:.4} m) to ({:.6} Hz, {:.4} m), lowest \
+         {:.6} m at {:.6} Hz; largest relative difference to the floquet threshold {worst:.2e}; \
+         stops {:?}; {elapsed:?}",
+        curve.points.len(),
+        curve.points[0].second,
+        curve.points[0].first,
+        curve.points[curve.points.len() - 1].second,
+        curve.points[curve.points.len() - 1].first,
+        lowest.first,
+        lowest.second,
+        curve.stops
     );
 }
