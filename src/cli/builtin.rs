@@ -25,7 +25,7 @@ fn paper_commands(cmd: &ModelCommand) -> Option<Result<(), CliError>> {
         ModelCommand::Resonances(a) => resonances::run(a),
         ModelCommand::Sweep(a) => sweep::run(a),
         ModelCommand::Study(a) => study::run(a),
-        ModelCommand::Tune(_) | ModelCommand::Merge(_) => return None,
+        ModelCommand::Tune(_) | ModelCommand::Continue(_) | ModelCommand::Merge(_) => return None,
     })
 }
 

@@ -7,7 +7,7 @@ use model_core::Model;
 use super::app::Built;
 use super::common::ModelArgs;
 use super::{
-    chart, modes, params, resonances, response, simulate, threshold, tune, CliError, ModelCommand,
+    chart, continuation, modes, params, resonances, response, simulate, threshold, tune, CliError, ModelCommand,
 };
 
 /// Runs `cmd` on the model built by `build`.
@@ -25,6 +25,7 @@ where
         ModelCommand::Response(a) => response::run_model(&build(&a.model)?, a),
         ModelCommand::Resonances(a) => resonances::run_model(&build(&a.model)?, a),
         ModelCommand::Tune(a) => tune::run_model(&build(&a.model)?, a),
+        ModelCommand::Continue(a) => continuation::run_model(&build(&a.model)?, a),
         ModelCommand::Simulate(a) => simulate::run_model(&build(&a.model)?, a),
         ModelCommand::Threshold(a) => threshold::run_model(&build(&a.model)?, a),
         ModelCommand::Chart(a) => chart::run_model(&build(&a.model)?, a),

@@ -16,6 +16,7 @@ mod app;
 mod builtin;
 pub mod chart;
 mod common;
+mod continuation;
 pub mod compare;
 mod generic;
 mod merge;
@@ -153,6 +154,8 @@ pub(crate) enum ModelCommand {
     Study(study::StudyArgs),
     /// Solve one parameter so that two modes stand in a given frequency ratio.
     Tune(tune::TuneArgs),
+    /// Numerical continuation of the periodic response in frequency, amplitude or a parameter, with its bifurcations.
+    Continue(continuation::ContinueCmd),
 }
 
 impl ModelCommand {
@@ -169,6 +172,7 @@ impl ModelCommand {
             Self::Sweep(a) => &a.model,
             Self::Study(a) => &a.model,
             Self::Tune(a) => &a.model,
+            Self::Continue(a) => &a.model,
             Self::Merge(_) => return None,
         })
     }
@@ -187,6 +191,7 @@ impl ModelCommand {
             Self::Sweep(_) => "sweep",
             Self::Study(_) => "study",
             Self::Tune(_) => "tune",
+            Self::Continue(_) => "continue",
         }
     }
 }
