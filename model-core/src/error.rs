@@ -46,8 +46,9 @@ impl ParamError {
 
 /// An integration could not be carried to its end.
 ///
-/// Reaching `t_end` is a result, not an error; so is stopping at the step
-/// limit (see [`crate::integrate::Outcome`]).
+/// Reaching `t_end` is a result, not an error. Running out of step
+/// attempts is an error ([`IntegrationError::StepLimit`]): a run that
+/// stopped early is never returned as if it were complete.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum IntegrationError {
@@ -76,6 +77,15 @@ pub enum IntegrationError {
         value: f64,
         /// Why it is rejected.
         reason: &'static str,
+    },
+    /// The adaptive method used up its step attempts (accepted plus
+    /// rejected) before reaching the end time.
+    #[error("step limit `max_steps` = {max_steps} reached at t = {t} s before the end time")]
+    StepLimit {
+        /// The limit on step attempts.
+        max_steps: usize,
+        /// Time of the last accepted step (s).
+        t: f64,
     },
     /// A linear solve inside an implicit method failed.
     #[error("singular iteration matrix at t = {t} s")]

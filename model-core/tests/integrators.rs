@@ -4,7 +4,7 @@
 use approx::{assert_abs_diff_eq, assert_relative_eq};
 use model_core::integrate::{
     rk4_step, rk4_step_inplace, Dopri5, DopriOutput, Outcome, Rk4, Rodas4, Stats, StepControl,
-    Tolerances, Trajectory,
+    Stepper, Tolerances, Trajectory,
 };
 use model_core::nalgebra::{Complex, SMatrix, SVector};
 use model_core::{
@@ -835,31 +835,41 @@ fn dp5_uniform_grid_has_no_sliver_and_ends_on_t_end() {
 }
 
 #[test]
-fn dp5_step_limit_is_an_outcome() {
+fn dp5_step_limit_is_an_error_in_every_entry_point() {
     let p = undamped();
     let dp = Dopri5::default().with_max_steps(5);
-    let traj = dp
-        .integrate(&p.model, &p.excitation, 0.0, p.x0, p.t_end)
-        .unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(traj.outcome, Outcome::StepLimit);
-    assert_eq!(traj.stats.steps + traj.stats.rejected, 5);
-    let t_last = traj.last().map(|(t, _)| t).unwrap_or_default();
-    assert!(t_last < p.t_end);
-
-    let fin = dp
-        .integrate_final(&p.model, &p.excitation, 0.0, p.x0, p.t_end)
-        .unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(fin.outcome, Outcome::StepLimit);
-    assert_eq!(fin.t, t_last);
-
-    // Grid samples beyond the last accepted step are left out.
-    let grid = dp
-        .clone()
-        .with_output(DopriOutput::Grid { dt: 0.01 })
-        .integrate(&p.model, &p.excitation, 0.0, p.x0, p.t_end)
-        .unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(grid.outcome, Outcome::StepLimit);
-    assert!(grid.t.iter().all(|&t| t <= t_last));
+    let limit = |r: Result<Outcome, IntegrationError>| match r {
+        Err(IntegrationError::StepLimit { max_steps: 5, t }) => t,
+        other => panic!("expected the step limit, got {other:?}"),
+    };
+    let run = |d: &Dopri5| d.integrate(&p.model, &p.excitation, 0.0, p.x0, p.t_end);
+    let t_last = limit(run(&dp).map(|tr| tr.outcome));
+    assert!(t_last > 0.0 && t_last < p.t_end, "{t_last}");
+    let fin = dp.integrate_final(&p.model, &p.excitation, 0.0, p.x0, p.t_end);
+    assert_eq!(limit(fin.map(|f| f.outcome)), t_last);
+    let dense = dp.integrate_dense(&p.model, &p.excitation, 0.0, p.x0, p.t_end);
+    assert_eq!(limit(dense.map(|d| d.outcome)), t_last);
+    let observed = dp.integrate_observe(&p.model, &p.excitation, 0.0, p.x0, p.t_end, |_| {});
+    assert_eq!(limit(observed.map(|f| f.outcome)), t_last);
+    let grid = dp.clone().with_output(DopriOutput::Grid { dt: 0.01 });
+    assert_eq!(limit(run(&grid).map(|tr| tr.outcome)), t_last);
+    // The generic stepper stops at the same accepted step.
+    let mut work = Stepper::<2>::work(&dp);
+    let (mut t, mut x) = (0.0, p.x0);
+    let r = dp.advance_inplace(&p.model, &p.excitation, &mut t, &mut x, p.t_end, &mut work);
+    assert_eq!(limit(r.map(|()| Outcome::Reached)), t_last);
+    assert_eq!(t, t_last);
+    // Enough attempts: the same run reaches the end.
+    let enough = run(&Dopri5::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(enough.outcome, Outcome::Reached);
+    // No attempt at all is an invalid setting, not a limit.
+    assert!(matches!(
+        run(&Dopri5::default().with_max_steps(0)),
+        Err(IntegrationError::InvalidSetting {
+            name: "max_steps",
+            ..
+        })
+    ));
 }
 
 #[test]
@@ -1087,22 +1097,22 @@ fn invalid_settings_report_name_value_and_reason() {
     let dense = dp5().integrate_dense(m, e, 2.0, x0, 1.0);
     assert_invalid(dense, "t_end", 1.0, before);
 
-    // RODAS4: `validate` in field order, then the start and the end.
+    // RODAS4: `validate` in field order (the tolerances shared with
+    // DOPRI5, with its messages), then the start and the end.
     let ro = |r: Rodas4, t0: f64, t_end: f64| r.integrate(m, e, t0, x0, t_end);
     let r0 = Rodas4::default;
     let ge0 = "must be finite and >= 0";
-    assert_invalid(r0().with_rtol(-1.0).validate(), "rtol", -1.0, ge0);
+    assert_invalid(r0().with_rtol(-1.0).validate(), "rtol", -1.0, non_negative);
     assert_invalid(
         ro(r0().with_rtol(f64::NAN), 0.0, 1.0),
         "rtol",
         f64::NAN,
-        ge0,
+        non_negative,
     );
-    assert_invalid(ro(r0().with_atol(-1.0), 0.0, 1.0), "atol", -1.0, ge0);
-    assert_invalid(ro(r0().with_atol(inf), 0.0, 1.0), "atol", inf, ge0);
+    assert_invalid(ro(r0().with_atol(-1.0), 0.0, 1.0), "atol", -1.0, positive);
+    assert_invalid(ro(r0().with_atol(inf), 0.0, 1.0), "atol", inf, positive);
     let zeros = r0().with_rtol(0.0).with_atol(0.0);
-    let both = "rtol and atol may not both be zero";
-    assert_invalid(ro(zeros, 0.0, 1.0), "atol", 0.0, both);
+    assert_invalid(ro(zeros, 0.0, 1.0), "atol", 0.0, positive);
     assert_invalid(ro(r0().with_h_init(-1.0), 0.0, 1.0), "h_init", -1.0, ge0);
     assert_invalid(ro(r0().with_h_init(inf), 0.0, 1.0), "h_init", inf, ge0);
     assert_invalid(ro(r0().with_h_min(-1.0), 0.0, 1.0), "h_min", -1.0, ge0);
@@ -1211,4 +1221,78 @@ fn every_output_ends_exactly_on_t_end() {
         assert_eq!(rk4.t.last(), Some(&t_end));
     }
     assert!(inexact > 10, "the loop must exercise the rounding");
+}
+
+// ---------------------------------------------------------------------------
+// The stepper trait: every method on the same closed forms
+// ---------------------------------------------------------------------------
+
+/// Advances the damped oscillator with `method` through the trait, the
+/// state alone and with its variational matrix, and returns the largest
+/// errors of the state and of `X(t) = [x(t; e1), x(t; e2)]` (the free
+/// responses from the unit initial states, by linearity).
+fn stepper_errors<S: Stepper<2>>(method: &S) -> (f64, f64, Stats) {
+    let p = damped();
+    let o = p.model.clone();
+    let mut work = method.work();
+    let (mut t, mut x) = (0.0, p.x0);
+    method
+        .advance_inplace(&p.model, &Rest, &mut t, &mut x, p.t_end, &mut work)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(t, p.t_end);
+    let state_error = (x - (p.exact)(p.t_end)).amax();
+
+    let mut work = method.work();
+    let (mut t, mut x) = (0.0, p.x0);
+    let mut phi = SMatrix::<f64, 2, 2>::identity();
+    method
+        .advance_variational_inplace(
+            &p.model, &Rest, &mut t, &mut x, &mut phi, p.t_end, &mut work,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+    let exact = SMatrix::<f64, 2, 2>::from_columns(&[
+        free_response(&o, 1.0, 0.0, p.t_end),
+        free_response(&o, 0.0, 1.0, p.t_end),
+    ]);
+    let phi_error = (phi - exact).amax().max((x - (p.exact)(p.t_end)).amax());
+    (state_error, phi_error, S::stats(&work))
+}
+
+/// RK4 at h = 1e-3 (w0 = 2): global error about `t (h w0)^4 w0 / 120`,
+/// below 1e-11 over 10 s; the adaptive methods at `rtol = 1e-10`,
+/// `atol = 1e-12` keep the global error under 1e-7 (a hundred local
+/// tolerances over the few hundred steps of the run).
+#[test]
+fn every_stepper_matches_the_closed_forms_with_and_without_the_variational_matrix() {
+    let tol = Tolerances::new(1e-10, 1e-12);
+    let (rk4_x, rk4_phi, rk4_stats) = stepper_errors(&Rk4::new(1e-3));
+    let (dp_x, dp_phi, dp_stats) = stepper_errors(&Dopri5::new(tol));
+    let (ro_x, ro_phi, ro_stats) = stepper_errors(&Rodas4::new(tol));
+    println!(
+        "stepper errors: rk4 {rk4_x:.2e}/{rk4_phi:.2e} ({} steps), dopri5 {dp_x:.2e}/{dp_phi:.2e} \
+         ({} steps), rodas4 {ro_x:.2e}/{ro_phi:.2e} ({} steps)",
+        rk4_stats.steps, dp_stats.steps, ro_stats.steps
+    );
+    assert!(rk4_x < 1e-11 && rk4_phi < 1e-11);
+    assert!(dp_x < 1e-7 && dp_phi < 1e-7);
+    assert!(ro_x < 1e-7 && ro_phi < 1e-7);
+    assert_eq!(rk4_stats.steps, 10_000);
+}
+
+/// The RK4 stepper takes the steps of `Rk4::integrate_final` on the same
+/// grid (the last one, landing on `t_end`, may differ in its last bits).
+#[test]
+fn the_rk4_stepper_follows_the_rk4_grid() {
+    let p = forced();
+    let rk4 = Rk4::new(1e-2);
+    let fin = rk4
+        .integrate_final(&p.model, &p.excitation, 0.0, p.x0, p.t_end)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut work = Stepper::<2>::work(&rk4);
+    let (mut t, mut x) = (0.0, p.x0);
+    rk4.advance_inplace(&p.model, &p.excitation, &mut t, &mut x, p.t_end, &mut work)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(t, p.t_end);
+    assert_eq!(work.stats().steps, fin.stats.steps);
+    assert_relative_eq!(x, fin.x, max_relative = 1e-13);
 }

@@ -313,8 +313,8 @@ fn settings_json(o: &StiffnessOptions) -> Value {
         "tolerance": o.tolerance,
         "samples_per_period": o.samples_per_period,
         "max_periods": o.max_periods,
-        "rtol": o.integrator.rtol,
-        "atol": o.integrator.atol,
+        "rtol": o.integrator.tol.rtol,
+        "atol": o.integrator.tol.atol,
     })
 }
 

@@ -782,7 +782,7 @@ pub fn run(ctx: &Context) -> Result<SectionReport, ReproduceError> {
         "Dynamic stiffness: first harmonic of the force under z = X sin(2 pi f t) after the transient (RODAS4, rtol {:e}, {} samples \
          per period, converged to {} relative); energy balance with heat transfer (Table 1's h = 200 W/(m^2 K)); limits: isothermal \
          combined volume {}, adiabatic closed chamber {}.",
-        o.integrator.rtol,
+        o.integrator.tol.rtol,
         o.samples_per_period,
         o.tolerance,
         kn(spring.params().combined_volume_stiffness(1.0)),

@@ -16,25 +16,22 @@
 //! below 1. Liouville's formula `det X(T) = exp(int_0^T tr J dt)` is a
 //! check of the integration.
 //!
-//! The state and the variational equations are integrated together by the
-//! classical fixed-step Runge-Kutta method of order 4 (Hairer, Norsett &
-//! Wanner, *Solving ODEs I*, Sec. II.1), the augmented state `(x, X)`
-//! kept in `SVector<f64, NX>` and `SMatrix<f64, NX, NX>` stages:
+//! The state and the variational equations are integrated together, as
+//! the augmented state `(x, X)`, by any [`Stepper`]
+//! ([`Stepper::variational_step_inplace`]); a [`PeriodStepper`] chooses
+//! the stepper for one period of an orbit. The `_with` functions take it;
+//! the others use the default, the classical fixed-step RK4 on a grid
+//! chosen from the Jacobian ([`SpectralRk4`], from the grid settings of
+//! [`FloquetOptions`]). With RK4 the stages of `X` use `J` at the stages
+//! of `x`, so `X(T)` is the exact derivative of the discrete period map
+//! and Newton converges quadratically to the discrete fixed point. With
+//! an adaptive method ([`crate::integrate::Dopri5`], or
+//! [`crate::integrate::Rodas4`] for a stiff model) the step sizes follow
+//! the error of `(x, X)`; `X(T)` then differs from the derivative of the
+//! discrete map by about the tolerance and Newton converges linearly at
+//! that rate.
 //!
-//! ```text
-//!   0   |
-//!  1/2  | 1/2
-//!  1/2  |  0   1/2
-//!   1   |  0    0    1
-//! ------+--------------------
-//!       | 1/6  1/3  1/3  1/6
-//! ```
-//!
-//! Because the stages of `X` use `J` at the stages of `x`, `X(T)` is the
-//! exact derivative of the discrete period map, so Newton converges
-//! quadratically to the discrete fixed point.
-//!
-//! # Step count
+//! # Step count of the default RK4
 //! A period is cut into `N` equal steps, with
 //! `N = max(steps_per_period, ceil(T rho / max_h_lambda))` and `rho` the
 //! largest eigenvalue modulus of `J` at the start of the orbit: RK4 is
@@ -55,8 +52,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::{dense_eigenvalues, non_negative, to_dynamic, AnalysisError};
-use crate::error::IntegrationError;
 use crate::excitation::Excitation;
+use crate::integrate::{Dopri5, Rk4, Rodas4, Stepper};
 use crate::model::Model;
 
 /// Context of the errors of the shooting iteration (see
@@ -138,6 +135,15 @@ impl FloquetOptions {
         self
     }
 
+    /// The default period stepper with the grid settings of these options.
+    pub fn spectral_rk4(&self) -> SpectralRk4 {
+        SpectralRk4 {
+            steps_per_period: self.steps_per_period,
+            max_h_lambda: self.max_h_lambda,
+            max_steps_per_period: self.max_steps_per_period,
+        }
+    }
+
     fn validate(&self) -> Result<(), AnalysisError> {
         if self.steps_per_period == 0 {
             return Err(AnalysisError::InvalidSetting {
@@ -185,67 +191,15 @@ pub struct Monodromy<const NX: usize> {
     pub matrix: SMatrix<f64, NX, NX>,
 }
 
-fn non_finite<Mo, const NQ: usize, const NX: usize, const NU: usize>(
-    t: f64,
-    x: &SVector<f64, NX>,
-    phi: Option<&SMatrix<f64, NX, NX>>,
-) -> Option<AnalysisError>
-where
-    Mo: Model<NQ, NX, NU>,
-{
-    let bad_state = x.iter().position(|v| !v.is_finite());
-    let bad_column = phi.and_then(|p| {
-        p.column_iter()
-            .position(|c| c.iter().any(|v| !v.is_finite()))
-    });
-    let index = bad_state.or(bad_column)?;
-    Some(AnalysisError::Integration(IntegrationError::NonFinite {
-        t,
-        component: Mo::STATE_NAMES.get(index).copied().unwrap_or("?"),
-    }))
-}
-
-/// RK4 over `steps` steps of size `h` from `t0`, state only.
-fn rk4_state<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
-    model: &Mo,
-    excitation: &E,
-    t0: f64,
-    h: f64,
-    steps: usize,
-    x0: &SVector<f64, NX>,
-) -> Result<SVector<f64, NX>, AnalysisError>
-where
-    Mo: Model<NQ, NX, NU>,
-    E: Excitation<NU>,
-{
-    let mut x = *x0;
-    for n in 0..steps {
-        // Times from the step index, not accumulated: no drift of the phase.
-        let t = t0 + n as f64 * h;
-        let u1 = excitation.sample(t);
-        let u2 = excitation.sample(t + 0.5 * h);
-        let u4 = excitation.sample(t + h);
-        let k1 = model.rhs(&x, &u1);
-        let k2 = model.rhs(&(x + k1 * (0.5 * h)), &u2);
-        let k3 = model.rhs(&(x + k2 * (0.5 * h)), &u2);
-        let k4 = model.rhs(&(x + k3 * h), &u4);
-        x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
-        if let Some(e) = non_finite::<Mo, NQ, NX, NU>(t + h, &x, None) {
-            return Err(e);
-        }
-    }
-    Ok(x)
-}
-
 /// Integrates the state and the variational equations `X' = J X`,
 /// `X(t0) = I`, over one period by fixed-step RK4 (see the module docs),
 /// `steps` steps of `period / steps`.
 ///
 /// # Errors
-/// [`AnalysisError::Integration`] with [`IntegrationError::NonFinite`]
-/// when the state or `X` becomes NaN or infinite (the response diverged);
-/// [`AnalysisError::InvalidSetting`] for a non-positive period or zero
-/// steps.
+/// [`AnalysisError::Integration`] with
+/// [`crate::IntegrationError::NonFinite`] when the state or `X` becomes NaN
+/// or infinite (the response diverged); [`AnalysisError::InvalidSetting`]
+/// for a non-positive period or zero steps.
 pub fn monodromy<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
     model: &Mo,
     excitation: &E,
@@ -266,70 +220,216 @@ where
             reason: "must be at least 1",
         });
     }
-    let h = period / steps as f64;
-    let half = 0.5 * h;
-    let sixth = h / 6.0;
+    monodromy_with(
+        model,
+        excitation,
+        t0,
+        period,
+        x0,
+        &Rk4::new(period / steps as f64),
+    )
+}
+
+/// Integrates the state and the variational equations `X' = J X`,
+/// `X(t0) = I`, from `t0` over one period (s) with `stepper`.
+///
+/// # Errors
+/// [`AnalysisError::Integration`] with the stepper's error (a
+/// [`crate::IntegrationError::NonFinite`] state or `X` when the response
+/// diverged); [`AnalysisError::InvalidSetting`] for a non-positive period
+/// or invalid stepper settings.
+pub fn monodromy_with<Mo, E, S, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    t0: f64,
+    period: f64,
+    x0: &SVector<f64, NX>,
+    stepper: &S,
+) -> Result<Monodromy<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    S: Stepper<NX>,
+{
+    check_period(period)?;
+    stepper.validate()?;
+    Ok(period_map(model, excitation, t0, period, x0, stepper)?.0)
+}
+
+/// The period map and its monodromy from `t0`, with the accepted steps.
+fn period_map<Mo, E, S, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    t0: f64,
+    period: f64,
+    x0: &SVector<f64, NX>,
+    stepper: &S,
+) -> Result<(Monodromy<NX>, usize), AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    S: Stepper<NX>,
+{
+    let mut work = stepper.work();
+    let mut t = t0;
     let mut x = *x0;
     let mut phi = SMatrix::<f64, NX, NX>::identity();
-    for n in 0..steps {
-        let t = t0 + n as f64 * h;
-        let u1 = excitation.sample(t);
-        let u2 = excitation.sample(t + half);
-        let u4 = excitation.sample(t + h);
+    stepper.advance_variational_inplace(
+        model,
+        excitation,
+        &mut t,
+        &mut x,
+        &mut phi,
+        t0 + period,
+        &mut work,
+    )?;
+    Ok((
+        Monodromy {
+            x_end: x,
+            matrix: phi,
+        },
+        S::stats(&work).steps,
+    ))
+}
 
-        // Component loops rather than vector and matrix expressions: the
-        // same arithmetic in the same order (bit for bit), without the
-        // temporaries. The products with the Jacobian stay nalgebra's.
-        let x_stage = |k: &SVector<f64, NX>, c: f64| {
-            let mut y = x;
-            for j in 0..NX {
-                y[j] += k[j] * c;
-            }
-            y
-        };
-        let phi_stage = |p: &SMatrix<f64, NX, NX>, c: f64| {
-            let mut m = phi;
-            for j in 0..NX * NX {
-                m[j] += p[j] * c;
-            }
-            m
-        };
-        let k1 = model.rhs(&x, &u1);
-        let p1 = model.jacobian(&x, &u1) * phi;
-        let x2 = x_stage(&k1, half);
-        let k2 = model.rhs(&x2, &u2);
-        let p2 = model.jacobian(&x2, &u2) * phi_stage(&p1, half);
-        let x3 = x_stage(&k2, half);
-        let k3 = model.rhs(&x3, &u2);
-        let p3 = model.jacobian(&x3, &u2) * phi_stage(&p2, half);
-        let x4 = x_stage(&k3, h);
-        let k4 = model.rhs(&x4, &u4);
-        let p4 = model.jacobian(&x4, &u4) * phi_stage(&p3, h);
+/// How one period of a periodic orbit is integrated: the [`Stepper`] for
+/// an orbit of period `period` (s) that starts near `x0`.
+///
+/// Implemented by [`SpectralRk4`] (the default: RK4 on a grid chosen from
+/// the Jacobian), [`Rk4`] (its step size rounded down to divide the
+/// period), and the adaptive [`Dopri5`] and [`Rodas4`] (used as they are).
+pub trait PeriodStepper<const NX: usize>: Sync {
+    /// The stepper this chooses.
+    type Stepper: Stepper<NX>;
 
-        for j in 0..NX {
-            x[j] += (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * sixth;
-        }
-        for j in 0..NX * NX {
-            phi[j] += (p1[j] + (p2[j] + p3[j]) * 2.0 + p4[j]) * sixth;
-        }
-        if let Some(e) = non_finite::<Mo, NQ, NX, NU>(t + h, &x, Some(&phi)) {
-            return Err(e);
-        }
+    /// The stepper for one period of the orbit near `x0`.
+    ///
+    /// # Errors
+    /// [`AnalysisError::TooManySteps`] when a fixed grid would need more
+    /// steps than allowed; [`AnalysisError::InvalidSetting`] for invalid
+    /// settings.
+    fn for_period<Mo, E, const NQ: usize, const NU: usize>(
+        &self,
+        model: &Mo,
+        excitation: &E,
+        period: f64,
+        x0: &SVector<f64, NX>,
+    ) -> Result<Self::Stepper, AnalysisError>
+    where
+        Mo: Model<NQ, NX, NU>,
+        E: Excitation<NU>;
+}
+
+/// The default period stepper: classic RK4 with `N` equal steps per
+/// period, `N = max(steps_per_period, ceil(T rho / max_h_lambda))` and
+/// `rho` the spectral radius of the Jacobian at the start of the orbit
+/// (see the module docs, "Step count of the default RK4").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpectralRk4 {
+    /// Minimum steps per period.
+    pub steps_per_period: usize,
+    /// Largest `h |lambda|` for the fastest eigenvalue of the Jacobian.
+    pub max_h_lambda: f64,
+    /// Limit on the steps per period; more is
+    /// [`AnalysisError::TooManySteps`].
+    pub max_steps_per_period: usize,
+}
+
+impl<const NX: usize> PeriodStepper<NX> for SpectralRk4 {
+    type Stepper = Rk4;
+
+    fn for_period<Mo, E, const NQ: usize, const NU: usize>(
+        &self,
+        model: &Mo,
+        excitation: &E,
+        period: f64,
+        x0: &SVector<f64, NX>,
+    ) -> Result<Rk4, AnalysisError>
+    where
+        Mo: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        let steps = steps_per_period(model, excitation, period, x0, self)?;
+        Ok(Rk4::new(period / steps as f64))
     }
-    Ok(Monodromy {
-        x_end: x,
-        matrix: phi,
-    })
+}
+
+impl<const NX: usize> PeriodStepper<NX> for Rk4 {
+    type Stepper = Rk4;
+
+    /// `ceil(T / dt)` equal steps per period.
+    fn for_period<Mo, E, const NQ: usize, const NU: usize>(
+        &self,
+        _model: &Mo,
+        _excitation: &E,
+        period: f64,
+        _x0: &SVector<f64, NX>,
+    ) -> Result<Rk4, AnalysisError>
+    where
+        Mo: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        Stepper::<NX>::validate(self)?;
+        let n = (period / self.dt - 1e-9).ceil().max(1.0);
+        // Beyond 2^53 steps the grid times are no longer distinct.
+        if n >= 9.007_199_254_740_992e15 {
+            return Err(AnalysisError::InvalidSetting {
+                name: "dt",
+                value: self.dt,
+                reason: "too small for the period",
+            });
+        }
+        Ok(Rk4::new(period / n))
+    }
+}
+
+impl<const NX: usize> PeriodStepper<NX> for Dopri5 {
+    type Stepper = Dopri5;
+
+    fn for_period<Mo, E, const NQ: usize, const NU: usize>(
+        &self,
+        _model: &Mo,
+        _excitation: &E,
+        _period: f64,
+        _x0: &SVector<f64, NX>,
+    ) -> Result<Dopri5, AnalysisError>
+    where
+        Mo: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        Ok(self.clone())
+    }
+}
+
+impl<const NX: usize> PeriodStepper<NX> for Rodas4
+where
+    Rodas4: Stepper<NX>,
+{
+    type Stepper = Rodas4;
+
+    fn for_period<Mo, E, const NQ: usize, const NU: usize>(
+        &self,
+        _model: &Mo,
+        _excitation: &E,
+        _period: f64,
+        _x0: &SVector<f64, NX>,
+    ) -> Result<Rodas4, AnalysisError>
+    where
+        Mo: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        Ok(*self)
+    }
 }
 
 /// RK4 steps per period for `options` at the state `x0` (see the module
-/// docs, "Step count").
+/// docs, "Step count of the default RK4").
 fn steps_per_period<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
     model: &Mo,
     excitation: &E,
     period: f64,
     x0: &SVector<f64, NX>,
-    options: &FloquetOptions,
+    options: &SpectralRk4,
 ) -> Result<usize, AnalysisError>
 where
     Mo: Model<NQ, NX, NU>,
@@ -373,20 +473,22 @@ pub struct PeriodicOrbit<const NX: usize> {
     pub steps_per_period: usize,
 }
 
-fn shoot<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
+#[allow(clippy::too_many_arguments)]
+fn shoot<Mo, E, S, const NQ: usize, const NX: usize, const NU: usize>(
     model: &Mo,
     excitation: &E,
     period: f64,
     start: &SVector<f64, NX>,
-    steps: usize,
+    stepper: &S,
     options: &FloquetOptions,
 ) -> Result<PeriodicOrbit<NX>, AnalysisError>
 where
     Mo: Model<NQ, NX, NU>,
     E: Excitation<NU>,
+    S: Stepper<NX>,
 {
     let mut x = *start;
-    let mut mono = monodromy(model, excitation, 0.0, period, &x, steps)?;
+    let (mut mono, mut steps) = period_map(model, excitation, 0.0, period, &x, stepper)?;
     let mut residual = (mono.x_end - x).amax();
     for iteration in 0..=options.max_newton_iterations {
         if residual <= options.tolerance * (1.0 + x.amax()) {
@@ -416,11 +518,12 @@ where
         let mut accepted = false;
         for _ in 0..12 {
             let trial = x + step * alpha;
-            if let Ok(m) = monodromy(model, excitation, 0.0, period, &trial, steps) {
+            if let Ok((m, n)) = period_map(model, excitation, 0.0, period, &trial, stepper) {
                 let r = (m.x_end - trial).amax();
                 if r < residual {
                     x = trial;
                     mono = m;
+                    steps = n;
                     residual = r;
                     accepted = true;
                     break;
@@ -444,7 +547,35 @@ where
 }
 
 /// The periodic steady state of `model` under `excitation` of period
-/// `period` (s) near `guess`, by shooting (see the module docs).
+/// `period` (s) near `guess`, by shooting (see the module docs), with the
+/// default RK4 ([`FloquetOptions::spectral_rk4`]).
+///
+/// # Errors
+/// Those of [`periodic_orbit_with`].
+pub fn periodic_orbit<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    period: f64,
+    guess: &SVector<f64, NX>,
+    options: &FloquetOptions,
+) -> Result<PeriodicOrbit<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    periodic_orbit_with(
+        model,
+        excitation,
+        period,
+        guess,
+        options,
+        &options.spectral_rk4(),
+    )
+}
+
+/// The periodic steady state of `model` under `excitation` of period
+/// `period` (s) near `guess`, by shooting with the stepper `method`
+/// chooses (see the module docs).
 ///
 /// Shooting starts from the state after
 /// [`FloquetOptions::transient_periods`] periods of integration from
@@ -458,18 +589,22 @@ where
 /// [`AnalysisError::Integration`] (the response diverged) when no start
 /// leads to an orbit, the error of the first start reported;
 /// [`AnalysisError::TooManySteps`] when the Jacobian is too stiff for the
-/// step limit; [`AnalysisError::InvalidSetting`] for invalid options or
+/// step limit of the default RK4; [`AnalysisError::Integration`] with
+/// [`crate::IntegrationError::StepLimit`] when an adaptive method runs out
+/// of steps; [`AnalysisError::InvalidSetting`] for invalid options or
 /// period; [`AnalysisError::NonFinite`] for a non-finite guess.
-pub fn periodic_orbit<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
+pub fn periodic_orbit_with<Mo, E, P, const NQ: usize, const NX: usize, const NU: usize>(
     model: &Mo,
     excitation: &E,
     period: f64,
     guess: &SVector<f64, NX>,
     options: &FloquetOptions,
+    method: &P,
 ) -> Result<PeriodicOrbit<NX>, AnalysisError>
 where
     Mo: Model<NQ, NX, NU>,
     E: Excitation<NU>,
+    P: PeriodStepper<NX>,
 {
     options.validate()?;
     check_period(period)?;
@@ -478,26 +613,22 @@ where
             context: "periodic orbit guess",
         });
     }
-    let steps = steps_per_period(model, excitation, period, guess, options)?;
-    let h = period / steps as f64;
+    let stepper = method.for_period(model, excitation, period, guess)?;
+    stepper.validate()?;
     let mut first_error = None;
     let mut starts = Vec::with_capacity(2);
     if options.transient_periods > 0 {
-        match rk4_state(
-            model,
-            excitation,
-            0.0,
-            h,
-            steps * options.transient_periods,
-            guess,
-        ) {
-            Ok(x) => starts.push(x),
-            Err(e) => first_error = Some(e),
+        let mut work = stepper.work();
+        let (mut t, mut x) = (0.0, *guess);
+        let t_end = period * options.transient_periods as f64;
+        match stepper.advance_inplace(model, excitation, &mut t, &mut x, t_end, &mut work) {
+            Ok(()) => starts.push(x),
+            Err(e) => first_error = Some(AnalysisError::from(e)),
         }
     }
     starts.push(*guess);
     for start in &starts {
-        match shoot(model, excitation, period, start, steps, options) {
+        match shoot(model, excitation, period, start, &stepper, options) {
             Ok(orbit) => return Ok(orbit),
             Err(e) if e.is_escape() => {
                 first_error.get_or_insert(e);
@@ -565,7 +696,8 @@ impl<const NX: usize> FloquetAnalysis<NX> {
     }
 }
 
-/// [`periodic_orbit`], then [`floquet_multipliers`] of its monodromy.
+/// [`periodic_orbit`], then [`floquet_multipliers`] of its monodromy,
+/// with the default RK4 ([`FloquetOptions::spectral_rk4`]).
 ///
 /// # Errors
 /// Those of [`periodic_orbit`] and [`floquet_multipliers`].
@@ -580,7 +712,36 @@ where
     Mo: Model<NQ, NX, NU>,
     E: Excitation<NU>,
 {
-    let orbit = periodic_orbit(model, excitation, period, guess, options)?;
+    floquet_with(
+        model,
+        excitation,
+        period,
+        guess,
+        options,
+        &options.spectral_rk4(),
+    )
+}
+
+/// [`periodic_orbit_with`], then [`floquet_multipliers`] of its
+/// monodromy: the Floquet analysis with the stepper `method` chooses
+/// (e.g. [`Rodas4`] for a stiff model).
+///
+/// # Errors
+/// Those of [`periodic_orbit_with`] and [`floquet_multipliers`].
+pub fn floquet_with<Mo, E, P, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    period: f64,
+    guess: &SVector<f64, NX>,
+    options: &FloquetOptions,
+    method: &P,
+) -> Result<FloquetAnalysis<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    P: PeriodStepper<NX>,
+{
+    let orbit = periodic_orbit_with(model, excitation, period, guess, options, method)?;
     let multipliers = floquet_multipliers(&orbit.monodromy)?;
     let max_modulus = multipliers.first().map_or(0.0, |m| m.modulus);
     Ok(FloquetAnalysis {
@@ -703,18 +864,20 @@ enum Evaluation<const NX: usize> {
     Escaped(String),
 }
 
-fn evaluate<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
+fn evaluate<Mo, E, P, const NQ: usize, const NX: usize, const NU: usize>(
     model: &Mo,
     excitation: &E,
     period: f64,
     guess: &SVector<f64, NX>,
     options: &FloquetOptions,
+    method: &P,
 ) -> Result<Evaluation<NX>, AnalysisError>
 where
     Mo: Model<NQ, NX, NU>,
     E: Excitation<NU>,
+    P: PeriodStepper<NX>,
 {
-    match floquet(model, excitation, period, guess, options) {
+    match floquet_with(model, excitation, period, guess, options, method) {
         Ok(f) => Ok(Evaluation::Done {
             max_modulus: f.max_modulus,
             x0: f.orbit.x0,
@@ -738,6 +901,9 @@ where
 /// found by the scan is reported: a narrower unstable window between two
 /// scan points can be missed.
 ///
+/// Uses the default RK4 ([`FloquetOptions::spectral_rk4`]);
+/// [`threshold_amplitude_with`] takes any [`PeriodStepper`].
+///
 /// # Errors
 /// [`AnalysisError::InvalidSetting`] for bounds that are not
 /// `0 <= min < max` and finite, fewer than 2 scan points or a
@@ -757,6 +923,40 @@ where
     Mo: Model<NQ, NX, NU>,
     E: Excitation<NU>,
     F: Fn(f64) -> E,
+{
+    threshold_amplitude_with(
+        model,
+        family,
+        period,
+        guess,
+        min_amplitude,
+        max_amplitude,
+        options,
+        &options.floquet.spectral_rk4(),
+    )
+}
+
+/// [`threshold_amplitude`] with the stepper `method` chooses for each
+/// Floquet analysis (e.g. [`Rodas4`] for a stiff model).
+///
+/// # Errors
+/// As [`threshold_amplitude`], with the errors of [`floquet_with`].
+#[allow(clippy::too_many_arguments)]
+pub fn threshold_amplitude_with<Mo, E, F, P, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    family: F,
+    period: f64,
+    guess: &SVector<f64, NX>,
+    min_amplitude: f64,
+    max_amplitude: f64,
+    options: &ThresholdOptions,
+    method: &P,
+) -> Result<Threshold, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64) -> E,
+    P: PeriodStepper<NX>,
 {
     non_negative("min_amplitude", min_amplitude)?;
     if !(max_amplitude.is_finite() && max_amplitude > min_amplitude) {
@@ -793,7 +993,7 @@ where
             min_amplitude + (max_amplitude - min_amplitude) * k as f64 / (n - 1) as f64
         };
         evaluations += 1;
-        match evaluate(model, &family(a), period, &warm, fo)? {
+        match evaluate(model, &family(a), period, &warm, fo, method)? {
             Evaluation::Escaped(reason) => {
                 return Ok(Threshold::ResponseEscapes {
                     amplitude: a,
@@ -833,7 +1033,7 @@ where
         }
         let mid = 0.5 * (lo + hi);
         evaluations += 1;
-        match evaluate(model, &family(mid), period, &warm, fo)? {
+        match evaluate(model, &family(mid), period, &warm, fo, method)? {
             Evaluation::Escaped(reason) => {
                 return Ok(Threshold::ResponseEscapes {
                     amplitude: mid,
@@ -931,6 +1131,9 @@ impl StabilityChart {
 /// escape). Results are collected by index, so the chart is the same
 /// whatever the number of threads.
 ///
+/// Uses the default RK4 ([`FloquetOptions::spectral_rk4`]);
+/// [`stability_chart_with`] takes any [`PeriodStepper`].
+///
 /// # Errors
 /// [`AnalysisError::InvalidSetting`] for a non-positive or non-finite
 /// frequency; the errors of [`floquet`] that do not mean an escaping
@@ -948,6 +1151,38 @@ where
     E: Excitation<NU>,
     F: Fn(f64, f64) -> E + Sync,
 {
+    stability_chart_with(
+        model,
+        frequencies_hz,
+        amplitudes,
+        excitation,
+        guess,
+        options,
+        &options.spectral_rk4(),
+    )
+}
+
+/// [`stability_chart`] with the stepper `method` chooses for each Floquet
+/// analysis.
+///
+/// # Errors
+/// As [`stability_chart`], with the errors of [`floquet_with`].
+#[allow(clippy::too_many_arguments)]
+pub fn stability_chart_with<Mo, E, F, P, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    frequencies_hz: &[f64],
+    amplitudes: &[f64],
+    excitation: F,
+    guess: &SVector<f64, NX>,
+    options: &FloquetOptions,
+    method: &P,
+) -> Result<StabilityChart, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64, f64) -> E + Sync,
+    P: PeriodStepper<NX>,
+{
     for &f in frequencies_hz {
         if !(f.is_finite() && f > 0.0) {
             return Err(AnalysisError::InvalidSetting {
@@ -963,16 +1198,17 @@ where
             let mut warm = *guess;
             let mut row = Vec::with_capacity(amplitudes.len());
             for &a in amplitudes {
-                let outcome = match evaluate(model, &excitation(f, a), 1.0 / f, &warm, options)? {
-                    Evaluation::Done { max_modulus, x0 } => {
-                        warm = x0;
-                        CellOutcome::Evaluated { max_modulus }
-                    }
-                    Evaluation::Escaped(reason) => {
-                        warm = *guess;
-                        CellOutcome::Escapes { reason }
-                    }
-                };
+                let outcome =
+                    match evaluate(model, &excitation(f, a), 1.0 / f, &warm, options, method)? {
+                        Evaluation::Done { max_modulus, x0 } => {
+                            warm = x0;
+                            CellOutcome::Evaluated { max_modulus }
+                        }
+                        Evaluation::Escaped(reason) => {
+                            warm = *guess;
+                            CellOutcome::Escapes { reason }
+                        }
+                    };
                 row.push(ChartCell {
                     frequency_hz: f,
                     amplitude: a,
@@ -1000,8 +1236,9 @@ mod tests {
     use nalgebra::Complex;
 
     use super::*;
-    use crate::analysis::test_models::{Fragile, Mathieu, ParametricPair, ThreeDof};
+    use crate::analysis::test_models::{Fragile, Mathieu, Maxwell, ParametricPair, ThreeDof};
     use crate::excitation::Harmonic;
+    use crate::integrate::Tolerances;
     use crate::model::InputSample;
 
     fn ok<T>(r: Result<T, AnalysisError>) -> T {
@@ -1426,5 +1663,142 @@ mod tests {
             }
         }
         assert!(one.cell(3, 0).is_none() && one.cell(0, 4).is_none());
+    }
+
+    /// Largest distance between two lists of multipliers (both sorted by
+    /// decreasing modulus).
+    fn multiplier_distance(a: &[Multiplier], b: &[Multiplier]) -> f64 {
+        assert_eq!(a.len(), b.len());
+        a.iter()
+            .zip(b)
+            .map(|(p, q)| Complex::new(p.re - q.re, p.im - q.im).norm())
+            .fold(0.0, f64::max)
+    }
+
+    /// The Maxwell element with a damper of `c = k2 / 2000` makes the
+    /// model stiff (an eigenvalue near -2000 1/s against oscillations near
+    /// 1.7 rad/s); the cubic spring makes `J` depend on the state (the
+    /// coupling `dJ/dx . k` of RODAS4's augmented stages) and the force
+    /// makes it non-autonomous. The reference is the default RK4 with
+    /// `h |lambda|max <= 0.5` (some 19 000 steps a period), whose error on
+    /// the slow multipliers is of order `(h w)^4 ~ 1e-14` and on the fast
+    /// one nil (both give `exp(-2000 T)`, which underflows to 0).
+    /// RODAS4 at `rtol = 1e-10` keeps the local error of `(x, X)` near
+    /// 1e-10 per step; over the few hundred steps of a period the global
+    /// error stays below 1e-7, the tolerance of the comparison.
+    #[test]
+    fn rodas4_multipliers_of_a_stiff_model_agree_with_small_step_rk4() {
+        let model = Maxwell {
+            c: 5.0 / 2000.0,
+            ..Maxwell::default()
+        };
+        let omega = 1.3;
+        let period = 2.0 * PI / omega;
+        let force = Harmonic {
+            amplitude: 0.5,
+            omega,
+            phase: 0.0,
+        };
+        let opts = FloquetOptions::default();
+        let guess = SVector::<f64, 3>::zeros();
+        let rk4 = ok(floquet(&model, &force, period, &guess, &opts));
+        let rodas4 = Rodas4::new(Tolerances::new(1e-10, 1e-12));
+        let stiff = ok(floquet_with(&model, &force, period, &guess, &opts, &rodas4));
+        let distance = multiplier_distance(&rk4.multipliers, &stiff.multipliers);
+        println!(
+            "stiff maxwell: rk4 {} steps/period {:?}; rodas4 {} steps/period {:?}; distance {distance:.2e}",
+            rk4.orbit.steps_per_period,
+            rk4.multipliers,
+            stiff.orbit.steps_per_period,
+            stiff.multipliers
+        );
+        assert!(distance < 1e-7, "{distance:e}");
+        // The orbit itself: the shooting residual bounds each side's
+        // fixed point, the integrators' errors their difference.
+        assert!((rk4.orbit.x0 - stiff.orbit.x0).amax() < 1e-7);
+        assert!(rk4.orbit.x0.amax() > 0.05, "a forced, non-trivial orbit");
+        // RK4's steps are bound by stability, RODAS4's by accuracy: ten
+        // times the stiffness leaves RODAS4's step count nearly unchanged
+        // (where RK4's would grow tenfold).
+        assert!(stiff.orbit.steps_per_period * 10 < rk4.orbit.steps_per_period);
+        let stiffer = Maxwell {
+            c: 5.0 / 20_000.0,
+            ..Maxwell::default()
+        };
+        let s10 = ok(floquet_with(
+            &stiffer, &force, period, &guess, &opts, &rodas4,
+        ));
+        println!(
+            "ten times stiffer: rodas4 {} steps/period",
+            s10.orbit.steps_per_period
+        );
+        assert!(s10.orbit.steps_per_period < 2 * stiff.orbit.steps_per_period);
+    }
+
+    /// A time-dependent Jacobian (the Mathieu modulation) through the
+    /// adaptive steppers: DOPRI5 and RODAS4 against RK4 on 4096 steps a
+    /// period (error `(h w)^4 / 120 ~ 1e-15` per step), in the tongue where
+    /// the largest multiplier is above 1. The adaptive runs at
+    /// `rtol = 1e-10` are held to 1e-7, as above.
+    #[test]
+    fn adaptive_steppers_agree_with_rk4_on_a_modulated_oscillator() {
+        let (w0, zeta) = (2.0 * PI, 0.01);
+        let model = Mathieu { w0, zeta };
+        let omega = 2.0 * w0;
+        let period = 2.0 * PI / omega;
+        let excitation = modulation(0.2, omega);
+        let opts = FloquetOptions::default().steps_per_period(4096);
+        let guess = SVector::from([0.0, 0.0]);
+        let rk4 = ok(floquet(&model, &excitation, period, &guess, &opts));
+        assert!(rk4.max_modulus > 1.0);
+        let tol = Tolerances::new(1e-10, 1e-12);
+        let dopri = ok(floquet_with(
+            &model,
+            &excitation,
+            period,
+            &guess,
+            &opts,
+            &Dopri5::new(tol),
+        ));
+        let rodas = ok(floquet_with(
+            &model,
+            &excitation,
+            period,
+            &guess,
+            &opts,
+            &Rodas4::new(tol),
+        ));
+        let d_dopri = multiplier_distance(&rk4.multipliers, &dopri.multipliers);
+        let d_rodas = multiplier_distance(&rk4.multipliers, &rodas.multipliers);
+        println!("mathieu: dopri5 {d_dopri:.2e}, rodas4 {d_rodas:.2e}");
+        assert!(d_dopri < 1e-7 && d_rodas < 1e-7);
+        // Liouville holds for every method.
+        let expected = (-2.0 * zeta * w0 * period).exp();
+        for m in [&rk4, &dopri, &rodas] {
+            assert!((m.orbit.monodromy.determinant() - expected).abs() < 1e-7);
+        }
+    }
+
+    /// `monodromy` (RK4 on `steps` equal steps) is `monodromy_with` an
+    /// `Rk4` of step `T / steps`, bit for bit.
+    #[test]
+    fn monodromy_is_the_rk4_stepper_bit_for_bit() {
+        let model = Mathieu {
+            w0: 3.0,
+            zeta: 0.02,
+        };
+        let period = 2.0 * PI / 5.1;
+        let x0 = SVector::from([0.1, -0.2]);
+        let e = modulation(0.3, 5.1);
+        let a = ok(monodromy(&model, &e, 0.0, period, &x0, 300));
+        let b = ok(monodromy_with(
+            &model,
+            &e,
+            0.0,
+            period,
+            &x0,
+            &Rk4::new(period / 300.0),
+        ));
+        assert_eq!(a, b);
     }
 }

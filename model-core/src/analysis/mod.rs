@@ -48,9 +48,11 @@ pub mod steady;
 mod test_models;
 
 pub use floquet::{
-    floquet, floquet_multipliers, monodromy, periodic_orbit, stability_chart, threshold_amplitude,
-    CellOutcome, ChartCell, FloquetAnalysis, FloquetOptions, Monodromy, Multiplier, PeriodicOrbit,
-    StabilityChart, Threshold, ThresholdOptions,
+    floquet, floquet_multipliers, floquet_with, monodromy, monodromy_with, periodic_orbit,
+    periodic_orbit_with, stability_chart, stability_chart_with, threshold_amplitude,
+    threshold_amplitude_with, CellOutcome, ChartCell, FloquetAnalysis, FloquetOptions, Monodromy,
+    Multiplier, PeriodStepper, PeriodicOrbit, SpectralRk4, StabilityChart, Threshold,
+    ThresholdOptions,
 };
 pub use linear::{
     linearize, second_order, state_space, static_equilibrium, Equilibrium, EquilibriumOptions,
@@ -73,10 +75,10 @@ pub use resonance::{
 };
 pub use response::{frequency_response, phasor_response, transfer_matrix, FrequencyResponse};
 pub use steady::{
-    envelope_growth, steady_response, steady_responses, steady_sweep, AmplitudeMeasure,
-    Convergence, EnvelopeGrowth, NotConverged, PeriodicForcing, Probe, ProbeKind, Reseed,
-    SteadyOptions, SteadyResponse, StepMethod, SweepBranch, SweepDirection, SweepPoint,
-    WindowAmplitude,
+    envelope_growth, envelope_growth_with, steady_response, steady_response_with, steady_responses,
+    steady_sweep, AmplitudeMeasure, Convergence, EnvelopeGrowth, NotConverged, PeriodicForcing,
+    Probe, ProbeKind, Reseed, SteadyOptions, SteadyResponse, StepMethod, SweepBranch,
+    SweepDirection, SweepPoint, WindowAmplitude,
 };
 
 /// An analysis could not produce its result.
@@ -205,8 +207,9 @@ impl AnalysisError {
     pub fn is_escape(&self) -> bool {
         matches!(
             self,
-            Self::Integration(IntegrationError::NonFinite { .. })
-                | Self::ShootingNotConverged { .. }
+            Self::Integration(
+                IntegrationError::NonFinite { .. } | IntegrationError::StepSizeTooSmall { .. }
+            ) | Self::ShootingNotConverged { .. }
                 | Self::SingularMatrix {
                     context: floquet::SHOOTING
                 }

@@ -87,7 +87,7 @@ use serde::Serialize;
 use super::{non_negative, AnalysisError};
 use crate::error::IntegrationError;
 use crate::excitation::Excitation;
-use crate::integrate::{rk4_step_inplace, Dopri5, Outcome};
+use crate::integrate::{rk4_step_inplace, Dopri5, Stepper};
 use crate::model::Model;
 
 /// How the response is integrated.
@@ -685,8 +685,8 @@ where
                 }
             });
             match result {
-                Ok(end) if end.outcome == Outcome::Reached => Ok(WindowEnd::Done(end.x)),
-                Ok(_) => Ok(WindowEnd::StepLimit),
+                Ok(end) => Ok(WindowEnd::Done(end.x)),
+                Err(IntegrationError::StepLimit { .. }) => Ok(WindowEnd::StepLimit),
                 Err(
                     e @ (IntegrationError::NonFinite { .. }
                     | IntegrationError::StepSizeTooSmall { .. }),
@@ -695,6 +695,57 @@ where
             }
         }
     }
+}
+
+/// One window from `(t, x)` with a generic stepper, sampled at
+/// `samples_per_period` points per period: the stepper steps to each
+/// sample time in turn (its controller kept across the window).
+#[allow(clippy::too_many_arguments)]
+fn integrate_window_with<Mo, E, S, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    stepper: &S,
+    samples_per_period: usize,
+    period: f64,
+    periods: usize,
+    t: f64,
+    x: &SVector<f64, NX>,
+    probes: &[Probe],
+    acc: &mut [Accumulator],
+) -> Result<WindowEnd<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    S: Stepper<NX>,
+{
+    for a in acc.iter_mut() {
+        *a = Accumulator::new();
+    }
+    let n = samples_per_period * periods;
+    let dts = period / samples_per_period as f64;
+    let mut work = stepper.work();
+    let (mut tj, mut y) = (t, *x);
+    for j in 0..n {
+        for (p, a) in probes.iter().zip(acc.iter_mut()) {
+            a.add(p.value(excitation, tj, &y), j, samples_per_period);
+        }
+        // Sample times from the index: no drift; the last is the window end.
+        let next = if j + 1 == n {
+            t + period * periods as f64
+        } else {
+            t + (j + 1) as f64 * dts
+        };
+        match stepper.advance_inplace(model, excitation, &mut tj, &mut y, next, &mut work) {
+            Ok(()) => {}
+            Err(IntegrationError::StepLimit { .. }) => return Ok(WindowEnd::StepLimit),
+            Err(
+                e
+                @ (IntegrationError::NonFinite { .. } | IntegrationError::StepSizeTooSmall { .. }),
+            ) => return Ok(WindowEnd::Escaped(e.to_string())),
+            Err(e) => return Err(e.into()),
+        }
+    }
+    Ok(WindowEnd::Done(y))
 }
 
 fn steps_per_period(period: f64, dt: f64) -> Result<usize, AnalysisError> {
@@ -721,6 +772,10 @@ fn check_period(period: f64) -> Result<(), AnalysisError> {
     }
 }
 
+/// One window from `(start, x)` into the probes' accumulators.
+type Window<'a, const NX: usize> = dyn FnMut(f64, &SVector<f64, NX>, &mut [Accumulator]) -> Result<WindowEnd<NX>, AnalysisError>
+    + 'a;
+
 #[allow(clippy::too_many_arguments)]
 fn run<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
     model: &Mo,
@@ -733,6 +788,44 @@ fn run<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
 ) -> Result<SteadyResponse<NX>, AnalysisError>
 where
     Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    let period = forcing.period;
+    let mut window = |start: f64, x: &SVector<f64, NX>, acc: &mut [Accumulator]| {
+        integrate_window(
+            model,
+            &forcing.excitation,
+            &options.method,
+            period,
+            options.window_periods,
+            start,
+            x,
+            probes,
+            acc,
+        )
+    };
+    run_windows(
+        forcing,
+        t0,
+        x0,
+        probes,
+        options,
+        stop_on_convergence,
+        &mut window,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_windows<E, const NX: usize, const NU: usize>(
+    forcing: &PeriodicForcing<E>,
+    t0: f64,
+    x0: &SVector<f64, NX>,
+    probes: &[Probe],
+    options: &SteadyOptions,
+    stop_on_convergence: bool,
+    integrate: &mut Window<'_, NX>,
+) -> Result<SteadyResponse<NX>, AnalysisError>
+where
     E: Excitation<NU>,
 {
     options.validate()?;
@@ -774,17 +867,7 @@ where
         if start - t0 + window > options.max_time * (1.0 + 1e-12) {
             return Ok(response);
         }
-        let end = integrate_window(
-            model,
-            &forcing.excitation,
-            &options.method,
-            period,
-            options.window_periods,
-            start,
-            &response.x_end,
-            probes,
-            &mut acc,
-        )?;
+        let end = integrate(start, &response.x_end, &mut acc)?;
         let x = match end {
             WindowEnd::Done(x) => x,
             WindowEnd::StepLimit => {
@@ -856,6 +939,96 @@ where
     run(model, forcing, t0, x0, probes, options, true)
 }
 
+/// [`steady_response`] with any [`Stepper`] in place of
+/// [`SteadyOptions::method`] (e.g. [`crate::integrate::Rodas4`] for a
+/// stiff model): the probes are sampled at `samples_per_period` points
+/// per period (at least 4), the stepper landing on each.
+///
+/// # Errors
+/// Those of [`steady_response`]; [`AnalysisError::InvalidSetting`] for
+/// fewer than 4 samples per period, [`AnalysisError::Integration`] for an
+/// invalid stepper setting. The stepper's step limit is
+/// [`NotConverged::StepLimit`].
+#[allow(clippy::too_many_arguments)]
+pub fn steady_response_with<Mo, E, S, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    forcing: &PeriodicForcing<E>,
+    t0: f64,
+    x0: &SVector<f64, NX>,
+    probes: &[Probe],
+    options: &SteadyOptions,
+    stepper: &S,
+    samples_per_period: usize,
+) -> Result<SteadyResponse<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    S: Stepper<NX>,
+{
+    run_with(
+        model,
+        forcing,
+        t0,
+        x0,
+        probes,
+        options,
+        true,
+        stepper,
+        samples_per_period,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_with<Mo, E, S, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    forcing: &PeriodicForcing<E>,
+    t0: f64,
+    x0: &SVector<f64, NX>,
+    probes: &[Probe],
+    options: &SteadyOptions,
+    stop_on_convergence: bool,
+    stepper: &S,
+    samples_per_period: usize,
+) -> Result<SteadyResponse<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    S: Stepper<NX>,
+{
+    if samples_per_period < 4 {
+        return Err(AnalysisError::InvalidSetting {
+            name: "samples_per_period",
+            value: samples_per_period as f64,
+            reason: "must be at least 4",
+        });
+    }
+    stepper.validate()?;
+    let period = forcing.period;
+    let mut window = |start: f64, x: &SVector<f64, NX>, acc: &mut [Accumulator]| {
+        integrate_window_with(
+            model,
+            &forcing.excitation,
+            stepper,
+            samples_per_period,
+            period,
+            options.window_periods,
+            start,
+            x,
+            probes,
+            acc,
+        )
+    };
+    run_windows(
+        forcing,
+        t0,
+        x0,
+        probes,
+        options,
+        stop_on_convergence,
+        &mut window,
+    )
+}
+
 /// [`steady_response`] from each of `starts`, in parallel (rayon); the
 /// results in the order of `starts`.
 ///
@@ -924,6 +1097,56 @@ where
     }
     let options = options.clone().max_time(duration);
     let response = run(model, forcing, 0.0, x0, probes, &options, false)?;
+    let fitted = fit_windows.min(response.window_start.len());
+    Ok(EnvelopeGrowth {
+        rate: response.growth_rate(probe, fit_windows),
+        fitted_windows: fitted,
+        response,
+    })
+}
+
+/// [`envelope_growth`] with any [`Stepper`], sampled as in
+/// [`steady_response_with`].
+///
+/// # Errors
+/// Those of [`envelope_growth`] and [`steady_response_with`].
+#[allow(clippy::too_many_arguments)]
+pub fn envelope_growth_with<Mo, E, S, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    forcing: &PeriodicForcing<E>,
+    x0: &SVector<f64, NX>,
+    probes: &[Probe],
+    probe: usize,
+    duration: f64,
+    fit_windows: usize,
+    options: &SteadyOptions,
+    stepper: &S,
+    samples_per_period: usize,
+) -> Result<EnvelopeGrowth<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    S: Stepper<NX>,
+{
+    if probe >= probes.len() {
+        return Err(AnalysisError::InvalidSetting {
+            name: "probe",
+            value: probe as f64,
+            reason: "probe index out of range",
+        });
+    }
+    let options = options.clone().max_time(duration);
+    let response = run_with(
+        model,
+        forcing,
+        0.0,
+        x0,
+        probes,
+        &options,
+        false,
+        stepper,
+        samples_per_period,
+    )?;
     let fitted = fit_windows.min(response.window_start.len());
     Ok(EnvelopeGrowth {
         rate: response.growth_rate(probe, fit_windows),
@@ -1217,6 +1440,77 @@ mod tests {
         assert!(r2.is_converged());
         let a2 = r2.amplitude(0).unwrap_or(f64::NAN);
         assert!((a2 - abs_amp).abs() < 1e-6 * abs_amp, "{a2} vs {abs_amp}");
+        // So does every generic stepper, RODAS4 included, sampled on the
+        // same 128 points a period (the first harmonic of the samples is
+        // exact for the harmonic solution; the tolerances leave 1e-6).
+        let first = dp.clone();
+        let tol = crate::integrate::Tolerances::new(1e-9, 1e-12);
+        let with = |r: Result<SteadyResponse<6>, AnalysisError>| {
+            let r = ok(r);
+            assert!(r.is_converged(), "{:?}", r.status);
+            r.amplitude(0).unwrap_or(f64::NAN)
+        };
+        let x0 = SVector::zeros();
+        let a_rk4 = with(steady_response_with(
+            &model,
+            &forcing,
+            0.0,
+            &x0,
+            &probes,
+            &first,
+            &crate::integrate::Rk4::new(1.0 / f_hz / 512.0),
+            128,
+        ));
+        let a_dopri = with(steady_response_with(
+            &model,
+            &forcing,
+            0.0,
+            &x0,
+            &probes,
+            &first,
+            &Dopri5::new(tol),
+            128,
+        ));
+        let a_rodas = with(steady_response_with(
+            &model,
+            &forcing,
+            0.0,
+            &x0,
+            &probes,
+            &first,
+            &crate::integrate::Rodas4::new(tol),
+            128,
+        ));
+        println!("generic steppers: rk4 {a_rk4:.10}, dopri5 {a_dopri:.10}, rodas4 {a_rodas:.10}");
+        for a in [a_rk4, a_dopri, a_rodas] {
+            assert!((a - abs_amp).abs() < 1e-6 * abs_amp, "{a} vs {abs_amp}");
+        }
+    }
+
+    #[test]
+    fn the_step_limit_of_a_generic_stepper_is_not_converged() {
+        let model = crate::analysis::test_models::ThreeDof::paper();
+        let forcing = PeriodicForcing::new(Harmonic::from_hz(0.01, 1.3), 1.0 / 1.3);
+        let r = ok(steady_response_with(
+            &model,
+            &forcing,
+            0.0,
+            &SVector::zeros(),
+            &[Probe::state(0)],
+            &SteadyOptions::default(),
+            &crate::integrate::Rodas4::default().with_max_steps(20),
+            16,
+        ));
+        assert!(
+            matches!(
+                r.status,
+                Convergence::NotConverged {
+                    reason: NotConverged::StepLimit { t: 0.0 }
+                }
+            ),
+            "{:?}",
+            r.status
+        );
     }
 
     #[test]

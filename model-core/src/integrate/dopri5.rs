@@ -60,11 +60,14 @@
 //! d6 =  -1453857185/822651844     d7 =     69997945/29380423
 //! ```
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 use super::rk4::{grid_intervals, grid_time, FinalState};
+use super::stepper::{finite_augmented, Stepper, Tolerances};
 use super::trajectory::{Outcome, Stats, Trajectory};
-use super::validate::{finite_positive, finite_state, is_finite_non_negative, require, span};
+use super::validate::{
+    at_least_one, finite_positive, finite_state, is_finite_non_negative, require, span,
+};
 use crate::error::IntegrationError;
 use crate::excitation::Excitation;
 use crate::model::Model;
@@ -118,59 +121,6 @@ const NON_NEGATIVE: &str = "must be finite and non-negative";
 
 /// Order of the error estimator plus one: the exponent in `err^(-1/5)`.
 const ESTIMATOR_ORDER: f64 = 5.0;
-
-/// Error tolerances of an adaptive method.
-///
-/// A component's allowed local error is `atol + rtol |x_i|`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tolerances {
-    /// Relative tolerance (dimensionless, >= 0).
-    pub rtol: f64,
-    /// Absolute tolerance, in the units of each state component (> 0).
-    pub atol: f64,
-}
-
-impl Default for Tolerances {
-    /// `rtol = 1e-6`, `atol = 1e-9`.
-    fn default() -> Self {
-        Self {
-            rtol: 1e-6,
-            atol: 1e-9,
-        }
-    }
-}
-
-impl Tolerances {
-    /// Tolerances from a relative and an absolute one.
-    pub fn new(rtol: f64, atol: f64) -> Self {
-        Self { rtol, atol }
-    }
-
-    /// Sets the relative tolerance.
-    #[must_use]
-    pub fn with_rtol(mut self, rtol: f64) -> Self {
-        self.rtol = rtol;
-        self
-    }
-
-    /// Sets the absolute tolerance.
-    #[must_use]
-    pub fn with_atol(mut self, atol: f64) -> Self {
-        self.atol = atol;
-        self
-    }
-
-    fn validate(&self) -> Result<(), IntegrationError> {
-        require(
-            is_finite_non_negative(self.rtol),
-            "rtol",
-            self.rtol,
-            NON_NEGATIVE,
-        )?;
-        // A zero atol divides by zero where a component and its update vanish.
-        finite_positive("atol", self.atol)
-    }
-}
 
 /// Parameters of the step size controller (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -295,8 +245,9 @@ pub struct Dopri5 {
     pub h_min: f64,
     /// Largest step size (s); may be infinite.
     pub h_max: f64,
-    /// Largest number of step attempts (accepted plus rejected); reaching
-    /// it ends the integration early with [`Outcome::StepLimit`].
+    /// Largest number of step attempts (accepted plus rejected), at least
+    /// 1; reaching it before `t_end` is the error
+    /// [`IntegrationError::StepLimit`].
     pub max_steps: usize,
     /// Step size controller.
     pub control: StepControl,
@@ -486,10 +437,6 @@ impl Dopri5 {
     /// Integrates `model` driven by `excitation` from `x0` at `t0` to
     /// `t_end` (s) and returns the samples chosen by [`Dopri5::output`].
     ///
-    /// After a step limit the trajectory ends at the last accepted step
-    /// (grid or given times beyond it are left out) with
-    /// [`Outcome::StepLimit`].
-    ///
     /// # Errors
     /// [`IntegrationError::InvalidSetting`] for an invalid setting (non-
     /// finite or non-positive `atol`, negative `rtol`, `h0` not finite and
@@ -498,7 +445,9 @@ impl Dopri5 {
     /// finite, `t_end < t0`); [`IntegrationError::NonFinite`] when the state
     /// or its derivative is NaN or infinite at an accepted state;
     /// [`IntegrationError::StepSizeTooSmall`] when the step size falls
-    /// below `h_min` or below the resolution of `t`.
+    /// below `h_min` or below the resolution of `t`;
+    /// [`IntegrationError::StepLimit`] when [`Dopri5::max_steps`] attempts
+    /// do not reach `t_end` (a zero `max_steps` is an invalid setting).
     pub fn integrate<M, E, const NQ: usize, const NX: usize, const NU: usize>(
         &self,
         model: &M,
@@ -663,6 +612,12 @@ impl Dopri5 {
 
     /// Validates the settings and the time span.
     fn validate(&self, t0: f64, t_end: f64) -> Result<(), IntegrationError> {
+        self.validate_settings()?;
+        span(t0, t_end)
+    }
+
+    /// Validates the settings.
+    fn validate_settings(&self) -> Result<(), IntegrationError> {
         self.tol.validate()?;
         self.control.validate()?;
         if let Some(h0) = self.h0 {
@@ -673,7 +628,7 @@ impl Dopri5 {
         // The comparisons are false for NaN, which they reject with the rest.
         require(h_max > 0.0, "h_max", h_max, "must be positive")?;
         require(h_min <= h_max, "h_min", h_min, "must not exceed h_max")?;
-        span(t0, t_end)
+        at_least_one("max_steps", self.max_steps)
     }
 
     /// The stepping loop (settings already validated). Calls `on_step`
@@ -695,105 +650,206 @@ impl Dopri5 {
         E: Excitation<NU>,
         F: FnMut(&DenseStep<NX>),
     {
-        let names = &M::STATE_NAMES;
-        finite_state(names, t0, &x0)?;
-        let mut stats = Stats::default();
+        finite_state(&M::STATE_NAMES, t0, &x0)?;
+        let mut work = DopriWork::new(t_end - t0);
         let mut t = t0;
         let mut x = x0;
-        if t_end == t0 {
-            return Ok(FinalState {
+        while t < t_end {
+            self.step_state(
+                model,
+                excitation,
+                &mut t,
+                &mut x,
+                t_end,
+                &mut work,
+                dense,
+                &mut on_step,
+            )?;
+        }
+        Ok(FinalState {
+            t,
+            x,
+            outcome: Outcome::Reached,
+            stats: work.stats,
+        })
+    }
+
+    /// `f(x, u(t))` for the state at `(t, x)`: the cached last stage of the
+    /// previous step when it was taken there (first same as last), else a
+    /// fresh evaluation, checked for finiteness.
+    fn start_derivative<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+        model: &M,
+        excitation: &E,
+        t: f64,
+        x: &SVector<f64, NX>,
+        work: &mut DopriWork<NX>,
+    ) -> Result<SVector<f64, NX>, IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        if let Some((tc, xc, k)) = work.fsal {
+            if tc == t && xc == *x {
+                return Ok(k);
+            }
+        }
+        let k1 = model.rhs(x, &excitation.sample(t));
+        work.stats.rhs_evals += 1;
+        // No step size can cure a non-finite derivative at an accepted state.
+        finite_state(&M::STATE_NAMES, t, &k1)?;
+        work.fsal = Some((t, *x, k1));
+        Ok(k1)
+    }
+
+    /// The step size to try from `t` towards `t_limit`: the controller's
+    /// proposal, or on the first step `h0` or the estimate of HNW I, II.4;
+    /// whether it is the last one, its size and end time. Errors when it
+    /// is too small or the attempts are used up.
+    #[allow(clippy::too_many_arguments)]
+    fn next_attempt<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t: f64,
+        x: &SVector<f64, NX>,
+        k1: &SVector<f64, NX>,
+        t_limit: f64,
+        work: &mut DopriWork<NX>,
+    ) -> Result<(bool, f64, f64), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        let h_max = self.h_max.min(work.span);
+        if work.h.is_nan() {
+            work.h = match self.h0 {
+                Some(h0) => h0,
+                None => initial_step(model, excitation, t, x, k1, self.tol, &mut work.stats),
+            }
+            // Not `clamp`: h_min may exceed a short span, and h_max wins then.
+            .max(self.h_min)
+            .min(h_max.min(t_limit - t));
+        }
+        if work.attempts >= self.max_steps {
+            return Err(IntegrationError::StepLimit {
+                max_steps: self.max_steps,
                 t,
-                x,
-                outcome: Outcome::Reached,
-                stats,
             });
         }
-
-        let tol = self.tol;
-        let ctl = self.control;
-        let expo = 1.0 / ESTIMATOR_ORDER - 0.75 * ctl.beta;
-        let h_max = self.h_max.min(t_end - t0);
-
-        let mut k1 = model.rhs(&x, &excitation.sample(t));
-        stats.rhs_evals += 1;
-        // No step size can cure a non-finite derivative at an accepted state.
-        finite_state(names, t, &k1)?;
-        let mut h = match self.h0 {
-            Some(h0) => h0,
-            None => initial_step(model, excitation, t, &x, &k1, tol, &mut stats),
+        let h = work.h;
+        // Stretch to t_limit rather than leave a sliver step for later.
+        let last = t + 1.01 * h >= t_limit;
+        // Hairer's test: a step under ten ulps of t no longer moves t.
+        // The last step is exempt from h_min: it is cut to fit t_limit.
+        if (!last && h < self.h_min) || 0.1 * h <= t.abs() * f64::EPSILON {
+            return Err(IntegrationError::StepSizeTooSmall { t, h });
         }
-        // Not `clamp`: h_min may exceed a short span, and h_max wins then.
-        .max(self.h_min)
-        .min(h_max);
+        work.attempts += 1;
+        let h_step = if last { t_limit - t } else { h };
+        let t_new = if last { t_limit } else { t + h_step };
+        Ok((last, h_step, t_new))
+    }
 
-        let mut err_prev: f64 = 1e-4;
-        let mut rejected_last = false;
-        let mut attempts = 0usize;
+    /// Updates the controller after an attempt of size `h_step` with
+    /// error norm `err` (see the module docs), accepted when `accepted`.
+    fn control<const NX: usize>(
+        &self,
+        work: &mut DopriWork<NX>,
+        accepted: bool,
+        h_step: f64,
+        err: f64,
+    ) {
+        let ctl = self.control;
+        let fac_err = err.powf(1.0 / ESTIMATOR_ORDER - 0.75 * ctl.beta);
+        if accepted {
+            // fac_err = 0 (err = 0) gives inf, clamped to fac_max.
+            let mut factor = (ctl.safety * work.err_prev.powf(ctl.beta) / fac_err)
+                .clamp(ctl.fac_min, ctl.fac_max);
+            if work.rejected_last {
+                factor = factor.min(1.0);
+            }
+            work.err_prev = err.max(1e-4);
+            work.rejected_last = false;
+            work.h = (h_step * factor).min(self.h_max.min(work.span));
+        } else {
+            work.stats.rejected += 1;
+            // f64::max ignores a NaN factor: NaN errors shrink by fac_min.
+            let factor = (ctl.safety / fac_err).max(ctl.fac_min).min(1.0);
+            work.rejected_last = true;
+            work.h = h_step * factor;
+        }
+    }
 
+    /// One accepted step of the state from `*t` towards `t_limit`;
+    /// `on_step` sees its interpolation data when `dense`.
+    #[allow(clippy::too_many_arguments)]
+    fn step_state<M, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t: &mut f64,
+        x: &mut SVector<f64, NX>,
+        t_limit: f64,
+        work: &mut DopriWork<NX>,
+        dense: bool,
+        on_step: &mut F,
+    ) -> Result<(), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+        F: FnMut(&DenseStep<NX>),
+    {
+        let names = &M::STATE_NAMES;
+        let k1 = Self::start_derivative(model, excitation, *t, x, work)?;
+        let tol = self.tol;
         // The stages are fixed-size vectors on the stack: a step never
         // touches the heap; only what `on_step` stores grows.
         loop {
-            if attempts >= self.max_steps {
-                return Ok(FinalState {
-                    t,
-                    x,
-                    outcome: Outcome::StepLimit,
-                    stats,
-                });
-            }
-            // Stretch to t_end rather than leave a sliver step for later.
-            let last = t + 1.01 * h >= t_end;
-            // Hairer's test: a step under ten ulps of t no longer moves t.
-            // The last step is exempt from h_min: it is cut to fit t_end.
-            if (!last && h < self.h_min) || 0.1 * h <= t.abs() * f64::EPSILON {
-                return Err(IntegrationError::StepSizeTooSmall { t, h });
-            }
-            attempts += 1;
-            let h_step = if last { t_end - t } else { h };
-            let t_new = if last { t_end } else { t + h_step };
-
+            let (last, h_step, t_new) =
+                self.next_attempt(model, excitation, *t, x, &k1, t_limit, work)?;
+            let x0 = *x;
+            let tc = *t;
             let k2 = model.rhs(
-                &(x + k1 * (h_step * A21)),
-                &excitation.sample(t + C2 * h_step),
+                &(x0 + k1 * (h_step * A21)),
+                &excitation.sample(tc + C2 * h_step),
             );
             let k3 = model.rhs(
-                &(x + (k1 * A31 + k2 * A32) * h_step),
-                &excitation.sample(t + C3 * h_step),
+                &(x0 + (k1 * A31 + k2 * A32) * h_step),
+                &excitation.sample(tc + C3 * h_step),
             );
             let k4 = model.rhs(
-                &(x + (k1 * A41 + k2 * A42 + k3 * A43) * h_step),
-                &excitation.sample(t + C4 * h_step),
+                &(x0 + (k1 * A41 + k2 * A42 + k3 * A43) * h_step),
+                &excitation.sample(tc + C4 * h_step),
             );
             let k5 = model.rhs(
-                &(x + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h_step),
-                &excitation.sample(t + C5 * h_step),
+                &(x0 + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h_step),
+                &excitation.sample(tc + C5 * h_step),
             );
             let u_new = excitation.sample(t_new);
             let k6 = model.rhs(
-                &(x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h_step),
+                &(x0 + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h_step),
                 &u_new,
             );
-            let x_new = x + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h_step;
+            let x_new = x0 + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h_step;
             let k7 = model.rhs(&x_new, &u_new);
-            stats.rhs_evals += 6;
+            work.stats.rhs_evals += 6;
 
             let err_vec = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h_step;
-            let err = error_norm(&err_vec, &x, &x_new, tol);
-            let fac_err = err.powf(expo);
+            let err = error_norm(&err_vec, &x0, &x_new, tol);
 
             // `err <= 1` is false for NaN: a non-finite trial is rejected.
             if err <= 1.0 {
-                stats.steps += 1;
+                work.stats.steps += 1;
                 finite_state(names, t_new, &x_new)?;
                 finite_state(names, t_new, &k7)?;
                 if dense {
-                    let diff = x_new - x;
+                    let diff = x_new - x0;
                     let bspl = k1 * h_step - diff;
                     let step = DenseStep {
-                        t,
+                        t: tc,
                         t1: t_new,
                         h: h_step,
-                        x0: x,
+                        x0,
                         x1: x_new,
                         diff,
                         r3: bspl,
@@ -802,34 +858,192 @@ impl Dopri5 {
                     };
                     on_step(&step);
                 }
-                t = t_new;
-                x = x_new;
-                k1 = k7;
-                if last {
-                    return Ok(FinalState {
-                        t,
-                        x,
-                        outcome: Outcome::Reached,
-                        stats,
-                    });
+                *t = t_new;
+                *x = x_new;
+                work.fsal = Some((t_new, x_new, k7));
+                if !last {
+                    self.control(work, true, h_step, err);
                 }
-                // fac_err = 0 (err = 0) gives inf, clamped to fac_max.
-                let mut factor = (ctl.safety * err_prev.powf(ctl.beta) / fac_err)
-                    .clamp(ctl.fac_min, ctl.fac_max);
-                if rejected_last {
-                    factor = factor.min(1.0);
-                }
-                err_prev = err.max(1e-4);
-                rejected_last = false;
-                h = (h_step * factor).min(h_max);
-            } else {
-                stats.rejected += 1;
-                // f64::max ignores a NaN factor: NaN errors shrink by fac_min.
-                let factor = (ctl.safety / fac_err).max(ctl.fac_min).min(1.0);
-                rejected_last = true;
-                h = h_step * factor;
+                return Ok(());
             }
+            self.control(work, false, h_step, err);
         }
+    }
+
+    /// One accepted step of the state and its variational matrix (the
+    /// stages of `X` use `J` at the stages of `x`; the error norm covers
+    /// both).
+    #[allow(clippy::too_many_arguments)]
+    fn step_variational<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t: &mut f64,
+        x: &mut SVector<f64, NX>,
+        phi: &mut SMatrix<f64, NX, NX>,
+        t_limit: f64,
+        work: &mut DopriWork<NX>,
+    ) -> Result<(), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        let names = &M::STATE_NAMES;
+        let k1 = Self::start_derivative(model, excitation, *t, x, work)?;
+        let p1 = model.jacobian(x, &excitation.sample(*t)) * *phi;
+        let tol = self.tol;
+        loop {
+            let (last, h, t_new) =
+                self.next_attempt(model, excitation, *t, x, &k1, t_limit, work)?;
+            let (x0, f0, tc) = (*x, *phi, *t);
+            // Stage i: (y_i, Y_i) = (x, X) + h sum_j a_ij (k_j, P_j),
+            // k_i = f(y_i, u_i), P_i = J(y_i, u_i) Y_i.
+            let stage = |y: SVector<f64, NX>, yp: SMatrix<f64, NX, NX>, tt: f64| {
+                let u = excitation.sample(tt);
+                (model.rhs(&y, &u), model.jacobian(&y, &u) * yp)
+            };
+            let (k2, p2) = stage(x0 + k1 * (h * A21), f0 + p1 * (h * A21), tc + C2 * h);
+            let (k3, p3) = stage(
+                x0 + (k1 * A31 + k2 * A32) * h,
+                f0 + (p1 * A31 + p2 * A32) * h,
+                tc + C3 * h,
+            );
+            let (k4, p4) = stage(
+                x0 + (k1 * A41 + k2 * A42 + k3 * A43) * h,
+                f0 + (p1 * A41 + p2 * A42 + p3 * A43) * h,
+                tc + C4 * h,
+            );
+            let (k5, p5) = stage(
+                x0 + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h,
+                f0 + (p1 * A51 + p2 * A52 + p3 * A53 + p4 * A54) * h,
+                tc + C5 * h,
+            );
+            let (k6, p6) = stage(
+                x0 + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h,
+                f0 + (p1 * A61 + p2 * A62 + p3 * A63 + p4 * A64 + p5 * A65) * h,
+                t_new,
+            );
+            let x_new = x0 + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
+            let phi_new = f0 + (p1 * A71 + p3 * A73 + p4 * A74 + p5 * A75 + p6 * A76) * h;
+            let (k7, p7) = stage(x_new, phi_new, t_new);
+            work.stats.rhs_evals += 6;
+            work.stats.jacobian_evals += 6;
+
+            let err_x = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
+            let err_p = (p1 * E1 + p3 * E3 + p4 * E4 + p5 * E5 + p6 * E6 + p7 * E7) * h;
+            let mut sum = 0.0;
+            for i in 0..NX {
+                sum += (err_x[i] / tol.scale(x0[i], x_new[i])).powi(2);
+            }
+            for i in 0..NX * NX {
+                sum += (err_p[i] / tol.scale(f0[i], phi_new[i])).powi(2);
+            }
+            let n = (NX + NX * NX).max(1) as f64;
+            let err = (sum / n).sqrt();
+            if err <= 1.0 {
+                work.stats.steps += 1;
+                finite_augmented(names, t_new, &x_new, Some(&phi_new))?;
+                finite_state(names, t_new, &k7)?;
+                *t = t_new;
+                *x = x_new;
+                *phi = phi_new;
+                work.fsal = Some((t_new, x_new, k7));
+                if !last {
+                    self.control(work, true, h, err);
+                }
+                return Ok(());
+            }
+            self.control(work, false, h, err);
+        }
+    }
+}
+
+/// The [`Stepper::Work`] of [`Dopri5`]: the controller's memory, the
+/// last stage of the last step (first same as last) and the counters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DopriWork<const NX: usize> {
+    /// Proposed step size (s); NaN before the first step.
+    h: f64,
+    /// Upper bound on the step size from the span of [`Dopri5::integrate`].
+    span: f64,
+    err_prev: f64,
+    rejected_last: bool,
+    attempts: usize,
+    fsal: Option<(f64, SVector<f64, NX>, SVector<f64, NX>)>,
+    stats: Stats,
+}
+
+impl<const NX: usize> DopriWork<NX> {
+    /// The work counters so far.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    fn new(span: f64) -> Self {
+        Self {
+            h: f64::NAN,
+            span,
+            err_prev: 1e-4,
+            rejected_last: false,
+            attempts: 0,
+            fsal: None,
+            stats: Stats::default(),
+        }
+    }
+}
+
+impl<const NX: usize> Stepper<NX> for Dopri5 {
+    type Work = DopriWork<NX>;
+
+    fn work(&self) -> DopriWork<NX> {
+        DopriWork::new(f64::INFINITY)
+    }
+
+    fn stats(work: &DopriWork<NX>) -> Stats {
+        work.stats
+    }
+
+    fn validate(&self) -> Result<(), IntegrationError> {
+        self.validate_settings()
+    }
+
+    fn step_inplace<M, E, const NQ: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t: &mut f64,
+        x: &mut SVector<f64, NX>,
+        t_limit: f64,
+        work: &mut DopriWork<NX>,
+    ) -> Result<(), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        if *t >= t_limit {
+            return Ok(());
+        }
+        self.step_state(model, excitation, t, x, t_limit, work, false, &mut |_| {})
+    }
+
+    fn variational_step_inplace<M, E, const NQ: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t: &mut f64,
+        x: &mut SVector<f64, NX>,
+        phi: &mut SMatrix<f64, NX, NX>,
+        t_limit: f64,
+        work: &mut DopriWork<NX>,
+    ) -> Result<(), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        if *t >= t_limit {
+            return Ok(());
+        }
+        self.step_variational(model, excitation, t, x, phi, t_limit, work)
     }
 }
 
@@ -845,8 +1059,7 @@ fn error_norm<const NX: usize>(
     }
     let mut sum = 0.0;
     for i in 0..NX {
-        let sc = tol.atol + tol.rtol * x[i].abs().max(x_new[i].abs());
-        let r = err[i] / sc;
+        let r = err[i] / tol.scale(x[i], x_new[i]);
         sum += r * r;
     }
     (sum / NX as f64).sqrt()

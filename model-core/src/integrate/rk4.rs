@@ -24,8 +24,9 @@
 //!
 //! The global error is `O(h^4)`: halving `h` divides it by about 16.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
+use super::stepper::{finite_augmented, Stepper};
 use super::trajectory::{Outcome, Stats, Trajectory};
 use super::validate::{at_least_one, finite_positive, finite_state, require, span};
 use crate::error::IntegrationError;
@@ -321,5 +322,188 @@ pub(super) fn grid_time(t0: f64, t_end: f64, dt: f64, i: usize, n: usize) -> f64
     } else {
         // i < 2^53, so the conversion is exact.
         t0 + i as f64 * dt
+    }
+}
+
+/// The [`Stepper::Work`] of [`Rk4`]: the grid the steps are on and the
+/// work counters.
+///
+/// Step `i` of a grid that starts at `origin` begins at `origin + i dt`
+/// (times from the index, not accumulated sums, so a long run keeps its
+/// phase); a step that starts anywhere else starts a new grid there.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Rk4Work {
+    origin: f64,
+    index: usize,
+    started: bool,
+    stats: Stats,
+}
+
+impl Rk4Work {
+    /// The work counters so far.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+}
+
+impl Rk4 {
+    /// The size of the step from `*t` towards `t_limit` on the grid of
+    /// `work`, and the time it ends at. A grid point within `1e-9 dt` of
+    /// `t_limit` counts as `t_limit`: the step keeps the full `dt` and ends
+    /// exactly there.
+    fn grid_step(&self, t: f64, t_limit: f64, work: &mut Rk4Work) -> (f64, f64) {
+        let on_grid = work.started && work.origin + work.index as f64 * self.dt == t;
+        if !on_grid {
+            work.origin = t;
+            work.index = 0;
+            work.started = true;
+        }
+        let next = work.origin + (work.index + 1) as f64 * self.dt;
+        work.index += 1;
+        if next >= t_limit - GRID_SLACK * self.dt {
+            // Within the slack: the full step, landing on t_limit; beyond
+            // it, the step is cut to end there.
+            let h = if next <= t_limit + GRID_SLACK * self.dt {
+                self.dt
+            } else {
+                t_limit - t
+            };
+            work.started = false;
+            (h, t_limit)
+        } else {
+            (self.dt, next)
+        }
+    }
+}
+
+impl<const NX: usize> Stepper<NX> for Rk4 {
+    type Work = Rk4Work;
+
+    fn work(&self) -> Rk4Work {
+        Rk4Work::default()
+    }
+
+    fn stats(work: &Rk4Work) -> Stats {
+        work.stats
+    }
+
+    fn validate(&self) -> Result<(), IntegrationError> {
+        finite_positive("dt", self.dt)
+    }
+
+    fn step_inplace<M, E, const NQ: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t: &mut f64,
+        x: &mut SVector<f64, NX>,
+        t_limit: f64,
+        work: &mut Rk4Work,
+    ) -> Result<(), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        if *t >= t_limit {
+            return Ok(());
+        }
+        let start = *t;
+        let (h, t_new) = self.grid_step(start, t_limit, work);
+        let mut y = *x;
+        rk4_step_inplace(model, excitation, start, &mut y, h);
+        work.stats.steps += 1;
+        work.stats.rhs_evals += RHS_PER_STEP;
+        finite_augmented(&M::STATE_NAMES, start + h, &y, None)?;
+        *x = y;
+        *t = t_new;
+        Ok(())
+    }
+
+    fn variational_step_inplace<M, E, const NQ: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t: &mut f64,
+        x: &mut SVector<f64, NX>,
+        phi: &mut SMatrix<f64, NX, NX>,
+        t_limit: f64,
+        work: &mut Rk4Work,
+    ) -> Result<(), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        if *t >= t_limit {
+            return Ok(());
+        }
+        let start = *t;
+        let (h, t_new) = self.grid_step(start, t_limit, work);
+        let (mut y, mut p) = (*x, *phi);
+        rk4_variational_step_inplace(model, excitation, start, &mut y, &mut p, h);
+        work.stats.steps += 1;
+        work.stats.rhs_evals += RHS_PER_STEP;
+        finite_augmented(&M::STATE_NAMES, start + h, &y, Some(&p))?;
+        *x = y;
+        *phi = p;
+        *t = t_new;
+        Ok(())
+    }
+}
+
+/// One classic RK4 step of size `h` (s) from time `t` (s) of the state `x`
+/// and its variational matrix `phi` (`X' = J(x, u) X`), in place.
+///
+/// The stages of `X` use `J` at the stages of `x`, so the new `X` is the
+/// exact derivative of the discrete step map: Newton on a period map built
+/// from these steps converges quadratically to its discrete fixed point.
+pub fn rk4_variational_step_inplace<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    excitation: &E,
+    t: f64,
+    x: &mut SVector<f64, NX>,
+    phi: &mut SMatrix<f64, NX, NX>,
+    h: f64,
+) where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    let half = 0.5 * h;
+    let sixth = h / 6.0;
+    let u1 = excitation.sample(t);
+    let u2 = excitation.sample(t + half);
+    let u4 = excitation.sample(t + h);
+    // Component loops rather than vector and matrix expressions: the same
+    // arithmetic in the same order (bit for bit), without the temporaries.
+    // The products with the Jacobian stay nalgebra's.
+    let x_stage = |k: &SVector<f64, NX>, c: f64| {
+        let mut y = *x;
+        for j in 0..NX {
+            y[j] += k[j] * c;
+        }
+        y
+    };
+    let phi_stage = |p: &SMatrix<f64, NX, NX>, c: f64| {
+        let mut m = *phi;
+        for j in 0..NX * NX {
+            m[j] += p[j] * c;
+        }
+        m
+    };
+    let k1 = model.rhs(x, &u1);
+    let p1 = model.jacobian(x, &u1) * *phi;
+    let x2 = x_stage(&k1, half);
+    let k2 = model.rhs(&x2, &u2);
+    let p2 = model.jacobian(&x2, &u2) * phi_stage(&p1, half);
+    let x3 = x_stage(&k2, half);
+    let k3 = model.rhs(&x3, &u2);
+    let p3 = model.jacobian(&x3, &u2) * phi_stage(&p2, half);
+    let x4 = x_stage(&k3, h);
+    let k4 = model.rhs(&x4, &u4);
+    let p4 = model.jacobian(&x4, &u4) * phi_stage(&p3, h);
+    for j in 0..NX {
+        x[j] += (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * sixth;
+    }
+    for j in 0..NX * NX {
+        phi[j] += (p1[j] + (p2[j] + p3[j]) * 2.0 + p4[j]) * sixth;
     }
 }

@@ -76,11 +76,12 @@
 
 use nalgebra::{Const, DimMin, SMatrix, SVector};
 
+use super::stepper::{Stepper, Tolerances};
 use super::validate::{at_least_one, finite, finite_state, is_finite_non_negative, require};
 use crate::error::IntegrationError;
 use crate::excitation::Excitation;
 use crate::integrate::{Outcome, Stats, Trajectory};
-use crate::model::{InputSample, Model};
+use crate::model::Model;
 
 const GAMMA: f64 = 0.25;
 const C2: f64 = 0.386;
@@ -147,15 +148,13 @@ const FAC_SHRINK: f64 = 6.0;
 /// ```
 /// use model_core::integrate::Rodas4;
 /// let method = Rodas4::default().with_rtol(1e-8).with_atol(1e-10).with_max_steps(10_000);
-/// assert_eq!(method.rtol, 1e-8);
+/// assert_eq!(method.tol.rtol, 1e-8);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rodas4 {
-    /// Relative tolerance (dimensionless), `>= 0`. Default `1e-6`.
-    pub rtol: f64,
-    /// Absolute tolerance in the units of each state, `>= 0`; `rtol` and
-    /// `atol` may not both be zero. Default `1e-9`.
-    pub atol: f64,
+    /// Error tolerances (shared with [`super::Dopri5`]). Default
+    /// `rtol = 1e-6`, `atol = 1e-9`.
+    pub tol: Tolerances,
     /// First step size (s); `0` picks one from the tolerances. Default `0`.
     pub h_init: f64,
     /// Smallest step size (s) before
@@ -164,16 +163,16 @@ pub struct Rodas4 {
     pub h_min: f64,
     /// Largest step size (s), `> 0`. Default infinite.
     pub h_max: f64,
-    /// Step attempts (accepted plus rejected) before the integration stops
-    /// with [`Outcome::StepLimit`]. Default `100_000`.
+    /// Step attempts (accepted plus rejected), at least 1; reaching them
+    /// before the end time is the error [`IntegrationError::StepLimit`].
+    /// Default `100_000`.
     pub max_steps: usize,
 }
 
 impl Default for Rodas4 {
     fn default() -> Self {
         Self {
-            rtol: 1e-6,
-            atol: 1e-9,
+            tol: Tolerances::default(),
             h_init: 0.0,
             h_min: 0.0,
             h_max: f64::INFINITY,
@@ -183,17 +182,32 @@ impl Default for Rodas4 {
 }
 
 impl Rodas4 {
+    /// RODAS4 with these tolerances and the other settings by default.
+    pub fn new(tol: Tolerances) -> Self {
+        Self {
+            tol,
+            ..Self::default()
+        }
+    }
+
+    /// Sets the tolerances.
+    #[must_use]
+    pub fn with_tolerances(mut self, tol: Tolerances) -> Self {
+        self.tol = tol;
+        self
+    }
+
     /// Sets the relative tolerance.
     #[must_use]
     pub fn with_rtol(mut self, rtol: f64) -> Self {
-        self.rtol = rtol;
+        self.tol.rtol = rtol;
         self
     }
 
     /// Sets the absolute tolerance (units of the states).
     #[must_use]
     pub fn with_atol(mut self, atol: f64) -> Self {
-        self.atol = atol;
+        self.tol.atol = atol;
         self
     }
 
@@ -238,14 +252,7 @@ impl Rodas4 {
                 "must be finite and >= 0",
             )
         };
-        non_negative("rtol", self.rtol)?;
-        non_negative("atol", self.atol)?;
-        require(
-            self.rtol != 0.0 || self.atol != 0.0,
-            "atol",
-            self.atol,
-            "rtol and atol may not both be zero",
-        )?;
+        self.tol.validate()?;
         non_negative("h_init", self.h_init)?;
         non_negative("h_min", self.h_min)?;
         require(
@@ -285,13 +292,7 @@ impl Rodas4 {
             excitation,
             t: t0,
             x: x0,
-            h: self.h_init.min(self.h_max),
-            stats: Stats::default(),
-            cache: None,
-            h_old: 0.0,
-            err_old: 1.0,
-            first: true,
-            rejected_last: false,
+            work: Rodas4Work::new(self),
         })
     }
 
@@ -301,8 +302,7 @@ impl Rodas4 {
     /// # Errors
     /// Those of [`Rodas4::stepper`], [`IntegrationError::InvalidSetting`]
     /// for `t_end < t0` or a non-finite `t_end`, and those of
-    /// [`Rodas4Stepper::step`]. Reaching the step limit is not an error:
-    /// the trajectory ends early with [`Outcome::StepLimit`].
+    /// [`Rodas4Stepper::step`], among them [`IntegrationError::StepLimit`].
     pub fn integrate<M, E, const NQ: usize, const NX: usize, const NU: usize>(
         &self,
         model: &M,
@@ -321,13 +321,10 @@ impl Rodas4 {
         let mut traj = Trajectory::new(M::STATE_NAMES);
         traj.push(t0, x0);
         while stepper.t < t_end {
-            if stepper.step(t_end)? == Outcome::StepLimit {
-                traj.outcome = Outcome::StepLimit;
-                break;
-            }
+            stepper.step(t_end)?;
             traj.push(stepper.t, stepper.x);
         }
-        traj.stats = stepper.stats;
+        traj.stats = stepper.work.stats;
         Ok(traj)
     }
 
@@ -366,13 +363,10 @@ impl Rodas4 {
         let mut traj = Trajectory::new(M::STATE_NAMES);
         traj.push(t0, x0);
         for &t in rest {
-            if stepper.advance_to(t)? == Outcome::StepLimit {
-                traj.outcome = Outcome::StepLimit;
-                break;
-            }
+            stepper.advance_to(t)?;
             traj.push(stepper.t, stepper.x);
         }
-        traj.stats = stepper.stats;
+        traj.stats = stepper.work.stats;
         Ok(traj)
     }
 }
@@ -389,8 +383,10 @@ fn check_end(t0: f64, t_end: f64) -> Result<(), IntegrationError> {
 }
 
 /// Jacobian, `f` and `f_t` at the current point, reused by rejected attempts.
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 struct PointCache<const NX: usize> {
+    t: f64,
+    x: SVector<f64, NX>,
     f0: SVector<f64, NX>,
     jac: SMatrix<f64, NX, NX>,
     f_t: SVector<f64, NX>,
@@ -404,6 +400,39 @@ enum Attempt<const NX: usize> {
     NonFinite(usize),
 }
 
+/// The [`Stepper::Work`] of [`Rodas4`]: the proposed step size, the
+/// controller's memory, the Jacobian of the current point (reused by
+/// rejected attempts) and the work counters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rodas4Work<const NX: usize> {
+    h: f64,
+    h_old: f64,
+    err_old: f64,
+    first: bool,
+    rejected_last: bool,
+    cache: Option<PointCache<NX>>,
+    stats: Stats,
+}
+
+impl<const NX: usize> Rodas4Work<NX> {
+    /// The work counters so far.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    fn new(method: &Rodas4) -> Self {
+        Self {
+            h: method.h_init.min(method.h_max),
+            h_old: 0.0,
+            err_old: 1.0,
+            first: true,
+            rejected_last: false,
+            cache: None,
+            stats: Stats::default(),
+        }
+    }
+}
+
 /// An integration in progress: the current time, state, proposed step size
 /// and work counters. Created by [`Rodas4::stepper`].
 pub struct Rodas4Stepper<'a, M, E, const NQ: usize, const NX: usize, const NU: usize> {
@@ -412,13 +441,7 @@ pub struct Rodas4Stepper<'a, M, E, const NQ: usize, const NX: usize, const NU: u
     excitation: &'a E,
     t: f64,
     x: SVector<f64, NX>,
-    h: f64,
-    stats: Stats,
-    cache: Option<PointCache<NX>>,
-    h_old: f64,
-    err_old: f64,
-    first: bool,
-    rejected_last: bool,
+    work: Rodas4Work<NX>,
 }
 
 impl<M, E, const NQ: usize, const NX: usize, const NU: usize> core::fmt::Debug
@@ -429,8 +452,8 @@ impl<M, E, const NQ: usize, const NX: usize, const NU: usize> core::fmt::Debug
             .field("method", &self.method)
             .field("t", &self.t)
             .field("x", &self.x)
-            .field("h", &self.h)
-            .field("stats", &self.stats)
+            .field("h", &self.work.h)
+            .field("stats", &self.work.stats)
             .finish_non_exhaustive()
     }
 }
@@ -454,165 +477,183 @@ where
     /// Step size (s) the controller proposes for the next step (`0` before
     /// the first step when it is chosen automatically).
     pub fn step_size(&self) -> f64 {
-        self.h
+        self.work.h
     }
 
     /// Work counters so far.
     pub fn stats(&self) -> Stats {
-        self.stats
+        self.work.stats
     }
 
-    /// Steps until the time is exactly `t_target` (s).
-    ///
-    /// Returns [`Outcome::Reached`] at `t_target`, or
-    /// [`Outcome::StepLimit`] when the step attempts ran out first (the
-    /// stepper then stays at the last accepted step).
+    /// Steps until the time is exactly `t_target` (s); returns
+    /// [`Outcome::Reached`].
     ///
     /// # Errors
     /// [`IntegrationError::InvalidSetting`] when `t_target` is before the
-    /// current time or not finite, and those of [`Rodas4Stepper::step`].
+    /// current time or not finite, and those of [`Rodas4Stepper::step`]
+    /// (the stepper then stays at the last accepted step).
     pub fn advance_to(&mut self, t_target: f64) -> Result<Outcome, IntegrationError> {
         check_end(self.t, t_target)?;
         while self.t < t_target {
-            if self.step(t_target)? == Outcome::StepLimit {
-                return Ok(Outcome::StepLimit);
-            }
+            self.step(t_target)?;
         }
         Ok(Outcome::Reached)
     }
 
     /// Takes one accepted step, never beyond `t_limit` (s); a step that
-    /// would pass it is shortened to end on it exactly.
-    ///
-    /// Returns [`Outcome::Reached`] when a step was accepted (or the time
-    /// already is `t_limit`), [`Outcome::StepLimit`] when the step
-    /// attempts ran out first; the state is then unchanged.
+    /// would pass it is shortened to end on it exactly. Returns
+    /// [`Outcome::Reached`] when a step was accepted (or the time already
+    /// is `t_limit`).
     ///
     /// # Errors
-    /// [`IntegrationError::StepSizeTooSmall`] when the step size falls
-    /// below its floor, [`IntegrationError::NonFinite`] when even the
-    /// smallest step gives a NaN or infinite state,
-    /// [`IntegrationError::SingularMatrix`] when `I / (h gamma) - J` is
-    /// singular, [`IntegrationError::InvalidSetting`] for a `t_limit`
-    /// before the current time.
+    /// [`IntegrationError::StepLimit`] when the step attempts ran out (the
+    /// state is then unchanged), [`IntegrationError::StepSizeTooSmall`]
+    /// when the step size falls below its floor,
+    /// [`IntegrationError::NonFinite`] when even the smallest step gives a
+    /// NaN or infinite state, [`IntegrationError::SingularMatrix`] when
+    /// `I / (h gamma) - J` is singular, [`IntegrationError::InvalidSetting`]
+    /// for a `t_limit` before the current time.
     pub fn step(&mut self, t_limit: f64) -> Result<Outcome, IntegrationError> {
         check_end(self.t, t_limit)?;
-        if self.t >= t_limit {
-            return Ok(Outcome::Reached);
+        let (model, excitation) = (self.model, self.excitation);
+        self.method.step_core(
+            model,
+            excitation,
+            &mut self.t,
+            &mut self.x,
+            None,
+            t_limit,
+            &mut self.work,
+        )?;
+        Ok(Outcome::Reached)
+    }
+}
+
+impl Rodas4 {
+    /// One accepted step of the state (and of `phi`, when given, by the
+    /// same stages: see [`Rodas4::attempt_variational`]) from `*t`
+    /// towards `t_limit`.
+    #[allow(clippy::too_many_arguments)]
+    fn step_core<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t: &mut f64,
+        x: &mut SVector<f64, NX>,
+        mut phi: Option<&mut SMatrix<f64, NX, NX>>,
+        t_limit: f64,
+        work: &mut Rodas4Work<NX>,
+    ) -> Result<(), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+        Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
+    {
+        if *t >= t_limit {
+            return Ok(());
         }
-        let cache = match self.cache {
-            Some(c) => c,
-            None => {
-                let c = self.evaluate_point();
-                self.cache = Some(c);
+        let cache = match work.cache {
+            Some(c) if c.t == *t && c.x == *x => c,
+            _ => {
+                let c = evaluate_point(model, excitation, *t, x, work);
+                work.cache = Some(c);
                 c
             }
         };
-        if self.h <= 0.0 {
-            self.h = self.initial_step(&cache.f0, t_limit - self.t);
+        if work.h <= 0.0 {
+            work.h = self.initial_step(x, &cache.f0, t_limit - *t);
         }
         loop {
-            if self.stats.steps + self.stats.rejected >= self.method.max_steps {
-                return Ok(Outcome::StepLimit);
+            if work.stats.steps + work.stats.rejected >= self.max_steps {
+                return Err(IntegrationError::StepLimit {
+                    max_steps: self.max_steps,
+                    t: *t,
+                });
             }
-            let remaining = t_limit - self.t;
-            let h_floor = self.method.h_min.max(64.0 * f64::EPSILON * self.t.abs());
+            let remaining = t_limit - *t;
+            let h_floor = self.h_min.max(64.0 * f64::EPSILON * t.abs());
             // Land on t_limit when the step would reach it or stop just short.
-            let clipped = self.h >= remaining * (1.0 - 1e-12);
-            let h = if clipped { remaining } else { self.h };
+            let clipped = work.h >= remaining * (1.0 - 1e-12);
+            let h = if clipped { remaining } else { work.h };
             if h < h_floor && !clipped {
-                return Err(IntegrationError::StepSizeTooSmall { t: self.t, h });
+                return Err(IntegrationError::StepSizeTooSmall { t: *t, h });
             }
-            match self.attempt(&cache, h)? {
-                Attempt::NonFinite(i) => {
-                    self.stats.rejected += 1;
-                    self.rejected_last = true;
+            let attempt = match phi.as_deref() {
+                None => self.attempt(model, excitation, &cache, h, &mut work.stats)?,
+                Some(p) => {
+                    self.attempt_variational(model, excitation, &cache, p, h, &mut work.stats)?
+                }
+            };
+            let (x_new, phi_new, err) = match attempt {
+                (Attempt::NonFinite(i), _) => {
+                    work.stats.rejected += 1;
+                    work.rejected_last = true;
                     if h <= h_floor {
                         return Err(IntegrationError::NonFinite {
-                            t: self.t + h,
+                            t: *t + h,
                             component: M::STATE_NAMES[i],
                         });
                     }
-                    self.h = 0.25 * h;
+                    work.h = 0.25 * h;
+                    continue;
                 }
-                Attempt::Done { x_new, err } if err <= 1.0 => {
-                    let mut fac = (err.powf(0.25) / SAFETY).clamp(1.0 / FAC_GROW, FAC_SHRINK);
-                    if !self.first {
-                        let pred =
-                            (self.h_old / h) * (err * err / self.err_old).powf(0.25) / SAFETY;
-                        fac = fac.max(pred.clamp(1.0 / FAC_GROW, FAC_SHRINK));
-                    }
-                    let mut h_next = h / fac;
-                    if self.rejected_last {
-                        h_next = h_next.min(h);
-                    }
-                    if clipped {
-                        // The controller approved self.h before the clip.
-                        h_next = h_next.max(self.h);
-                    }
-                    self.first = false;
-                    self.h_old = h;
-                    self.err_old = err.max(1e-2);
-                    self.rejected_last = false;
-                    self.h = h_next.min(self.method.h_max);
-                    self.t = if clipped { t_limit } else { self.t + h };
-                    self.x = x_new;
-                    self.cache = None;
-                    self.stats.steps += 1;
-                    return Ok(Outcome::Reached);
+                (Attempt::Done { x_new, err }, phi_new) => (x_new, phi_new, err),
+            };
+            if err <= 1.0 {
+                let mut fac = (err.powf(0.25) / SAFETY).clamp(1.0 / FAC_GROW, FAC_SHRINK);
+                if !work.first {
+                    let pred = (work.h_old / h) * (err * err / work.err_old).powf(0.25) / SAFETY;
+                    fac = fac.max(pred.clamp(1.0 / FAC_GROW, FAC_SHRINK));
                 }
-                Attempt::Done { err, .. } => {
-                    self.stats.rejected += 1;
-                    self.rejected_last = true;
-                    let fac = if err.is_finite() {
-                        (err.powf(0.25) / SAFETY).clamp(1.0 / FAC_GROW, FAC_SHRINK)
-                    } else {
-                        FAC_SHRINK
-                    };
-                    if h <= h_floor {
-                        return Err(IntegrationError::StepSizeTooSmall { t: self.t, h });
-                    }
-                    self.h = h / fac;
+                let mut h_next = h / fac;
+                if work.rejected_last {
+                    h_next = h_next.min(h);
                 }
+                if clipped {
+                    // The controller approved work.h before the clip.
+                    h_next = h_next.max(work.h);
+                }
+                work.first = false;
+                work.h_old = h;
+                work.err_old = err.max(1e-2);
+                work.rejected_last = false;
+                work.h = h_next.min(self.h_max);
+                *t = if clipped { t_limit } else { *t + h };
+                *x = x_new;
+                if let (Some(p), Some(p_new)) = (phi.as_deref_mut(), phi_new) {
+                    *p = p_new;
+                }
+                work.cache = None;
+                work.stats.steps += 1;
+                return Ok(());
             }
+            work.stats.rejected += 1;
+            work.rejected_last = true;
+            let fac = if err.is_finite() {
+                (err.powf(0.25) / SAFETY).clamp(1.0 / FAC_GROW, FAC_SHRINK)
+            } else {
+                FAC_SHRINK
+            };
+            if h <= h_floor {
+                return Err(IntegrationError::StepSizeTooSmall { t: *t, h });
+            }
+            work.h = h / fac;
         }
-    }
-
-    fn input(&self, t: f64) -> InputSample<NU> {
-        self.excitation.sample(t)
-    }
-
-    fn f(&mut self, t: f64, x: &SVector<f64, NX>) -> SVector<f64, NX> {
-        self.stats.rhs_evals += 1;
-        self.model.rhs(x, &self.input(t))
-    }
-
-    fn evaluate_point(&mut self) -> PointCache<NX> {
-        let t = self.t;
-        let u = self.input(t);
-        let f0 = self.f(t, &self.x.clone_owned());
-        let jac = self.model.jacobian(&self.x, &u);
-        self.stats.jacobian_evals += 1;
-        let f_t = if NU == 0 {
-            SVector::zeros()
-        } else {
-            let ij = self.model.input_jacobian(&self.x, &u);
-            let h_ref = if self.h > 0.0 { self.h } else { 1.0 };
-            let delta = (1e-4 * h_ref).max(1e3 * f64::EPSILON * t.abs().max(1.0));
-            let accel = (self.input(t + delta).rate - self.input(t - delta).rate) / (2.0 * delta);
-            ij.value * u.rate + ij.rate * accel
-        };
-        PointCache { f0, jac, f_t }
     }
 
     /// Hairer and Wanner's first-step heuristic `0.01 |x| / |f|` in the
     /// weighted norm, bounded by the span and `h_max`.
-    fn initial_step(&self, f0: &SVector<f64, NX>, span: f64) -> f64 {
+    fn initial_step<const NX: usize>(
+        &self,
+        x: &SVector<f64, NX>,
+        f0: &SVector<f64, NX>,
+        span: f64,
+    ) -> f64 {
         let mut d0 = 0.0;
         let mut d1 = 0.0;
         for i in 0..NX {
-            let sc = self.method.atol + self.method.rtol * self.x[i].abs();
-            d0 += (self.x[i] / sc).powi(2);
+            let sc = self.tol.atol + self.tol.rtol * x[i].abs();
+            d0 += (x[i] / sc).powi(2);
             d1 += (f0[i] / sc).powi(2);
         }
         let n = NX.max(1) as f64;
@@ -622,52 +663,291 @@ where
         } else {
             0.01 * d0 / d1
         };
-        h.min(span).min(self.method.h_max).max(self.method.h_min)
+        h.min(span).min(self.h_max).max(self.h_min)
     }
 
-    fn attempt(&mut self, cache: &PointCache<NX>, h: f64) -> Result<Attempt<NX>, IntegrationError> {
-        let t = self.t;
-        let x = self.x;
+    /// The state stages of one attempt of size `h` from the cached point.
+    fn attempt<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        cache: &PointCache<NX>,
+        h: f64,
+        stats: &mut Stats,
+    ) -> Result<(Attempt<NX>, Option<SMatrix<f64, NX, NX>>), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+        Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
+    {
+        let t = cache.t;
+        let x = cache.x;
         let w = SMatrix::<f64, NX, NX>::identity() * (1.0 / (h * GAMMA)) - cache.jac;
         let lu = w.lu();
-        self.stats.factorizations += 1;
+        stats.factorizations += 1;
         if !lu.is_invertible() {
             return Err(IntegrationError::SingularMatrix { t });
         }
         let solve =
             |b: SVector<f64, NX>| lu.solve(&b).ok_or(IntegrationError::SingularMatrix { t });
+        let mut f = |tt: f64, y: &SVector<f64, NX>| {
+            stats.rhs_evals += 1;
+            model.rhs(y, &excitation.sample(tt))
+        };
         let inv_h = 1.0 / h;
         let ft = &cache.f_t;
 
         let k1 = solve(cache.f0 + ft * (h * D1))?;
-        let f2 = self.f(t + C2 * h, &(x + k1 * A21));
+        let f2 = f(t + C2 * h, &(x + k1 * A21));
         let k2 = solve(f2 + k1 * (C21 * inv_h) + ft * (h * D2))?;
-        let f3 = self.f(t + C3 * h, &(x + k1 * A31 + k2 * A32));
+        let f3 = f(t + C3 * h, &(x + k1 * A31 + k2 * A32));
         let k3 = solve(f3 + (k1 * C31 + k2 * C32) * inv_h + ft * (h * D3))?;
-        let f4 = self.f(t + C4 * h, &(x + k1 * A41 + k2 * A42 + k3 * A43));
+        let f4 = f(t + C4 * h, &(x + k1 * A41 + k2 * A42 + k3 * A43));
         let k4 = solve(f4 + (k1 * C41 + k2 * C42 + k3 * C43) * inv_h + ft * (h * D4))?;
         let y5 = x + k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54;
-        let f5 = self.f(t + h, &y5);
+        let f5 = f(t + h, &y5);
         let k5 = solve(f5 + (k1 * C51 + k2 * C52 + k3 * C53 + k4 * C54) * inv_h)?;
         let y6 = y5 + k5;
-        let f6 = self.f(t + h, &y6);
+        let f6 = f(t + h, &y6);
         let k6 = solve(f6 + (k1 * C61 + k2 * C62 + k3 * C63 + k4 * C64 + k5 * C65) * inv_h)?;
         let x_new = y6 + k6;
 
         if let Some(i) = x_new.iter().position(|v| !v.is_finite()) {
-            return Ok(Attempt::NonFinite(i));
+            return Ok((Attempt::NonFinite(i), None));
         }
         let mut sum = 0.0;
         for i in 0..NX {
-            let sc = self.method.atol + self.method.rtol * x[i].abs().max(x_new[i].abs());
-            sum += (k6[i] / sc).powi(2);
+            sum += (k6[i] / self.tol.scale(x[i], x_new[i])).powi(2);
         }
         let err = if NX == 0 {
             0.0
         } else {
             (sum / NX as f64).sqrt()
         };
-        Ok(Attempt::Done { x_new, err })
+        Ok((Attempt::Done { x_new, err }, None))
+    }
+
+    /// One attempt on the augmented system `z = (x, X)`,
+    /// `z' = F(z) = (f(x, u), J(x, u) X)`: RODAS4 with the exact Jacobian
+    /// of `F`,
+    ///
+    /// ```text
+    /// dF/dz = | J   0 |      G v = (dJ/dx . v) X_n,
+    ///         | G   J |
+    /// ```
+    ///
+    /// so `I / (h gamma) - dF/dz` is block lower triangular and each stage
+    /// solves with the LU of the state's `W` twice: `W k_i = r_i`, then
+    /// `W K_i = R_i + G k_i`. The directional derivative `dJ/dx . k_i` and
+    /// the time derivative of `J` at fixed `x` (the `f_t` of the `X`
+    /// block) are central differences of the analytic Jacobian (relative
+    /// step `eps^(1/3)`, error `O(eps^(2/3))`, about `4e-11` relative; exact
+    /// where `J` is linear in `x`). The error norm covers `x` and `X`.
+    #[allow(clippy::too_many_arguments)]
+    fn attempt_variational<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        cache: &PointCache<NX>,
+        phi: &SMatrix<f64, NX, NX>,
+        h: f64,
+        stats: &mut Stats,
+    ) -> Result<(Attempt<NX>, Option<SMatrix<f64, NX, NX>>), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+        Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
+    {
+        let t = cache.t;
+        let x = cache.x;
+        let u_n = excitation.sample(t);
+        let w = SMatrix::<f64, NX, NX>::identity() * (1.0 / (h * GAMMA)) - cache.jac;
+        let lu = w.lu();
+        stats.factorizations += 1;
+        if !lu.is_invertible() {
+            return Err(IntegrationError::SingularMatrix { t });
+        }
+        let solve =
+            |b: SVector<f64, NX>| lu.solve(&b).ok_or(IntegrationError::SingularMatrix { t });
+        let solve_m =
+            |b: SMatrix<f64, NX, NX>| lu.solve(&b).ok_or(IntegrationError::SingularMatrix { t });
+        let cbrt_eps = f64::EPSILON.cbrt();
+        let x_scale = 1.0 + x.amax();
+        // G k = (dJ/dx . k) X_n by a central difference along k.
+        let couple = |k: &SVector<f64, NX>| {
+            let kn = k.amax();
+            if kn == 0.0 || !kn.is_finite() {
+                return SMatrix::<f64, NX, NX>::zeros();
+            }
+            let eps = cbrt_eps * x_scale / kn;
+            let jp = model.jacobian(&(x + k * eps), &u_n);
+            let jm = model.jacobian(&(x - k * eps), &u_n);
+            (jp - jm) * (0.5 / eps) * phi
+        };
+        // d/dt of J(x_n, u(t)) X_n at fixed x: the f_t of the X block.
+        let j_t = if NU == 0 {
+            SMatrix::<f64, NX, NX>::zeros()
+        } else {
+            let delta = cbrt_eps * t.abs().max(h).max(1e-3);
+            let jp = model.jacobian(&x, &excitation.sample(t + delta));
+            let jm = model.jacobian(&x, &excitation.sample(t - delta));
+            (jp - jm) * (0.5 / delta) * phi
+        };
+        let stage = |tt: f64, y: &SVector<f64, NX>, yp: &SMatrix<f64, NX, NX>| {
+            let u = excitation.sample(tt);
+            (model.rhs(y, &u), model.jacobian(y, &u) * yp)
+        };
+        let inv_h = 1.0 / h;
+        let ft = &cache.f_t;
+        let p0 = *phi;
+
+        let k1 = solve(cache.f0 + ft * (h * D1))?;
+        let q1 = solve_m(cache.jac * p0 + j_t * (h * D1) + couple(&k1))?;
+        let (f2, g2) = stage(t + C2 * h, &(x + k1 * A21), &(p0 + q1 * A21));
+        let k2 = solve(f2 + k1 * (C21 * inv_h) + ft * (h * D2))?;
+        let q2 = solve_m(g2 + q1 * (C21 * inv_h) + j_t * (h * D2) + couple(&k2))?;
+        let (f3, g3) = stage(
+            t + C3 * h,
+            &(x + k1 * A31 + k2 * A32),
+            &(p0 + q1 * A31 + q2 * A32),
+        );
+        let k3 = solve(f3 + (k1 * C31 + k2 * C32) * inv_h + ft * (h * D3))?;
+        let q3 = solve_m(g3 + (q1 * C31 + q2 * C32) * inv_h + j_t * (h * D3) + couple(&k3))?;
+        let (f4, g4) = stage(
+            t + C4 * h,
+            &(x + k1 * A41 + k2 * A42 + k3 * A43),
+            &(p0 + q1 * A41 + q2 * A42 + q3 * A43),
+        );
+        let k4 = solve(f4 + (k1 * C41 + k2 * C42 + k3 * C43) * inv_h + ft * (h * D4))?;
+        let q4 =
+            solve_m(g4 + (q1 * C41 + q2 * C42 + q3 * C43) * inv_h + j_t * (h * D4) + couple(&k4))?;
+        let y5 = x + k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54;
+        let z5 = p0 + q1 * A51 + q2 * A52 + q3 * A53 + q4 * A54;
+        let (f5, g5) = stage(t + h, &y5, &z5);
+        let k5 = solve(f5 + (k1 * C51 + k2 * C52 + k3 * C53 + k4 * C54) * inv_h)?;
+        let q5 = solve_m(g5 + (q1 * C51 + q2 * C52 + q3 * C53 + q4 * C54) * inv_h + couple(&k5))?;
+        let y6 = y5 + k5;
+        let z6 = z5 + q5;
+        let (f6, g6) = stage(t + h, &y6, &z6);
+        let k6 = solve(f6 + (k1 * C61 + k2 * C62 + k3 * C63 + k4 * C64 + k5 * C65) * inv_h)?;
+        let q6 = solve_m(
+            g6 + (q1 * C61 + q2 * C62 + q3 * C63 + q4 * C64 + q5 * C65) * inv_h + couple(&k6),
+        )?;
+        let x_new = y6 + k6;
+        let phi_new = z6 + q6;
+        // Five stage Jacobians and rhs, two per directional difference
+        // (six), two for the time difference.
+        stats.rhs_evals += 5;
+        stats.jacobian_evals += 5 + 12 + if NU == 0 { 0 } else { 2 };
+
+        if let Some(i) = x_new.iter().position(|v| !v.is_finite()) {
+            return Ok((Attempt::NonFinite(i), None));
+        }
+        if let Some(c) = phi_new
+            .column_iter()
+            .position(|c| c.iter().any(|v| !v.is_finite()))
+        {
+            return Ok((Attempt::NonFinite(c), None));
+        }
+        let mut sum = 0.0;
+        for i in 0..NX {
+            sum += (k6[i] / self.tol.scale(x[i], x_new[i])).powi(2);
+        }
+        for i in 0..NX * NX {
+            sum += (q6[i] / self.tol.scale(p0[i], phi_new[i])).powi(2);
+        }
+        let n = (NX + NX * NX).max(1) as f64;
+        let err = (sum / n).sqrt();
+        Ok((Attempt::Done { x_new, err }, Some(phi_new)))
+    }
+}
+
+impl<const NX: usize> Stepper<NX> for Rodas4
+where
+    Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
+{
+    type Work = Rodas4Work<NX>;
+
+    fn work(&self) -> Rodas4Work<NX> {
+        Rodas4Work::new(self)
+    }
+
+    fn stats(work: &Rodas4Work<NX>) -> Stats {
+        work.stats
+    }
+
+    fn validate(&self) -> Result<(), IntegrationError> {
+        Rodas4::validate(self)
+    }
+
+    fn step_inplace<M, E, const NQ: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t: &mut f64,
+        x: &mut SVector<f64, NX>,
+        t_limit: f64,
+        work: &mut Rodas4Work<NX>,
+    ) -> Result<(), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        self.step_core(model, excitation, t, x, None, t_limit, work)
+    }
+
+    fn variational_step_inplace<M, E, const NQ: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t: &mut f64,
+        x: &mut SVector<f64, NX>,
+        phi: &mut SMatrix<f64, NX, NX>,
+        t_limit: f64,
+        work: &mut Rodas4Work<NX>,
+    ) -> Result<(), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        self.step_core(model, excitation, t, x, Some(phi), t_limit, work)
+    }
+}
+
+/// The derivative, Jacobian and `f_t` at `(t, x)` (see the module docs,
+/// "Non-autonomous inputs"); `work.h` sets the width of the difference.
+fn evaluate_point<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    excitation: &E,
+    t: f64,
+    x: &SVector<f64, NX>,
+    work: &mut Rodas4Work<NX>,
+) -> PointCache<NX>
+where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+{
+    let u = excitation.sample(t);
+    let f0 = model.rhs(x, &u);
+    work.stats.rhs_evals += 1;
+    let jac = model.jacobian(x, &u);
+    work.stats.jacobian_evals += 1;
+    let f_t = if NU == 0 {
+        SVector::zeros()
+    } else {
+        let ij = model.input_jacobian(x, &u);
+        let h_ref = if work.h > 0.0 { work.h } else { 1.0 };
+        let delta = (1e-4 * h_ref).max(1e3 * f64::EPSILON * t.abs().max(1.0));
+        let accel =
+            (excitation.sample(t + delta).rate - excitation.sample(t - delta).rate) / (2.0 * delta);
+        ij.value * u.rate + ij.rate * accel
+    };
+    PointCache {
+        t,
+        x: *x,
+        f0,
+        jac,
+        f_t,
     }
 }
 
@@ -676,7 +956,7 @@ mod tests {
     use super::*;
     use crate::error::ParamError;
     use crate::excitation::{FnExcitation, Rest};
-    use crate::model::{InputJacobian, LinearMck, ParamInfo};
+    use crate::model::{InputJacobian, InputSample, LinearMck, ParamInfo};
 
     /// The boilerplate of a hand-written test model with one parameter.
     macro_rules! one_param_model {
@@ -1134,20 +1414,40 @@ mod tests {
     }
 
     #[test]
-    fn the_step_limit_ends_the_trajectory_early() {
+    fn the_step_limit_is_an_error_in_every_entry_point() {
         let m = VanDerPol(1e-6);
-        let Ok(tr) = Rodas4::default().with_max_steps(5).integrate(
-            &m,
-            &Rest,
-            0.0,
-            SVector::from([2.0, 0.0]),
-            2.0,
-        ) else {
-            panic!("failed")
+        let x0 = SVector::from([2.0, 0.0]);
+        let method = Rodas4::default().with_max_steps(5);
+        let limit = |r: Result<Outcome, IntegrationError>| match r {
+            Err(IntegrationError::StepLimit { max_steps: 5, t }) => t,
+            other => panic!("expected the step limit, got {other:?}"),
         };
-        assert_eq!(tr.outcome, Outcome::StepLimit);
-        assert_eq!(tr.stats.steps + tr.stats.rejected, 5);
-        assert!(tr.t[tr.len() - 1] < 2.0);
+        let t_traj = limit(
+            method
+                .integrate(&m, &Rest, 0.0, x0, 2.0)
+                .map(|tr| tr.outcome),
+        );
+        assert!(t_traj > 0.0 && t_traj < 2.0, "{t_traj}");
+        let t_at = limit(
+            method
+                .integrate_at(&m, &Rest, x0, &[0.0, 1.0, 2.0])
+                .map(|tr| tr.outcome),
+        );
+        assert_eq!(t_at, t_traj);
+        // The hand stepper stops at its last accepted step, state unchanged.
+        let Ok(mut stepper) = method.stepper(&m, &Rest, 0.0, x0) else {
+            panic!("stepper")
+        };
+        let t_stepper = limit(stepper.advance_to(2.0));
+        assert_eq!(t_stepper, t_traj);
+        assert_eq!(stepper.t(), t_traj);
+        assert_eq!(stepper.stats().steps + stepper.stats().rejected, 5);
+        // And the generic stepper.
+        let mut work = Stepper::<2>::work(&method);
+        let (mut t, mut x) = (0.0, x0);
+        let r = method.advance_inplace(&m, &Rest, &mut t, &mut x, 2.0, &mut work);
+        assert_eq!(limit(r.map(|()| Outcome::Reached)), t_traj);
+        assert_eq!(t, t_traj);
     }
 
     #[test]
