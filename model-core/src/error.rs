@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use crate::number::Shortest;
+
 /// A parameter could not be read or set.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
@@ -15,7 +17,7 @@ pub enum ParamError {
         valid: String,
     },
     /// The value is NaN or infinite.
-    #[error("parameter `{name}` must be finite, got {value}")]
+    #[error("parameter `{name}` must be finite, got {}", Shortest(*value))]
     NonFinite {
         /// Parameter name.
         name: String,
@@ -23,7 +25,7 @@ pub enum ParamError {
         value: f64,
     },
     /// The value is outside the physically meaningful range.
-    #[error("parameter `{name}` = {value} is invalid: {reason}")]
+    #[error("parameter `{name}` = {} is invalid: {reason}", Shortest(*value))]
     Invalid {
         /// Parameter name.
         name: String,
@@ -53,7 +55,7 @@ impl ParamError {
 #[non_exhaustive]
 pub enum IntegrationError {
     /// The state became NaN or infinite (the response diverged).
-    #[error("non-finite state at t = {t} s (component `{component}`)")]
+    #[error("non-finite state at t = {} s (component `{component}`)", Shortest(*t))]
     NonFinite {
         /// Time of the step that produced it (s).
         t: f64,
@@ -61,7 +63,7 @@ pub enum IntegrationError {
         component: &'static str,
     },
     /// The adaptive step size fell below its minimum.
-    #[error("step size {h:e} s below the minimum at t = {t} s")]
+    #[error("step size {} s below the minimum at t = {} s", Shortest(*h), Shortest(*t))]
     StepSizeTooSmall {
         /// Time at which the step failed (s).
         t: f64,
@@ -69,7 +71,7 @@ pub enum IntegrationError {
         h: f64,
     },
     /// A setting of the integration is invalid.
-    #[error("invalid integration setting `{name}` = {value}: {reason}")]
+    #[error("invalid integration setting `{name}` = {}: {reason}", Shortest(*value))]
     InvalidSetting {
         /// Setting name.
         name: &'static str,
@@ -80,7 +82,7 @@ pub enum IntegrationError {
     },
     /// The adaptive method used up its step attempts (accepted plus
     /// rejected) before reaching the end time.
-    #[error("step limit `max_steps` = {max_steps} reached at t = {t} s before the end time")]
+    #[error("step limit `max_steps` = {max_steps} reached at t = {} s before the end time", Shortest(*t))]
     StepLimit {
         /// The limit on step attempts.
         max_steps: usize,
@@ -88,7 +90,7 @@ pub enum IntegrationError {
         t: f64,
     },
     /// A linear solve inside an implicit method failed.
-    #[error("singular iteration matrix at t = {t} s")]
+    #[error("singular iteration matrix at t = {} s", Shortest(*t))]
     SingularMatrix {
         /// Time of the failed step (s).
         t: f64,

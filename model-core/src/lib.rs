@@ -38,6 +38,7 @@ pub mod error;
 pub mod excitation;
 pub mod integrate;
 pub mod model;
+pub mod number;
 pub mod registry;
 pub mod roles;
 pub mod track;

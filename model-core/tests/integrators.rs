@@ -1148,7 +1148,7 @@ fn invalid_settings_report_name_value_and_reason() {
     };
     assert_eq!(
         err.to_string(),
-        "invalid integration setting `dt` = -0.001: must be finite and positive"
+        "invalid integration setting `dt` = -1e-3: must be finite and positive"
     );
 }
 
@@ -1295,4 +1295,43 @@ fn the_rk4_stepper_follows_the_rk4_grid() {
     assert_eq!(t, p.t_end);
     assert_eq!(work.stats().steps, fin.stats.steps);
     assert_relative_eq!(x, fin.x, max_relative = 1e-13);
+}
+
+/// The CSV of a trajectory reads back bit for bit, and tiny or huge
+/// values are written with an exponent, not as long decimals.
+#[test]
+fn trajectory_csv_reads_back_bit_for_bit() {
+    let p = forced();
+    let mut traj = Rk4::new(1e-2)
+        .with_every(7)
+        .integrate(&p.model, &p.excitation, 0.0, p.x0, 1.0)
+        .unwrap_or_else(|e| panic!("{e}"));
+    traj.push(1.5, SVector::from([-4.879400565618164e-143, 1e-300]));
+    traj.push(2.0, SVector::from([5e-324, -1.7976931348623157e308]));
+    let mut buf = Vec::new();
+    traj.write_csv(&mut buf).unwrap_or_else(|e| panic!("{e}"));
+    let text = String::from_utf8(buf).unwrap_or_default();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,z,z_dot"));
+    let mut n = 0;
+    for (line, (t, x)) in lines.zip(traj.t.iter().zip(&traj.x)) {
+        let fields: Vec<f64> = line
+            .split(',')
+            .map(|f| f.parse().unwrap_or(f64::NAN))
+            .collect();
+        assert_eq!(fields.len(), 3, "{line}");
+        assert_eq!(fields[0].to_bits(), t.to_bits(), "{line}");
+        assert_eq!(fields[1].to_bits(), x[0].to_bits(), "{line}");
+        assert_eq!(fields[2].to_bits(), x[1].to_bits(), "{line}");
+        n += 1;
+    }
+    assert_eq!(n, traj.len());
+    assert!(
+        text.contains("1.5,-4.879400565618164e-143,1e-300\n"),
+        "{text}"
+    );
+    assert!(
+        text.contains("2,5e-324,-1.7976931348623157e308\n"),
+        "{text}"
+    );
 }

@@ -6,8 +6,9 @@ use std::f64::consts::PI;
 use rayon::prelude::*;
 
 use super::{AirSpring, AirSpringError};
+use crate::error::IntegrationError;
 use crate::excitation::{Excitation, Harmonic};
-use crate::integrate::{Outcome, Rodas4, Stats};
+use crate::integrate::{Rodas4, Stats};
 use crate::model::Model;
 
 /// Settings of a dynamic stiffness computation.
@@ -227,11 +228,15 @@ pub fn dynamic_stiffness(
         };
         for (j, &(s1, c1, s2, c2)) in trig.iter().enumerate() {
             let t = period * ((k * n + j + 1) as f64) / n as f64;
-            if stepper.advance_to(t)? == Outcome::StepLimit {
-                return Err(AirSpringError::StepLimit {
-                    frequency_hz,
-                    amplitude,
-                });
+            match stepper.advance_to(t) {
+                Ok(_) => {}
+                Err(IntegrationError::StepLimit { .. }) => {
+                    return Err(AirSpringError::StepLimit {
+                        frequency_hz,
+                        amplitude,
+                    })
+                }
+                Err(e) => return Err(e.into()),
             }
             let f = spring.force(stepper.x(), &excitation.sample(t));
             h.mean += f;

@@ -2,13 +2,18 @@
 
 use nalgebra::SVector;
 
-/// How an integration ended. Both are results, not errors.
+use crate::number::Shortest;
+
+/// How an integration ended. Running out of step attempts is no outcome
+/// but the error [`crate::IntegrationError::StepLimit`]; `StepLimit` is
+/// kept for matching code written against earlier versions and is never
+/// produced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Outcome {
     /// The end time was reached.
     Reached,
-    /// The step limit was reached first; the trajectory ends early.
+    /// Never produced: the step limit is an error.
     StepLimit,
 }
 
@@ -87,7 +92,8 @@ impl<const NX: usize> Trajectory<NX> {
     }
 
     /// Writes the trajectory as CSV: a header `t,<names...>` and one row
-    /// per sample, numbers in shortest round-trip form.
+    /// per sample, numbers in shortest round-trip form with an exponent
+    /// where that is shorter ([`Shortest`]): they read back bit for bit.
     ///
     /// # Errors
     /// Any error of the writer.
@@ -98,9 +104,9 @@ impl<const NX: usize> Trajectory<NX> {
         }
         writeln!(w)?;
         for (t, x) in self.t.iter().zip(&self.x) {
-            write!(w, "{t}")?;
+            write!(w, "{}", Shortest(*t))?;
             for v in x.iter() {
-                write!(w, ",{v}")?;
+                write!(w, ",{}", Shortest(*v))?;
             }
             writeln!(w)?;
         }
