@@ -139,6 +139,20 @@ fn bad_input_exits_2_and_writes_nothing() {
         ),
         (vec!["--params", utf8(&missing)], "cannot read".into()),
         (argv("--model nine-dof"), "invalid value 'nine-dof'".into()),
+        // Sizes are bounded before any work starts, the limit stated.
+        (
+            argv("--duration-s 1e6 --dt-s 1e-6"),
+            "time steps (`--duration-s` / `--dt-s`): 1e12 requested".into(),
+        ),
+        (
+            argv("--duration-s 1e4 --dt-s 1e-3"),
+            "output rows (`--duration-s` / `--dt-s` / `--every`): 1e7 requested".into(),
+        ),
+        (argv("--dt-s 1e-300"), "above the limit of 1e9".into()),
+        (
+            argv("--integrator dopri5 --max-steps 0"),
+            "`--max-steps` must be at least 1".into(),
+        ),
     ];
     for (extra, want) in cases {
         let args = simulate_args(utf8(&out), &extra);
@@ -148,6 +162,44 @@ fn bad_input_exits_2_and_writes_nothing() {
     // A one-line message for our own errors.
     let (_, err) = run_expecting(2, &simulate_args(utf8(&out), &["--set", "k_zz=1"]));
     assert_one_line(&err);
+}
+
+/// Reaching the step limit of an adaptive method fails the run (exit 1)
+/// with the limit's name and value, and writes nothing; with enough
+/// steps the same run succeeds.
+#[test]
+fn the_step_limit_of_an_adaptive_run_is_a_failure() {
+    let dir = tempdir();
+    let out = dir.path().join("never.csv");
+    for integrator in ["dopri5", "rodas4"] {
+        let args = simulate_args(
+            utf8(&out),
+            &[
+                "--integrator",
+                integrator,
+                "--max-steps",
+                "3",
+                "--duration-s",
+                "2",
+            ],
+        );
+        let (_, err) = run_expecting(1, &args);
+        assert!(
+            err.contains("step limit `--max-steps` = 3 reached"),
+            "{err}"
+        );
+        // One error line (after the note on the initial state).
+        let errors = err.lines().filter(|l| l.contains("error")).count();
+        assert_eq!(errors, 1, "{err}");
+        assert!(!out.exists(), "{integrator} left an output file");
+        let enough = simulate_args(
+            utf8(&out),
+            &["--integrator", integrator, "--duration-s", "2"],
+        );
+        run_ok(&enough);
+        assert!(out.exists());
+        std::fs::remove_file(&out).expect("remove");
+    }
 }
 
 #[test]

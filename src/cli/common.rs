@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 use model_core::integrate::Trajectory;
+use model_core::number::Shortest;
 use model_core::Model;
 
 use super::CliError;
@@ -121,9 +122,44 @@ pub fn positive(name: &str, v: f64) -> Result<f64, CliError> {
         Ok(v)
     } else {
         Err(CliError::BadInput(format!(
-            "`{name}` must be finite and positive, got {v}"
+            "`{name}` must be finite and positive, got {}",
+            Shortest(v)
         )))
     }
+}
+
+/// The largest count of a range `START:END:COUNT` (of grid points,
+/// frequencies, amplitudes, parameter values): 100 000.
+pub const MAX_RANGE_COUNT: usize = 100_000;
+
+/// The largest number of time steps of one run (`--duration-s` over
+/// `--dt-s`): 10^9, some minutes of RK4 on the 10-DOF.
+pub const MAX_STEPS: f64 = 1e9;
+
+/// The largest number of rows of a time history (steps over `--every`):
+/// 10^6, about 0.2 GB of samples and CSV for the 10-DOF.
+pub const MAX_ROWS: f64 = 1e6;
+
+/// Checks a requested count against its limit before any work starts:
+/// [`CliError::BadInput`] naming the request, the limit and what the
+/// request would need (`bytes_each` per item, 0 for none).
+pub fn bounded(what: &str, count: f64, limit: f64, bytes_each: f64) -> Result<(), CliError> {
+    if count <= limit {
+        return Ok(());
+    }
+    let need = if bytes_each > 0.0 && count.is_finite() {
+        format!(
+            " (about {} GB)",
+            Shortest((count * bytes_each / 1e9).ceil())
+        )
+    } else {
+        String::new()
+    };
+    Err(CliError::BadInput(format!(
+        "{what}: {} requested{need}, above the limit of {}",
+        Shortest(count.ceil()),
+        Shortest(limit)
+    )))
 }
 
 pub fn write_trajectory<const NX: usize>(
@@ -144,7 +180,7 @@ pub fn write_trajectory<const NX: usize>(
 ///
 /// # Errors
 /// [`CliError::BadInput`] unless there are three fields, finite bounds, a
-/// whole count of at least 1, and distinct values.
+/// whole count from 1 to [`MAX_RANGE_COUNT`], and distinct values.
 pub fn parse_range(s: &str, flag: &str) -> Result<Vec<f64>, CliError> {
     let bad = |why: &str| CliError::BadInput(format!("`{flag}` `{s}`: {why}"));
     let parts: Vec<&str> = s.split(':').collect();
@@ -169,6 +205,11 @@ pub fn parse_range(s: &str, flag: &str) -> Result<Vec<f64>, CliError> {
         .map_err(|_| bad(&format!("the count `{n}` is not a whole number")))?;
     if n == 0 {
         return Err(bad("the count must be at least 1"));
+    }
+    if n > MAX_RANGE_COUNT {
+        return Err(bad(&format!(
+            "the count {n} is above the limit of {MAX_RANGE_COUNT} values"
+        )));
     }
     if n == 1 {
         return Ok(vec![a]);
@@ -252,8 +293,19 @@ mod tests {
         let r = parse_range("0.1:0.7:7", "--f").expect("range");
         assert_eq!(r.last(), Some(&0.7));
         for bad in [
-            "1:2", "1:2:3:4", "a:2:3", "1:b:3", "1:2:0", "1:2:-1", "1:2:2.5", "1:1:3", "inf:2:3",
-            "NaN:2:3", "",
+            "1:2",
+            "1:2:3:4",
+            "a:2:3",
+            "1:b:3",
+            "1:2:0",
+            "1:2:-1",
+            "1:2:2.5",
+            "1:1:3",
+            "inf:2:3",
+            "NaN:2:3",
+            "",
+            "0:0.01:100001",
+            "0:0.01:100000000000",
         ] {
             let e = parse_range(bad, "--f");
             assert!(
@@ -261,5 +313,44 @@ mod tests {
                 "{bad}: {e:?}"
             );
         }
+        let e = parse_range("0:0.01:100000000000", "--amplitude-m");
+        assert!(
+            matches!(&e, Err(CliError::BadInput(m)) if m.contains("above the limit of 100000")),
+            "{e:?}"
+        );
+        assert_eq!(
+            parse_range("0:1:100000", "--f").map(|v| v.len()).ok(),
+            Some(MAX_RANGE_COUNT)
+        );
+    }
+
+    #[test]
+    fn counts_are_bounded_with_the_limit_and_an_estimate() {
+        assert!(bounded("steps", 1e9, MAX_STEPS, 0.0).is_ok());
+        let e = bounded(
+            "time steps (`--duration-s` / `--dt-s`)",
+            1e12,
+            MAX_STEPS,
+            0.0,
+        );
+        assert!(
+            matches!(&e, Err(CliError::BadInput(m)) if m.contains("1e12 requested") && m.contains("limit of 1e9")),
+            "{e:?}"
+        );
+        let e = bounded("rows", 3e6, MAX_ROWS, 200.0);
+        assert!(
+            matches!(&e, Err(CliError::BadInput(m)) if m.contains("about 1 GB")),
+            "{e:?}"
+        );
+        assert!(bounded("rows", f64::INFINITY, MAX_ROWS, 8.0).is_err());
+    }
+
+    #[test]
+    fn messages_give_numbers_in_shortest_form() {
+        let e = positive("--dt-s", -1e-300);
+        assert!(
+            matches!(&e, Err(CliError::BadInput(m)) if m.ends_with("got -1e-300")),
+            "{e:?}"
+        );
     }
 }

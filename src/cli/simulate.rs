@@ -6,12 +6,14 @@
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use model_core::integrate::{Dopri5, DopriOutput, Rk4, Trajectory};
-use model_core::nalgebra::SVector;
-use model_core::{Excitation, Harmonic, Model, WheelsetTrack};
+use model_core::integrate::{Dopri5, DopriOutput, Rk4, Rodas4, Trajectory};
+use model_core::nalgebra::{Const, DimMin, SVector};
+use model_core::number::Shortest;
+use model_core::{Excitation, Harmonic, IntegrationError, Model, WheelsetTrack};
 
 use super::common::{
-    parse_assignment, positive, ten_dof, three_dof, write_trajectory, ModelArgs, ModelName,
+    bounded, parse_assignment, positive, ten_dof, three_dof, write_trajectory, ModelArgs,
+    ModelName, MAX_ROWS, MAX_STEPS,
 };
 use super::track::{describe, profile_track, sine_track, SineTrackArgs};
 use super::CliError;
@@ -22,6 +24,9 @@ enum IntegratorName {
     Rk4,
     /// Adaptive Dormand-Prince 5(4), output on the `--dt-s` grid by dense output.
     Dopri5,
+    /// Adaptive L-stable Rosenbrock RODAS4 (stiff models), its steps
+    /// landing on the `--dt-s` grid.
+    Rodas4,
 }
 
 #[derive(Debug, Args)]
@@ -44,10 +49,11 @@ pub struct SimulateArgs {
     /// the profile.
     #[arg(long, value_name = "FILE.csv")]
     track_profile: Option<PathBuf>,
-    /// Simulated time [s].
+    /// Simulated time [s]. At most 1e9 time steps (T / H) and 1e6 output
+    /// rows (T / H / N) are accepted.
     #[arg(long, value_name = "T", allow_hyphen_values = true)]
     duration_s: f64,
-    /// Time step (RK4) or output interval (dopri5) [s].
+    /// Time step (RK4) or output interval (dopri5, rodas4) [s].
     #[arg(
         long,
         value_name = "H",
@@ -58,12 +64,16 @@ pub struct SimulateArgs {
     /// Integration method.
     #[arg(long, value_enum, default_value = "rk4")]
     integrator: IntegratorName,
-    /// Relative tolerance of dopri5.
+    /// Relative tolerance of dopri5 and rodas4.
     #[arg(long, default_value_t = 1e-8)]
     rtol: f64,
-    /// Absolute tolerance of dopri5.
+    /// Absolute tolerance of dopri5 and rodas4.
     #[arg(long, default_value_t = 1e-11)]
     atol: f64,
+    /// Step attempts (accepted plus rejected) of dopri5 and rodas4, at most
+    /// 1e9; reaching it before `--duration-s` fails the run (exit 1).
+    #[arg(long, value_name = "N", default_value_t = 10_000_000)]
+    max_steps: usize,
     /// Initial value of a state component (SI); repeatable. The default
     /// initial state is at rest with a small roll, theta_c = 1e-4 rad,
     /// because theta_c = y_c = 0 is invariant and sway can only grow from
@@ -83,9 +93,37 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
     if a.every == 0 {
         return Err(CliError::BadInput("`--every` must be at least 1".into()));
     }
-    if a.integrator == IntegratorName::Dopri5 {
+    // Bounded before any work starts: the steps, the rows kept in memory
+    // (8 bytes per state and the time, plus some 20 bytes of CSV each).
+    let steps = duration / dt;
+    bounded(
+        "time steps (`--duration-s` / `--dt-s`)",
+        steps,
+        MAX_STEPS,
+        0.0,
+    )?;
+    let row_bytes = 28.0
+        * (1.0
+            + if a.model.model == ModelName::TenDof {
+                20.0
+            } else {
+                6.0
+            });
+    bounded(
+        "output rows (`--duration-s` / `--dt-s` / `--every`)",
+        steps / a.every as f64,
+        MAX_ROWS,
+        row_bytes,
+    )?;
+    if a.integrator != IntegratorName::Rk4 {
         positive("--rtol", a.rtol)?;
         positive("--atol", a.atol)?;
+        if a.max_steps == 0 {
+            return Err(CliError::BadInput(
+                "`--max-steps` must be at least 1".into(),
+            ));
+        }
+        bounded("`--max-steps`", a.max_steps as f64, MAX_STEPS, 0.0)?;
     }
     match a.model.model {
         ModelName::ThreeDof => {
@@ -188,6 +226,7 @@ fn run_model<M, E, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU>,
     E: Excitation<NU>,
+    Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
 {
     for s in &a.init {
         let (name, v) = parse_assignment(s, "--init")?;
@@ -216,18 +255,38 @@ where
             init.join(", ")
         }
     );
+    let spacing = dt * a.every as f64;
     let traj = match a.integrator {
         IntegratorName::Rk4 => Rk4::new(dt)
             .with_every(a.every)
-            .integrate(model, exc, 0.0, x0, duration)?,
+            .integrate(model, exc, 0.0, x0, duration),
         IntegratorName::Dopri5 => Dopri5::default()
             .with_rtol(a.rtol)
             .with_atol(a.atol)
-            .with_max_steps(usize::MAX)
-            .with_output(DopriOutput::Grid {
-                dt: dt * a.every as f64,
-            })
-            .integrate(model, exc, 0.0, x0, duration)?,
+            .with_max_steps(a.max_steps)
+            .with_output(DopriOutput::Grid { dt: spacing })
+            .integrate(model, exc, 0.0, x0, duration),
+        IntegratorName::Rodas4 => {
+            // The grid of `Rk4`/`DopriOutput::Grid`: no sliver at the end.
+            let n = ((duration / spacing - 1e-9).ceil() as usize).max(1);
+            let times: Vec<f64> = (0..=n)
+                .map(|i| if i == n { duration } else { i as f64 * spacing })
+                .collect();
+            Rodas4::default()
+                .with_rtol(a.rtol)
+                .with_atol(a.atol)
+                .with_max_steps(a.max_steps)
+                .integrate_at(model, exc, x0, &times)
+        }
     };
-    Ok(traj)
+    match traj {
+        Ok(traj) => Ok(traj),
+        Err(IntegrationError::StepLimit { max_steps, t }) => Err(CliError::Failed(format!(
+            "integration failed: step limit `--max-steps` = {max_steps} reached at t = {} s, \
+             before `--duration-s` = {} s",
+            Shortest(t),
+            Shortest(duration)
+        ))),
+        Err(e) => Err(e.into()),
+    }
 }
