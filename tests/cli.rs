@@ -73,13 +73,60 @@ fn simulate_with_dopri5_agrees_with_rk4() {
     }
 }
 
+/// The tuned `k_z` against an independent solution of the 2:1
+/// condition of the hand-written Eq. 13 linearized at rest: the bounce
+/// `w_b^2 = 4 k_z / m_c` and the lower root of the lateral-roll pair
+/// `M = diag(m_c, J)`,
+/// `K = [[4 k_y, -4 k_y h], [-4 k_y h, 4 k_z b^2 + 4 k_y h^2 - m_c g h + 2 k]]`
+/// in closed form, `w_b = 2 w_s` bisected on `k_z` to 1e-14. Both sides
+/// solve the same condition to rounding (the program's bisection stops at
+/// 1e-15 in `ln k_z`, its eigen-solve is good to some 1e-14), so 1e-9
+/// relative excludes any other reading of the equations (a factor in
+/// `K` changes the root by far more) with a wide margin.
 #[test]
 fn params_prints_the_solved_tuned_kz() {
     let v = json(&argv(
         "params --model three-dof --preset tuned --format json",
     ));
     let kz = v["k_z"].as_f64().expect("k_z");
-    assert!(kz > 1e5 && kz < 2e6, "{kz}");
+    let p = |k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    let (mc, j, h, b, ky, k, g) = (
+        p("m_c"),
+        p("j_cx"),
+        p("h"),
+        p("b"),
+        p("k_y"),
+        p("k_arb"),
+        p("g"),
+    );
+    let residual = |kz: f64| {
+        let wb2 = 4.0 * kz / mc;
+        // Lower eigenvalue of M^-1 K for the lateral-roll pair.
+        let (a11, a12) = (4.0 * ky / mc, -4.0 * ky * h / mc);
+        let (a21, a22) = (
+            -4.0 * ky * h / j,
+            (4.0 * kz * b * b + 4.0 * ky * h * h - mc * g * h + 2.0 * k) / j,
+        );
+        let (tr, det) = (a11 + a22, a11 * a22 - a12 * a21);
+        let ws2 = 0.5 * (tr - (tr * tr - 4.0 * det).sqrt());
+        wb2.sqrt() - 2.0 * ws2.sqrt()
+    };
+    let (mut lo, mut hi) = (1e4, 1e7);
+    assert!(residual(lo) < 0.0 && residual(hi) > 0.0, "not bracketed");
+    while hi - lo > 1e-14 * hi {
+        let mid = 0.5 * (lo + hi);
+        if residual(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let expected = 0.5 * (lo + hi);
+    println!("tuned k_z {kz} N/m, independent {expected} N/m");
+    assert!(
+        (kz - expected).abs() < 1e-9 * expected,
+        "{kz} vs {expected}"
+    );
     assert_eq!(v["a"].as_f64(), Some(4.13e6));
     let v = json(&argv("params --preset paper"));
     assert_eq!(v["k_z"].as_f64(), Some(2.526e5));
