@@ -56,6 +56,10 @@ use crate::excitation::Excitation;
 use crate::integrate::{Dopri5, Rk4, Rodas4, Stepper};
 use crate::model::Model;
 
+/// The orbit scale below which a state counts as rest in the shooting's
+/// convergence test: `sqrt(f64::MIN_POSITIVE)`, about 1.5e-154.
+const ZERO_SCALE: f64 = 1.491_668_146_240_041_3e-154;
+
 /// Context of the errors of the shooting iteration (see
 /// [`AnalysisError::is_escape`]).
 pub(crate) const SHOOTING: &str = "shooting";
@@ -74,8 +78,16 @@ pub struct FloquetOptions {
     pub transient_periods: usize,
     /// Maximum Newton iterations of the shooting (default 25).
     pub max_newton_iterations: usize,
-    /// Converged when `|x(T) - x(0)|max <= tolerance (1 + |x(0)|max)`
-    /// (default `1e-10`).
+    /// Converged when
+    /// `|x(T) - x(0)|max <= tolerance max(|x(0)|max, 1e-154)`: relative to
+    /// the orbit's scale (default `1e-12`); a state below 1e-154 (the
+    /// square root of the smallest normal `f64`, where relative precision
+    /// runs out) counts as rest. Tight enough that the end of a transient
+    /// that still drifts is not taken for the orbit: the former default,
+    /// `1e-10 (1 + |x(0)|max)`, accepted the end of a 2000 s transient of
+    /// the 3-DOF with no Newton correction, leaving errors of 5e-10 of
+    /// the amplitudes. The residual reached is reported in
+    /// [`PeriodicOrbit::residual`] and [`PeriodicOrbit::relative_residual`].
     pub tolerance: f64,
 }
 
@@ -87,7 +99,7 @@ impl Default for FloquetOptions {
             max_steps_per_period: 200_000,
             transient_periods: 3,
             max_newton_iterations: 25,
-            tolerance: 1e-10,
+            tolerance: 1e-12,
         }
     }
 }
@@ -469,6 +481,10 @@ pub struct PeriodicOrbit<const NX: usize> {
     pub iterations: usize,
     /// `|x(T) - x(0)|max` at the result (state units).
     pub residual: f64,
+    /// `residual / max(|x(0)|max, 1e-154)` (0 for a zero residual): the
+    /// residual relative to the orbit's scale, at most
+    /// [`FloquetOptions::tolerance`].
+    pub relative_residual: f64,
     /// RK4 steps per period used.
     pub steps_per_period: usize,
 }
@@ -491,13 +507,19 @@ where
     let (mut mono, mut steps) = period_map(model, excitation, 0.0, period, &x, stepper)?;
     let mut residual = (mono.x_end - x).amax();
     for iteration in 0..=options.max_newton_iterations {
-        if residual <= options.tolerance * (1.0 + x.amax()) {
+        let scale = x.amax();
+        if residual <= options.tolerance * scale.max(ZERO_SCALE) {
             return Ok(PeriodicOrbit {
                 x0: x,
                 period,
                 monodromy: mono.matrix,
                 iterations: iteration,
                 residual,
+                relative_residual: if residual == 0.0 {
+                    0.0
+                } else {
+                    residual / scale.max(ZERO_SCALE)
+                },
                 steps_per_period: steps,
             });
         }
@@ -1533,8 +1555,10 @@ mod tests {
             &guess,
             &FloquetOptions::default(),
         ));
-        // To the shooting tolerance (1e-10 (1 + |x0|)).
+        // To the shooting tolerance (1e-12 |x0|max).
         assert!(fl.orbit.x0[1].abs() < 1e-9 && fl.orbit.x0[3].abs() < 1e-9);
+        assert!(fl.orbit.relative_residual <= 1e-12);
+        assert!(fl.orbit.residual <= 1e-12 * fl.orbit.x0.amax());
         assert!(fl.max_modulus > 1.0);
         // The bounce block is block-diagonal in X(T): its multipliers are
         // those of the damped bounce, exp((-zeta1 w1 +- i w1 sqrt(1-zeta1^2)) T).
@@ -1800,5 +1824,45 @@ mod tests {
             &Rk4::new(period / 300.0),
         ));
         assert_eq!(a, b);
+    }
+
+    /// The bounce of the linearized 3-DOF under `z0 = A cos(w t)` settles
+    /// slowly (damping ratio of a few percent): after the three transient
+    /// periods the state is still off the orbit, and the default tolerance
+    /// (1e-12 of the orbit's scale) makes the shooting correct it. The
+    /// orbit at t = 0 is `z = A Re(H)`, `z' = A Re(i w H)` with
+    /// `H = (4 k_z + 4 i c_z w) / (4 k_z - m_c w^2 + 4 i c_z w)`; RK4 on
+    /// 256 steps a period (`h w = 2 pi / 256`) keeps the discrete orbit
+    /// within `N (h w)^5 / 120 ~ 2e-8` of it, held to 1e-7 relative.
+    #[test]
+    fn the_default_tolerance_does_not_take_a_transient_for_the_orbit() {
+        let model = ThreeDof::paper();
+        let f_hz = 1.3;
+        let w = 2.0 * PI * f_hz;
+        let a = 0.01;
+        let fl = ok(floquet(
+            &model,
+            &Harmonic::from_hz(a, f_hz),
+            1.0 / f_hz,
+            &SVector::zeros(),
+            &FloquetOptions::default(),
+        ));
+        let h = Complex::new(4.0 * model.kz, 4.0 * model.cz * w)
+            / Complex::new(4.0 * model.kz - model.mc * w * w, 4.0 * model.cz * w);
+        let z = a * h.re;
+        let v = a * (Complex::new(0.0, w) * h).re;
+        println!(
+            "orbit z {:.12e} vs {z:.12e}, z' {:.12e} vs {v:.12e}; {} newton iterations, relative residual {:.2e}",
+            fl.orbit.x0[0], fl.orbit.x0[3], fl.orbit.iterations, fl.orbit.relative_residual
+        );
+        assert!(fl.orbit.iterations >= 1);
+        assert!(fl.orbit.relative_residual <= 1e-12);
+        assert!((fl.orbit.x0[0] - z).abs() < 1e-7 * z.abs());
+        assert!((fl.orbit.x0[3] - v).abs() < 1e-7 * v.abs());
+    }
+
+    #[test]
+    fn the_zero_scale_is_the_root_of_the_smallest_normal() {
+        assert_eq!(ZERO_SCALE, f64::MIN_POSITIVE.sqrt());
     }
 }

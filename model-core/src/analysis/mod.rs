@@ -111,7 +111,7 @@ pub enum AnalysisError {
         iterations: usize,
         /// Final max-norm of `x(T) - x(0)` (state units).
         residual: f64,
-        /// The tolerance asked for (scaled by `1 + |x(0)|`).
+        /// The tolerance asked for (relative to `|x(0)|max`).
         tolerance: f64,
     },
     /// A linear system that the method must solve is singular.
