@@ -1335,3 +1335,37 @@ fn trajectory_csv_reads_back_bit_for_bit() {
         "{text}"
     );
 }
+
+/// A run that would store more than `MAX_SAMPLES` samples is refused
+/// before any step (no allocation by the caller's count).
+#[test]
+fn sample_counts_are_bounded() {
+    let p = damped();
+    let r = Rk4::new(1e-9).integrate(&p.model, &p.excitation, 0.0, p.x0, 1e3);
+    assert!(
+        matches!(
+            r,
+            Err(IntegrationError::InvalidSetting { name: "every", .. })
+        ),
+        "{r:?}"
+    );
+    let r = Dopri5::default()
+        .with_output(DopriOutput::Grid { dt: 1e-9 })
+        .integrate(&p.model, &p.excitation, 0.0, p.x0, 1e3);
+    assert!(
+        matches!(
+            r,
+            Err(IntegrationError::InvalidSetting {
+                name: "output.dt",
+                ..
+            })
+        ),
+        "{r:?}"
+    );
+    // Storing only every 10^5th sample of the same run is accepted
+    // (checked on a short span: the bound is on the count, not the span).
+    let ok = Rk4::new(1e-3)
+        .with_every(100_000)
+        .integrate(&p.model, &p.excitation, 0.0, p.x0, 1.0);
+    assert!(ok.is_ok());
+}

@@ -60,6 +60,14 @@ use crate::model::Model;
 /// convergence test: `sqrt(f64::MIN_POSITIVE)`, about 1.5e-154.
 const ZERO_SCALE: f64 = 1.491_668_146_240_041_3e-154;
 
+/// The most cells a [`stability_chart`] holds: 10^7 (frequencies times
+/// amplitudes). More is [`AnalysisError::InvalidSetting`] before any
+/// analysis runs.
+pub const MAX_CHART_CELLS: usize = 10_000_000;
+
+/// The most scan points of a [`threshold_amplitude`] search: 10^6.
+pub const MAX_SCAN_POINTS: usize = 1_000_000;
+
 /// Context of the errors of the shooting iteration (see
 /// [`AnalysisError::is_escape`]).
 pub(crate) const SHOOTING: &str = "shooting";
@@ -928,8 +936,8 @@ where
 ///
 /// # Errors
 /// [`AnalysisError::InvalidSetting`] for bounds that are not
-/// `0 <= min < max` and finite, fewer than 2 scan points or a
-/// non-positive tolerance; the errors of [`floquet`] that do not mean an
+/// `0 <= min < max` and finite, fewer than 2 or more than
+/// [`MAX_SCAN_POINTS`] scan points or a non-positive tolerance; the errors of [`floquet`] that do not mean an
 /// escaping response (those are [`Threshold::ResponseEscapes`]).
 #[allow(clippy::too_many_arguments)]
 pub fn threshold_amplitude<Mo, E, F, const NQ: usize, const NX: usize, const NU: usize>(
@@ -988,11 +996,11 @@ where
             reason: "must be finite and above min_amplitude",
         });
     }
-    if options.scan_points < 2 {
+    if options.scan_points < 2 || options.scan_points > MAX_SCAN_POINTS {
         return Err(AnalysisError::InvalidSetting {
             name: "scan_points",
             value: options.scan_points as f64,
-            reason: "must be at least 2",
+            reason: "must be from 2 to MAX_SCAN_POINTS = 1e6",
         });
     }
     if !(options.relative_tolerance.is_finite() && options.relative_tolerance > 0.0) {
@@ -1158,8 +1166,9 @@ impl StabilityChart {
 ///
 /// # Errors
 /// [`AnalysisError::InvalidSetting`] for a non-positive or non-finite
-/// frequency; the errors of [`floquet`] that do not mean an escaping
-/// response, that of the first frequency (in grid order) reported.
+/// frequency or more than [`MAX_CHART_CELLS`] cells; the errors of
+/// [`floquet`] that do not mean an escaping response, that of the first
+/// frequency (in grid order) reported.
 pub fn stability_chart<Mo, E, F, const NQ: usize, const NX: usize, const NU: usize>(
     model: &Mo,
     frequencies_hz: &[f64],
@@ -1205,6 +1214,16 @@ where
     F: Fn(f64, f64) -> E + Sync,
     P: PeriodStepper<NX>,
 {
+    match frequencies_hz.len().checked_mul(amplitudes.len()) {
+        Some(cells) if cells <= MAX_CHART_CELLS => {}
+        _ => {
+            return Err(AnalysisError::InvalidSetting {
+                name: "amplitudes",
+                value: amplitudes.len() as f64,
+                reason: "frequencies x amplitudes above MAX_CHART_CELLS = 1e7 cells",
+            })
+        }
+    }
     for &f in frequencies_hz {
         if !(f.is_finite() && f > 0.0) {
             return Err(AnalysisError::InvalidSetting {
@@ -1864,5 +1883,49 @@ mod tests {
     #[test]
     fn the_zero_scale_is_the_root_of_the_smallest_normal() {
         assert_eq!(ZERO_SCALE, f64::MIN_POSITIVE.sqrt());
+    }
+
+    /// Sizes asked for by the caller are refused before any analysis runs.
+    #[test]
+    fn chart_and_scan_sizes_are_bounded() {
+        let model = Mathieu { w0: 1.0, zeta: 0.1 };
+        let many = vec![0.1; 4000];
+        let e = stability_chart(
+            &model,
+            &many,
+            &many,
+            |_, a| modulation(a, 2.0),
+            &SVector::zeros(),
+            &FloquetOptions::default(),
+        );
+        assert!(
+            matches!(
+                e,
+                Err(AnalysisError::InvalidSetting {
+                    name: "amplitudes",
+                    ..
+                })
+            ),
+            "{e:?}"
+        );
+        let e = threshold_amplitude(
+            &model,
+            |a| modulation(a, 2.0),
+            PI,
+            &SVector::zeros(),
+            0.0,
+            1.0,
+            &ThresholdOptions::default().scan_points(MAX_SCAN_POINTS + 1),
+        );
+        assert!(
+            matches!(
+                e,
+                Err(AnalysisError::InvalidSetting {
+                    name: "scan_points",
+                    ..
+                })
+            ),
+            "{e:?}"
+        );
     }
 }

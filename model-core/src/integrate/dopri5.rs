@@ -62,7 +62,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::rk4::{grid_intervals, grid_time, FinalState};
+use super::rk4::{grid_intervals, grid_time, FinalState, MAX_SAMPLES};
 use super::stepper::{finite_augmented, Stepper, Tolerances};
 use super::trajectory::{Outcome, Stats, Trajectory};
 use super::validate::{
@@ -447,7 +447,9 @@ impl Dopri5 {
     /// [`IntegrationError::StepSizeTooSmall`] when the step size falls
     /// below `h_min` or below the resolution of `t`;
     /// [`IntegrationError::StepLimit`] when [`Dopri5::max_steps`] attempts
-    /// do not reach `t_end` (a zero `max_steps` is an invalid setting).
+    /// do not reach `t_end` (a zero `max_steps` is an invalid setting); an
+    /// output grid of more than [`super::MAX_SAMPLES`] points is an invalid
+    /// `output.dt`.
     pub fn integrate<M, E, const NQ: usize, const NX: usize, const NU: usize>(
         &self,
         model: &M,
@@ -474,6 +476,12 @@ impl Dopri5 {
                 finite_positive("output.dt", dt)?;
                 self.validate(t0, t_end)?;
                 let n = grid_intervals(t0, t_end, dt, "output.dt")?;
+                require(
+                    n < MAX_SAMPLES,
+                    "output.dt",
+                    dt,
+                    "stores more than MAX_SAMPLES = 1e8 samples",
+                )?;
                 let time = |i: usize| grid_time(t0, t_end, dt, i, n);
                 self.sampled(model, excitation, t0, x0, t_end, n + 1, time, &mut traj)?
             }

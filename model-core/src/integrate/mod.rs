@@ -26,7 +26,9 @@ mod trajectory;
 mod validate;
 
 pub use dopri5::{DenseSolution, DenseStep, Dopri5, DopriOutput, DopriWork, StepControl};
-pub use rk4::{rk4_step, rk4_step_inplace, rk4_variational_step_inplace, FinalState, Rk4, Rk4Work};
+pub use rk4::{
+    rk4_step, rk4_step_inplace, rk4_variational_step_inplace, FinalState, Rk4, Rk4Work, MAX_SAMPLES,
+};
 pub use rosenbrock::{Rodas4, Rodas4Stepper, Rodas4Work};
 pub use stepper::{Stepper, Tolerances};
 pub use trajectory::{Outcome, Stats, Trajectory};

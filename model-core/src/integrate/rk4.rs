@@ -40,6 +40,11 @@ const RHS_PER_STEP: usize = 4;
 /// from adding a sliver step at the end.
 const GRID_SLACK: f64 = 1e-9;
 
+/// The most samples an integration stores in a [`Trajectory`]: 10^8 (some
+/// 8 GB for a 10-state model). A request for more is
+/// [`IntegrationError::InvalidSetting`] before any step is taken.
+pub const MAX_SAMPLES: usize = 100_000_000;
+
 /// The state at the end of an integration that stored no samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FinalState<const NX: usize> {
@@ -107,8 +112,9 @@ impl Rk4 {
     ///
     /// # Errors
     /// [`IntegrationError::InvalidSetting`] when `dt` is not finite and
-    /// positive, `every` is zero, `t0` or `t_end` is not finite, or
-    /// `t_end < t0`; [`IntegrationError::NonFinite`] when the state becomes
+    /// positive, `every` is zero, `t0` or `t_end` is not finite,
+    /// `t_end < t0`, or the run would store more than [`MAX_SAMPLES`]
+    /// samples (`every`); [`IntegrationError::NonFinite`] when the state becomes
     /// NaN or infinite (checked for `x0` and after each step).
     pub fn integrate<M, E, const NQ: usize, const NX: usize, const NU: usize>(
         &self,
@@ -125,6 +131,12 @@ impl Rk4 {
         at_least_one("every", self.every)?;
         let n = self.step_count(t0, t_end)?;
         let every = self.every;
+        require(
+            n / every <= MAX_SAMPLES - 2,
+            "every",
+            every as f64,
+            "stores more than MAX_SAMPLES = 1e8 samples; raise it or use integrate_final",
+        )?;
         let mut traj = Trajectory::new(M::STATE_NAMES);
         // Bounded so a huge step count cannot request a huge buffer up front.
         let expected = (n / every).saturating_add(2).min(1 << 20);
