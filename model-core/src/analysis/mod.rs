@@ -52,7 +52,7 @@ pub use floquet::{
     periodic_orbit_with, stability_chart, stability_chart_with, threshold_amplitude,
     threshold_amplitude_with, CellOutcome, ChartCell, FloquetAnalysis, FloquetOptions, Monodromy,
     Multiplier, PeriodStepper, PeriodicOrbit, SpectralRk4, StabilityChart, Threshold,
-    ThresholdOptions,
+    ThresholdOptions, MAX_CHART_CELLS, MAX_SCAN_POINTS,
 };
 pub use linear::{
     linearize, second_order, state_space, static_equilibrium, Equilibrium, EquilibriumOptions,
