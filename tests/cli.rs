@@ -73,13 +73,60 @@ fn simulate_with_dopri5_agrees_with_rk4() {
     }
 }
 
+/// The tuned `k_z` against an independent solution of the 2:1
+/// condition of the hand-written Eq. 13 linearized at rest: the bounce
+/// `w_b^2 = 4 k_z / m_c` and the lower root of the lateral-roll pair
+/// `M = diag(m_c, J)`,
+/// `K = [[4 k_y, -4 k_y h], [-4 k_y h, 4 k_z b^2 + 4 k_y h^2 - m_c g h + 2 k]]`
+/// in closed form, `w_b = 2 w_s` bisected on `k_z` to 1e-14. Both sides
+/// solve the same condition to rounding (the program's bisection stops at
+/// 1e-15 in `ln k_z`, its eigen-solve is good to some 1e-14), so 1e-9
+/// relative excludes any other reading of the equations (a factor in
+/// `K` changes the root by far more) with a wide margin.
 #[test]
 fn params_prints_the_solved_tuned_kz() {
     let v = json(&argv(
         "params --model three-dof --preset tuned --format json",
     ));
     let kz = v["k_z"].as_f64().expect("k_z");
-    assert!(kz > 1e5 && kz < 2e6, "{kz}");
+    let p = |k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    let (mc, j, h, b, ky, k, g) = (
+        p("m_c"),
+        p("j_cx"),
+        p("h"),
+        p("b"),
+        p("k_y"),
+        p("k_arb"),
+        p("g"),
+    );
+    let residual = |kz: f64| {
+        let wb2 = 4.0 * kz / mc;
+        // Lower eigenvalue of M^-1 K for the lateral-roll pair.
+        let (a11, a12) = (4.0 * ky / mc, -4.0 * ky * h / mc);
+        let (a21, a22) = (
+            -4.0 * ky * h / j,
+            (4.0 * kz * b * b + 4.0 * ky * h * h - mc * g * h + 2.0 * k) / j,
+        );
+        let (tr, det) = (a11 + a22, a11 * a22 - a12 * a21);
+        let ws2 = 0.5 * (tr - (tr * tr - 4.0 * det).sqrt());
+        wb2.sqrt() - 2.0 * ws2.sqrt()
+    };
+    let (mut lo, mut hi) = (1e4, 1e7);
+    assert!(residual(lo) < 0.0 && residual(hi) > 0.0, "not bracketed");
+    while hi - lo > 1e-14 * hi {
+        let mid = 0.5 * (lo + hi);
+        if residual(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let expected = 0.5 * (lo + hi);
+    println!("tuned k_z {kz} N/m, independent {expected} N/m");
+    assert!(
+        (kz - expected).abs() < 1e-9 * expected,
+        "{kz} vs {expected}"
+    );
     assert_eq!(v["a"].as_f64(), Some(4.13e6));
     let v = json(&argv("params --preset paper"));
     assert_eq!(v["k_z"].as_f64(), Some(2.526e5));
@@ -139,6 +186,20 @@ fn bad_input_exits_2_and_writes_nothing() {
         ),
         (vec!["--params", utf8(&missing)], "cannot read".into()),
         (argv("--model nine-dof"), "invalid value 'nine-dof'".into()),
+        // Sizes are bounded before any work starts, the limit stated.
+        (
+            argv("--duration-s 1e6 --dt-s 1e-6"),
+            "time steps (`--duration-s` / `--dt-s`): 1e12 requested".into(),
+        ),
+        (
+            argv("--duration-s 1e4 --dt-s 1e-3"),
+            "output rows (`--duration-s` / `--dt-s` / `--every`): 1e7 requested".into(),
+        ),
+        (argv("--dt-s 1e-300"), "above the limit of 1e9".into()),
+        (
+            argv("--integrator dopri5 --max-steps 0"),
+            "`--max-steps` must be at least 1".into(),
+        ),
     ];
     for (extra, want) in cases {
         let args = simulate_args(utf8(&out), &extra);
@@ -148,6 +209,44 @@ fn bad_input_exits_2_and_writes_nothing() {
     // A one-line message for our own errors.
     let (_, err) = run_expecting(2, &simulate_args(utf8(&out), &["--set", "k_zz=1"]));
     assert_one_line(&err);
+}
+
+/// Reaching the step limit of an adaptive method fails the run (exit 1)
+/// with the limit's name and value, and writes nothing; with enough
+/// steps the same run succeeds.
+#[test]
+fn the_step_limit_of_an_adaptive_run_is_a_failure() {
+    let dir = tempdir();
+    let out = dir.path().join("never.csv");
+    for integrator in ["dopri5", "rodas4"] {
+        let args = simulate_args(
+            utf8(&out),
+            &[
+                "--integrator",
+                integrator,
+                "--max-steps",
+                "3",
+                "--duration-s",
+                "2",
+            ],
+        );
+        let (_, err) = run_expecting(1, &args);
+        assert!(
+            err.contains("step limit `--max-steps` = 3 reached"),
+            "{err}"
+        );
+        // One error line (after the note on the initial state).
+        let errors = err.lines().filter(|l| l.contains("error")).count();
+        assert_eq!(errors, 1, "{err}");
+        assert!(!out.exists(), "{integrator} left an output file");
+        let enough = simulate_args(
+            utf8(&out),
+            &["--integrator", integrator, "--duration-s", "2"],
+        );
+        run_ok(&enough);
+        assert!(out.exists());
+        std::fs::remove_file(&out).expect("remove");
+    }
 }
 
 #[test]

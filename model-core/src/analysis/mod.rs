@@ -62,9 +62,11 @@ pub use continuation::{
     ContinuationPoint, CurvePoint, Detect, Forcing, Parameter, StateMeasure, StopReason,
 };
 pub use floquet::{
-    floquet, floquet_multipliers, monodromy, periodic_orbit, stability_chart, threshold_amplitude,
-    CellOutcome, ChartCell, FloquetAnalysis, FloquetOptions, Monodromy, Multiplier, PeriodicOrbit,
-    StabilityChart, Threshold, ThresholdOptions,
+    floquet, floquet_multipliers, floquet_with, monodromy, monodromy_with, periodic_orbit,
+    periodic_orbit_with, stability_chart, stability_chart_with, threshold_amplitude,
+    threshold_amplitude_with, CellOutcome, ChartCell, FloquetAnalysis, FloquetOptions, Monodromy,
+    Multiplier, PeriodStepper, PeriodicOrbit, SpectralRk4, StabilityChart, Threshold,
+    ThresholdOptions, MAX_CHART_CELLS, MAX_SCAN_POINTS,
 };
 pub use linear::{
     linearize, second_order, state_space, static_equilibrium, Equilibrium, EquilibriumOptions,
@@ -87,10 +89,10 @@ pub use resonance::{
 };
 pub use response::{frequency_response, phasor_response, transfer_matrix, FrequencyResponse};
 pub use steady::{
-    envelope_growth, steady_response, steady_responses, steady_sweep, AmplitudeMeasure,
-    Convergence, EnvelopeGrowth, NotConverged, PeriodicForcing, Probe, ProbeKind, Reseed,
-    SteadyOptions, SteadyResponse, StepMethod, SweepBranch, SweepDirection, SweepPoint,
-    WindowAmplitude,
+    envelope_growth, envelope_growth_with, steady_response, steady_response_with, steady_responses,
+    steady_sweep, AmplitudeMeasure, Convergence, EnvelopeGrowth, NotConverged, PeriodicForcing,
+    Probe, ProbeKind, Reseed, SteadyOptions, SteadyResponse, StepMethod, SweepBranch,
+    SweepDirection, SweepPoint, WindowAmplitude,
 };
 pub use tune::{select_mode, tune_frequency_ratio, ModeSelector, TuneOptions, TunedMode, Tuning};
 
@@ -124,7 +126,7 @@ pub enum AnalysisError {
         iterations: usize,
         /// Final max-norm of `x(T) - x(0)` (state units).
         residual: f64,
-        /// The tolerance asked for (scaled by `1 + |x(0)|`).
+        /// The tolerance asked for (relative to `|x(0)|max`).
         tolerance: f64,
     },
     /// A linear system that the method must solve is singular.
@@ -239,8 +241,9 @@ impl AnalysisError {
     pub fn is_escape(&self) -> bool {
         matches!(
             self,
-            Self::Integration(IntegrationError::NonFinite { .. })
-                | Self::ShootingNotConverged { .. }
+            Self::Integration(
+                IntegrationError::NonFinite { .. } | IntegrationError::StepSizeTooSmall { .. }
+            ) | Self::ShootingNotConverged { .. }
                 | Self::SingularMatrix {
                     context: floquet::SHOOTING
                 }
