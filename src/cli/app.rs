@@ -39,6 +39,7 @@ use std::sync::Arc;
 
 use clap::builder::PossibleValuesParser;
 use clap::{CommandFactory, FromArgMatches};
+use model_core::nalgebra::{Const, DimMin};
 use model_core::registry::{DeclaredModel, ModelVisitor};
 use model_core::Model;
 
@@ -187,7 +188,12 @@ where
                     "unknown preset `{}` for model `{}`; valid: {}",
                     args.preset,
                     args.model,
-                    self.presets().join(", ")
+                    self.spec
+                        .presets
+                        .iter()
+                        .map(|p| p.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ))
             })?;
         let mut model = (preset.build)()?;
@@ -209,6 +215,7 @@ where
 impl<M, const NQ: usize, const NX: usize, const NU: usize> Entry for Runner<M, NQ, NX, NU>
 where
     M: Model<NQ, NX, NU> + Clone + Default + Send + 'static,
+    Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
 {
     fn run(&self, cmd: &ModelCommand) -> Result<(), CliError> {
         if let Some(special) = &self.spec.special {
@@ -243,6 +250,7 @@ impl<M0: 'static> ModelVisitor for Register<M0> {
     fn visit<M, const NQ: usize, const NX: usize, const NU: usize>(self) -> Self::Output
     where
         M: Model<NQ, NX, NU> + Clone + Default + Send + 'static,
+        Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
     {
         let spec: Box<dyn Any> = Box::new(self.spec);
         match spec.downcast::<ModelSpec<M>>() {

@@ -2,12 +2,14 @@
 //! on the model that the registry built from `--model`, `--preset`,
 //! `--params` and `--set`.
 
+use model_core::nalgebra::{Const, DimMin};
 use model_core::Model;
 
 use super::app::Built;
 use super::common::ModelArgs;
 use super::{
-    chart, continuation, modes, params, resonances, response, simulate, threshold, tune, CliError, ModelCommand,
+    chart, continuation, modes, params, resonances, response, simulate, threshold, tune, CliError,
+    ModelCommand,
 };
 
 /// Runs `cmd` on the model built by `build`.
@@ -17,6 +19,7 @@ pub(super) fn run<M, F, const NQ: usize, const NX: usize, const NU: usize>(
 ) -> Result<(), CliError>
 where
     M: Model<NQ, NX, NU> + Clone + Default + Send + 'static,
+    Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
     F: Fn(&ModelArgs) -> Result<Built<M>, CliError>,
 {
     match cmd {

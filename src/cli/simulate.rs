@@ -114,7 +114,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
     )?;
     let row_bytes = 28.0
         * (1.0
-            + if a.model.model == ModelName::TenDof {
+            + if a.model.model == ModelName::TenDof.name() {
                 20.0
             } else {
                 6.0
@@ -347,6 +347,7 @@ pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
 ) -> Result<(), CliError>
 where
     M: Model<NQ, NX, NU>,
+    Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
 {
     let duration = positive("--duration-s", a.duration_s)?;
     let dt = positive("--dt-s", a.dt_s)?;
