@@ -38,7 +38,7 @@ use model_core::analysis::{
 use model_core::{Model, PhasedHarmonic};
 use serde_json::{json, Value};
 
-use crate::cli::CliError;
+use crate::cli::error::CliError;
 use crate::figures::{Figure, LinePlot, Series, SeriesStyle};
 use crate::output::write_atomic;
 

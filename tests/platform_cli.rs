@@ -370,3 +370,61 @@ fn a_user_command_line_refuses_bad_input_with_exit_code_2() {
         assert!(!err.trim().is_empty(), "{args:?}: no message");
     }
 }
+
+#[test]
+fn continuation_of_a_user_model_locates_the_mathieu_period_doubling() {
+    let bin = example();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("cont");
+    let out_s = out.to_str().expect("utf-8 path");
+    let c = json(
+        &bin,
+        &[
+            "continue",
+            "--model",
+            "mathieu",
+            "--param",
+            "amplitude",
+            "--frequency-hz",
+            "2",
+            "--from",
+            "0.01",
+            "--to",
+            "0.1",
+            "--output",
+            out_s,
+            "--format",
+            "json",
+        ],
+    );
+    let omega = 2.0 * std::f64::consts::PI * 2.0;
+    let (mut lo, mut hi) = (0.0, 0.2);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if mathieu_max_multiplier(mid, omega, 4000) < 1.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let want = 0.5 * (lo + hi);
+    let pd: Vec<f64> = c["bifurcations"]
+        .as_array()
+        .expect("bifurcations")
+        .iter()
+        .filter(|b| b["kind"] == "period-doubling")
+        .map(|b| b["parameter"].as_f64().expect("parameter"))
+        .collect();
+    assert_eq!(pd.len(), 1, "{}", c["bifurcations"]);
+    // Two RK4 monodromies of the same equation: see the threshold test.
+    assert!(rel(pd[0], want) < 1e-6, "{} vs {want}", pd[0]);
+    assert_eq!(c["stop"]["kind"], "range-left");
+    for f in [
+        "points.csv",
+        "continuation.json",
+        "diagram_x.svg",
+        "diagram_x.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+}

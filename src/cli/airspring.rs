@@ -72,7 +72,7 @@ use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 
 use super::common::{emit, json_text, parse_assignment, parse_range, read_params_file};
-use super::CliError;
+use super::error::CliError;
 use crate::sway::params_json;
 
 impl From<AirSpringError> for CliError {

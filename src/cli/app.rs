@@ -43,8 +43,9 @@ use model_core::nalgebra::{Const, DimMin};
 use model_core::registry::{DeclaredModel, ModelVisitor};
 use model_core::Model;
 
-use super::common::{overrides, ModelArgs};
-use super::{CliError, ModelCommand};
+use super::commands::{self, ModelCli, ModelCommand};
+use super::common::{overrides, Built, ModelArgs};
+use super::error::CliError;
 
 /// Builds a model of a preset.
 type BuildFn<M> = Arc<dyn Fn() -> Result<M, CliError> + Send + Sync>;
@@ -161,18 +162,6 @@ trait Entry: Send + Sync {
     fn about(&self) -> String;
 }
 
-/// A model built for one command: the model, its registered name and
-/// the preset it came from.
-#[derive(Debug, Clone)]
-pub(crate) struct Built<M> {
-    /// The model with the overrides applied.
-    pub model: M,
-    /// The name it is registered under (`--model`).
-    pub name: String,
-    /// The preset's name.
-    pub preset: String,
-}
-
 impl<M, const NQ: usize, const NX: usize, const NU: usize> Runner<M, NQ, NX, NU>
 where
     M: Model<NQ, NX, NU> + Clone + Default + Send + 'static,
@@ -271,8 +260,8 @@ pub struct App {
     name: String,
     about: Option<String>,
     models: Vec<Registered>,
-    paper: bool,
-    default_preset: String,
+    pub(super) paper: bool,
+    pub(super) default_preset: String,
 }
 
 impl fmt::Debug for App {
@@ -297,16 +286,6 @@ impl App {
             paper: false,
             default_preset: "default".into(),
         }
-    }
-
-    /// The `carbody` command: the paper's models (`three-dof`, `ten-dof`,
-    /// `three-dof-air`) and the paper's own subcommands (`reproduce`,
-    /// `compare`, `airspring`).
-    pub fn carbody() -> Self {
-        let mut app = Self::new("carbody");
-        app.paper = true;
-        app.default_preset = "paper".into();
-        super::builtin::register(app)
     }
 
     /// The description `--help` shows.
@@ -350,9 +329,9 @@ impl App {
     /// The clap command of this application.
     pub fn command(&self) -> clap::Command {
         let base = if self.paper {
-            super::Cli::command()
+            commands::Cli::command()
         } else {
-            super::ModelCli::command()
+            ModelCli::command()
         };
         let mut cmd = base.name(self.name.clone()).bin_name(self.name.clone());
         if let Some(about) = &self.about {
@@ -419,14 +398,14 @@ impl App {
             }
         };
         let result = if self.paper {
-            super::Cli::from_arg_matches(&matches)
+            commands::Cli::from_arg_matches(&matches)
                 .map_err(|e| CliError::BadInput(e.to_string()))
                 .and_then(|cli| match cli.command {
-                    super::Command::Model(c) => self.dispatch(&c),
-                    other => super::run_paper(other),
+                    commands::Command::Model(c) => self.dispatch(&c),
+                    other => commands::run_paper(other),
                 })
         } else {
-            super::ModelCli::from_arg_matches(&matches)
+            ModelCli::from_arg_matches(&matches)
                 .map_err(|e| CliError::BadInput(e.to_string()))
                 .and_then(|cli| self.dispatch(&cli.command))
         };
@@ -441,7 +420,7 @@ impl App {
 
     fn dispatch(&self, cmd: &ModelCommand) -> Result<(), CliError> {
         let Some(args) = cmd.model_args() else {
-            return super::run_tool(cmd);
+            return commands::run_tool(cmd);
         };
         let entry = self
             .models

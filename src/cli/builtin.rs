@@ -6,10 +6,9 @@
 use std::sync::Arc;
 
 use super::app::{App, ModelSpec};
-use super::{
-    chart, modes, params, resonances, response, simulate, study, sweep, threshold, CliError,
-    ModelCommand,
-};
+use super::commands::ModelCommand;
+use super::error::CliError;
+use super::{chart, modes, params, resonances, response, simulate, study, sweep, threshold};
 use crate::models::{TenDof, ThreeDof, ThreeDofAirSpring};
 use crate::presets;
 
@@ -29,8 +28,20 @@ fn paper_commands(cmd: &ModelCommand) -> Option<Result<(), CliError>> {
     })
 }
 
+impl App {
+    /// The `carbody` command: the paper's models (`three-dof`, `ten-dof`,
+    /// `three-dof-air`) and the paper's own subcommands (`reproduce`,
+    /// `compare`, `airspring`).
+    pub fn carbody() -> Self {
+        let mut app = Self::new("carbody");
+        app.paper = true;
+        app.default_preset = "paper".into();
+        register(app)
+    }
+}
+
 /// Registers `three-dof`, `ten-dof` and `three-dof-air`.
-pub(super) fn register(app: App) -> App {
+fn register(app: App) -> App {
     let three = ModelSpec::<ThreeDof>::new()
         .about("the 3-DOF car body of the paper (Eqs. 8-13), input z0")
         .preset("paper", || {

@@ -65,7 +65,7 @@ use serde::{Deserialize, Serialize};
 use super::common::{
     each, json_text, non_negative, parse_range, positive, ten_dof, three_dof, ModelArgs, ModelName,
 };
-use super::CliError;
+use super::error::CliError;
 use crate::figures::{Figure, HeatMap};
 use crate::output::write_atomic;
 use crate::sway::{params_json, rolled_equilibrium};
@@ -545,14 +545,14 @@ fn harmonic_grid(a: &ChartArgs) -> Result<Grid, CliError> {
 /// `chart` for any registered model: frequency rows and amplitude
 /// columns of `u = A cos(2 pi f t)` on `--input`.
 pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
-    b: &super::app::Built<M>,
+    b: &super::common::Built<M>,
     a: &ChartArgs,
 ) -> Result<(), CliError>
 where
     M: Model<NQ, NX, NU>,
 {
     let (shard, options, pool) = setup(a)?;
-    let input = super::simulate::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
+    let input = super::common::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
     let grid = harmonic_grid(a)?;
     pool.install(|| input_chart(b, input, a, grid, shard, &options))
 }
@@ -739,7 +739,7 @@ where
 /// A frequency x amplitude chart of any model under `u = A cos(2 pi f t)`
 /// on its input `input`.
 fn input_chart<M, const NQ: usize, const NX: usize, const NU: usize>(
-    b: &super::app::Built<M>,
+    b: &super::common::Built<M>,
     input: usize,
     a: &ChartArgs,
     grid: Grid,

@@ -7,7 +7,7 @@ use model_core::integrate::Trajectory;
 use model_core::number::Shortest;
 use model_core::Model;
 
-use super::CliError;
+use super::error::CliError;
 use crate::models::{TenDof, ThreeDof};
 use crate::output::write_atomic;
 use crate::presets;
@@ -50,6 +50,55 @@ pub struct ModelArgs {
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
 }
+/// A model built for one command: the model, its registered name and
+/// the preset it came from.
+#[derive(Debug, Clone)]
+pub(crate) struct Built<M> {
+    /// The model with the overrides applied.
+    pub model: M,
+    /// The name it is registered under (`--model`).
+    pub name: String,
+    /// The preset's name.
+    pub preset: String,
+}
+
+/// The input of a generic model's harmonic excitation: `--input NAME`
+/// or the first.
+pub fn input_index<M, const NQ: usize, const NX: usize, const NU: usize>(
+    name: Option<&str>,
+) -> Result<usize, CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    if NU == 0 {
+        return Err(CliError::BadInput(format!(
+            "model `{}` has no inputs to excite",
+            M::NAME
+        )));
+    }
+    match name {
+        None => Ok(0),
+        Some(n) => M::INPUT_NAMES.iter().position(|i| *i == n).ok_or_else(|| {
+            CliError::BadInput(format!(
+                "unknown input `{n}` in --input; declared: {}",
+                M::INPUT_NAMES.join(", ")
+            ))
+        }),
+    }
+}
+
+/// Refuses the flags of the 10-DOF's track excitation for a model
+/// excited harmonically through one input.
+pub fn no_track_flags(flags: &[(bool, &str)]) -> Result<(), CliError> {
+    match flags.iter().find(|(given, _)| *given) {
+        Some((_, flag)) => Err(CliError::BadInput(format!(
+            "`{flag}` is for the sine track of `--model ten-dof`; this model takes \
+             `--input NAME --amplitude A --frequency-hz F`"
+        ))),
+        None => Ok(()),
+    }
+}
+
 impl ModelArgs {
     /// The paper's model named by `--model`.
     ///

@@ -43,8 +43,8 @@ use model_core::{Excitation, Harmonic, Model, WheelsetTrack};
 use serde_json::{json, Value};
 
 use super::common::{positive, ten_dof, three_dof, ModelArgs, ModelName};
+use super::error::CliError;
 use super::track::{describe, sine_track, PAPER_WAVELENGTH_M};
-use super::CliError;
 use crate::figures::{Figure, LinePlot, Series};
 use crate::output::write_atomic;
 use crate::presets::{car_body_bounce_and_lower_sway_hz, rest_modes};

@@ -5,9 +5,9 @@
 use clap::Args;
 use model_core::Model;
 
-use super::app::Built;
+use super::common::Built;
 use super::common::ModelArgs;
-use super::CliError;
+use super::error::CliError;
 use crate::continuation_cli::{run_continue, ContinueArgs};
 
 #[derive(Debug, Args)]
@@ -30,6 +30,6 @@ pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU> + Clone,
 {
-    let input = super::simulate::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
+    let input = super::common::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
     run_continue(&b.model, input, &a.args)
 }

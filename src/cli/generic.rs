@@ -5,12 +5,11 @@
 use model_core::nalgebra::{Const, DimMin};
 use model_core::Model;
 
-use super::app::Built;
+use super::commands::{run_tool, ModelCommand};
+use super::common::Built;
 use super::common::ModelArgs;
-use super::{
-    chart, continuation, modes, params, resonances, response, simulate, threshold, tune, CliError,
-    ModelCommand,
-};
+use super::error::CliError;
+use super::{chart, continuation, modes, params, resonances, response, simulate, threshold, tune};
 
 /// Runs `cmd` on the model built by `build`.
 pub(super) fn run<M, F, const NQ: usize, const NX: usize, const NU: usize>(
@@ -32,7 +31,7 @@ where
         ModelCommand::Simulate(a) => simulate::run_model(&build(&a.model)?, a),
         ModelCommand::Threshold(a) => threshold::run_model(&build(&a.model)?, a),
         ModelCommand::Chart(a) => chart::run_model(&build(&a.model)?, a),
-        ModelCommand::Merge(_) => super::run_tool(cmd),
+        ModelCommand::Merge(_) => run_tool(cmd),
         other => {
             let model = other.model_args().map(|m| m.model.as_str()).unwrap_or("?");
             Err(CliError::BadInput(format!(

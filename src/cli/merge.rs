@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::chart::{write_chart, CellValue, ChartMeta, ChartRow, Shard, FORMAT};
-use super::CliError;
+use super::error::CliError;
 
 #[derive(Debug, Args)]
 pub struct MergeArgs {

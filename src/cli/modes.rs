@@ -31,7 +31,7 @@ use model_core::{InputSample, Model};
 use serde_json::{json, Map, Value};
 
 use super::common::{emit, json_text, ten_dof, three_dof, ModelArgs, ModelName};
-use super::CliError;
+use super::error::CliError;
 use crate::sway::{params_json, zero_input_equilibrium};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -243,7 +243,7 @@ fn table(report: &Value) -> String {
 
 /// `modes` for any registered model.
 pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
-    b: &super::app::Built<M>,
+    b: &super::common::Built<M>,
     a: &ModesArgs,
 ) -> Result<(), CliError>
 where

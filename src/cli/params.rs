@@ -4,7 +4,7 @@ use clap::{Args, ValueEnum};
 use model_core::Model;
 
 use super::common::{ten_dof, three_dof, ModelArgs, ModelName};
-use super::CliError;
+use super::error::CliError;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ParamsFormat {
@@ -70,7 +70,7 @@ where
 
 /// `params` for any registered model.
 pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
-    b: &super::app::Built<M>,
+    b: &super::common::Built<M>,
     a: &ParamsArgs,
 ) -> Result<(), CliError>
 where

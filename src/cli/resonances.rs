@@ -9,7 +9,7 @@ use model_core::analysis::{
 use model_core::Model;
 
 use super::common::{json_text, positive, ten_dof, three_dof, ModelArgs, ModelName};
-use super::CliError;
+use super::error::CliError;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Format {
@@ -67,7 +67,7 @@ fn options(a: &ResonancesArgs) -> Result<ResonanceOptions, CliError> {
 
 /// `resonances` for any registered model.
 pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
-    b: &super::app::Built<M>,
+    b: &super::common::Built<M>,
     a: &ResonancesArgs,
 ) -> Result<(), CliError>
 where

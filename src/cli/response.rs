@@ -26,7 +26,7 @@ use serde_json::{json, Map, Value};
 use super::common::{
     each, emit, json_text, non_negative, parse_range, ten_dof, three_dof, ModelArgs, ModelName,
 };
-use super::CliError;
+use super::error::CliError;
 use crate::sway::{params_json, zero_input_equilibrium};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -136,7 +136,7 @@ where
 
 /// `response` for any registered model.
 pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
-    b: &super::app::Built<M>,
+    b: &super::common::Built<M>,
     a: &ResponseArgs,
 ) -> Result<(), CliError>
 where

@@ -15,8 +15,8 @@ use super::common::{
     bounded, parse_assignment, positive, ten_dof, three_dof, write_trajectory, ModelArgs,
     ModelName, MAX_ROWS, MAX_STEPS,
 };
+use super::error::CliError;
 use super::track::{describe, profile_track, sine_track, SineTrackArgs};
-use super::CliError;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum IntegratorName {
@@ -301,48 +301,11 @@ where
     }
 }
 
-/// The input of a generic model's harmonic excitation: `--input NAME`
-/// or the first.
-pub(super) fn input_index<M, const NQ: usize, const NX: usize, const NU: usize>(
-    name: Option<&str>,
-) -> Result<usize, CliError>
-where
-    M: Model<NQ, NX, NU>,
-{
-    if NU == 0 {
-        return Err(CliError::BadInput(format!(
-            "model `{}` has no inputs to excite",
-            M::NAME
-        )));
-    }
-    match name {
-        None => Ok(0),
-        Some(n) => M::INPUT_NAMES.iter().position(|i| *i == n).ok_or_else(|| {
-            CliError::BadInput(format!(
-                "unknown input `{n}` in --input; declared: {}",
-                M::INPUT_NAMES.join(", ")
-            ))
-        }),
-    }
-}
-
-/// Refuses the flags of the 10-DOF's track excitation for a model
-/// excited harmonically through one input.
-pub(super) fn no_track_flags(flags: &[(bool, &str)]) -> Result<(), CliError> {
-    match flags.iter().find(|(given, _)| *given) {
-        Some((_, flag)) => Err(CliError::BadInput(format!(
-            "`{flag}` is for the sine track of `--model ten-dof`; this model takes \
-             `--input NAME --amplitude A --frequency-hz F`"
-        ))),
-        None => Ok(()),
-    }
-}
-
 /// `simulate` for any registered model: `--input` moved by
 /// `A cos(2 pi f t)`, from rest with the roll role (when declared) at
 /// 1e-4 rad.
 pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
-    b: &super::app::Built<M>,
+    b: &super::common::Built<M>,
     a: &SimulateArgs,
 ) -> Result<(), CliError>
 where
@@ -358,13 +321,13 @@ where
         positive("--rtol", a.rtol)?;
         positive("--atol", a.atol)?;
     }
-    no_track_flags(&[
+    super::common::no_track_flags(&[
         (a.track.speed_kmh.is_some(), "--speed-kmh"),
         (a.track.wavelength_m.is_some(), "--wavelength-m"),
         (a.in_phase, "--in-phase"),
         (a.track_profile.is_some(), "--track-profile"),
     ])?;
-    let input = input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
+    let input = super::common::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
     let amplitude = required(a.amplitude_m, "--amplitude")?;
     if !amplitude.is_finite() {
         return Err(CliError::BadInput(format!(

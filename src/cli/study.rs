@@ -31,8 +31,8 @@ use model_core::Model;
 use serde_json::json;
 
 use super::common::{json_text, parse_range, three_dof, ModelArgs, ModelName};
+use super::error::CliError;
 use super::sway_args::{SearchArgs, SwayMethodArgs};
-use super::CliError;
 use crate::figures::Figure;
 use crate::models::ThreeDof;
 use crate::output::write_atomic;

@@ -7,7 +7,7 @@ use clap::{Args, ValueEnum};
 use model_core::analysis::{Detuning, FloquetOptions, Projection, SwayKind, ThresholdOptions};
 
 use super::common::{non_negative, positive};
-use super::CliError;
+use super::error::CliError;
 use crate::sway::{self, NumericalSettings, SwayError, ThresholdRequest};
 
 impl From<SwayError> for CliError {

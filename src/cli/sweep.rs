@@ -41,8 +41,8 @@ use model_core::Model;
 use serde_json::json;
 
 use super::common::{json_text, three_dof, ModelArgs, ModelName};
+use super::error::CliError;
 use super::sway_args::{DetuningArg, ProjectionArg, SwayArg};
-use super::CliError;
 use crate::figures::Figure;
 use crate::models::ThreeDof;
 use crate::output::write_atomic;

@@ -64,9 +64,9 @@ use model_core::Model;
 use serde_json::Value;
 
 use super::common::{emit, json_text, positive, ten_dof, three_dof, ModelArgs, ModelName};
+use super::error::CliError;
 use super::sway_args::{SearchArgs, SwayMethodArgs};
 use super::track::{sine_track_shape, SineTrackArgs};
-use super::CliError;
 use crate::sway;
 use crate::track_sway::{track_threshold, track_threshold_json};
 
@@ -189,13 +189,13 @@ fn request(a: &ThresholdArgs, frequency_hz: f64) -> Result<sway::ThresholdReques
 /// `u = A cos(2 pi f t)` on `--input` at which the periodic response
 /// loses stability (methods `floquet` and `numerical`).
 pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
-    b: &super::app::Built<M>,
+    b: &super::common::Built<M>,
     a: &ThresholdArgs,
 ) -> Result<(), CliError>
 where
     M: Model<NQ, NX, NU>,
 {
-    super::simulate::no_track_flags(&[
+    super::common::no_track_flags(&[
         (a.track.speed_kmh.is_some(), "--speed-kmh"),
         (a.track.wavelength_m.is_some(), "--wavelength-m"),
         (a.in_phase, "--in-phase"),
@@ -212,7 +212,7 @@ where
         .track
         .frequency_hz
         .ok_or_else(|| CliError::BadInput("the threshold needs `--frequency-hz F`".into()))?;
-    let input = super::simulate::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
+    let input = super::common::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
     let request = request(a, positive("--frequency-hz", f)?)?;
     let report = sway::generic_threshold(&b.model, input, &request)?;
     let json = sway::generic_threshold_json(&b.model, &b.preset, input, &request, &report)?;

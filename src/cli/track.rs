@@ -7,7 +7,7 @@ use clap::Args;
 use model_core::{ProfileTrack, TrackProfile, WheelsetTrack};
 
 use super::common::positive;
-use super::CliError;
+use super::error::CliError;
 use crate::models::TenDof;
 use crate::track_sway::{wheelset_distances, SineTrack, TrackPitch};
 

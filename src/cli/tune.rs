@@ -20,9 +20,9 @@ use model_core::analysis::{tune_frequency_ratio, ModeSelector, TuneOptions};
 use model_core::Model;
 use serde_json::json;
 
-use super::app::Built;
+use super::common::Built;
 use super::common::{emit, json_text, positive, ModelArgs};
-use super::CliError;
+use super::error::CliError;
 use crate::sway::params_json;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

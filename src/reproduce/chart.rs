@@ -3,7 +3,7 @@
 
 use super::{sig, Claim, Context, ReproduceError, SectionReport, Status};
 use crate::cli::chart::{self, CellValue, ChartOptions, Grid, HarmonicChart};
-use crate::cli::parse_range;
+use crate::cli::common::parse_range;
 use crate::presets;
 
 const SECTION: &str = "chart";
@@ -17,7 +17,7 @@ pub fn run(ctx: &Context) -> Result<SectionReport, ReproduceError> {
     let mut report = SectionReport::new(SECTION);
     let dir = ctx.out.join("chart");
     let (nf, na) = if ctx.quick { (21, 9) } else { (81, 41) };
-    let fail = |e: crate::cli::CliError| ReproduceError::analysis(SECTION, e);
+    let fail = |e: crate::cli::error::CliError| ReproduceError::analysis(SECTION, e);
     let grid = Grid::frequency_amplitude(
         parse_range(&format!("0.99:1.05:{nf}"), "--frequency-hz").map_err(fail)?,
         parse_range(&format!("0:0.012:{na}"), "--amplitude-m").map_err(fail)?,
