@@ -174,12 +174,10 @@ fn mathieu_max_multiplier(amplitude: f64, omega: f64, n: usize) -> f64 {
     }
 }
 
-#[test]
-fn mathieu_threshold_matches_an_independent_floquet_bisection() {
-    let bin = example();
+/// The Mathieu oscillator's threshold at 2 Hz: bisection of the
+/// hand-written monodromy's largest multiplier = 1.
+fn mathieu_threshold() -> f64 {
     let omega = 2.0 * std::f64::consts::PI * 2.0;
-    // Bisection of the hand-written monodromy's largest multiplier = 1
-    // (the first-order theory gives 4 zeta = 0.04).
     let (mut lo, mut hi) = (0.0, 0.2);
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
@@ -189,7 +187,14 @@ fn mathieu_threshold_matches_an_independent_floquet_bisection() {
             hi = mid;
         }
     }
-    let want = 0.5 * (lo + hi);
+    0.5 * (lo + hi)
+}
+
+#[test]
+fn mathieu_threshold_matches_an_independent_floquet_bisection() {
+    let bin = example();
+    // The first-order theory gives 4 zeta = 0.04.
+    let want = mathieu_threshold();
     assert!((want - 0.04).abs() < 1e-3, "first-order check: {want}");
     let t = json(
         &bin,
@@ -397,17 +402,7 @@ fn continuation_of_a_user_model_locates_the_mathieu_period_doubling() {
             "json",
         ],
     );
-    let omega = 2.0 * std::f64::consts::PI * 2.0;
-    let (mut lo, mut hi) = (0.0, 0.2);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if mathieu_max_multiplier(mid, omega, 4000) < 1.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let want = 0.5 * (lo + hi);
+    let want = mathieu_threshold();
     let pd: Vec<f64> = c["bifurcations"]
         .as_array()
         .expect("bifurcations")
