@@ -17,6 +17,7 @@
 
 use clap::{Args, ValueEnum};
 use model_core::analysis::{tune_frequency_ratio, ModeSelector, TuneOptions};
+use model_core::number::Shortest;
 use model_core::Model;
 use serde_json::json;
 
@@ -139,14 +140,14 @@ where
             b.name,
             b.preset,
             t.param,
-            t.value,
-            t.initial_value,
+            Shortest(t.value),
+            Shortest(t.initial_value),
             t.modes[0].label,
             t.modes[1].label,
             t.modes[0].frequency_hz,
             t.modes[1].frequency_hz,
             t.ratio,
-            t.target_ratio
+            Shortest(t.target_ratio)
         ),
     };
     emit(&text, None)

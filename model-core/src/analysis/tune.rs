@@ -15,6 +15,7 @@ use super::linear::{static_equilibrium, EquilibriumOptions};
 use super::modes::{modal_analysis, ModalAnalysis, ModalOptions, Mode, SwayKind};
 use super::AnalysisError;
 use crate::model::{InputSample, Model};
+use crate::number::Shortest;
 
 /// Which mode of a modal analysis.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
@@ -309,10 +310,14 @@ where
         if !any {
             model.set_param(param, p0)?;
             return Err(failed(format!(
-                "the ratio {ratio} is not crossed between {} and {} (factors {lo_f} and {hi_f} \
-                 of the current value {p0})",
-                p0 * lo_f,
-                p0 * hi_f
+                "the ratio {} is not crossed between {} and {} (factors {} and {} of the \
+                 current value {})",
+                Shortest(ratio),
+                Shortest(p0 * lo_f),
+                Shortest(p0 * hi_f),
+                Shortest(lo_f),
+                Shortest(hi_f),
+                Shortest(p0)
             )));
         }
         step *= 2.0;
@@ -332,7 +337,12 @@ where
             }
             Some(v) if v.signum() == g_lo.signum() => lo = mid,
             Some(_) => hi = mid,
-            None => return Err(failed(format!("the modes are lost at {param} = {mid}"))),
+            None => {
+                return Err(failed(format!(
+                    "the modes are lost at {param} = {}",
+                    Shortest(mid)
+                )))
+            }
         }
     }
     let value = (0.5 * (lo.ln() + hi.ln())).exp();
@@ -353,6 +363,60 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::analysis::test_models::Chain2;
+
+    #[test]
+    fn a_two_mass_chain_is_tuned_to_the_closed_form() {
+        // Chain2: m1 = 2, m2 = 1, k2 = 1000; its frequencies solve
+        // 2 w^4 - (k1 + 3 k2) w^2 + k1 k2 = 0. With w_hi = 3 w_lo the sum
+        // and product of the roots give 9 (k1 + 3 k2)^2 = 200 k1 k2, i.e.
+        // 9 k1^2 - 146000 k1 + 81e6 = 0.
+        let disc = (146_000.0f64.powi(2) - 4.0 * 9.0 * 81e6).sqrt();
+        let roots = [(146_000.0 - disc) / 18.0, (146_000.0 + disc) / 18.0];
+        let mut m = Chain2::default();
+        let t = tune_frequency_ratio(
+            &mut m,
+            "k1",
+            3.0,
+            &ModeSelector::Index(2),
+            &ModeSelector::Index(1),
+            &TuneOptions::default(),
+        )
+        .expect("tuned");
+        // Bisection to 1e-12 of a smooth root; the closed form in double
+        // precision.
+        let near = roots
+            .iter()
+            .map(|r| (t.value - r).abs() / r)
+            .fold(f64::INFINITY, f64::min);
+        assert!(near < 1e-9, "{} vs {roots:?}", t.value);
+        assert!((t.ratio - 3.0).abs() < 1e-9, "{}", t.ratio);
+        assert_eq!(m.param("k1").expect("k1"), t.value);
+        // A ratio outside the search range is a typed failure, and the
+        // parameter keeps its value.
+        let mut m = Chain2::default();
+        let e = tune_frequency_ratio(
+            &mut m,
+            "k1",
+            1e3,
+            &ModeSelector::Index(2),
+            &ModeSelector::Index(1),
+            &TuneOptions::default(),
+        )
+        .expect_err("no solution");
+        assert!(matches!(e, AnalysisError::TuningFailed { .. }), "{e}");
+        assert_eq!(m.param("k1").expect("k1"), 3000.0);
+        let e = tune_frequency_ratio(
+            &mut m,
+            "k1",
+            2.0,
+            &ModeSelector::Index(7),
+            &ModeSelector::Index(1),
+            &TuneOptions::default(),
+        )
+        .expect_err("no mode 7");
+        assert!(matches!(e, AnalysisError::ModeNotFound { .. }), "{e}");
+    }
 
     #[test]
     fn selectors_parse() {
