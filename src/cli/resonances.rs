@@ -126,7 +126,7 @@ where
         .map_err(|e| CliError::Failed(e.to_string()))?;
     let at = match frequency_hz {
         Some(f) => Some(
-            mq.resonances_at(2.0 * std::f64::consts::PI * f, &pattern, options)
+            mq.resonances_at_hz(f, &pattern, options)
                 .map_err(|e| CliError::Failed(e.to_string()))?,
         ),
         None => None,

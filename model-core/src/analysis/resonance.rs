@@ -792,8 +792,29 @@ impl<const NQ: usize, const NX: usize, const NU: usize> ModalQuadratics<NQ, NX, 
         Ok(Some(through_q + self.direct_modulation(b, pattern)?))
     }
 
+    /// [`Self::pair`] at the excitation frequency `frequency_hz` (Hz).
+    ///
+    /// # Errors
+    /// Those of [`Self::pair`].
+    pub fn pair_hz(
+        &self,
+        a: usize,
+        b: usize,
+        frequency_hz: f64,
+        pattern: &InputPattern<NU>,
+        options: &ResonanceOptions,
+    ) -> Result<ResonancePair, AnalysisError> {
+        self.pair(
+            a,
+            b,
+            2.0 * std::f64::consts::PI * frequency_hz,
+            pattern,
+            options,
+        )
+    }
+
     /// The pair (driver `a`, parametric `b`) at excitation frequency
-    /// `omega` (rad/s): detunings, coefficients and the first-order
+    /// `omega` (rad/s; [`Self::pair_hz`] takes Hz): detunings, coefficients and the first-order
     /// threshold (module docs).
     ///
     /// # Errors
@@ -999,7 +1020,22 @@ impl<const NQ: usize, const NX: usize, const NU: usize> ModalQuadratics<NQ, NX, 
         Ok(self.table(None, pattern, options, pairs, Vec::new()))
     }
 
-    /// The resonances at the excitation frequency `omega` (rad/s): every
+    /// [`Self::resonances_at`] at the excitation frequency `frequency_hz`
+    /// (Hz).
+    ///
+    /// # Errors
+    /// Those of [`Self::resonances_at`].
+    pub fn resonances_at_hz(
+        &self,
+        frequency_hz: f64,
+        pattern: &InputPattern<NU>,
+        options: &ResonanceOptions,
+    ) -> Result<ResonanceTable, AnalysisError> {
+        self.resonances_at(2.0 * std::f64::consts::PI * frequency_hz, pattern, options)
+    }
+
+    /// The resonances at the excitation frequency `omega` (rad/s;
+    /// [`Self::resonances_at_hz`] takes Hz): every
     /// pair of a driver with `|w_a - w| <= tol w` and a parametric mode
     /// with `|w_b - w / 2| <= tol w / 2` (`tol` the frequency tolerance),
     /// and every such parametric mode under the full linear response,
