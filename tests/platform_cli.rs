@@ -423,3 +423,53 @@ fn continuation_of_a_user_model_locates_the_mathieu_period_doubling() {
         assert!(out.join(f).is_file(), "{f} missing");
     }
 }
+
+#[test]
+fn a_renamed_car_body_draws_the_built_in_chart() {
+    let bin = example();
+    let carbody = PathBuf::from(env!("CARGO_BIN_EXE_carbody"));
+    let dir = tempfile::tempdir().expect("tempdir");
+    let chart = |b: &PathBuf, model: &str, sub: &str| -> String {
+        let out = dir.path().join(sub);
+        let out_s = out.to_str().expect("utf-8 path").to_owned();
+        let (code, _, err) = run(
+            b,
+            &[
+                "chart",
+                "--model",
+                model,
+                "--preset",
+                "tuned",
+                "--frequency-hz",
+                "1.01:1.03:3",
+                "--amplitude",
+                "0:0.01:3",
+                "--output",
+                &out_s,
+            ],
+        );
+        assert_eq!(code, 0, "{err}");
+        std::fs::read_to_string(out.join("chart.csv")).expect("chart.csv")
+    };
+    let mine = chart(&bin, "sway-body", "mine");
+    let built = chart(&carbody, "three-dof", "built");
+    let cells = |t: &str| -> Vec<(f64, bool)> {
+        t.lines()
+            .skip(1)
+            .map(|l| {
+                let c: Vec<&str> = l.split(',').collect();
+                (c[2].parse().expect("multiplier"), c[4] == "true")
+            })
+            .collect()
+    };
+    let (a, b) = (cells(&mine), cells(&built));
+    assert_eq!(a.len(), 9);
+    assert_eq!(mine.lines().next(), built.lines().next());
+    for ((x, sx), (y, sy)) in a.iter().zip(&b) {
+        // The same equations under other names; the tuned kz of each
+        // preset comes from its own bisection (3e-13 apart).
+        assert!(rel(*x, *y) < 1e-9, "{x} vs {y}");
+        assert_eq!(sx, sy);
+    }
+    assert!(a.iter().any(|c| !c.1), "the grid reaches into the tongue");
+}
