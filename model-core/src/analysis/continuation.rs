@@ -117,7 +117,7 @@ use nalgebra::{Complex, DMatrix, DVector, SMatrix, SVector};
 use serde::Serialize;
 use thiserror::Error;
 
-use super::floquet::{floquet_multipliers, monodromy, Multiplier};
+use super::floquet::{floquet_multipliers, monodromy, steps_per_period, Multiplier, SpectralRk4};
 use super::{dense_eigenvalues, null_vector, to_dynamic, AnalysisError};
 use crate::error::{IntegrationError, ParamError};
 use crate::excitation::Excitation;
@@ -1905,26 +1905,14 @@ where
     Mo: Model<NQ, NX, NU>,
     E: Excitation<NU>,
 {
-    let j = model.jacobian(guess, &excitation.sample(0.0));
-    let rho = dense_eigenvalues(&to_dynamic(&j), "jacobian at the start of the orbit")?
-        .iter()
-        .map(|l| l.norm())
-        .fold(0.0, f64::max);
-    let needed = (period * rho / options.max_h_lambda).ceil();
-    let limit = options.max_steps_per_period;
-    if needed.is_nan() || needed > limit as f64 || options.steps_per_period > limit {
-        return Err(AnalysisError::TooManySteps {
-            required: if needed.is_finite() && needed < usize::MAX as f64 {
-                (needed as usize).max(options.steps_per_period)
-            } else {
-                usize::MAX
-            },
-            limit,
-            spectral_radius: rho,
-        }
-        .into());
-    }
-    let steps = options.steps_per_period.max(needed as usize);
+    // The rule of the Floquet analyses, so that one segment is the same
+    // discrete map as theirs.
+    let rule = SpectralRk4 {
+        steps_per_period: options.steps_per_period,
+        max_h_lambda: options.max_h_lambda,
+        max_steps_per_period: options.max_steps_per_period,
+    };
+    let steps = steps_per_period(model, excitation, period, guess, &rule)?;
     Ok(steps.div_ceil(options.segments) * options.segments)
 }
 

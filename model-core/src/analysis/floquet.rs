@@ -443,8 +443,9 @@ where
 }
 
 /// RK4 steps per period for `options` at the state `x0` (see the module
-/// docs, "Step count of the default RK4").
-fn steps_per_period<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
+/// docs, "Step count of the default RK4"); a Jacobian whose spectral
+/// radius is NaN is [`AnalysisError::TooManySteps`].
+pub(crate) fn steps_per_period<Mo, E, const NQ: usize, const NX: usize, const NU: usize>(
     model: &Mo,
     excitation: &E,
     period: f64,
@@ -462,7 +463,7 @@ where
         .fold(0.0, f64::max);
     let needed = (period * rho / options.max_h_lambda).ceil();
     let limit = options.max_steps_per_period;
-    if needed > limit as f64 || options.steps_per_period > limit {
+    if needed.is_nan() || needed > limit as f64 || options.steps_per_period > limit {
         return Err(AnalysisError::TooManySteps {
             required: if needed.is_finite() && needed < usize::MAX as f64 {
                 (needed as usize).max(options.steps_per_period)
