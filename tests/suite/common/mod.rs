@@ -3,6 +3,8 @@
 //! generated code.
 #![allow(dead_code, non_snake_case)]
 
+pub mod ten_dof;
+
 use carbody::models::ThreeDofParams;
 
 /// Paper Eq. 13, solved for the accelerations.

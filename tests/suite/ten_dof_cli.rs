@@ -1,8 +1,7 @@
 //! `carbody simulate --model ten-dof` and `carbody compare` end to end.
 
-mod cli_support;
 
-use cli_support::{
+use crate::cli_support::{
     argv, argv_with, assert_one_line, json, run_expecting, run_ok, run_refused, tempdir, utf8, Csv,
 };
 

@@ -1,9 +1,8 @@
 //! `carbody reproduce --quick` end to end: every promised file, sane
 //! contents, the report equal to the JSON, reruns and refusals.
 
-mod cli_support;
 
-use cli_support::{
+use crate::cli_support::{
     argv_with, assert_one_line, assert_sane_file, files, read, read_json, run_ok, run_refused,
     tempdir, utf8, Csv,
 };

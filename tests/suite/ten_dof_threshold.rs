@@ -2,11 +2,10 @@
 //! the 10-DOF on a sine track against `carbody chart` at the same cell,
 //! bad input, and the JSON contract shared with the 3-DOF.
 
-mod cli_support;
 
 use std::sync::OnceLock;
 
-use cli_support::{
+use crate::cli_support::{
     argv, argv_with, assert_one_line, json, keys, num, run, run_expecting, run_ok, run_refused,
     tempdir, utf8, Csv,
 };

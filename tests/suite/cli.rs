@@ -1,10 +1,9 @@
 //! The `carbody` command end to end.
 
-mod cli_support;
 
 use std::path::Path;
 
-use cli_support::{
+use crate::cli_support::{
     argv, argv_with, assert_one_line, json, run_expecting, run_ok, run_refused, tempdir, utf8, Csv,
 };
 

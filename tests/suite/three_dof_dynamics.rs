@@ -1,12 +1,11 @@
 //! Dynamics of the generated 3-DOF: energy balance, integration.
 
-mod common;
 
 use carbody::model_core::integrate::{Dopri5, Rk4};
 use carbody::model_core::nalgebra::{SMatrix, SVector};
 use carbody::model_core::{InputSample, Model, Rest};
 use carbody::models::{ThreeDof, ThreeDofParams};
-use common::eq13_jacobian;
+use crate::common::eq13_jacobian;
 
 fn undamped() -> ThreeDof {
     ThreeDof::new(ThreeDofParams {

@@ -2,7 +2,6 @@
 //! `chart`, `merge`), and the Floquet threshold against the growth of the
 //! sway in long time integrations.
 
-mod cli_support;
 
 use std::f64::consts::PI;
 
@@ -11,7 +10,7 @@ use carbody::model_core::integrate::Rk4;
 use carbody::model_core::nalgebra::SVector;
 use carbody::model_core::Harmonic;
 use carbody::presets;
-use cli_support::{
+use crate::cli_support::{
     argv, argv_with, assert_one_line, assert_sane_file, files, json, num, read, run_expecting,
     run_ok, run_refused, tempdir, tuned_bounce_hz, utf8, Csv,
 };

@@ -28,9 +28,8 @@ use model_core::nalgebra::SVector;
 use model_core::{Harmonic, InputSample, Model};
 use rayon::prelude::*;
 
-mod common;
 
-use common::{ok, table2, tune_kz, Eq13};
+use crate::common::{ok, table2, tune_kz, Eq13};
 
 fn coefficients(p: &CarBodyParams, kind: SwayKind, projection: Projection) -> MmsCoefficients {
     let shape = ok(p.sway_shape(kind));

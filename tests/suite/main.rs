@@ -1,0 +1,24 @@
+//! The integration tests of the carbody crate, in one test binary so the
+//! crate graph is linked once: each file is a module; `common` holds the
+//! hand-written equations of the paper and `cli_support` runs the binary.
+
+mod cli_support;
+mod common;
+
+mod airspring_cli;
+mod airspring_vehicle;
+mod analysis_cli;
+mod cli;
+mod continuation;
+mod language;
+mod platform_cli;
+mod reproduce_cli;
+mod resonance_finder;
+mod sway_cli;
+mod ten_dof_cli;
+mod ten_dof_equations;
+mod ten_dof_threshold;
+mod three_dof_air;
+mod three_dof_dynamics;
+mod three_dof_equations;
+mod ui;
