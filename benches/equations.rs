@@ -3,7 +3,7 @@
 //! `cargo bench --bench equations`; compare the medians of
 //! `rhs/generated` with `rhs/hand_written` and of the two `jacobian`s.
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/suite/common/mod.rs"]
 mod common;
 
 use std::hint::black_box;

@@ -14,7 +14,7 @@
 //! - `sweep/generated_1_thread`: `Rk4::integrate_final` of the
 //!   `vehicle_model!` 3-DOF under a `Harmonic`, frequencies in sequence;
 //! - `sweep/hand_written_1_thread`: the same loop written out over
-//!   `[f64; 6]` with the hand-written Eq. 13 (`tests/common/mod.rs`);
+//!   `[f64; 6]` with the hand-written Eq. 13 (`tests/suite/common/mod.rs`);
 //! - `sweep/generated_2_threads`: the generated sweep with the
 //!   frequencies shared by a rayon pool of two threads.
 //!
@@ -23,7 +23,7 @@
 //! medians. Each iteration is a whole sweep (about a second), so the
 //! sample size is 10.
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/suite/common/mod.rs"]
 mod hand;
 
 use std::f64::consts::PI;

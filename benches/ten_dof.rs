@@ -16,7 +16,7 @@
 //! integrator's loop the parameter-only parts of the generated equations
 //! are computed once, which the single-call `rhs` bench cannot show.
 
-#[path = "../tests/common/ten_dof.rs"]
+#[path = "../tests/suite/common/ten_dof.rs"]
 mod hand;
 
 use std::hint::black_box;

@@ -2,7 +2,6 @@
 //! `stiffness` and `fit`, the closed-orifice limit against the closed
 //! form, bad input, and the `reproduce` section `airspring`.
 
-
 use crate::cli_support::{
     argv, argv_with, assert_sane_file, json, num_at, read, read_json, run_expecting, run_ok,
     run_refused, tempdir, utf8, Csv,

@@ -2,18 +2,17 @@
 //! `chart`, `merge`), and the Floquet threshold against the growth of the
 //! sway in long time integrations.
 
-
 use std::f64::consts::PI;
 
+use crate::cli_support::{
+    argv, argv_with, assert_one_line, assert_sane_file, files, json, num, read, run_expecting,
+    run_ok, run_refused, tempdir, tuned_bounce_hz, utf8, Csv,
+};
 use carbody::model_core::analysis::{threshold_amplitude, Threshold, ThresholdOptions};
 use carbody::model_core::integrate::Rk4;
 use carbody::model_core::nalgebra::SVector;
 use carbody::model_core::Harmonic;
 use carbody::presets;
-use crate::cli_support::{
-    argv, argv_with, assert_one_line, assert_sane_file, files, json, num, read, run_expecting,
-    run_ok, run_refused, tempdir, tuned_bounce_hz, utf8, Csv,
-};
 use serde_json::Value;
 
 /// Undamped frequencies (Hz) and sway radii `y / theta` of Eq. 13's

@@ -1,6 +1,5 @@
 //! The `carbody` command end to end.
 
-
 use std::path::Path;
 
 use crate::cli_support::{

@@ -1,7 +1,6 @@
 //! `carbody reproduce --quick` end to end: every promised file, sane
 //! contents, the report equal to the JSON, reruns and refusals.
 
-
 use crate::cli_support::{
     argv_with, assert_one_line, assert_sane_file, files, read, read_json, run_ok, run_refused,
     tempdir, utf8, Csv,

@@ -3,15 +3,14 @@
 //! `sweep` and `study` files, bad inputs, and the reproduction's sway
 //! section in quick mode.
 
-
 use std::collections::BTreeSet;
 
-use carbody::reproduce::{self, Context, Status};
-use carbody::sway::{MMS_CSV_HEADER, STUDY_CSV_COLUMNS, SWEEP_CSV_HEADER};
 use crate::cli_support::{
     argv, argv_with, assert_one_line, assert_sane_file, files, json, keys, num, read_json, run_ok,
     run_refused, tempdir, tuned_bounce_hz, utf8, Csv,
 };
+use carbody::reproduce::{self, Context, Status};
+use carbody::sway::{MMS_CSV_HEADER, STUDY_CSV_COLUMNS, SWEEP_CSV_HEADER};
 use serde_json::Value;
 
 /// Short numerical runs (900 s of 2 ms steps, fit after 500 s) over a

@@ -1,6 +1,5 @@
 //! `carbody simulate --model ten-dof` and `carbody compare` end to end.
 
-
 use crate::cli_support::{
     argv, argv_with, assert_one_line, json, run_expecting, run_ok, run_refused, tempdir, utf8, Csv,
 };

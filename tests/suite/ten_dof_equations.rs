@@ -2,9 +2,10 @@
 //! Eqs. 42-57, its reduction to Eq. 13 with the bogies held still, and
 //! the track excitation of its wheelsets (Eqs. 40-41).
 
-
 use std::f64::consts::PI;
 
+use crate::common::eq13_rhs;
+use crate::common::ten_dof::{ten_dof_jacobian, ten_dof_rhs, NX};
 use approx::assert_relative_eq;
 use carbody::model_core::integrate::Rk4;
 use carbody::model_core::nalgebra::{SMatrix, SVector};
@@ -12,8 +13,6 @@ use carbody::model_core::{
     two_bogie_distances, Excitation, InputSample, Model, ProfileTrack, TrackProfile, WheelsetTrack,
 };
 use carbody::models::{TenDof, TenDofParams, ThreeDof, ThreeDofParams};
-use crate::common::eq13_rhs;
-use crate::common::ten_dof::{ten_dof_jacobian, ten_dof_rhs, NX};
 use proptest::prelude::*;
 
 /// A parameter set around Table 3, each within a factor ~3 (heights

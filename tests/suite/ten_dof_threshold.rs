@@ -2,7 +2,6 @@
 //! the 10-DOF on a sine track against `carbody chart` at the same cell,
 //! bad input, and the JSON contract shared with the 3-DOF.
 
-
 use std::sync::OnceLock;
 
 use crate::cli_support::{

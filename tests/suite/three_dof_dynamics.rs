@@ -1,11 +1,10 @@
 //! Dynamics of the generated 3-DOF: energy balance, integration.
 
-
+use crate::common::eq13_jacobian;
 use carbody::model_core::integrate::{Dopri5, Rk4};
 use carbody::model_core::nalgebra::{SMatrix, SVector};
 use carbody::model_core::{InputSample, Model, Rest};
 use carbody::models::{ThreeDof, ThreeDofParams};
-use crate::common::eq13_jacobian;
 
 fn undamped() -> ThreeDof {
     ThreeDof::new(ThreeDofParams {

@@ -1,11 +1,10 @@
 //! The generated 3-DOF equations against the paper's hand-written ones.
 
-
+use crate::common::{eq13_rhs, eq8_12_rhs};
 use approx::assert_relative_eq;
 use carbody::model_core::nalgebra::{SMatrix, SVector};
 use carbody::model_core::{InputSample, Model};
 use carbody::models::{ThreeDof, ThreeDofParams};
-use crate::common::{eq13_rhs, eq8_12_rhs};
 use proptest::prelude::*;
 
 /// A parameter set around the paper's values, each within a factor ~3.

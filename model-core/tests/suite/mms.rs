@@ -28,7 +28,6 @@ use model_core::nalgebra::SVector;
 use model_core::{Harmonic, InputSample, Model};
 use rayon::prelude::*;
 
-
 use crate::common::{ok, table2, tune_kz, Eq13};
 
 fn coefficients(p: &CarBodyParams, kind: SwayKind, projection: Projection) -> MmsCoefficients {

@@ -12,7 +12,6 @@ use model_core::analysis::{
 use model_core::nalgebra::SVector;
 use model_core::{InputSample, Model};
 
-
 use crate::common::{ok, table2, tune_kz, Eq13};
 
 /// The Table 2 car body tuned to 2:1 on its lower-centre sway.
