@@ -1,0 +1,256 @@
+//! The Floquet threshold search: the largest multiplier of the periodic response, classified by the block that leaves the unit circle.
+
+use super::*;
+
+/// Largest multiplier moduli of the bounce and sway blocks.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct BlockModuli {
+    bounce: f64,
+    sway: f64,
+}
+
+/// True for the states of the sway block of a model: its lateral, roll
+/// and yaw DOFs (by [`RailwayNames`]) and their rates. The rest (bounce,
+/// pitch, longitudinal DOFs, their rates and any internal state) is the
+/// bounce block: `(z_c, z_c')` for the 3-DOF, the vertical motions of the
+/// car body and bogies for the 10-DOF.
+pub(super) fn sway_states<M, const NQ: usize, const NX: usize, const NU: usize>() -> [bool; NX]
+where
+    M: Model<NQ, NX, NU>,
+{
+    let roles = M::ROLES;
+    // The declared lateral, roll and yaw roles, and the other bodies'
+    // lateral, roll and yaw DOFs of the railway naming (a bogie's `y_b1`
+    // sways with the car body).
+    let swaying = |dof: usize| {
+        [roles.lateral, roles.roll, roles.yaw].contains(&Some(dof))
+            || RailwayNames
+                .role(M::DOF_NAMES[dof])
+                .is_some_and(|r| matches!(r.motion, Motion::Lateral | Motion::Roll | Motion::Yaw))
+    };
+    core::array::from_fn(|i| {
+        let dof = if i < NQ { i } else { i.wrapping_sub(NQ) };
+        dof < NQ && i < 2 * NQ && swaying(dof)
+    })
+}
+
+/// The block moduli of a monodromy matrix on the invariant manifold of no
+/// sway ([`sway_states`]): there the coupling blocks are proportional to
+/// the sway (the roll moment of the air springs `a (d_r^2 - d_l^2)` to
+/// `theta_c`) and vanish.
+pub(super) fn block_moduli<M, const NQ: usize, const NX: usize, const NU: usize>(
+    m: &SMatrix<f64, NX, NX>,
+) -> BlockModuli
+where
+    M: Model<NQ, NX, NU>,
+{
+    let sway = sway_states::<M, NQ, NX, NU>();
+    let largest = |keep: bool| {
+        let idx: Vec<usize> = (0..NX).filter(|&i| sway[i] == keep).collect();
+        if idx.is_empty() {
+            return 0.0;
+        }
+        let block = DMatrix::from_fn(idx.len(), idx.len(), |i, j| m[(idx[i], idx[j])]);
+        block
+            .complex_eigenvalues()
+            .iter()
+            .map(|c| c.norm())
+            .fold(0.0f64, f64::max)
+    };
+    BlockModuli {
+        bounce: largest(false),
+        sway: largest(true),
+    }
+}
+
+/// Which block loses stability between `lower` (stable) and `upper`
+/// (unstable) under `family`: the periodic orbit is found again at
+/// `lower` from `guess` and at `upper` from it. `None` when either
+/// shooting escapes.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn classify_instability<M, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    family: &F,
+    period: f64,
+    lower: f64,
+    upper: f64,
+    guess: &SVector<f64, NX>,
+    options: &model_core::analysis::FloquetOptions,
+) -> Result<Option<(BlockModuli, BlockModuli)>, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64) -> E,
+{
+    let run = |a: f64, g: &SVector<f64, NX>| match floquet(model, &family(a), period, g, options) {
+        Ok(fl) => Ok(Some(fl)),
+        Err(e) if e.is_escape() => Ok(None),
+        Err(e) => Err(SwayError::from(e)),
+    };
+    let Some(lo) = run(lower, guess)? else {
+        return Ok(None);
+    };
+    let Some(hi) = run(upper, &lo.orbit.x0)? else {
+        return Ok(None);
+    };
+    Ok(Some((
+        block_moduli::<M, NQ, NX, NU>(&lo.orbit.monodromy),
+        block_moduli::<M, NQ, NX, NU>(&hi.orbit.monodromy),
+    )))
+}
+
+/// The Floquet threshold (module docs) of `model` under the excitations
+/// `family(A)` of period `period` (s), from [`rolled_equilibrium`] with
+/// `r.initial_roll_rad`, over `r`'s amplitude range; the report carries
+/// `r.frequency_hz` and `sway`.
+pub(crate) fn floquet_search<M, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    family: F,
+    period: f64,
+    r: &ThresholdRequest,
+    sway: SwayMode,
+) -> Result<ThresholdReport, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64) -> E,
+{
+    let guess = rolled_equilibrium(model, r.initial_roll_rad)?;
+    let t = threshold_amplitude(
+        model,
+        &family,
+        period,
+        &guess,
+        r.amplitude_min_m,
+        r.amplitude_max_m,
+        &r.floquet,
+    )?;
+    let o = &r.floquet;
+    let mut d = FloquetDetails {
+        max_multiplier_below: None,
+        max_multiplier_above: None,
+        escape_amplitude_m: None,
+        last_stable_amplitude_m: None,
+        evaluations: None,
+        unstable_block: None,
+        sway_multipliers: None,
+        bounce_multipliers: None,
+        steps_per_period: o.floquet.steps_per_period,
+        max_h_lambda: o.floquet.max_h_lambda,
+        shooting_tolerance: o.floquet.tolerance,
+        scan_points: o.scan_points,
+        relative_tolerance: o.relative_tolerance,
+    };
+    let (threshold, outcome, reason, bracket) = match t {
+        Threshold::Found {
+            amplitude,
+            lower,
+            upper,
+            max_modulus_lower,
+            max_modulus_upper,
+            evaluations,
+        } => {
+            d.max_multiplier_below = Some(max_modulus_lower);
+            d.max_multiplier_above = Some(max_modulus_upper);
+            d.evaluations = Some(evaluations);
+            // A model without sway states has no blocks to tell apart.
+            let classified = if sway_states::<M, NQ, NX, NU>().contains(&true) {
+                classify_instability(model, &family, period, lower, upper, &guess, &o.floquet)?
+            } else {
+                None
+            };
+            match classified {
+                Some((below, above)) => {
+                    d.evaluations = Some(evaluations + 2);
+                    d.sway_multipliers = Some([below.sway, above.sway]);
+                    d.bounce_multipliers = Some([below.bounce, above.bounce]);
+                    if above.sway > 1.0 || above.sway >= above.bounce {
+                        d.unstable_block = Some("sway");
+                        (Some(amplitude), Outcome::Found, None, Some([lower, upper]))
+                    } else {
+                        d.unstable_block = Some("bounce");
+                        (
+                            None,
+                            Outcome::BounceUnstable,
+                            Some(format!(
+                                "the forced bounce response loses stability at {} mm \
+                                 (bounce |multiplier| {:.6}, sway {:.6}) before the sway does: \
+                                 no sway threshold below it",
+                                sig(1e3 * amplitude, 4),
+                                above.bounce,
+                                above.sway
+                            )),
+                            Some([lower, upper]),
+                        )
+                    }
+                }
+                // Not classified (the orbit could not be found again): the
+                // loss of stability as found.
+                None => (Some(amplitude), Outcome::Found, None, Some([lower, upper])),
+            }
+        }
+        Threshold::NoneBelow {
+            max_amplitude,
+            max_modulus,
+        } => {
+            d.max_multiplier_below = Some(max_modulus);
+            (
+                None,
+                Outcome::StableUpToMax,
+                Some(format!(
+                    "no instability up to the largest amplitude {max_amplitude} m \
+                     (max |multiplier| {max_modulus:.6} there); raise --amplitude-max-m"
+                )),
+                None,
+            )
+        }
+        Threshold::UnstableAtMin {
+            amplitude,
+            max_modulus,
+        } => {
+            d.max_multiplier_above = Some(max_modulus);
+            (
+                None,
+                Outcome::UnstableAtMin,
+                Some(format!(
+                    "already unstable at the smallest amplitude {amplitude} m \
+                     (max |multiplier| {max_modulus:.6}); lower --amplitude-min-m"
+                )),
+                None,
+            )
+        }
+        Threshold::ResponseEscapes {
+            amplitude,
+            last_stable,
+            reason,
+        } => {
+            d.escape_amplitude_m = Some(amplitude);
+            d.last_stable_amplitude_m = last_stable;
+            (
+                None,
+                Outcome::ResponseEscapes,
+                Some(format!(
+                    "the forced response escapes at {amplitude} m before any loss of \
+                     stability was seen: {reason}"
+                )),
+                None,
+            )
+        }
+        other => (
+            None,
+            Outcome::ResponseEscapes,
+            Some(format!("unrecognised outcome {other:?}")),
+            None,
+        ),
+    };
+    Ok(ThresholdReport {
+        method: ThresholdMethod::Floquet,
+        frequency_hz: r.frequency_hz,
+        threshold_amplitude_m: threshold,
+        outcome,
+        reason,
+        bracket_m: bracket,
+        sway,
+        details: ThresholdDetails::Floquet(d),
+    })
+}

@@ -1,0 +1,170 @@
+//! Parameter studies of the threshold.
+
+use super::*;
+
+/// The excitation frequency of each point of a study.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum StudyFrequency {
+    /// The same frequency (Hz) at every point.
+    Fixed(f64),
+    /// Twice the sway frequency of each point (the principal parametric
+    /// resonance, moving with the parameter).
+    AtResonance,
+}
+
+/// One point of a parameter study.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StudyPoint {
+    /// The parameter's value (SI).
+    pub value: f64,
+    /// `k_z` used (N/m): re-solved for 2:1 when the study re-tunes.
+    pub k_z: f64,
+    /// Excitation frequency (Hz).
+    pub frequency_hz: Option<f64>,
+    /// Bounce natural frequency (Hz).
+    pub bounce_frequency_hz: Option<f64>,
+    /// Sway natural frequency (Hz).
+    pub sway_frequency_hz: Option<f64>,
+    /// Sway radius (m/rad).
+    pub sway_radius_m: Option<f64>,
+    /// The threshold (m).
+    pub threshold_amplitude_m: Option<f64>,
+    /// Without a threshold: the sway is stable at every amplitude searched
+    /// up to this one (m; the largest amplitude, or where the bounce
+    /// response lost stability first), so a threshold, if any, lies above.
+    pub no_threshold_below_m: Option<f64>,
+    /// `found`, another [`Outcome`] name, or `failed`.
+    pub outcome: String,
+    /// Why there is no threshold.
+    pub reason: Option<String>,
+}
+
+/// The threshold of `base` with parameter `name` set to each of `values`
+/// (SI), in parallel (rayon; the points in the order of `values`, the
+/// same whatever the number of threads). With `retune`, `k_z` is solved
+/// again for the 2:1 condition at every point (unless `name` is `k_z`).
+/// `template` gives the method and its settings; its frequency is
+/// replaced by `frequency`. A point whose analysis fails (no sway mode, no
+/// tuning) is recorded with outcome `failed` and the reason.
+///
+/// # Errors
+/// [`SwayError::Param`] for an unknown parameter or a non-finite value,
+/// [`SwayError::InvalidSetting`] for an empty study or invalid settings.
+pub fn study(
+    base: &ThreeDof,
+    name: &str,
+    values: &[f64],
+    frequency: StudyFrequency,
+    retune: bool,
+    template: &ThresholdRequest,
+) -> Result<Vec<StudyPoint>, SwayError> {
+    if values.is_empty() {
+        return Err(invalid("--vary", 0.0, "a study needs at least one value"));
+    }
+    if let StudyFrequency::Fixed(f) = frequency {
+        check_positive("--frequency-hz", f)?;
+    }
+    // Unknown names and non-finite values are input errors, found before
+    // any work.
+    let mut probe = *base;
+    for &v in values {
+        probe.set_param(name, v)?;
+    }
+    let mut check = *template;
+    check.frequency_hz = 1.0;
+    check.validate()?;
+    let retune = retune && name != "k_z";
+    Ok(values
+        .par_iter()
+        .map(|&v| study_point(base, name, v, frequency, retune, template))
+        .collect())
+}
+
+pub(super) fn study_point(
+    base: &ThreeDof,
+    name: &str,
+    value: f64,
+    frequency: StudyFrequency,
+    retune: bool,
+    template: &ThresholdRequest,
+) -> StudyPoint {
+    let mut model = *base;
+    let mut point = StudyPoint {
+        value,
+        k_z: model.params.k_z,
+        frequency_hz: None,
+        bounce_frequency_hz: None,
+        sway_frequency_hz: None,
+        sway_radius_m: None,
+        threshold_amplitude_m: None,
+        no_threshold_below_m: None,
+        outcome: "failed".into(),
+        reason: None,
+    };
+    let result = (|| -> Result<ThresholdReport, SwayError> {
+        model.set_param(name, value)?;
+        if retune {
+            presets::retune(&mut model)?;
+        }
+        point.k_z = model.params.k_z;
+        let sway = sway_mode(&model, template.sway)?;
+        point.bounce_frequency_hz = Some(sway.bounce_frequency_hz);
+        point.sway_frequency_hz = Some(sway.frequency_hz);
+        point.sway_radius_m = Some(sway.rho_m);
+        let f = match frequency {
+            StudyFrequency::Fixed(f) => f,
+            StudyFrequency::AtResonance => sway.resonance_hz(),
+        };
+        point.frequency_hz = Some(f);
+        let mut request = *template;
+        request.frequency_hz = f;
+        threshold(&model, &request)
+    })();
+    match result {
+        Ok(r) => {
+            point.threshold_amplitude_m = r.threshold_amplitude_m;
+            point.no_threshold_below_m = match r.outcome {
+                Outcome::StableUpToMax => Some(template.amplitude_max_m),
+                Outcome::BounceUnstable => r.bracket_m.map(|b| b[1]),
+                _ => None,
+            };
+            point.outcome = r.outcome.name().into();
+            point.reason = r.reason;
+        }
+        Err(e) => point.reason = Some(e.to_string()),
+    }
+    point
+}
+
+/// The header of [`study_csv`] after the parameter's column.
+pub const STUDY_CSV_COLUMNS: &str = "k_z,frequency_hz,bounce_frequency_hz,sway_frequency_hz,sway_radius_m,threshold_amplitude_m,no_threshold_below_m,outcome,reason";
+
+/// A study as CSV: the parameter's name, then [`STUDY_CSV_COLUMNS`] (SI;
+/// empty cells for missing values; the reason quoted).
+pub fn study_csv(name: &str, points: &[StudyPoint]) -> String {
+    let mut s = format!("{name},{STUDY_CSV_COLUMNS}\n");
+    let opt = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+    for p in points {
+        let reason = p
+            .reason
+            .as_deref()
+            .map(|r| format!("\"{}\"", r.replace('"', "\"\"")))
+            .unwrap_or_default();
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{}\n",
+            p.value,
+            p.k_z,
+            opt(p.frequency_hz),
+            opt(p.bounce_frequency_hz),
+            opt(p.sway_frequency_hz),
+            opt(p.sway_radius_m),
+            opt(p.threshold_amplitude_m),
+            opt(p.no_threshold_below_m),
+            p.outcome,
+            reason
+        ));
+    }
+    s
+}
