@@ -9,7 +9,10 @@ use super::commands::{run_tool, ModelCommand};
 use super::common::Built;
 use super::common::ModelArgs;
 use super::error::CliError;
-use super::{chart, continuation, modes, params, resonances, response, simulate, threshold, tune};
+use super::{
+    chart, continuation, modes, params, resonances, response, simulate, study, sweep, threshold,
+    tune,
+};
 
 /// Runs `cmd` on the model built by `build`.
 pub(super) fn run<M, F, const NQ: usize, const NX: usize, const NU: usize>(
@@ -31,13 +34,8 @@ where
         ModelCommand::Simulate(a) => simulate::run_model(&build(&a.model)?, a),
         ModelCommand::Threshold(a) => threshold::run_model(&build(&a.model)?, a),
         ModelCommand::Chart(a) => chart::run_model(&build(&a.model)?, a),
+        ModelCommand::Sweep(a) => sweep::run_model(&build(&a.model)?, a),
+        ModelCommand::Study(a) => study::run_model(&build(&a.model)?, a),
         ModelCommand::Merge(_) => run_tool(cmd),
-        other => {
-            let model = other.model_args().map(|m| m.model.as_str()).unwrap_or("?");
-            Err(CliError::BadInput(format!(
-                "`{}` is not available for model `{model}`",
-                other.name()
-            )))
-        }
     }
 }

@@ -27,16 +27,20 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
+use model_core::number::Shortest;
 use model_core::Model;
+use serde::Serialize;
 use serde_json::json;
 
-use super::common::{json_text, parse_range, three_dof, ModelArgs, ModelName};
+use super::common::{input_index, json_text, parse_range, three_dof, Built, ModelArgs, ModelName};
 use super::error::CliError;
 use super::sway_args::{SearchArgs, SwayMethodArgs};
-use crate::figures::Figure;
+use crate::figures::{Figure, LinePlot, Series, SeriesStyle};
 use crate::models::ThreeDof;
 use crate::output::write_atomic;
-use crate::sway::{self, kind_name, StudyFrequency, ThresholdMethod, ThresholdRequest};
+use crate::sway::{
+    self, kind_name, GenericStudyPoint, StudyFrequency, ThresholdMethod, ThresholdRequest,
+};
 
 /// The threshold methods of `study`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -106,6 +110,10 @@ pub struct StudyArgs {
     /// Worker threads (0: rayon's default, all cores or RAYON_NUM_THREADS).
     #[arg(long, value_name = "N", default_value_t = 0)]
     threads: usize,
+    /// The excited input of a model other than the paper's (default: its
+    /// first input); the others stay at rest.
+    #[arg(long, value_name = "NAME")]
+    input: Option<String>,
 }
 
 /// Parses `NAME=FROM:TO:N`.
@@ -157,6 +165,13 @@ pub fn run(a: &StudyArgs) -> Result<(), CliError> {
             ))
         }
     };
+    if a.input.is_some() {
+        return Err(CliError::BadInput(
+            "`--input` names the excited input of a model other than the paper's; the 3-DOF \
+             study drives z0"
+                .into(),
+        ));
+    }
     let base = three_dof(&a.model)?;
     let method: ThresholdMethod = a.method.into();
     let mut template = ThresholdRequest::new(method, 1.0);
@@ -221,6 +236,201 @@ pub fn run(a: &StudyArgs) -> Result<(), CliError> {
         .iter()
         .filter(|p| p.threshold_amplitude_m.is_some())
         .count();
+    eprintln!(
+        "{} points ({found} with a threshold); wrote {}",
+        points.len(),
+        written
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
+}
+
+/// The `study.json` of a generic model.
+#[derive(Debug, Serialize)]
+struct GenericStudy<'a> {
+    model: &'a str,
+    preset: &'a str,
+    params: serde_json::Value,
+    excitation: serde_json::Value,
+    vary: Vary<'a>,
+    method: &'static str,
+    frequency: StudyFrequencyJson,
+    sway: &'static str,
+    settings: serde_json::Value,
+    points: &'a [GenericStudyPoint],
+}
+
+#[derive(Debug, Serialize)]
+struct Vary<'a> {
+    name: &'a str,
+    unit: &'a str,
+    values: &'a [f64],
+}
+
+#[derive(Debug, Serialize)]
+struct StudyFrequencyJson {
+    mode: &'static str,
+    frequency_hz: Option<f64>,
+}
+
+/// The CSV of a generic study: the parameter, then
+/// `frequency_hz,bounce_frequency_hz,sway_frequency_hz,sway_radius_m,threshold_amplitude,no_threshold_below,outcome,reason`.
+fn generic_study_csv(name: &str, points: &[GenericStudyPoint]) -> Result<String, CliError> {
+    let fail = |e: csv::Error| CliError::Failed(format!("cannot write the study table: {e}"));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        name,
+        "frequency_hz",
+        "bounce_frequency_hz",
+        "sway_frequency_hz",
+        "sway_radius_m",
+        "threshold_amplitude",
+        "no_threshold_below",
+        "outcome",
+        "reason",
+    ])
+    .map_err(fail)?;
+    let opt = |v: Option<f64>| v.map(|v| Shortest(v).to_string()).unwrap_or_default();
+    for p in points {
+        w.write_record([
+            Shortest(p.value).to_string(),
+            opt(p.frequency_hz),
+            opt(p.bounce_frequency_hz),
+            opt(p.sway_frequency_hz),
+            opt(p.sway_radius_m),
+            opt(p.threshold_amplitude),
+            opt(p.no_threshold_below),
+            p.outcome.clone(),
+            p.reason.clone().unwrap_or_default(),
+        ])
+        .map_err(fail)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| CliError::Failed(format!("cannot write the study table: {e}")))?;
+    String::from_utf8(bytes).map_err(|e| CliError::Failed(e.to_string()))
+}
+
+/// `study` for any registered model: the Floquet or numerical threshold
+/// of `u = A cos(2 pi f t)` on `--input` against one parameter.
+pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
+    b: &Built<M>,
+    a: &StudyArgs,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU> + Clone + Sync,
+{
+    let (name, values) = parse_vary(&a.vary)?;
+    let Some(info) = M::PARAMS.iter().find(|p| p.name == name) else {
+        let valid: Vec<String> = M::PARAMS.iter().map(|p| format!("`{}`", p.name)).collect();
+        return Err(CliError::BadInput(format!(
+            "unknown parameter `{name}` in `--vary`; declared: {}",
+            valid.join(", ")
+        )));
+    };
+    if a.hold_kz {
+        return Err(CliError::BadInput(format!(
+            "`--hold-kz` is for the built-in `three-dof` `tuned` preset; `{}` is never re-tuned \
+             along a study (use `tune` to solve a parameter first)",
+            b.name
+        )));
+    }
+    let method: ThresholdMethod = a.method.into();
+    let frequency = match (a.frequency_hz, a.at_resonance) {
+        (Some(f), false) => StudyFrequency::Fixed(f),
+        (None, true) => StudyFrequency::AtResonance,
+        _ => {
+            return Err(CliError::BadInput(
+                "give exactly one of `--frequency-hz` and `--at-resonance`".into(),
+            ))
+        }
+    };
+    let input = input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
+    let input_name = M::INPUT_NAMES[input];
+    let mut template = ThresholdRequest::new(method, 1.0);
+    a.search.apply(&mut template)?;
+    a.sway.apply(&mut template, a.search.scan_points);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()
+        .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
+    let points = pool
+        .install(|| sway::generic_study(&b.model, input, &name, &values, frequency, &template))?;
+    let table = match a.format {
+        StudyFormat::Json => {
+            let v = GenericStudy {
+                model: &b.name,
+                preset: &b.preset,
+                params: sway::params_json(&b.model)?,
+                excitation: serde_json::json!({
+                    "input": input_name,
+                    "form": format!("{input_name} = A cos(2 pi f t)"),
+                }),
+                vary: Vary {
+                    name: &name,
+                    unit: info.unit,
+                    values: &values,
+                },
+                method: method.name(),
+                frequency: match frequency {
+                    StudyFrequency::Fixed(f) => StudyFrequencyJson {
+                        mode: "fixed",
+                        frequency_hz: Some(f),
+                    },
+                    _ => StudyFrequencyJson {
+                        mode: "at-resonance",
+                        frequency_hz: None,
+                    },
+                },
+                sway: kind_name(template.sway),
+                settings: sway::settings_json(&template),
+                points: &points,
+            };
+            let v = serde_json::to_value(&v).map_err(|e| CliError::Failed(e.to_string()))?;
+            ("study.json", json_text(&v)?)
+        }
+        StudyFormat::Csv => ("study.csv", generic_study_csv(&name, &points)?),
+    };
+    let unit = if info.unit.is_empty() {
+        String::new()
+    } else {
+        format!(" [{}]", info.unit)
+    };
+    let title = format!(
+        "{} (preset {}): {} threshold against {name}{}",
+        b.name,
+        b.preset,
+        method.name(),
+        match frequency {
+            StudyFrequency::Fixed(f) => format!(", f = {} Hz", Shortest(f)),
+            _ => ", f = 2 f_sway".to_owned(),
+        }
+    );
+    let pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter_map(|p| p.threshold_amplitude.map(|t| (p.value, t)))
+        .collect();
+    let found = pts.len();
+    let figure = LinePlot::new(
+        title,
+        format!("{name}{unit}"),
+        format!("threshold amplitude of {input_name}"),
+    )
+    .series(Series::points("threshold", pts).style(SeriesStyle::LinePoints));
+    let mut written = vec![a.output.join(table.0)];
+    write_file(&a.output.join(table.0), &table.1)?;
+    if found > 0 {
+        let [svg, png] = figure
+            .write(&a.output.join("study"))
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+        written.push(svg);
+        written.push(png);
+    } else {
+        eprintln!("note: no point has a threshold; no figure written");
+    }
     eprintln!(
         "{} points ({found} with a threshold); wrote {}",
         points.len(),

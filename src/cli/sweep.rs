@@ -36,14 +36,18 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use model_core::analysis::{SwayKind, SweepDirection};
-use model_core::Model;
+use model_core::analysis::{
+    steady_sweep, PeriodicForcing, Probe, Reseed, SteadyOptions, SwayKind, SweepDirection,
+};
+use model_core::number::Shortest;
+use model_core::{Harmonic, Model};
+use serde::Serialize;
 use serde_json::json;
 
-use super::common::{json_text, three_dof, ModelArgs, ModelName};
+use super::common::{input_index, json_text, three_dof, Built, ModelArgs, ModelName};
 use super::error::CliError;
 use super::sway_args::{DetuningArg, ProjectionArg, SwayArg};
-use crate::figures::Figure;
+use crate::figures::{Figure, LinePlot, Series, SeriesStyle};
 use crate::models::ThreeDof;
 use crate::output::write_atomic;
 use crate::sway::{self, kind_name, Quantity, SweepOver, SweepSettings};
@@ -87,9 +91,19 @@ pub struct SweepArgs {
     /// Direction(s).
     #[arg(long, value_enum, default_value = "both")]
     direction: DirectionArg,
-    /// Excitation amplitude A of a frequency sweep [m].
-    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    /// Excitation amplitude A of a frequency sweep [m; for another model
+    /// in the unit of its `--input`].
+    #[arg(
+        long,
+        value_name = "A",
+        allow_hyphen_values = true,
+        visible_alias = "amplitude"
+    )]
     amplitude_m: Option<f64>,
+    /// The excited input of a model other than the paper's (default: its
+    /// first input); the others stay at rest.
+    #[arg(long, value_name = "NAME")]
+    input: Option<String>,
     /// Excitation frequency f of an amplitude sweep [Hz].
     #[arg(long, value_name = "F", allow_hyphen_values = true)]
     frequency_hz: Option<f64>,
@@ -168,6 +182,15 @@ fn values(a: f64, b: f64, n: usize) -> Vec<f64> {
 fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
     write_atomic(path, text.as_bytes())
         .map_err(|e| CliError::Failed(format!("cannot write `{}`: {e}", path.display())))
+}
+
+/// The directions of `--direction`.
+fn directions(d: DirectionArg) -> Vec<SweepDirection> {
+    match d {
+        DirectionArg::Up => vec![SweepDirection::Up],
+        DirectionArg::Down => vec![SweepDirection::Down],
+        DirectionArg::Both => vec![SweepDirection::Up, SweepDirection::Down],
+    }
 }
 
 /// The checked sweep: what is swept, its values and the fixed value.
@@ -258,11 +281,14 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
         initial_roll_rad: a.initial_roll_rad,
         ..SweepSettings::default()
     };
-    let directions: Vec<SweepDirection> = match a.direction {
-        DirectionArg::Up => vec![SweepDirection::Up],
-        DirectionArg::Down => vec![SweepDirection::Down],
-        DirectionArg::Both => vec![SweepDirection::Up, SweepDirection::Down],
-    };
+    if a.input.is_some() {
+        return Err(CliError::BadInput(
+            "`--input` names the excited input of a model other than the paper's; the 3-DOF \
+             sweep drives z0"
+                .into(),
+        ));
+    }
+    let directions = directions(a.direction);
     let model = three_dof(&a.model)?;
     let kind: SwayKind = a.sway.into();
     // The MMS curve first: it checks the model (sway mode, projection)
@@ -386,6 +412,320 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
         rows.len(),
         kind_name(kind),
         settings.initial_roll_rad,
+        written
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
+}
+
+/// One DOF's amplitudes at a point of a generic sweep (in the DOF's
+/// unit), over the last window of two excitation periods.
+#[derive(Debug, Clone, Serialize)]
+pub struct DofAmplitudes {
+    /// The DOF's declared name.
+    pub dof: &'static str,
+    /// Amplitude of the harmonic at the excitation frequency `f`.
+    pub first_harmonic: f64,
+    /// Amplitude of the harmonic at `f / 2` (a parametrically excited
+    /// DOF responds there).
+    pub half_harmonic: f64,
+    /// Half peak-to-peak value.
+    pub half_peak_to_peak: f64,
+}
+
+/// One point of a generic sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct GenericSweepRow {
+    /// `up` or `down`.
+    pub direction: &'static str,
+    /// Excitation frequency (Hz).
+    pub frequency_hz: f64,
+    /// Excitation amplitude, in the input's unit.
+    pub amplitude: f64,
+    /// Every DOF's amplitudes, in declaration order.
+    pub dofs: Vec<DofAmplitudes>,
+    /// True when every amplitude settled.
+    pub converged: bool,
+    /// True when the start was re-seeded with the initial sway.
+    pub reseeded: bool,
+    /// Time integrated (s).
+    pub t_end_s: f64,
+}
+
+/// The summary JSON of a generic sweep (`sweep.json`).
+#[derive(Debug, Serialize)]
+struct GenericSweepMeta<'a> {
+    model: &'a str,
+    preset: &'a str,
+    params: serde_json::Value,
+    excitation: Excited<'a>,
+    over: &'static str,
+    values: &'a [f64],
+    fixed: Fixed,
+    directions: Vec<&'static str>,
+    initial_state: String,
+    initial_roll_rad: Option<f64>,
+    settings: &'a SweepSettings,
+    points: usize,
+    converged_points: usize,
+    reseeded_points: usize,
+}
+
+#[derive(Debug, Serialize)]
+struct Excited<'a> {
+    input: &'a str,
+    form: String,
+}
+
+#[derive(Debug, Serialize)]
+#[serde(untagged)]
+enum Fixed {
+    Amplitude { amplitude: f64 },
+    Frequency { frequency_hz: f64 },
+}
+
+/// The CSV of a generic sweep: `direction,frequency_hz,amplitude`, then
+/// for every DOF `<dof>_h1,<dof>_h05,<dof>_hpp`, then
+/// `converged,reseeded,t_end_s`.
+fn generic_sweep_csv(dofs: &[&str], rows: &[GenericSweepRow]) -> Result<String, CliError> {
+    let fail = |e: csv::Error| CliError::Failed(format!("cannot write the sweep table: {e}"));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec![
+        "direction".to_owned(),
+        "frequency_hz".into(),
+        "amplitude".into(),
+    ];
+    for d in dofs {
+        header.extend([format!("{d}_h1"), format!("{d}_h05"), format!("{d}_hpp")]);
+    }
+    header.extend(["converged".into(), "reseeded".into(), "t_end_s".into()]);
+    w.write_record(&header).map_err(fail)?;
+    for r in rows {
+        let mut rec = vec![
+            r.direction.to_owned(),
+            Shortest(r.frequency_hz).to_string(),
+            Shortest(r.amplitude).to_string(),
+        ];
+        for d in &r.dofs {
+            rec.extend([
+                Shortest(d.first_harmonic).to_string(),
+                Shortest(d.half_harmonic).to_string(),
+                Shortest(d.half_peak_to_peak).to_string(),
+            ]);
+        }
+        rec.extend([
+            r.converged.to_string(),
+            r.reseeded.to_string(),
+            Shortest(r.t_end_s).to_string(),
+        ]);
+        w.write_record(&rec).map_err(fail)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| CliError::Failed(format!("cannot write the sweep table: {e}")))?;
+    String::from_utf8(bytes).map_err(|e| CliError::Failed(e.to_string()))
+}
+
+/// `sweep` for any registered model: the steady amplitudes of every DOF
+/// under `u = A cos(2 pi f t)` on `--input` (the other inputs at rest)
+/// along a sweep of `f` or `A`, up and/or down. A model with lateral and
+/// roll roles starts with the initial roll along its sway mode and is
+/// re-seeded when its sway decays below it; any other model starts from
+/// its rest state and is never re-seeded.
+pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
+    b: &Built<M>,
+    a: &SweepArgs,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU> + Sync,
+{
+    let (over, vs, fixed) = sweep_values(a)?;
+    let input = input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
+    let input_name = M::INPUT_NAMES[input];
+    let settings = SweepSettings {
+        dt_s: a.dt_s,
+        max_time_s: a.max_time_s,
+        min_time_s: a.min_time_s,
+        rel_tol: a.rel_tol,
+        initial_roll_rad: a.initial_roll_rad,
+        ..SweepSettings::default()
+    };
+    settings.validate()?;
+    let directions = directions(a.direction);
+    let model = &b.model;
+    let kind: SwayKind = a.sway.into();
+    let seed = settings.initial_roll_rad;
+    // The start, and the re-seeding of a collapsed sway, from the roles.
+    let (x0, reseed, initial_state, initial_roll) =
+        match (M::ROLES.sway_pair(), sway::sway_mode(model, kind)) {
+            (Some((iy, it)), Ok(s)) => {
+                let x0 = sway::seeded_rest_state(model, &s, seed)?;
+                let reseed = Reseed::new(vec![(it, seed), (iy, s.rho_m * seed)])
+                    .below(seed.abs() * s.rho_m.abs().max(1.0));
+                (
+                    x0,
+                    Some(reseed),
+                    format!(
+                        "rest with the roll {} = initial_roll_rad and the lateral {} = rho \
+                     initial_roll_rad (rho = {} m, the {} sway mode); re-seeded when both \
+                     fall to at most initial_roll_rad max(1, |rho|)",
+                        M::STATE_NAMES[it],
+                        M::STATE_NAMES[iy],
+                        Shortest(s.rho_m),
+                        kind_name(kind)
+                    ),
+                    Some(seed),
+                )
+            }
+            _ => (
+                model.rest_state(),
+                None,
+                "the model's rest state (no lateral and roll roles: no initial sway)".to_owned(),
+                None,
+            ),
+        };
+    let probes: Vec<Probe> = (0..NQ).map(|i| Probe::state(i).with_floor(1e-12)).collect();
+    let options = SteadyOptions::default()
+        .rk4(settings.dt_s)
+        .rel_tol(settings.rel_tol)
+        .consecutive(settings.consecutive)
+        .min_time(settings.min_time_s)
+        .max_time(settings.max_time_s);
+    let family = move |v: f64| {
+        let (f, amp) = over.point(v, fixed);
+        PeriodicForcing::new(Harmonic::from_hz(amp, f).on_input::<NU>(input), 1.0 / f)
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()
+        .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
+    let branches = pool
+        .install(|| {
+            steady_sweep(
+                model,
+                &vs,
+                family,
+                &x0,
+                &probes,
+                &options,
+                &directions,
+                reseed.as_ref(),
+            )
+        })
+        .map_err(|e| CliError::Failed(e.to_string()))?;
+    let mut rows = Vec::new();
+    for branch in &branches {
+        for p in &branch.points {
+            let (f, amp) = over.point(p.value, fixed);
+            let r = &p.response;
+            let dofs = (0..NQ)
+                .map(|i| {
+                    let w = r.last.get(i).copied().unwrap_or_default();
+                    DofAmplitudes {
+                        dof: M::DOF_NAMES[i],
+                        first_harmonic: w.first_harmonic,
+                        half_harmonic: w.half_harmonic,
+                        half_peak_to_peak: w.half_peak_to_peak,
+                    }
+                })
+                .collect();
+            rows.push(GenericSweepRow {
+                direction: sway::direction_name(branch.direction),
+                frequency_hz: f,
+                amplitude: amp,
+                dofs,
+                converged: r.is_converged(),
+                reseeded: p.reseeded,
+                t_end_s: r.t_end,
+            });
+        }
+    }
+    let converged = rows.iter().filter(|r| r.converged).count();
+    let reseeded = rows.iter().filter(|r| r.reseeded).count();
+    let meta = GenericSweepMeta {
+        model: &b.name,
+        preset: &b.preset,
+        params: sway::params_json(model)?,
+        excitation: Excited {
+            input: input_name,
+            form: format!("{input_name} = A cos(2 pi f t)"),
+        },
+        over: match over {
+            SweepOver::Frequency => "frequency",
+            _ => "amplitude",
+        },
+        values: &vs,
+        fixed: match over {
+            SweepOver::Frequency => Fixed::Amplitude { amplitude: fixed },
+            _ => Fixed::Frequency {
+                frequency_hz: fixed,
+            },
+        },
+        directions: directions
+            .iter()
+            .map(|d| sway::direction_name(*d))
+            .collect(),
+        initial_state,
+        initial_roll_rad: initial_roll,
+        settings: &settings,
+        points: rows.len(),
+        converged_points: converged,
+        reseeded_points: reseeded,
+    };
+    let x_label = match over {
+        SweepOver::Frequency => "excitation frequency f [Hz]",
+        _ => "excitation amplitude A",
+    };
+    let plots: Vec<(String, LinePlot)> = (0..NQ)
+        .map(|i| {
+            let dof = M::DOF_NAMES[i];
+            let mut plot = LinePlot::new(
+                &format!("{} (preset {}): {dof}, half peak-to-peak", b.name, b.preset),
+                x_label,
+                &format!("{dof} amplitude [SI]"),
+            );
+            for d in &directions {
+                let name = sway::direction_name(*d);
+                let pts: Vec<(f64, f64)> = rows
+                    .iter()
+                    .filter(|r| r.direction == name)
+                    .map(|r| {
+                        let x = match over {
+                            SweepOver::Frequency => r.frequency_hz,
+                            _ => r.amplitude,
+                        };
+                        (x, r.dofs[i].half_peak_to_peak)
+                    })
+                    .collect();
+                plot = plot.series(Series::points(name, pts).style(SeriesStyle::LinePoints));
+            }
+            (format!("sweep_{dof}"), plot)
+        })
+        .collect();
+    for (_, plot) in &plots {
+        plot.to_svg().map_err(|e| CliError::Failed(e.to_string()))?;
+    }
+    let table = generic_sweep_csv(&M::DOF_NAMES, &rows)?;
+    let meta = serde_json::to_value(&meta).map_err(|e| CliError::Failed(e.to_string()))?;
+    let mut written = Vec::new();
+    for (name, text) in [("sweep.csv", table), ("sweep.json", json_text(&meta)?)] {
+        let path = a.output.join(name);
+        write_file(&path, &text)?;
+        written.push(path);
+    }
+    for (stem, plot) in &plots {
+        let [svg, png] = plot
+            .write(&a.output.join(stem))
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+        written.push(svg);
+        written.push(png);
+    }
+    eprintln!(
+        "{} points ({converged} converged, {reseeded} re-seeded); wrote {}",
+        rows.len(),
         written
             .iter()
             .map(|p| p.display().to_string())

@@ -200,14 +200,6 @@ where
         (a.track.wavelength_m.is_some(), "--wavelength-m"),
         (a.in_phase, "--in-phase"),
     ])?;
-    if a.method == ThresholdMethod::Mms {
-        return Err(CliError::BadInput(format!(
-            "method `mms` is the 3-DOF car body's multiple-scales theory (`--model three-dof`); \
-             for `{}` use `--method floquet` or `--method numerical`, or `carbody resonances` \
-             for the first-order thresholds of its 2:1 pairs",
-            b.name
-        )));
-    }
     let f = a
         .track
         .frequency_hz
@@ -244,6 +236,21 @@ fn summary(r: &Value) -> String {
         r["method"].as_str().unwrap_or("?"),
     );
     match r["threshold_amplitude_m"].as_f64() {
+        Some(a) if r["method"] == "mms" && r["mms"]["theory"] == "pair" => {
+            format!(
+            "{head}\n  threshold amplitude {a:.6e} (first-order theory of the 2:1 pair: driver \
+             {}, parametric mode {})\n",
+            r["mms"]["pair"]["driver"]["label"].as_str().unwrap_or("?"),
+            r["mms"]["pair"]["parametric"]["label"].as_str().unwrap_or("?"),
+        )
+        }
+        Some(a) if r["method"] == "mms" && r["mms"]["theory"] == "parametric" => format!(
+            "{head}\n  threshold amplitude {a:.6e} (first-order theory of the parametric \
+             resonance of mode {} under the full linear response)\n",
+            r["mms"]["parametric"]["mode"]["label"]
+                .as_str()
+                .unwrap_or("?"),
+        ),
         Some(a) if r["method"] == "mms" => format!(
             "{head}\n  threshold amplitude {a:.6e} m ({} projection, {} detuning; saturated \
              relative bounce {:.6e} m; sway radius {} m)\n",

@@ -145,6 +145,13 @@ pub(crate) fn threshold_json_of(
                 "envelope": "half peak-to-peak theta_c over windows of two excitation periods",
             });
         }
+        ThresholdDetails::Resonance(d) => {
+            mms = json!({
+                "theory": d.theory,
+                "pair": d.pair,
+                "parametric": d.parametric,
+            });
+        }
         ThresholdDetails::Mms(d) => {
             mms = json!({
                 "threshold_forcing_m_s2": d.threshold_forcing_m_s2,

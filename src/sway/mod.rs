@@ -76,14 +76,16 @@
 use std::f64::consts::PI;
 
 use model_core::analysis::{
-    floquet, mms_steady_states, mms_threshold, modal_analysis, static_equilibrium, steady_response,
-    threshold_amplitude, AnalysisError, CarBodyParams, CoupledExistence, Detuning,
-    EquilibriumOptions, LabelRule, MmsCoefficients, MmsSteadyState, ModalOptions, Motion,
-    PeriodicForcing, Probe, Projection, RailwayNames, SteadyOptions, SwayKind, SwayShape,
+    floquet, mms_steady_states, mms_threshold, modal_analysis, modal_quadratics,
+    static_equilibrium, steady_response, threshold_amplitude, AnalysisError, CarBodyParams,
+    CoupledExistence, Detuning, EquilibriumOptions, InputPattern, LabelRule, MmsCoefficients,
+    MmsSteadyState, ModalOptions, Motion, ParametricResonance, PeriodicForcing, Probe, Projection,
+    RailwayNames, ResonanceOptions, ResonancePair, SteadyOptions, SwayKind, SwayShape,
     SweepDirection, Threshold, ThresholdOptions,
 };
 use model_core::integrate::rk4_step_inplace;
 use model_core::nalgebra::{DMatrix, SMatrix, SVector};
+use model_core::number::Shortest;
 use model_core::{Excitation, Harmonic, InputSample, Model, ParamError, Roles};
 use rayon::prelude::*;
 use serde::Serialize;

@@ -168,3 +168,111 @@ pub fn study_csv(name: &str, points: &[StudyPoint]) -> String {
     }
     s
 }
+
+/// One point of a parameter study of any model.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GenericStudyPoint {
+    /// The parameter's value (SI).
+    pub value: f64,
+    /// Excitation frequency (Hz).
+    pub frequency_hz: Option<f64>,
+    /// Bounce natural frequency (Hz), for a model with a sway mode.
+    pub bounce_frequency_hz: Option<f64>,
+    /// Sway natural frequency (Hz), for a model with a sway mode.
+    pub sway_frequency_hz: Option<f64>,
+    /// Sway radius (m/rad), for a model with a sway mode.
+    pub sway_radius_m: Option<f64>,
+    /// The threshold, in the input's unit.
+    pub threshold_amplitude: Option<f64>,
+    /// Without a threshold: stable at every amplitude searched up to this.
+    pub no_threshold_below: Option<f64>,
+    /// `found`, another [`Outcome`] name, or `failed`.
+    pub outcome: String,
+    /// Why there is no threshold.
+    pub reason: Option<String>,
+}
+
+/// The threshold ([`generic_threshold`], method Floquet or numerical) of
+/// `base` with parameter `name` set to each of `values` (SI), under
+/// `u = A cos(2 pi f t)` on its input `input`, in parallel (the points in
+/// the order of `values`). [`StudyFrequency::AtResonance`] excites each
+/// point at twice its own sway frequency, which needs the model's bounce,
+/// lateral and roll roles. A point whose analysis fails is recorded with
+/// outcome `failed` and the reason.
+///
+/// # Errors
+/// [`SwayError::Param`] for an unknown parameter or a non-finite value,
+/// [`SwayError::InvalidSetting`] for an empty study or invalid settings.
+pub fn generic_study<M, const NQ: usize, const NX: usize, const NU: usize>(
+    base: &M,
+    input: usize,
+    name: &str,
+    values: &[f64],
+    frequency: StudyFrequency,
+    template: &ThresholdRequest,
+) -> Result<Vec<GenericStudyPoint>, SwayError>
+where
+    M: Model<NQ, NX, NU> + Clone + Sync,
+{
+    if values.is_empty() {
+        return Err(invalid("--vary", 0.0, "a study needs at least one value"));
+    }
+    if let StudyFrequency::Fixed(f) = frequency {
+        check_positive("--frequency-hz", f)?;
+    }
+    let mut probe = base.clone();
+    for &v in values {
+        probe.set_param(name, v)?;
+    }
+    let mut check = *template;
+    check.frequency_hz = 1.0;
+    check.validate()?;
+    Ok(values
+        .par_iter()
+        .map(|&value| {
+            let mut point = GenericStudyPoint {
+                value,
+                frequency_hz: None,
+                bounce_frequency_hz: None,
+                sway_frequency_hz: None,
+                sway_radius_m: None,
+                threshold_amplitude: None,
+                no_threshold_below: None,
+                outcome: "failed".into(),
+                reason: None,
+            };
+            let result = (|| -> Result<ThresholdReport, SwayError> {
+                let mut model = base.clone();
+                model.set_param(name, value)?;
+                let sway = sway_mode(&model, template.sway);
+                if let Ok(s) = &sway {
+                    point.bounce_frequency_hz = Some(s.bounce_frequency_hz);
+                    point.sway_frequency_hz = Some(s.frequency_hz);
+                    point.sway_radius_m = Some(s.rho_m);
+                }
+                let f = match frequency {
+                    StudyFrequency::Fixed(f) => f,
+                    StudyFrequency::AtResonance => sway?.resonance_hz(),
+                };
+                point.frequency_hz = Some(f);
+                let mut request = *template;
+                request.frequency_hz = f;
+                generic_threshold(&model, input, &request)
+            })();
+            match result {
+                Ok(r) => {
+                    point.threshold_amplitude = r.threshold_amplitude_m;
+                    point.no_threshold_below = match r.outcome {
+                        Outcome::StableUpToMax => Some(template.amplitude_max_m),
+                        Outcome::BounceUnstable => r.bracket_m.map(|b| b[1]),
+                        _ => None,
+                    };
+                    point.outcome = r.outcome.name().into();
+                    point.reason = r.reason;
+                }
+                Err(e) => point.reason = Some(e.to_string()),
+            }
+            point
+        })
+        .collect())
+}

@@ -58,7 +58,7 @@ impl Default for SweepSettings {
 }
 
 impl SweepSettings {
-    fn validate(&self) -> Result<(), SwayError> {
+    pub(crate) fn validate(&self) -> Result<(), SwayError> {
         check_positive("--dt-s", self.dt_s)?;
         check_positive("--max-time-s", self.max_time_s)?;
         check_non_negative("--min-time-s", self.min_time_s)?;

@@ -348,6 +348,19 @@ pub struct NumericalDetails {
     pub last_stable_amplitude_m: Option<f64>,
 }
 
+/// The first-order theory of the 2:1 finder behind a generic model's
+/// `mms` threshold.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ResonanceDetails {
+    /// `pair` (a driver and a parametric mode, Eq. 39 in modal form) or
+    /// `parametric` (one mode under the full linear response).
+    pub theory: &'static str,
+    /// The pair used.
+    pub pair: Option<ResonancePair>,
+    /// The parametric mode used.
+    pub parametric: Option<ParametricResonance>,
+}
+
 /// Method-specific details of a threshold.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -359,6 +372,9 @@ pub enum ThresholdDetails {
     Floquet(FloquetDetails),
     /// Numerical.
     Numerical(NumericalDetails),
+    /// The first-order theory of the 2:1 finder (`mms` of a generic
+    /// model).
+    Resonance(Box<ResonanceDetails>),
 }
 
 /// The threshold at one frequency, whatever the method.
@@ -438,12 +454,94 @@ where
     match request.method {
         ThresholdMethod::Floquet => floquet_search(model, family, 1.0 / f, request, sway),
         ThresholdMethod::Numerical => numerical_search(model, family, 1.0 / f, request, sway),
-        ThresholdMethod::Mms => Err(invalid(
-            "method",
-            f64::NAN,
-            "mms is the 3-DOF car body's theory; use floquet or numerical",
-        )),
+        ThresholdMethod::Mms => pair_threshold(model, input, request, sway),
     }
+}
+
+/// The first-order multiple-scales threshold of any model from its
+/// modal quadratics ([`model_core::analysis::ModalQuadratics`]) at the
+/// excitation frequency: the ranked 2:1 pairs (a driver near `f`, a
+/// parametric mode near `f / 2`; for the car body Eq. 39 in modal form)
+/// first; when no pair has a threshold, the parametric modes under the
+/// full linear response (a one-mode Mathieu-type resonance). A model with
+/// a sway mode (roles) takes the pair of its bounce and sway modes when
+/// the finder lists it.
+fn pair_threshold<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    input: usize,
+    request: &ThresholdRequest,
+    sway: SwayMode,
+) -> Result<ThresholdReport, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let f = request.frequency_hz;
+    let mq = modal_quadratics(
+        model,
+        &model.rest_state(),
+        &InputSample::zero(),
+        &ModalOptions::default(),
+    )?;
+    let pattern = InputPattern::single(input)?;
+    let table = mq.resonances_at_hz(f, &pattern, &ResonanceOptions::default())?;
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+    let roles_pair = table.pairs.iter().find(|p| {
+        same(p.parametric.frequency_hz, sway.frequency_hz)
+            && same(p.driver.frequency_hz, sway.bounce_frequency_hz)
+    });
+    let pair = roles_pair
+        .or_else(|| table.pairs.iter().find(|p| p.threshold.is_some()))
+        .cloned();
+    let parametric = match &pair {
+        Some(p) if p.threshold.is_some() => None,
+        _ => table
+            .parametric
+            .iter()
+            .find(|p| p.threshold.is_some())
+            .cloned(),
+    };
+    let (threshold, reason) = match (&pair, &parametric) {
+        (Some(p), _) if p.threshold.is_some() => (p.threshold, None),
+        (_, Some(p)) => (p.threshold, None),
+        (Some(p), None) => (
+            None,
+            Some(format!(
+                "the 2:1 pair of modes {} and {} has no first-order threshold ({:?})",
+                p.driver.label, p.parametric.label, p.no_threshold
+            )),
+        ),
+        (None, None) => (
+            None,
+            Some(format!(
+                "no mode pair or parametric mode in 2:1 resonance at {} Hz (frequency \
+                 tolerance {} of the excitation frequency)",
+                Shortest(f),
+                Shortest(ResonanceOptions::default().frequency_tolerance)
+            )),
+        ),
+    };
+    let outcome = match threshold {
+        Some(_) => Outcome::Found,
+        None => Outcome::NoCoupling,
+    };
+    Ok(ThresholdReport {
+        method: ThresholdMethod::Mms,
+        frequency_hz: f,
+        threshold_amplitude_m: threshold,
+        outcome,
+        reason,
+        bracket_m: None,
+        sway,
+        details: ThresholdDetails::Resonance(Box::new(ResonanceDetails {
+            theory: if parametric.is_some() {
+                "parametric"
+            } else {
+                "pair"
+            },
+            pair: pair.filter(|_| parametric.is_none()),
+            parametric,
+        })),
+    })
 }
 
 /// The threshold JSON of [`generic_threshold`] (the contract of

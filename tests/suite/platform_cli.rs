@@ -129,11 +129,14 @@ fn quarter_car_frequency_response_matches_the_closed_form() {
     }
 }
 
+/// The Mathieu oscillator's declared damping (N s/m).
+const MATHIEU_C: f64 = 0.12566370614359174;
+
 /// The largest Floquet multiplier modulus of
 /// `x'' + (c/m) x' + (k0/m)(1 + A cos(W t)) x = 0` over one period, from
 /// a hand-written RK4 monodromy with `n` steps.
-fn mathieu_max_multiplier(amplitude: f64, omega: f64, n: usize) -> f64 {
-    let (m, k0, c) = (1.0f64, 39.47841760435743f64, 0.12566370614359174f64);
+fn mathieu_max_multiplier_damped(c: f64, amplitude: f64, omega: f64, n: usize) -> f64 {
+    let (m, k0) = (1.0f64, 39.47841760435743f64);
     let f = |t: f64, x: [f64; 2]| -> [f64; 2] {
         let k = k0 * (1.0 + amplitude * (omega * t).cos());
         [x[1], -(c * x[1] + k * x[0]) / m]
@@ -177,11 +180,16 @@ fn mathieu_max_multiplier(amplitude: f64, omega: f64, n: usize) -> f64 {
 /// The Mathieu oscillator's threshold at 2 Hz: bisection of the
 /// hand-written monodromy's largest multiplier = 1.
 fn mathieu_threshold() -> f64 {
+    mathieu_threshold_damped(MATHIEU_C)
+}
+
+/// [`mathieu_threshold`] with the damping `c`.
+fn mathieu_threshold_damped(c: f64) -> f64 {
     let omega = 2.0 * std::f64::consts::PI * 2.0;
     let (mut lo, mut hi) = (0.0, 0.2);
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        if mathieu_max_multiplier(mid, omega, 4000) < 1.0 {
+        if mathieu_max_multiplier_damped(c, mid, omega, 4000) < 1.0 {
             lo = mid;
         } else {
             hi = mid;
@@ -472,4 +480,219 @@ fn a_renamed_car_body_draws_the_built_in_chart() {
         assert_eq!(sx, sy);
     }
     assert!(a.iter().any(|c| !c.1), "the grid reaches into the tongue");
+}
+
+/// `sweep` of a user model: the quarter car's steady first harmonics
+/// over frequency against the closed-form frequency response.
+#[test]
+fn quarter_car_sweep_reaches_the_closed_form_steady_state() {
+    let bin = example();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("sweep");
+    let (code, _, err) = run(
+        &bin,
+        &[
+            "sweep",
+            "--model",
+            "quarter-car",
+            "--over",
+            "frequency",
+            "--from",
+            "0.5",
+            "--to",
+            "6",
+            "--steps",
+            "4",
+            "--amplitude",
+            "0.01",
+            "--direction",
+            "both",
+            "--dt-s",
+            "1e-3",
+            "--min-time-s",
+            "30",
+            "--max-time-s",
+            "200",
+            "--rel-tol",
+            "1e-10",
+            "--output",
+            out.to_str().expect("utf-8 path"),
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(out.join("sweep.csv")).expect("sweep.csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let (cf, czs, czu, cconv) = (
+        col("frequency_hz"),
+        col("z_s_h1"),
+        col("z_u_h1"),
+        col("converged"),
+    );
+    let (ms, mu, ks, cs, kt) = (400.0f64, 40.0f64, 20_000.0f64, 1_500.0f64, 200_000.0f64);
+    let mut rows = 0;
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        let num = |i: usize| cells[i].parse::<f64>().expect("number");
+        let f = num(cf);
+        let w = 2.0 * std::f64::consts::PI * f;
+        let (sr, si) = (ks, w * cs);
+        let (a_r, a_i) = (sr - w * w * ms, si);
+        let (d_r, d_i) = (sr + kt - w * w * mu, si);
+        let det_r = a_r * d_r - a_i * d_i - (sr * sr - si * si);
+        let det_i = a_r * d_i + a_i * d_r - 2.0 * sr * si;
+        let det = (det_r * det_r + det_i * det_i).sqrt();
+        let hs = 0.01 * kt * (sr * sr + si * si).sqrt() / det;
+        let hu = 0.01 * kt * (a_r * a_r + a_i * a_i).sqrt() / det;
+        assert_eq!(cells[cconv], "true", "{line}");
+        // RK4 at 1 ms has a phase error of order (w dt)^4 / 120 < 1e-9
+        // here; after 30 s the transients (decay rates above 1.5 1/s)
+        // have fallen below 1e-19 of the start. The window harmonic of a
+        // sampled sine is exact up to the sampling, so 1e-6 is generous.
+        assert!(
+            rel(num(czs), hs) < 1e-6,
+            "z_s at {f} Hz: {} vs {hs}",
+            num(czs)
+        );
+        assert!(
+            rel(num(czu), hu) < 1e-6,
+            "z_u at {f} Hz: {} vs {hu}",
+            num(czu)
+        );
+        rows += 1;
+    }
+    assert_eq!(rows, 8, "4 frequencies up and down");
+    let meta: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).expect("json"))
+            .expect("sweep.json parses");
+    assert_eq!(meta["excitation"]["input"], "road");
+    assert_eq!(meta["points"], 8);
+    assert!(out.join("sweep_z_s.svg").exists());
+}
+
+/// `study` of a user model: the Mathieu oscillator's Floquet threshold
+/// against its damping, each point against a hand-written bisection.
+#[test]
+fn mathieu_study_follows_an_independent_threshold_per_damping() {
+    let bin = example();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("study");
+    let (c1, c2) = (MATHIEU_C, 2.0 * MATHIEU_C);
+    let vary = format!("c={c1}:{c2}:2");
+    let (code, _, err) = run(
+        &bin,
+        &[
+            "study",
+            "--model",
+            "mathieu",
+            "--vary",
+            &vary,
+            "--frequency-hz",
+            "2",
+            "--method",
+            "floquet",
+            "--amplitude-max-m",
+            "0.2",
+            "--relative-tolerance",
+            "1e-9",
+            "--steps-per-period",
+            "2048",
+            "--output",
+            out.to_str().expect("utf-8 path"),
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).expect("json"))
+            .expect("study.json parses");
+    let points = v["points"].as_array().expect("points");
+    assert_eq!(points.len(), 2);
+    for (p, c) in points.iter().zip([c1, c2]) {
+        let got = p["threshold_amplitude"].as_f64().expect("a threshold");
+        let want = mathieu_threshold_damped(c);
+        // As in the threshold test: two RK4 monodromies agree to ~1e-9.
+        assert!(rel(got, want) < 1e-6, "c = {c}: {got} vs {want}");
+        assert_eq!(p["outcome"], "found");
+    }
+    // The first-order theory: A_c = 4 zeta = 2 c / sqrt(k0 m), to 1e-3.
+    let first = points[1]["threshold_amplitude"].as_f64().expect("number");
+    assert!((first - 0.08).abs() < 2e-3, "{first}");
+    assert_eq!(v["vary"]["name"], "c");
+}
+
+/// `threshold --method mms` of user models, from the first-order theory
+/// of the 2:1 finder: the Mathieu oscillator's closed form `A_c = 4 zeta`
+/// (a one-mode parametric resonance at `f = 2 f0`), and the renamed car
+/// body's 2:1 pair against the built-in car body's Eq. 39, a different
+/// derivation (the car-body coefficients of Eq. 16 in closed form, not
+/// the modal quadratics of the generated equations).
+#[test]
+fn mms_thresholds_of_user_models_match_the_closed_forms() {
+    let bin = example();
+    let t = json(
+        &bin,
+        &[
+            "threshold",
+            "--model",
+            "mathieu",
+            "--frequency-hz",
+            "2",
+            "--method",
+            "mms",
+            "--format",
+            "json",
+        ],
+    );
+    // zeta = c / (2 sqrt(k0 m)) = 0.01; f = 2 f0 exactly, so S = 0. The
+    // modal damping comes from a 2 x 2 eigen-solve: 1e-9 is far above
+    // its rounding.
+    let zeta = MATHIEU_C / (2.0 * 39.47841760435743f64.sqrt());
+    let got = t["threshold_amplitude_m"].as_f64().expect("a threshold");
+    assert!(rel(got, 4.0 * zeta) < 1e-9, "{got} vs {}", 4.0 * zeta);
+    assert_eq!(t["mms"]["theory"], "parametric");
+    let f = "1.0194130127711776";
+    let user = json(
+        &bin,
+        &[
+            "threshold",
+            "--model",
+            "sway-body",
+            "--preset",
+            "tuned",
+            "--frequency-hz",
+            f,
+            "--method",
+            "mms",
+            "--format",
+            "json",
+        ],
+    );
+    let carbody = PathBuf::from(env!("CARGO_BIN_EXE_carbody"));
+    let builtin = json(
+        &carbody,
+        &[
+            "threshold",
+            "--model",
+            "three-dof",
+            "--preset",
+            "tuned",
+            "--frequency-hz",
+            f,
+            "--method",
+            "mms",
+            "--format",
+            "json",
+        ],
+    );
+    let (a, b) = (
+        user["threshold_amplitude_m"].as_f64().expect("a threshold"),
+        builtin["threshold_amplitude_m"]
+            .as_f64()
+            .expect("a threshold"),
+    );
+    // Both first-order results of the same quadratic coupling; they
+    // differ only by the rounding of two eigen-solves (~1e-13 seen).
+    assert!(rel(a, b) < 1e-9, "{a} vs {b}");
+    assert_eq!(user["mms"]["theory"], "pair");
 }
