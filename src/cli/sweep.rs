@@ -683,9 +683,9 @@ where
         .map(|i| {
             let dof = M::DOF_NAMES[i];
             let mut plot = LinePlot::new(
-                &format!("{} (preset {}): {dof}, half peak-to-peak", b.name, b.preset),
+                format!("{} (preset {}): {dof}, half peak-to-peak", b.name, b.preset),
                 x_label,
-                &format!("{dof} amplitude [SI]"),
+                format!("{dof} amplitude [SI]"),
             );
             for d in &directions {
                 let name = sway::direction_name(*d);
