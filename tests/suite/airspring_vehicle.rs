@@ -195,3 +195,12 @@ fn the_comparison_runs_end_to_end() {
     let json = serde_json::to_value(&c).expect("serializes");
     assert!(json["air_modes"]["mechanical"].is_array());
 }
+
+/// The air spring's default static load is a quarter of the paper's car
+/// body weight (Table 2), which model-core no longer names.
+#[test]
+fn the_default_static_load_is_a_quarter_of_the_car_body_weight() {
+    let p = presets::three_dof("paper").expect("paper preset").params;
+    let load = carbody::model_core::airspring::AirSpringParams::default().static_load;
+    assert_eq!(load, p.m_c * p.g / 4.0, "{load} vs {}", p.m_c * p.g / 4.0);
+}

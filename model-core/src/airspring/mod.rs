@@ -210,7 +210,18 @@ use crate::error::{IntegrationError, ParamError};
 /// Gravitational acceleration used for the static load (m/s^2).
 pub const G: f64 = 9.81;
 /// Car body mass of Table 2 (kg), carried by four air springs.
+#[deprecated(
+    since = "0.1.0",
+    note = "model-core holds no vehicle parameters: set `AirSpringParams::static_load` from \
+            the vehicle's own mass (the default is `DEFAULT_STATIC_LOAD`)"
+)]
 pub const CAR_BODY_MASS: f64 = 56_000.0;
+
+/// The default static load of one air spring (N): 137 340 N, a quarter
+/// of a 56 t car body's weight at `g = 9.81 m/s^2` (the paper's Table 2
+/// vehicle on four springs). A spring of another vehicle sets
+/// [`AirSpringParams::static_load`] from that vehicle's mass.
+pub const DEFAULT_STATIC_LOAD: f64 = 137_340.0;
 
 /// How the gas state of each chamber evolves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -264,7 +275,8 @@ pub struct AirSpringParams {
     /// Ratio of specific heats `mu` of Eqs. 4-5 (dimensionless). Not in the
     /// paper: 1.4.
     pub heat_capacity_ratio: f64,
-    /// Static load per spring (N): `56 000 * 9.81 / 4` = 137 340 N.
+    /// Static load per spring (N), default [`DEFAULT_STATIC_LOAD`]
+    /// (`56 000 * 9.81 / 4` = 137 340 N).
     pub static_load: f64,
     /// Atmospheric pressure `p_atm` (Pa): 101 325 Pa.
     pub atmospheric_pressure: f64,
@@ -292,7 +304,7 @@ impl Default for AirSpringParams {
             polytropic_exponent: 1.32,
             gas_constant: 287.0,
             heat_capacity_ratio: 1.4,
-            static_load: CAR_BODY_MASS * G / 4.0,
+            static_load: DEFAULT_STATIC_LOAD,
             atmospheric_pressure: 101_325.0,
             flow_linear_band: 1e-5,
             gas: GasModel::EnergyBalance,
