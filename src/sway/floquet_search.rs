@@ -63,6 +63,75 @@ where
     }
 }
 
+/// The DOFs that carry the critical Floquet vector of a monodromy matrix
+/// `m` (the eigenvector of its largest multiplier), by decreasing share
+/// `|v_q|^2 + |v_q'|^2`, each with its share of the largest: the DOFs
+/// above `1e-6` of it. The instability of a model without roles is
+/// classified by them (states beyond the DOFs and their rates, such as
+/// gas states, are left out).
+pub(super) fn critical_dofs<M, const NQ: usize, const NX: usize, const NU: usize>(
+    m: &SMatrix<f64, NX, NX>,
+) -> Vec<CriticalDof>
+where
+    M: Model<NQ, NX, NU>,
+{
+    use model_core::nalgebra::Complex;
+    let dense = DMatrix::from_fn(NX, NX, |i, j| m[(i, j)]);
+    let eig = dense.complex_eigenvalues();
+    let Some(lambda) = eig
+        .iter()
+        .copied()
+        .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+    else {
+        return Vec::new();
+    };
+    // Inverse iteration with a shift a hair off the eigenvalue.
+    let shift = lambda * Complex::new(1.0 + 1e-10, 0.0) + Complex::new(1e-14, 0.0);
+    let a = DMatrix::from_fn(NX, NX, |i, j| {
+        Complex::new(m[(i, j)], 0.0)
+            - if i == j {
+                shift
+            } else {
+                Complex::new(0.0, 0.0)
+            }
+    });
+    let lu = a.lu();
+    let mut v = model_core::nalgebra::DVector::from_element(NX, Complex::new(1.0, 0.0));
+    for _ in 0..4 {
+        let Some(w) = lu.solve(&v) else {
+            return Vec::new();
+        };
+        let n = w.norm();
+        if !(n.is_finite() && n > 0.0) {
+            return Vec::new();
+        }
+        v = w.unscale(n);
+    }
+    let share: Vec<f64> = (0..NQ)
+        .map(|i| {
+            v[i].norm_sqr()
+                + if NQ + i < NX {
+                    v[NQ + i].norm_sqr()
+                } else {
+                    0.0
+                }
+        })
+        .collect();
+    let top = share.iter().copied().fold(0.0f64, f64::max);
+    if top <= 0.0 || top.is_nan() {
+        return Vec::new();
+    }
+    let mut out: Vec<CriticalDof> = (0..NQ)
+        .filter(|&i| share[i] >= 1e-6 * top)
+        .map(|i| CriticalDof {
+            dof: M::DOF_NAMES[i],
+            share: share[i] / top,
+        })
+        .collect();
+    out.sort_by(|a, b| b.share.total_cmp(&a.share));
+    out
+}
+
 /// Which block loses stability between `lower` (stable) and `upper`
 /// (unstable) under `family`: the periodic orbit is found again at
 /// `lower` from `guess` and at `upper` from it. `None` when either
@@ -76,7 +145,7 @@ pub(super) fn classify_instability<M, E, F, const NQ: usize, const NX: usize, co
     upper: f64,
     guess: &SVector<f64, NX>,
     options: &model_core::analysis::FloquetOptions,
-) -> Result<Option<(BlockModuli, BlockModuli)>, SwayError>
+) -> Result<Option<(BlockModuli, BlockModuli, SMatrix<f64, NX, NX>)>, SwayError>
 where
     M: Model<NQ, NX, NU>,
     E: Excitation<NU>,
@@ -96,6 +165,7 @@ where
     Ok(Some((
         block_moduli::<M, NQ, NX, NU>(&lo.orbit.monodromy),
         block_moduli::<M, NQ, NX, NU>(&hi.orbit.monodromy),
+        hi.orbit.monodromy,
     )))
 }
 
@@ -135,6 +205,7 @@ where
         unstable_block: None,
         sway_multipliers: None,
         bounce_multipliers: None,
+        critical_dofs: None,
         steps_per_period: o.floquet.steps_per_period,
         max_h_lambda: o.floquet.max_h_lambda,
         shooting_tolerance: o.floquet.tolerance,
@@ -153,15 +224,25 @@ where
             d.max_multiplier_below = Some(max_modulus_lower);
             d.max_multiplier_above = Some(max_modulus_upper);
             d.evaluations = Some(evaluations);
-            // A model without sway states has no blocks to tell apart.
+            // A model without sway states has no blocks to tell apart: its
+            // instability is told by the DOFs of the critical vector.
             let classified = if sway_states::<M, NQ, NX, NU>().contains(&true) {
                 classify_instability(model, &family, period, lower, upper, &guess, &o.floquet)?
             } else {
+                match floquet(model, &family(upper), period, &guess, &o.floquet) {
+                    Ok(fl) => {
+                        d.evaluations = Some(evaluations + 1);
+                        d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&fl.orbit.monodromy));
+                    }
+                    Err(e) if e.is_escape() => {}
+                    Err(e) => return Err(SwayError::from(e)),
+                }
                 None
             };
             match classified {
-                Some((below, above)) => {
+                Some((below, above, monodromy)) => {
                     d.evaluations = Some(evaluations + 2);
+                    d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&monodromy));
                     d.sway_multipliers = Some([below.sway, above.sway]);
                     d.bounce_multipliers = Some([below.bounce, above.bounce]);
                     if above.sway > 1.0 || above.sway >= above.bounce {

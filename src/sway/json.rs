@@ -132,6 +132,7 @@ pub(crate) fn threshold_json_of(
                 "unstable_block": d.unstable_block,
                 "sway_multipliers": d.sway_multipliers,
                 "bounce_multipliers": d.bounce_multipliers,
+                "critical_dofs": d.critical_dofs,
             });
         }
         ThresholdDetails::Numerical(d) => {

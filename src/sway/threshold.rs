@@ -295,6 +295,10 @@ pub struct FloquetDetails {
     pub sway_multipliers: Option<[f64; 2]>,
     /// Largest `|multiplier|` of the bounce block at the same two amplitudes.
     pub bounce_multipliers: Option<[f64; 2]>,
+    /// The DOFs of the critical Floquet vector at the smallest unstable
+    /// amplitude, by decreasing share: how a model without roles tells
+    /// what loses stability.
+    pub critical_dofs: Option<Vec<CriticalDof>>,
     /// Settings used.
     pub steps_per_period: usize,
     /// `h |lambda|max` limit of the step.
@@ -359,6 +363,15 @@ pub struct ResonanceDetails {
     pub pair: Option<ResonancePair>,
     /// The parametric mode used.
     pub parametric: Option<ParametricResonance>,
+}
+
+/// One DOF of a critical Floquet vector.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CriticalDof {
+    /// The DOF's declared name.
+    pub dof: &'static str,
+    /// `|v_q|^2 + |v_q'|^2` relative to the largest DOF's (1 for it).
+    pub share: f64,
 }
 
 /// Method-specific details of a threshold.

@@ -696,3 +696,59 @@ fn mms_thresholds_of_user_models_match_the_closed_forms() {
     assert!(rel(a, b) < 1e-9, "{a} vs {b}");
     assert_eq!(user["mms"]["theory"], "pair");
 }
+
+/// The critical Floquet vector tells what loses stability: the Mathieu
+/// oscillator's one DOF; for the renamed car body the lateral and roll
+/// DOFs only (on the periodic response without sway the bounce decouples
+/// from the sway block, so the sway's critical vector has no bounce),
+/// lateral first (the sway radius is about 14 m/rad).
+#[test]
+fn the_critical_floquet_vector_names_the_unstable_dofs() {
+    let bin = example();
+    let t = json(
+        &bin,
+        &[
+            "threshold",
+            "--model",
+            "mathieu",
+            "--frequency-hz",
+            "2",
+            "--method",
+            "floquet",
+            "--amplitude-max",
+            "0.2",
+            "--format",
+            "json",
+        ],
+    );
+    let dofs = t["floquet"]["critical_dofs"]
+        .as_array()
+        .expect("critical dofs");
+    assert_eq!(dofs.len(), 1);
+    assert_eq!(dofs[0]["dof"], "x");
+    let s = json(
+        &bin,
+        &[
+            "threshold",
+            "--model",
+            "sway-body",
+            "--preset",
+            "tuned",
+            "--frequency-hz",
+            "1.0194130127711776",
+            "--method",
+            "floquet",
+            "--format",
+            "json",
+        ],
+    );
+    let dofs = s["floquet"]["critical_dofs"]
+        .as_array()
+        .expect("critical dofs");
+    let names: Vec<&str> = dofs
+        .iter()
+        .map(|d| d["dof"].as_str().expect("name"))
+        .collect();
+    assert_eq!(names, ["lat", "phi"], "{dofs:?}");
+    assert!(dofs[1]["share"].as_f64().expect("share") < 1.0);
+}
