@@ -71,7 +71,7 @@ use model_core::Model;
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 
-use super::common::{emit, json_text, parse_assignment, parse_range, read_params_file};
+use super::common::{count_in, emit, json_text, parse_assignment, parse_range, read_params_file};
 use super::error::CliError;
 use crate::sway::params_json;
 
@@ -140,10 +140,10 @@ struct SpringArgs {
     /// Relative convergence tolerance of |K| between periods.
     #[arg(long, value_name = "TOL", default_value_t = 1e-4)]
     tolerance: f64,
-    /// Force samples per period of the Fourier projection (at least 8).
+    /// Force samples per period of the Fourier projection (from 8 to 100 000).
     #[arg(long, value_name = "N", default_value_t = 64)]
     samples_per_period: usize,
-    /// Largest number of excitation periods integrated per point.
+    /// Largest number of excitation periods integrated per point (at most 100 000).
     #[arg(long, value_name = "N", default_value_t = 400)]
     max_periods: usize,
     /// Space the values of a range logarithmically (both ends > 0).
@@ -240,6 +240,12 @@ fn spring(args: &SpringArgs) -> Result<AirSpring, CliError> {
     Ok(AirSpring::new(*s.params())?)
 }
 
+/// The largest `--samples-per-period`: 100 000 (32 bytes each).
+const MAX_SAMPLES_PER_PERIOD: usize = 100_000;
+
+/// The largest `--max-periods`: 100 000 periods of every point.
+const MAX_PERIODS: usize = 100_000;
+
 fn options(args: &SpringArgs) -> Result<StiffnessOptions, CliError> {
     if !(args.tolerance.is_finite() && args.tolerance > 0.0) {
         return Err(CliError::BadInput(format!(
@@ -247,18 +253,13 @@ fn options(args: &SpringArgs) -> Result<StiffnessOptions, CliError> {
             args.tolerance
         )));
     }
-    if args.samples_per_period < 8 {
-        return Err(CliError::BadInput(format!(
-            "`--samples-per-period` must be at least 8, got {}",
-            args.samples_per_period
-        )));
-    }
-    if args.max_periods < 3 {
-        return Err(CliError::BadInput(format!(
-            "`--max-periods` must be at least 3, got {}",
-            args.max_periods
-        )));
-    }
+    count_in(
+        "--samples-per-period",
+        args.samples_per_period,
+        8,
+        MAX_SAMPLES_PER_PERIOD,
+    )?;
+    count_in("--max-periods", args.max_periods, 3, MAX_PERIODS)?;
     Ok(StiffnessOptions::default()
         .with_tolerance(args.tolerance)
         .with_samples_per_period(args.samples_per_period)

@@ -63,13 +63,16 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::common::{
-    each, json_text, non_negative, parse_range, positive, ten_dof, three_dof, ModelArgs, ModelName,
+    count_in, each, json_text, non_negative, parse_range, positive, ten_dof, three_dof, ModelArgs,
+    ModelName, MAX_THREADS,
 };
 use super::error::CliError;
+use super::sway_args::MAX_STEPS_PER_PERIOD;
 use crate::figures::{Figure, HeatMap};
 use crate::output::write_atomic;
 use crate::sway::{params_json, rolled_equilibrium};
 use crate::track_sway::{SineTrack, TrackPitch};
+use model_core::analysis::continuation::MAX_TRANSIENT_PERIODS;
 
 /// Version tag of the chart metadata format.
 pub const FORMAT: &str = "carbody-chart-1";
@@ -489,14 +492,15 @@ pub struct ChartArgs {
         allow_hyphen_values = true
     )]
     initial_roll_rad: f64,
-    /// Minimum RK4 steps per excitation period of the Floquet analyses.
+    /// Minimum RK4 steps per excitation period of the Floquet analyses (at most 200 000).
     #[arg(long, value_name = "N", default_value_t = 256)]
     steps_per_period: usize,
     /// Periods integrated from the initial guess before shooting again
-    /// where no periodic orbit is found from the previous amplitude's (0: no retry).
+    /// where no periodic orbit is found from the previous amplitude's (0: no retry; at
+    /// most 100 000).
     #[arg(long, value_name = "N", default_value_t = 40)]
     retry_transient_periods: usize,
-    /// Worker threads (0: rayon's default, all cores or RAYON_NUM_THREADS).
+    /// Worker threads (0: rayon's default, all cores or RAYON_NUM_THREADS), at most 1024.
     #[arg(long, value_name = "N", default_value_t = 0)]
     threads: usize,
 }
@@ -509,16 +513,23 @@ fn setup(a: &ChartArgs) -> Result<(Option<Shard>, ChartOptions, rayon::ThreadPoo
             "`--initial-roll-rad` must be finite".into(),
         ));
     }
-    if a.steps_per_period == 0 {
-        return Err(CliError::BadInput(
-            "`--steps-per-period` must be at least 1".into(),
-        ));
-    }
+    count_in(
+        "--steps-per-period",
+        a.steps_per_period,
+        1,
+        MAX_STEPS_PER_PERIOD,
+    )?;
+    count_in(
+        "--retry-transient-periods",
+        a.retry_transient_periods,
+        0,
+        MAX_TRANSIENT_PERIODS,
+    )?;
     let options = ChartOptions::default()
         .floquet(FloquetOptions::default().steps_per_period(a.steps_per_period))
         .retry_transient_periods(a.retry_transient_periods);
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads)
+        .num_threads(count_in("--threads", a.threads, 0, MAX_THREADS)?)
         .build()
         .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
     Ok((shard, options, pool))

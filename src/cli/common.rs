@@ -216,6 +216,50 @@ pub const MAX_STEPS: f64 = 1e9;
 /// 10^6, about 0.2 GB of samples and CSV for the 10-DOF.
 pub const MAX_ROWS: f64 = 1e6;
 
+/// The largest number of worker threads (`--threads`): 1024.
+pub const MAX_THREADS: usize = 1024;
+
+/// The largest number of amplitude or parameter values of a `sweep` or a
+/// `study` (`--steps`, the count of `--vary`): 10 000, each a time
+/// integration or a threshold search of its own.
+pub const MAX_POINTS: usize = 10_000;
+
+/// `n` unless it is outside `min..=max`: [`CliError::BadInput`] naming
+/// the flag and the allowed range.
+pub fn count_in(flag: &str, n: usize, min: usize, max: usize) -> Result<usize, CliError> {
+    if (min..=max).contains(&n) {
+        Ok(n)
+    } else if n < min {
+        Err(CliError::BadInput(format!(
+            "`{flag}` must be at least {min}, got {n}"
+        )))
+    } else {
+        Err(CliError::BadInput(format!(
+            "`{flag}` {n} is above the limit of {max}"
+        )))
+    }
+}
+
+/// The number of time steps `duration / dt`, checked against
+/// [`MAX_STEPS`] (both must be finite and positive first).
+pub fn time_steps(
+    duration_flag: &str,
+    duration: f64,
+    dt_flag: &str,
+    dt: f64,
+) -> Result<f64, CliError> {
+    let duration = positive(duration_flag, duration)?;
+    let dt = positive(dt_flag, dt)?;
+    let steps = (duration / dt).ceil();
+    bounded(
+        &format!("time steps (`{duration_flag}` / `{dt_flag}`)"),
+        steps,
+        MAX_STEPS,
+        0.0,
+    )?;
+    Ok(steps)
+}
+
 /// Checks a requested count against its limit before any work starts:
 /// [`CliError::BadInput`] naming the request, the limit and what the
 /// request would need (`bytes_each` per item, 0 for none).

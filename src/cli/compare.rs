@@ -42,7 +42,9 @@ use model_core::nalgebra::{Matrix3, SVector, Vector3};
 use model_core::{Excitation, Harmonic, Model, WheelsetTrack};
 use serde_json::{json, Value};
 
-use super::common::{positive, ten_dof, three_dof, ModelArgs, ModelName};
+use super::common::{
+    bounded, positive, ten_dof, three_dof, time_steps, ModelArgs, ModelName, MAX_ROWS,
+};
 use super::error::CliError;
 use super::track::{describe, sine_track, PAPER_WAVELENGTH_M};
 use crate::figures::{Figure, LinePlot, Series};
@@ -80,7 +82,8 @@ pub struct CompareArgs {
     /// Track amplitude A0 [m].
     #[arg(long, value_name = "A", allow_hyphen_values = true)]
     amplitude_m: f64,
-    /// Simulated time [s].
+    /// Simulated time [s]; at most 1e9 steps of `--dt-s`, and with `--output` at most
+    /// 1e6 rows (steps over `--every`).
     #[arg(long, value_name = "T", allow_hyphen_values = true)]
     duration_s: f64,
     /// RK4 time step [s].
@@ -322,11 +325,21 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
 pub fn compare(a: &CompareArgs, output: Option<&Path>) -> Result<Value, CliError> {
     let duration = positive("--duration-s", a.duration_s)?;
     let dt = positive("--dt-s", a.dt_s)?;
+    let steps = time_steps("--duration-s", duration, "--dt-s", dt)?;
     if a.periods == 0 {
         return Err(CliError::BadInput("`--periods` must be at least 1".into()));
     }
     if a.every == 0 {
         return Err(CliError::BadInput("`--every` must be at least 1".into()));
+    }
+    if output.is_some() {
+        // Two time histories of up to 10 DOFs and 4 inputs: some 500 bytes a row.
+        bounded(
+            "rows of the time histories (`--duration-s` / `--dt-s` / `--every`)",
+            steps / a.every as f64,
+            MAX_ROWS,
+            500.0,
+        )?;
     }
     let args = |model: ModelName, set: &[String]| ModelArgs {
         model: model.name().into(),

@@ -30,7 +30,9 @@ use clap::{Args, ValueEnum};
 use model_core::Model;
 use serde_json::json;
 
-use super::common::{json_text, parse_range, three_dof, ModelArgs, ModelName};
+use super::common::{
+    count_in, json_text, parse_range, three_dof, ModelArgs, ModelName, MAX_POINTS, MAX_THREADS,
+};
 use super::error::CliError;
 use super::sway_args::{SearchArgs, SwayMethodArgs};
 use crate::figures::Figure;
@@ -71,7 +73,7 @@ enum StudyFormat {
 pub struct StudyArgs {
     #[command(flatten)]
     pub(crate) model: ModelArgs,
-    /// The parameter and its values, NAME=FROM:TO:N (SI), e.g. c_z=5e3:2e4:7.
+    /// The parameter and its values, NAME=FROM:TO:N (SI), e.g. c_z=5e3:2e4:7; N at most 10 000.
     #[arg(long, value_name = "NAME=FROM:TO:N")]
     vary: String,
     /// Excitation frequency f of z0 = A cos(2 pi f t) at every point [Hz].
@@ -103,7 +105,7 @@ pub struct StudyArgs {
     /// Output directory.
     #[arg(long, value_name = "DIR")]
     output: PathBuf,
-    /// Worker threads (0: rayon's default, all cores or RAYON_NUM_THREADS).
+    /// Worker threads (0: rayon's default, all cores or RAYON_NUM_THREADS), at most 1024.
     #[arg(long, value_name = "N", default_value_t = 0)]
     threads: usize,
 }
@@ -121,7 +123,9 @@ fn parse_vary(s: &str) -> Result<(String, Vec<f64>), CliError> {
             "malformed `--vary` `{s}`: the parameter name is empty"
         )));
     }
-    Ok((name.to_owned(), parse_range(range, "--vary")?))
+    let values = parse_range(range, "--vary")?;
+    count_in("--vary", values.len(), 1, MAX_POINTS)?;
+    Ok((name.to_owned(), values))
 }
 
 fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
@@ -161,10 +165,10 @@ pub fn run(a: &StudyArgs) -> Result<(), CliError> {
     let method: ThresholdMethod = a.method.into();
     let mut template = ThresholdRequest::new(method, 1.0);
     a.search.apply(&mut template)?;
-    a.sway.apply(&mut template, a.search.scan_points);
+    a.sway.apply(&mut template, a.search.scan_points)?;
     let retune = a.model.preset == "tuned" && !a.hold_kz;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads)
+        .num_threads(count_in("--threads", a.threads, 0, MAX_THREADS)?)
         .build()
         .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
     let points =

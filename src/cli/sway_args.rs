@@ -4,11 +4,25 @@
 //! [`SwayError`] into a [`CliError`].
 
 use clap::{Args, ValueEnum};
-use model_core::analysis::{Detuning, FloquetOptions, Projection, SwayKind, ThresholdOptions};
+use model_core::analysis::{
+    Detuning, FloquetOptions, Projection, SwayKind, ThresholdOptions, MAX_SCAN_POINTS,
+};
 
-use super::common::{non_negative, positive};
+use super::common::{bounded, count_in, non_negative, positive, time_steps, MAX_STEPS};
 use super::error::CliError;
-use crate::sway::{self, NumericalSettings, SwayError, ThresholdRequest};
+use crate::sway::{self, NumericalSettings, SwayError, ThresholdMethod, ThresholdRequest};
+
+/// The largest `--steps-per-period` of a Floquet analysis: 200 000, the
+/// limit of the analysis itself (`FloquetOptions::max_steps_per_period`).
+pub const MAX_STEPS_PER_PERIOD: usize = 200_000;
+
+/// The largest `--refine-rounds` of a numerical threshold: 64 (each
+/// round narrows the bracket at least twofold; 53 reach the last bit).
+pub const MAX_REFINE_ROUNDS: usize = 64;
+
+/// The largest `--refine-points` of a numerical threshold: 1000, each a
+/// long time integration.
+pub const MAX_REFINE_POINTS: usize = 1000;
 
 impl From<SwayError> for CliError {
     fn from(e: SwayError) -> Self {
@@ -95,7 +109,7 @@ pub struct SwayMethodArgs {
         allow_hyphen_values = true
     )]
     pub dt_s: f64,
-    /// Length of each run (numerical) [s].
+    /// Length of each run (numerical) [s]; at most 1e9 steps of `--dt-s`.
     #[arg(
         long,
         value_name = "S",
@@ -111,10 +125,10 @@ pub struct SwayMethodArgs {
         allow_hyphen_values = true
     )]
     pub fit_from_s: f64,
-    /// Refinements of the bracket of the first sign change (numerical).
+    /// Refinements of the bracket of the first sign change (numerical), at most 64.
     #[arg(long, value_name = "N", default_value_t = 2)]
     pub refine_rounds: usize,
-    /// Amplitudes inside the bracket per refinement (numerical), at least 1.
+    /// Amplitudes inside the bracket per refinement (numerical), from 1 to 1000.
     #[arg(long, value_name = "N", default_value_t = 4)]
     pub refine_points: usize,
 }
@@ -123,7 +137,32 @@ impl SwayMethodArgs {
     /// Fills the multiple-scales and numerical settings of `r`;
     /// `scan_points` is the scan of the amplitude range (floquet and
     /// numerical).
-    pub fn apply(&self, r: &mut ThresholdRequest, scan_points: usize) {
+    ///
+    /// # Errors
+    /// [`CliError::BadInput`] for the numerical method's counts above
+    /// their limits: `--duration-s` over `--dt-s` above [`MAX_STEPS`]
+    /// (also counted as whole steps per excitation period),
+    /// more than [`MAX_REFINE_ROUNDS`] rounds or [`MAX_REFINE_POINTS`]
+    /// points.
+    pub fn apply(&self, r: &mut ThresholdRequest, scan_points: usize) -> Result<(), CliError> {
+        if r.method == ThresholdMethod::Numerical {
+            time_steps("--duration-s", self.duration_s, "--dt-s", self.dt_s)?;
+            // Each run takes a whole number of steps per excitation period,
+            // at least one: at a period shorter than `--dt-s` the count is
+            // that of the periods.
+            let f = r.frequency_hz;
+            if f.is_finite() && f > 0.0 {
+                let per_period = (1.0 / (f * self.dt_s)).ceil().max(1.0);
+                bounded(
+                    "time steps (`--duration-s` x `--frequency-hz` x steps per period)",
+                    (self.duration_s * f).ceil() * per_period,
+                    MAX_STEPS,
+                    0.0,
+                )?;
+            }
+            count_in("--refine-rounds", self.refine_rounds, 0, MAX_REFINE_ROUNDS)?;
+            count_in("--refine-points", self.refine_points, 1, MAX_REFINE_POINTS)?;
+        }
         r.sway = self.sway.into();
         r.projection = self.projection.into();
         r.detuning = self.detuning.into();
@@ -136,6 +175,7 @@ impl SwayMethodArgs {
             refine_points: self.refine_points,
             ..NumericalSettings::default()
         };
+        Ok(())
     }
 }
 
@@ -170,10 +210,10 @@ pub struct SearchArgs {
         allow_hyphen_values = true
     )]
     pub initial_roll_rad: f64,
-    /// Minimum RK4 steps per excitation period (floquet).
+    /// Minimum RK4 steps per excitation period (floquet), at most 200 000.
     #[arg(long, value_name = "N", default_value_t = 256)]
     pub steps_per_period: usize,
-    /// Equally spaced amplitudes scanned before bisecting (floquet, numerical), at least 2.
+    /// Equally spaced amplitudes scanned before bisecting (floquet, numerical), from 2 to 1 000 000.
     #[arg(long, value_name = "N", default_value_t = 9)]
     pub scan_points: usize,
     /// Bisection stops when the bracket is below this fraction of the amplitude (floquet).
@@ -200,16 +240,13 @@ impl SearchArgs {
                 "`--initial-roll-rad` must be finite".into(),
             ));
         }
-        if self.steps_per_period == 0 {
-            return Err(CliError::BadInput(
-                "`--steps-per-period` must be at least 1".into(),
-            ));
-        }
-        if self.scan_points < 2 {
-            return Err(CliError::BadInput(
-                "`--scan-points` must be at least 2".into(),
-            ));
-        }
+        count_in(
+            "--steps-per-period",
+            self.steps_per_period,
+            1,
+            MAX_STEPS_PER_PERIOD,
+        )?;
+        count_in("--scan-points", self.scan_points, 2, MAX_SCAN_POINTS)?;
         positive("--relative-tolerance", self.relative_tolerance)?;
         request.amplitude_min_m = amplitude_min_m;
         request.amplitude_max_m = amplitude_max_m;

@@ -40,7 +40,9 @@ use model_core::analysis::{SwayKind, SweepDirection};
 use model_core::Model;
 use serde_json::json;
 
-use super::common::{json_text, three_dof, ModelArgs, ModelName};
+use super::common::{
+    count_in, json_text, three_dof, time_steps, ModelArgs, ModelName, MAX_POINTS, MAX_THREADS,
+};
 use super::error::CliError;
 use super::sway_args::{DetuningArg, ProjectionArg, SwayArg};
 use crate::figures::Figure;
@@ -81,7 +83,7 @@ pub struct SweepArgs {
     /// Last value of the sweep [Hz or m].
     #[arg(long, value_name = "Y", allow_hyphen_values = true)]
     to: f64,
-    /// Number of equally spaced values, ends included.
+    /// Number of equally spaced values, ends included (at most 10 000).
     #[arg(long, value_name = "N")]
     steps: usize,
     /// Direction(s).
@@ -104,7 +106,7 @@ pub struct SweepArgs {
         allow_hyphen_values = true
     )]
     dt_s: f64,
-    /// Longest run of one point [s].
+    /// Longest run of one point [s]; at most 1e9 steps of `--dt-s`.
     #[arg(
         long,
         value_name = "S",
@@ -145,7 +147,7 @@ pub struct SweepArgs {
     /// Detuning of the MMS curves.
     #[arg(long, value_enum, default_value = "consistent")]
     detuning: DetuningArg,
-    /// Worker threads (0: rayon's default, all cores or RAYON_NUM_THREADS).
+    /// Worker threads (0: rayon's default, all cores or RAYON_NUM_THREADS), at most 1024.
     #[arg(long, value_name = "N", default_value_t = 0)]
     threads: usize,
 }
@@ -177,9 +179,8 @@ fn sweep_values(a: &SweepArgs) -> Result<(SweepOver, Vec<f64>, f64), CliError> {
             "`--from` and `--to` must be finite".into(),
         ));
     }
-    if a.steps == 0 {
-        return Err(CliError::BadInput("`--steps` must be at least 1".into()));
-    }
+    count_in("--steps", a.steps, 1, MAX_POINTS)?;
+    time_steps("--max-time-s", a.max_time_s, "--dt-s", a.dt_s)?;
     if a.steps > 1 && a.from == a.to {
         return Err(CliError::BadInput(
             "`--from` and `--to` must differ when `--steps` is above 1".into(),
@@ -282,7 +283,7 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
         fixed,
     )?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads)
+        .num_threads(count_in("--threads", a.threads, 0, MAX_THREADS)?)
         .build()
         .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
     let total = (vs.len() * directions.len()) as u64;

@@ -181,7 +181,7 @@ pub fn run(a: &ThresholdArgs) -> Result<(), CliError> {
 fn request(a: &ThresholdArgs, frequency_hz: f64) -> Result<sway::ThresholdRequest, CliError> {
     let mut request = sway::ThresholdRequest::new(a.method.into(), frequency_hz);
     a.search.apply(&mut request)?;
-    a.sway.apply(&mut request, a.search.scan_points);
+    a.sway.apply(&mut request, a.search.scan_points)?;
     Ok(request)
 }
 

@@ -1,0 +1,834 @@
+//! A property test of the `carbody` command line: argument vectors for
+//! every subcommand, built from a cheap valid command with some of its
+//! values replaced by hostile ones (NaN, infinities, negative, zero, huge,
+//! empty, non-ASCII, malformed ranges, malformed or mistyped TOML files,
+//! directories where files are expected and files where directories are),
+//! flags dropped, known flags added with hostile values and unknown flags
+//! added. Each vector runs through `App::carbody().run_from`, the entry
+//! point of the binary, in process: it must not panic, must end within a
+//! time budget, must exit with 0, 1 or 2, and after a failure no file may
+//! stand anywhere in the case's directory that was not there before.
+//! A smaller sample runs through the built binary, whose stderr must hold
+//! an error message whenever the exit code is not 0 and which must never
+//! end by a signal (an abort).
+//!
+//! The cases are drawn from a fixed seed, so a run is reproducible;
+//! `CLI_FUZZ_SEED=N` draws another sample, `CLI_FUZZ_CASES=N` changes its
+//! size.
+//!
+//! Self-contained: the helpers live in this file.
+
+use std::collections::BTreeSet;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed, TestCaseError, TestRunner};
+
+/// The longest an in-process case may take before the test fails: every
+/// base command below runs in well under a second, so a case that takes
+/// this long is a request the command line should have refused (an
+/// unbounded count) or a loop that does not end.
+const CASE_BUDGET: Duration = Duration::from_secs(20);
+
+/// One subcommand: its words, a cheap valid command as (flag, value)
+/// pairs (`None` for a switch), whether each base flag may be dropped
+/// without making the run expensive, and the other flags it knows.
+struct Sub {
+    words: &'static [&'static str],
+    base: &'static [(&'static str, Option<&'static str>, bool)],
+    extra: &'static [&'static str],
+    positional: &'static [&'static str],
+}
+
+/// Placeholders in values: `{out}` the case's (not yet existing) output
+/// directory, `{dir}` an existing empty directory, `{file}` an existing
+/// text file, `{missing}` a path that does not exist, `{toml_*}` the
+/// parameter files written by [`fixtures`], `{shards}` a directory with
+/// a malformed chart shard.
+const SUBS: &[Sub] = &[
+    Sub {
+        words: &["simulate"],
+        base: &[
+            ("--amplitude-m", Some("0.004"), true),
+            ("--frequency-hz", Some("1"), true),
+            ("--duration-s", Some("0.1"), true),
+            ("--dt-s", Some("0.01"), true),
+            ("--output", Some("{out}/s.csv"), true),
+        ],
+        extra: &[
+            "--model",
+            "--preset",
+            "--params",
+            "--set",
+            "--input",
+            "--speed-kmh",
+            "--wavelength-m",
+            "--in-phase",
+            "--track-profile",
+            "--integrator",
+            "--rtol",
+            "--atol",
+            "--max-steps",
+            "--init",
+            "--every",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["simulate"],
+        base: &[
+            ("--model", Some("ten-dof"), false),
+            ("--speed-kmh", Some("250"), true),
+            ("--wavelength-m", Some("28"), true),
+            ("--amplitude-m", Some("0.004"), true),
+            ("--duration-s", Some("0.1"), true),
+            ("--dt-s", Some("0.01"), true),
+            ("--output", Some("{out}/s.csv"), true),
+        ],
+        extra: &[
+            "--preset",
+            "--set",
+            "--frequency-hz",
+            "--in-phase",
+            "--track-profile",
+            "--integrator",
+            "--every",
+            "--init",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["params"],
+        base: &[("--format", Some("json"), true)],
+        extra: &["--model", "--preset", "--params", "--set"],
+        positional: &[],
+    },
+    Sub {
+        words: &["modes"],
+        base: &[
+            ("--model", Some("ten-dof"), true),
+            ("--format", Some("json"), true),
+        ],
+        extra: &["--preset", "--params", "--set"],
+        positional: &[],
+    },
+    Sub {
+        words: &["response"],
+        base: &[
+            ("--frequency-hz", Some("0.5:2:3"), true),
+            ("--output", Some("{out}/r.csv"), true),
+        ],
+        extra: &["--model", "--preset", "--params", "--set", "--format"],
+        positional: &[],
+    },
+    Sub {
+        words: &["threshold"],
+        base: &[
+            ("--frequency-hz", Some("1"), true),
+            ("--method", Some("floquet"), false),
+            ("--amplitude-min-m", Some("0"), true),
+            ("--amplitude-max-m", Some("0.01"), true),
+            ("--steps-per-period", Some("32"), false),
+            ("--scan-points", Some("3"), false),
+            ("--relative-tolerance", Some("0.1"), false),
+            ("--format", Some("json"), true),
+        ],
+        extra: &[
+            "--preset",
+            "--params",
+            "--set",
+            "--input",
+            "--initial-roll-rad",
+            "--sway",
+            "--projection",
+            "--detuning",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["threshold"],
+        base: &[
+            ("--frequency-hz", Some("1"), true),
+            ("--method", Some("mms"), false),
+            ("--format", Some("json"), true),
+        ],
+        extra: &[
+            "--model",
+            "--preset",
+            "--set",
+            "--sway",
+            "--projection",
+            "--detuning",
+            "--speed-kmh",
+            "--wavelength-m",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["threshold"],
+        base: &[
+            ("--frequency-hz", Some("1"), true),
+            ("--method", Some("numerical"), false),
+            ("--amplitude-min-m", Some("0"), true),
+            ("--amplitude-max-m", Some("0.01"), true),
+            ("--dt-s", Some("0.01"), false),
+            ("--duration-s", Some("7"), false),
+            ("--fit-from-s", Some("1"), false),
+            ("--refine-rounds", Some("1"), false),
+            ("--refine-points", Some("2"), false),
+            ("--format", Some("json"), true),
+        ],
+        extra: &["--initial-roll-rad", "--set"],
+        positional: &[],
+    },
+    Sub {
+        words: &["chart"],
+        base: &[
+            ("--frequency-hz", Some("0.9:1.1:2"), true),
+            ("--amplitude-m", Some("0:0.01:2"), true),
+            ("--steps-per-period", Some("32"), false),
+            ("--output", Some("{out}/chart"), true),
+        ],
+        extra: &[
+            "--preset",
+            "--set",
+            "--params",
+            "--input",
+            "--shard",
+            "--initial-roll-rad",
+            "--retry-transient-periods",
+            "--threads",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["chart"],
+        base: &[
+            ("--model", Some("ten-dof"), false),
+            ("--speed-kmh", Some("200:250:2"), true),
+            ("--wavelength-m", Some("28:30:2"), true),
+            ("--amplitude-m", Some("0.004"), true),
+            ("--steps-per-period", Some("32"), false),
+            ("--shard", Some("1/2"), true),
+            ("--output", Some("{out}/chart"), true),
+        ],
+        extra: &["--frequency-hz", "--threads"],
+        positional: &[],
+    },
+    Sub {
+        words: &["merge"],
+        base: &[("--output", Some("{out}/merged"), true)],
+        extra: &[],
+        positional: &["{shards}", "{dir}", "{file}", "{missing}", "é"],
+    },
+    Sub {
+        words: &["resonances"],
+        base: &[("--format", Some("json"), true)],
+        extra: &[
+            "--model",
+            "--preset",
+            "--params",
+            "--set",
+            "--frequency-hz",
+            "--ratio-tolerance",
+            "--frequency-tolerance",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["sweep"],
+        base: &[
+            ("--over", Some("amplitude"), true),
+            ("--from", Some("0.001"), true),
+            ("--to", Some("0.002"), true),
+            ("--steps", Some("2"), true),
+            ("--frequency-hz", Some("1"), true),
+            ("--dt-s", Some("0.01"), false),
+            ("--max-time-s", Some("1"), false),
+            ("--min-time-s", Some("0.5"), false),
+            ("--output", Some("{out}/sweep"), true),
+        ],
+        extra: &[
+            "--preset",
+            "--set",
+            "--direction",
+            "--amplitude-m",
+            "--rel-tol",
+            "--initial-roll-rad",
+            "--sway",
+            "--projection",
+            "--detuning",
+            "--threads",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["study"],
+        base: &[
+            ("--vary", Some("h=0.5:0.6:2"), true),
+            ("--method", Some("mms"), false),
+            ("--frequency-hz", Some("1"), true),
+            ("--output", Some("{out}/study"), true),
+        ],
+        extra: &[
+            "--preset",
+            "--set",
+            "--params",
+            "--at-resonance",
+            "--hold-kz",
+            "--sway",
+            "--projection",
+            "--detuning",
+            "--format",
+            "--threads",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["study"],
+        base: &[
+            ("--vary", Some("h=0.5:0.6:2"), true),
+            ("--method", Some("floquet"), false),
+            ("--frequency-hz", Some("1"), true),
+            ("--amplitude-min-m", Some("0"), true),
+            ("--amplitude-max-m", Some("0.01"), true),
+            ("--steps-per-period", Some("32"), false),
+            ("--scan-points", Some("3"), false),
+            ("--relative-tolerance", Some("0.1"), false),
+            ("--output", Some("{out}/study"), true),
+        ],
+        extra: &["--format", "--initial-roll-rad"],
+        positional: &[],
+    },
+    Sub {
+        words: &["tune"],
+        base: &[
+            ("--param", Some("k_z"), true),
+            ("--ratio", Some("0.5"), true),
+            ("--mode", Some("1"), true),
+            ("--mode", Some("2"), true),
+            ("--format", Some("json"), true),
+        ],
+        extra: &["--model", "--preset", "--params", "--set", "--range-factor"],
+        positional: &[],
+    },
+    Sub {
+        words: &["continue"],
+        base: &[
+            ("--param", Some("frequency"), true),
+            ("--from", Some("0.9"), true),
+            ("--to", Some("1.0"), true),
+            ("--amplitude", Some("0.001"), true),
+            ("--max-points", Some("3"), false),
+            ("--output", Some("{out}/cont"), true),
+            ("--format", Some("json"), true),
+        ],
+        extra: &[
+            "--preset",
+            "--set",
+            "--params",
+            "--input",
+            "--frequency-hz",
+            "--segments",
+            "--switch-at-pd",
+            "--two-param",
+            "--two-param-from",
+            "--two-param-to",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["compare"],
+        base: &[
+            ("--speed-kmh", Some("250"), true),
+            ("--wavelength-m", Some("28"), true),
+            ("--amplitude-m", Some("0.004"), true),
+            ("--duration-s", Some("1"), true),
+            ("--dt-s", Some("0.01"), true),
+            ("--periods", Some("1"), true),
+            ("--format", Some("json"), true),
+            ("--output", Some("{out}/cmp"), true),
+        ],
+        extra: &[
+            "--frequency-hz",
+            "--preset",
+            "--three-dof-set",
+            "--ten-dof-set",
+            "--bogie-input",
+            "--in-phase",
+            "--every",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["airspring", "stiffness"],
+        base: &[
+            ("--frequency-hz", Some("1"), true),
+            ("--amplitude-m", Some("0.01"), true),
+            ("--max-periods", Some("3"), false),
+            ("--samples-per-period", Some("8"), false),
+            ("--tolerance", Some("0.1"), false),
+            ("--output", Some("{out}/k.json"), true),
+        ],
+        extra: &["--params", "--set", "--gas", "--log", "--format"],
+        positional: &[],
+    },
+    Sub {
+        words: &["airspring", "fit"],
+        base: &[
+            ("--amplitude-m", Some("0.01:0.02:3"), true),
+            ("--max-periods", Some("3"), false),
+            ("--samples-per-period", Some("8"), false),
+            ("--tolerance", Some("0.1"), false),
+            ("--output", Some("{out}/fit.json"), true),
+        ],
+        extra: &[
+            "--frequency-hz",
+            "--params",
+            "--set",
+            "--gas",
+            "--log",
+            "--format",
+        ],
+        positional: &[],
+    },
+    Sub {
+        // Only requests refused before any work: a full run takes minutes.
+        words: &["reproduce"],
+        base: &[
+            ("--out", Some("{out}/rep"), true),
+            ("--quick", None, true),
+            ("--only", Some("nothing"), false),
+        ],
+        extra: &["--only"],
+        positional: &[],
+    },
+];
+
+/// Hostile values, tried on every flag.
+const WEIRD: &[&str] = &[
+    "NaN",
+    "nan",
+    "inf",
+    "-inf",
+    "-1",
+    "-0",
+    "0",
+    "1",
+    "1e308",
+    "1e-300",
+    "-1e-300",
+    "99999999999",
+    "18446744073709551616",
+    "",
+    " ",
+    "é",
+    "日本",
+    "0x10",
+    "1,5",
+    "1:2",
+    "0:1:0",
+    "1:1:3",
+    "0:1:-2",
+    "0:1:2.5",
+    "a:b:c",
+    "0:0.01:100000000000",
+    "0:1e308:3",
+    "-1e308:1e308:3",
+    "NaN:1:3",
+    "1/0",
+    "0/0",
+    "3/2",
+    "1/99999999999",
+    "k_z=NaN",
+    "k_z=1e400",
+    "k_z=-1",
+    "k_z=0",
+    "h=0:0:0",
+    "nope=1",
+    "=",
+    "theta_c=1e308",
+    "{dir}",
+    "{file}",
+    "{missing}",
+    "{toml_bad}",
+    "{toml_string}",
+    "{toml_nan}",
+    "{toml_unknown}",
+    "{toml_empty}",
+    "{toml_binary}",
+    "{shards}",
+    "three-dof",
+    "ten-dof",
+    "three-dof-air",
+    "frequency",
+    "amplitude",
+];
+
+/// The hostile numbers, drawn more often than the rest of [`WEIRD`]:
+/// most flags take a number, and a count or duration at its extremes is
+/// where a command line runs out of memory or time.
+const NUMBERS: &[&str] = &[
+    "NaN",
+    "inf",
+    "-inf",
+    "-1",
+    "0",
+    "1e308",
+    "1e-300",
+    "99999999999",
+    "100000000",
+    "",
+];
+
+/// A hostile value: an index into [`NUMBERS`] followed by [`WEIRD`].
+fn weird() -> impl Strategy<Value = usize> {
+    prop_oneof![
+        1 => 0..NUMBERS.len(),
+        1 => NUMBERS.len()..NUMBERS.len() + WEIRD.len(),
+    ]
+}
+
+/// The hostile value of index `j` (see [`weird`]).
+fn value(j: usize) -> &'static str {
+    NUMBERS
+        .get(j)
+        .copied()
+        .unwrap_or_else(|| WEIRD[j - NUMBERS.len()])
+}
+
+/// Unknown flags.
+const UNKNOWN: &[&str] = &["--nope", "--frequency", "-x", "--", "--é", "--output="];
+
+/// One change of the base command.
+#[derive(Debug, Clone)]
+enum Edit {
+    /// Replace the value of base flag `i % len` by `value(j)`.
+    Replace(usize, usize),
+    /// Drop base flag `i % len` if it may be dropped.
+    Drop(usize),
+    /// Add `extra[i % len]` with `value(j)` (a switch without it).
+    Add(usize, usize),
+    /// Add `UNKNOWN[i]` with `value(j)`.
+    Unknown(usize, usize),
+    /// Add the positional `positional[i % len]`, or `value(j)` where the
+    /// subcommand has none.
+    Positional(usize, usize),
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    prop_oneof![
+        6 => (0..32usize, weird()).prop_map(|(i, j)| Edit::Replace(i, j)),
+        1 => (0..32usize).prop_map(Edit::Drop),
+        3 => (0..32usize, weird()).prop_map(|(i, j)| Edit::Add(i, j)),
+        1 => (0..UNKNOWN.len(), weird()).prop_map(|(i, j)| Edit::Unknown(i, j)),
+        1 => (0..32usize, weird()).prop_map(|(i, j)| Edit::Positional(i, j)),
+    ]
+}
+
+/// A case: a subcommand and the edits of its base command.
+fn case() -> impl Strategy<Value = (usize, Vec<Edit>)> {
+    (0..SUBS.len(), proptest::collection::vec(edit(), 0..4))
+}
+
+/// Switches (flags without a value) among the extra flags.
+const SWITCHES: &[&str] = &[
+    "--in-phase",
+    "--at-resonance",
+    "--hold-kz",
+    "--switch-at-pd",
+    "--log",
+    "--quick",
+    "--force",
+];
+
+/// The argument vector of a case (program name first), placeholders
+/// still unresolved.
+fn argv_of(sub: &Sub, edits: &[Edit]) -> Vec<String> {
+    let mut pairs: Vec<(String, Option<String>)> = sub
+        .base
+        .iter()
+        .map(|(f, v, _)| ((*f).to_owned(), v.map(str::to_owned)))
+        .collect();
+    let mut tail = Vec::new();
+    for e in edits {
+        match *e {
+            Edit::Replace(i, j) => {
+                let k = i % sub.base.len();
+                if pairs[k].1.is_some() {
+                    pairs[k].1 = Some(value(j).to_owned());
+                }
+            }
+            Edit::Drop(i) => {
+                let k = i % sub.base.len();
+                if sub.base[k].2 {
+                    pairs[k].0.clear();
+                }
+            }
+            Edit::Add(i, j) => {
+                if !sub.extra.is_empty() {
+                    let f = sub.extra[i % sub.extra.len()];
+                    let v = (!SWITCHES.contains(&f)).then(|| value(j).to_owned());
+                    pairs.push((f.to_owned(), v));
+                }
+            }
+            Edit::Unknown(i, j) => pairs.push((UNKNOWN[i].to_owned(), Some(value(j).to_owned()))),
+            Edit::Positional(i, j) => tail.push(if sub.positional.is_empty() {
+                value(j).to_owned()
+            } else {
+                sub.positional[i % sub.positional.len()].to_owned()
+            }),
+        }
+    }
+    let mut argv = vec!["carbody".to_owned()];
+    argv.extend(sub.words.iter().map(|w| (*w).to_owned()));
+    for (f, v) in pairs {
+        if f.is_empty() {
+            continue;
+        }
+        argv.push(f);
+        argv.extend(v);
+    }
+    if sub.words == ["merge"] && tail.is_empty() {
+        tail.push("{shards}".to_owned());
+    }
+    argv.extend(tail);
+    argv
+}
+
+/// Writes the input files of a case under `root/in`.
+fn fixtures(root: &Path) -> PathBuf {
+    let dir = root.join("in");
+    let w = |name: &str, bytes: &[u8]| std::fs::write(dir.join(name), bytes).expect("fixture");
+    std::fs::create_dir_all(dir.join("empty_dir")).expect("fixture dir");
+    std::fs::create_dir_all(dir.join("shards")).expect("fixture dir");
+    w("text.txt", b"not a directory\n");
+    w("bad.toml", b"k_z = [1, 2\n");
+    w("string.toml", b"k_z = \"stiff\"\n");
+    w("nan.toml", b"k_z = nan\nh = inf\n");
+    w("unknown.toml", b"no_such_parameter = 1.0\n");
+    w("empty.toml", b"");
+    w("binary.toml", &[0xff, 0xfe, 0x00, 0x80, b'=', b'\n']);
+    std::fs::write(
+        dir.join("shards/chart.shard-1-of-2.csv"),
+        b"frequency_hz,amplitude_m\n1,NaN,7\n\xff\n",
+    )
+    .expect("fixture");
+    dir
+}
+
+/// Resolves the placeholders of an argument.
+fn resolve(arg: &str, input: &Path, out: &Path) -> String {
+    let p = |name: &str| input.join(name).display().to_string();
+    arg.replace("{out}", &out.display().to_string())
+        .replace("{dir}", &p("empty_dir"))
+        .replace("{file}", &p("text.txt"))
+        .replace("{missing}", &p("does/not/exist.toml"))
+        .replace("{toml_bad}", &p("bad.toml"))
+        .replace("{toml_string}", &p("string.toml"))
+        .replace("{toml_nan}", &p("nan.toml"))
+        .replace("{toml_unknown}", &p("unknown.toml"))
+        .replace("{toml_empty}", &p("empty.toml"))
+        .replace("{toml_binary}", &p("binary.toml"))
+        .replace("{shards}", &p("shards"))
+}
+
+/// Every regular file under `dir`, with its length.
+fn files(dir: &Path) -> BTreeSet<(PathBuf, u64)> {
+    let mut out = BTreeSet::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let path = e.path();
+            match e.file_type() {
+                Ok(t) if t.is_dir() => stack.push(path),
+                Ok(_) => {
+                    let len = e.metadata().map(|m| m.len()).unwrap_or(0);
+                    out.insert((path, len));
+                }
+                Err(_) => {}
+            }
+        }
+    }
+    out
+}
+
+/// A case's directory and resolved argument vector.
+fn prepare(sub: usize, edits: &[Edit]) -> (tempfile::TempDir, Vec<String>) {
+    let root = tempfile::tempdir().expect("tempdir");
+    let input = fixtures(root.path());
+    let out = root.path().join("out");
+    let argv = argv_of(&SUBS[sub], edits)
+        .iter()
+        .map(|a| resolve(a, &input, &out))
+        .collect();
+    (root, argv)
+}
+
+/// Runs one argument vector in process, on a thread of its own so that
+/// a case beyond [`CASE_BUDGET`] is reported instead of hanging the test.
+fn run_in_process(argv: Vec<String>) -> Result<i32, String> {
+    let (tx, rx) = mpsc::channel();
+    let shown = format!("{argv:?}");
+    // An abort ends the test process without a report: `CLI_FUZZ_VERBOSE`
+    // (with `--nocapture`) names each case before it runs.
+    if std::env::var_os("CLI_FUZZ_VERBOSE").is_some() {
+        eprintln!("case: {shown}");
+    }
+    std::thread::spawn(move || {
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            carbody::cli::App::carbody().run_from(argv)
+        }));
+        let _ = tx.send(r);
+    });
+    match rx.recv_timeout(CASE_BUDGET) {
+        Ok(Ok(code)) => Ok(code),
+        Ok(Err(_)) => Err(format!("panicked: {shown}")),
+        Err(_) => Err(format!("still running after {CASE_BUDGET:?}: {shown}")),
+    }
+}
+
+/// The checks of one case after its run.
+fn check_outcome(
+    code: i32,
+    argv: &[String],
+    before: &BTreeSet<(PathBuf, u64)>,
+    root: &Path,
+) -> Result<(), TestCaseError> {
+    prop_assert!(matches!(code, 0..=2), "exit code {code} for {argv:?}");
+    if code != 0 {
+        let after = files(root);
+        let new: Vec<_> = after.difference(before).collect();
+        prop_assert!(
+            new.is_empty(),
+            "files written by a failed run (exit {code}) {argv:?}: {new:?}"
+        );
+    }
+    Ok(())
+}
+
+fn runner(default_cases: u32) -> TestRunner {
+    let seed = std::env::var("CLI_FUZZ_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0x00ca_7b0d_u64);
+    let cases = std::env::var("CLI_FUZZ_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default_cases);
+    TestRunner::new(Config {
+        cases,
+        rng_seed: RngSeed::Fixed(seed),
+        failure_persistence: None,
+        max_shrink_iters: 200,
+        ..Config::default()
+    })
+}
+
+#[test]
+fn the_command_line_never_panics_and_leaves_nothing_after_a_failure() {
+    let started = Instant::now();
+    let codes = std::cell::RefCell::new([0usize; 3]);
+    runner(400)
+        .run(&case(), |(sub, edits)| {
+            let (root, argv) = prepare(sub, &edits);
+            let before = files(root.path());
+            let code = run_in_process(argv.clone()).map_err(TestCaseError::fail)?;
+            check_outcome(code, &argv, &before, root.path())?;
+            if let Some(n) = usize::try_from(code)
+                .ok()
+                .and_then(|c| codes.borrow_mut().get_mut(c).copied())
+                .and_then(|n| n.checked_add(1))
+            {
+                codes.borrow_mut()[usize::try_from(code).unwrap_or(0)] = n;
+            }
+            Ok(())
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
+    // Some cases must succeed and some be refused, or the sample tests
+    // little: the base commands are valid and most edits are not.
+    let codes = codes.into_inner();
+    assert!(
+        codes[0] > 0 && codes[2] > 0,
+        "exit codes 0, 1, 2: {codes:?}"
+    );
+    eprintln!(
+        "exit codes 0, 1, 2: {codes:?} in {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+}
+
+#[test]
+fn the_binary_reports_every_failure_on_stderr_and_never_aborts() {
+    runner(60)
+        .run(&case(), |(sub, edits)| {
+            let (root, argv) = prepare(sub, &edits);
+            let before = files(root.path());
+            let out = Command::new(env!("CARGO_BIN_EXE_carbody"))
+                .args(&argv[1..])
+                .current_dir(root.path())
+                .output()
+                .map_err(|e| TestCaseError::fail(format!("cannot run: {e}")))?;
+            let Some(code) = out.status.code() else {
+                return Err(TestCaseError::fail(format!(
+                    "ended by a signal ({}): {argv:?}",
+                    out.status
+                )));
+            };
+            check_outcome(code, &argv, &before, root.path())?;
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            if code != 0 {
+                prop_assert!(
+                    stderr.contains("error"),
+                    "exit {code} without an error message on stderr: {argv:?}: {stderr:?}"
+                );
+            }
+            Ok(())
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
+}
+
+/// Known hostile requests of the issue, each refused quickly with exit 2
+/// and its limit named; nothing written.
+#[test]
+fn the_examples_of_huge_requests_are_refused_before_any_work() {
+    let root = tempfile::tempdir().expect("tempdir");
+    let out = root.path().join("ch");
+    let o = out.display().to_string();
+    for args in [
+        vec![
+            "chart",
+            "--frequency-hz",
+            "0.9:1.1:3",
+            "--amplitude-m",
+            "0:0.01:100000000000",
+            "--output",
+            &o,
+        ],
+        vec![
+            "chart",
+            "--frequency-hz",
+            "0.9:1.1:3",
+            "--amplitude-m",
+            "0:0.01:100000000",
+            "--output",
+            &o,
+        ],
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_carbody"))
+            .args(&args)
+            .output()
+            .expect("runs");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains("limit"), "{args:?}: {stderr}");
+    }
+    assert!(files(root.path()).is_empty(), "nothing written");
+}
