@@ -38,9 +38,11 @@ use model_core::analysis::{
 use model_core::{Model, PhasedHarmonic};
 use serde_json::{json, Value};
 
+use crate::cli::common::emit;
 use crate::cli::error::CliError;
 use crate::figures::{Figure, LinePlot, Series, SeriesStyle};
 use crate::output::write_atomic;
+use model_core::number::Shortest;
 
 /// What `carbody continue` prints.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -268,10 +270,9 @@ where
             .map_err(|e| CliError::Failed(e.to_string()))?;
     }
     match args.format {
-        ContinueFormat::Json => println!("{text}"),
-        ContinueFormat::Text => print!("{}", summary(&parameter, &branches, curve.as_ref())),
+        ContinueFormat::Json => emit(&format!("{text}\n"), None),
+        ContinueFormat::Text => emit(&summary(&parameter, &branches, curve.as_ref()), None),
     }
-    Ok(())
 }
 
 /// `points.csv` (module docs).
@@ -295,18 +296,21 @@ where
                 out,
                 "{k},{},{},{},{},{},{},{}",
                 b.period_multiple,
-                p.parameter,
-                p.frequency_hz,
-                p.amplitude,
+                Shortest(p.parameter),
+                Shortest(p.frequency_hz),
+                Shortest(p.amplitude),
                 p.stable,
-                p.max_modulus,
-                p.arclength
+                Shortest(p.max_modulus),
+                Shortest(p.arclength)
             );
             for m in &p.measures {
                 let _ = write!(
                     out,
                     ",{},{},{},{}",
-                    m.mean, m.peak_to_peak, m.first_harmonic, m.half_harmonic
+                    Shortest(m.mean),
+                    Shortest(m.peak_to_peak),
+                    Shortest(m.first_harmonic),
+                    Shortest(m.half_harmonic)
                 );
             }
             out.push('\n');

@@ -832,3 +832,299 @@ fn the_examples_of_huge_requests_are_refused_before_any_work() {
     }
     assert!(files(root.path()).is_empty(), "nothing written");
 }
+
+/// A closed standard output (`carbody params | head -c 1`) is a failed
+/// write, exit 1 with a message, never a panic.
+#[test]
+fn a_closed_stdout_is_a_failure_not_a_panic() {
+    use std::process::Stdio;
+    for args in [
+        &["params", "--format", "json"][..],
+        &["params", "--format", "toml"],
+        &["modes", "--model", "ten-dof", "--format", "json"],
+        &["resonances"],
+        &["resonances", "--format", "json"],
+        &["threshold", "--frequency-hz", "1", "--method", "mms"],
+        &[
+            "tune", "--param", "k_z", "--ratio", "0.5", "--mode", "1", "--mode", "2",
+        ],
+        &["response", "--frequency-hz", "0.5:2:50"],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_carbody"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawns");
+        drop(child.stdout.take());
+        let out = child.wait_with_output().expect("runs");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            matches!(out.status.code(), Some(0 | 1)) && !stderr.contains("panicked"),
+            "{args:?}: {} {stderr}",
+            out.status
+        );
+    }
+}
+
+/// The numeric tokens of a text: maximal runs that read as a number,
+/// not part of a name (`z_t1`, `fig11`).
+fn numbers(text: &str) -> Vec<&str> {
+    let b = text.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    let name_char = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
+    while i < b.len() {
+        let start = i;
+        let prev_is_name = start > 0 && (name_char(b[start - 1]) || b[start - 1] == b'.');
+        if b[i] == b'-' {
+            i += 1;
+        }
+        let digits_from = i;
+        while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'.') {
+            i += 1;
+        }
+        if i == digits_from || !b[digits_from..i].iter().any(u8::is_ascii_digit) {
+            i = start + 1;
+            continue;
+        }
+        if i < b.len() && (b[i] == b'e' || b[i] == b'E') {
+            let mut j = i + 1;
+            if j < b.len() && (b[j] == b'-' || b[j] == b'+') {
+                j += 1;
+            }
+            let exp_from = j;
+            while j < b.len() && b[j].is_ascii_digit() {
+                j += 1;
+            }
+            if j > exp_from {
+                i = j;
+            }
+        }
+        let next_is_name = i < b.len() && name_char(b[i]);
+        if !prev_is_name && !next_is_name {
+            out.push(&text[start..i]);
+        }
+        i = i.max(start + 1);
+    }
+    out
+}
+
+/// The significant digits of a decimal token, without sign, point,
+/// exponent and leading or trailing zeros.
+fn significant(token: &str) -> String {
+    let mantissa = token.split(['e', 'E']).next().unwrap_or("");
+    let digits: String = mantissa.chars().filter(char::is_ascii_digit).collect();
+    digits
+        .trim_start_matches('0')
+        .trim_end_matches('0')
+        .to_owned()
+}
+
+/// Checks that every number of `text` is in shortest round-trip form:
+/// it reads back to an `f64` whose shortest digits (Rust's `{:e}`, the
+/// shortest decimal that reads back to the same bits) are its own, and it
+/// is no longer than the shorter of the plain and exponent forms, or (JSON)
+/// it is serde_json's own form of that `f64` (the same digits, with `.0`
+/// on an integral value and plain decimals down to 1e-5).
+fn assert_shortest(what: &str, text: &str) {
+    assert_shortest_in(what, text, false);
+}
+
+/// [`assert_shortest`] for JSON text.
+fn assert_shortest_json(what: &str, text: &str) {
+    assert_shortest_in(what, text, true);
+}
+
+fn assert_shortest_in(what: &str, text: &str, json: bool) {
+    for t in numbers(text) {
+        let Ok(v) = t.parse::<f64>() else {
+            panic!("{what}: `{t}` does not read as a number");
+        };
+        let exp = format!("{v:e}");
+        let plain = format!("{v}");
+        assert_eq!(
+            significant(t),
+            significant(&exp),
+            "{what}: `{t}` is not the shortest round-trip digits of {exp}"
+        );
+        let json_form = json
+            .then(|| serde_json::to_string(&v).ok())
+            .flatten()
+            .is_some_and(|j| j == t);
+        assert!(
+            t.len() <= exp.len().min(plain.len()) || json_form,
+            "{what}: `{t}` ({} characters) is longer than `{exp}`",
+            t.len()
+        );
+    }
+}
+
+#[test]
+fn numbers_are_written_in_shortest_round_trip_form_and_read_back_bit_for_bit() {
+    let bin = env!("CARGO_BIN_EXE_carbody");
+    let run = |args: &[&str]| {
+        let out = Command::new(bin).args(args).output().expect("runs");
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        (out.status.code(), stdout, stderr)
+    };
+    // Values given on the command line come back bit for bit, in the
+    // forms of the issue.
+    let tiny = 4.879400565618164e-143_f64;
+    let (code, json, err) = run(&[
+        "params",
+        "--set",
+        "c_y=1e-300",
+        "--set",
+        "k_arb=4.879400565618164e-143",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        json.contains("1e-300") && json.contains("4.879400565618164e-143"),
+        "{json}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&json).expect("json");
+    assert_eq!(
+        v["c_y"].as_f64().map(f64::to_bits),
+        Some(1e-300_f64.to_bits())
+    );
+    assert_eq!(v["k_arb"].as_f64().map(f64::to_bits), Some(tiny.to_bits()));
+    assert_shortest_json("params json", &json);
+    let (code, toml, err) = run(&["params", "--set", "c_y=1e-300", "--format", "toml"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(toml.contains("c_y = 1e-300"), "{toml}");
+
+    // A message names the value as given.
+    let root = tempfile::tempdir().expect("tempdir");
+    let p = |name: &str| root.path().join(name).display().to_string();
+    let (code, _, err) = run(&[
+        "simulate",
+        "--amplitude-m",
+        "0.004",
+        "--frequency-hz",
+        "1",
+        "--duration-s",
+        "1",
+        "--dt-s",
+        "-1e-300",
+        "--output",
+        &p("x.csv"),
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("-1e-300"), "{err}");
+    assert_shortest("message", &err);
+
+    // Files: a 10-DOF time history (lateral states of order 1e-143 and
+    // below in the issue), modes, a chart, a continuation, a threshold.
+    let sim = p("ten.csv");
+    let (code, _, err) = run(&[
+        "simulate",
+        "--model",
+        "ten-dof",
+        "--speed-kmh",
+        "250",
+        "--wavelength-m",
+        "28",
+        "--amplitude-m",
+        "0.004",
+        "--duration-s",
+        "2",
+        "--dt-s",
+        "0.001",
+        "--every",
+        "50",
+        "--output",
+        &sim,
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let csv = std::fs::read_to_string(&sim).expect("csv");
+    assert_shortest("simulate csv", &csv);
+    // The time column is `i dt` on the output grid: each row's time reads
+    // back to the nearest f64 of its exact decimal.
+    for (i, line) in csv.lines().skip(1).enumerate() {
+        let t: f64 = line
+            .split(',')
+            .next()
+            .and_then(|s| s.parse().ok())
+            .expect("t");
+        let want = format!("{}", (i * 50) as f64 / 1000.0)
+            .parse::<f64>()
+            .expect("t");
+        assert!((t - want).abs() <= 1e-12, "row {i}: t = {t}, want {want}");
+    }
+    let (code, modes, err) = run(&["modes", "--model", "ten-dof", "--format", "json"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_shortest_json("modes json", &modes);
+    let chart = p("chart");
+    let (code, _, err) = run(&[
+        "chart",
+        "--frequency-hz",
+        "0.9:1.1:3",
+        "--amplitude-m",
+        "0:0.01:2",
+        "--steps-per-period",
+        "32",
+        "--output",
+        &chart,
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let chart_csv = std::fs::read_to_string(root.path().join("chart/chart.csv")).expect("csv");
+    assert_shortest("chart csv", &chart_csv);
+    // The grid's frequencies are those of START:END:COUNT, bit for bit:
+    // (0.9 (2 - i) + 1.1 i) / 2.
+    let freqs: BTreeSet<u64> = chart_csv
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').next()?.parse::<f64>().ok())
+        .map(f64::to_bits)
+        .collect();
+    let want: BTreeSet<u64> = [0.9, (0.9 + 1.1) / 2.0, 1.1]
+        .iter()
+        .map(|f: &f64| f.to_bits())
+        .collect();
+    assert_eq!(freqs, want, "{chart_csv}");
+    let chart_json = std::fs::read_to_string(root.path().join("chart/chart.json")).expect("json");
+    assert_shortest_json("chart json", &chart_json);
+    let cont = p("cont");
+    let (code, cont_json, err) = run(&[
+        "continue",
+        "--param",
+        "frequency",
+        "--from",
+        "0.9",
+        "--to",
+        "1.0",
+        "--amplitude",
+        "0.001",
+        "--max-points",
+        "3",
+        "--output",
+        &cont,
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_shortest_json("continue json", &cont_json);
+    let points = std::fs::read_to_string(root.path().join("cont/points.csv")).expect("csv");
+    assert_shortest("continue csv", &points);
+    let (code, thr, err) = run(&[
+        "threshold",
+        "--frequency-hz",
+        "1",
+        "--method",
+        "floquet",
+        "--amplitude-max-m",
+        "0.01",
+        "--steps-per-period",
+        "32",
+        "--scan-points",
+        "3",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_shortest_json("threshold json", &thr);
+}

@@ -43,7 +43,7 @@ use model_core::{Excitation, Harmonic, Model, WheelsetTrack};
 use serde_json::{json, Value};
 
 use super::common::{
-    bounded, positive, ten_dof, three_dof, time_steps, ModelArgs, ModelName, MAX_ROWS,
+    bounded, emit, positive, ten_dof, three_dof, time_steps, ModelArgs, ModelName, MAX_ROWS,
 };
 use super::error::CliError;
 use super::track::{describe, sine_track, PAPER_WAVELENGTH_M};
@@ -312,8 +312,7 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
         CompareFormat::Json => json_string(&report)?,
         CompareFormat::Text => table(&report),
     };
-    print!("{text}");
-    Ok(())
+    emit(&text, None)
 }
 
 /// Runs both models under the same excitation, writes the files into

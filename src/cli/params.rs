@@ -3,7 +3,7 @@
 use clap::{Args, ValueEnum};
 use model_core::Model;
 
-use super::common::{ten_dof, three_dof, ModelArgs, ModelName};
+use super::common::{emit, ten_dof, three_dof, ModelArgs, ModelName};
 use super::error::CliError;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -52,20 +52,24 @@ where
             }
             let s = serde_json::to_string_pretty(&serde_json::Value::Object(map))
                 .map_err(|e| CliError::Failed(e.to_string()))?;
-            println!("{s}");
+            emit(&format!("{s}\n"), None)
         }
         ParamsFormat::Toml => {
-            println!("# Parameters of {} (preset `{preset}`), SI units.", M::NAME);
-            println!("# Pass with --params FILE.toml; keys may be left out.");
+            let mut s = format!(
+                "# Parameters of {} (preset `{preset}`), SI units.\n\
+                 # Pass with --params FILE.toml; keys may be left out.\n",
+                M::NAME
+            );
             for p in M::PARAMS {
                 let v = model.param(p.name)?;
-                println!();
-                println!("# {} [{}]", p.doc, p.unit);
-                println!("{} = {:?}", p.name, v);
+                s.push_str(&format!(
+                    "\n# {} [{}]\n{} = {:?}\n",
+                    p.doc, p.unit, p.name, v
+                ));
             }
+            emit(&s, None)
         }
     }
-    Ok(())
 }
 
 /// `params` for any registered model.

@@ -8,7 +8,7 @@ use model_core::analysis::{
 };
 use model_core::Model;
 
-use super::common::{json_text, positive, ten_dof, three_dof, ModelArgs, ModelName};
+use super::common::{emit, json_text, positive, ten_dof, three_dof, ModelArgs, ModelName};
 use super::error::CliError;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -93,16 +93,19 @@ fn report(
                 "internal": internal,
                 "at_frequency": at,
             });
-            println!("{}", json_text(&v)?);
+            emit(&json_text(&v)?, None)
         }
         Format::Text => {
-            print_table("internal 2:1 pairs (each at w = w_a)", internal);
+            let mut s = table_text("internal 2:1 pairs (each at w = w_a)", internal);
             if let Some(t) = at {
-                print_table(&format!("at {} Hz", a.frequency_hz.unwrap_or_default()), t);
+                s.push_str(&table_text(
+                    &format!("at {} Hz", a.frequency_hz.unwrap_or_default()),
+                    t,
+                ));
             }
+            emit(&s, None)
         }
     }
-    Ok(())
 }
 
 type Tables = (ResonanceTable, Option<ResonanceTable>);
@@ -134,10 +137,10 @@ where
     Ok((internal, at))
 }
 
-fn print_table(title: &str, t: &ResonanceTable) {
-    println!("{title}:");
+fn table_text(title: &str, t: &ResonanceTable) -> String {
+    let mut s = format!("{title}:\n");
     if t.pairs.is_empty() {
-        println!("  (none)");
+        s.push_str("  (none)\n");
     }
     for p in &t.pairs {
         let threshold = match (p.threshold, &p.no_threshold) {
@@ -145,14 +148,15 @@ fn print_table(title: &str, t: &ResonanceTable) {
             (None, Some(why)) => format!("none ({why:?})"),
             (None, None) => "none".to_owned(),
         };
-        println!(
-            "  {} {:.4} Hz  x  {} {:.4} Hz   ratio {:.4}   threshold {}",
+        s.push_str(&format!(
+            "  {} {:.4} Hz  x  {} {:.4} Hz   ratio {:.4}   threshold {}\n",
             p.driver.label,
             p.driver.frequency_hz,
             p.parametric.label,
             p.parametric.frequency_hz,
             p.frequency_ratio,
             threshold
-        );
+        ));
     }
+    s
 }
