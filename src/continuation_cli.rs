@@ -16,7 +16,8 @@
 //! - `points.csv`: one row per point of every branch ([`POINTS_CSV_COLUMNS`],
 //!   then per state its mean, peak-to-peak and harmonic amplitudes at `f`
 //!   and `f / 2`);
-//! - `continuation.json`: `{"parameter", "points": [...], "bifurcations":
+//! - `continuation.json`: `{"parameter", "points": [{..., "residual",
+//!   "relative_residual"}, ...], "bifurcations":
 //!   [{"kind": "fold" | "period-doubling" | "neimark-sacker", "parameter",
 //!   ...}], "stop", "branches": [...], "curve"}`;
 //! - `diagram_<dof>.svg` and `.png` per DOF: half the peak-to-peak value
@@ -544,6 +545,28 @@ mod tests {
         assert!(a > 0.001 && a < 0.006, "{a}");
         assert_eq!(v["stop"]["kind"], "range-left");
         assert_eq!(v["branches"][1]["period_multiple"], 2);
+        // Every point carries its shooting residual; the corrector stops at
+        // `tolerance (1 + |x|max)` (1e-10 by default) on the same RK4 grid,
+        // so the residual integrated again stays below it.
+        let points = v["points"].as_array().cloned().unwrap_or_default();
+        assert!(!points.is_empty());
+        for p in &points {
+            let r = p["residual"].as_f64().unwrap_or(f64::NAN);
+            let rel = p["relative_residual"].as_f64().unwrap_or(f64::NAN);
+            let xmax = p["state"]
+                .as_array()
+                .map(|s| {
+                    s.iter()
+                        .filter_map(Value::as_f64)
+                        .fold(0.0_f64, |m, x| m.max(x.abs()))
+                })
+                .unwrap_or(f64::NAN);
+            assert!((0.0..=1e-10 * (1.0 + xmax)).contains(&r), "{p}");
+            assert!(
+                (rel * xmax.max(1.491_668_146_240_041_3e-154) - r).abs() <= 1e-15 * r,
+                "{p}"
+            );
+        }
         let csv = std::fs::read_to_string(out.join("points.csv")).unwrap_or_default();
         assert!(csv.starts_with(POINTS_CSV_COLUMNS));
         assert!(csv.lines().any(|l| l.starts_with("1,2,")));

@@ -621,6 +621,13 @@ pub struct ContinuationPoint<const NX: usize> {
     pub arclength: f64,
     /// Newton iterations of the corrector.
     pub iterations: usize,
+    /// The shooting residual of the orbit: the largest
+    /// `|x_i(segment end) - x_(i+1)|` over the segments and states, each
+    /// segment integrated again from its node with the branch's RK4 grid.
+    pub residual: f64,
+    /// `residual / max(|x(0)|max, 1e-154)` (0 for a zero residual), as in
+    /// [`crate::analysis::PeriodicOrbit::relative_residual`].
+    pub relative_residual: f64,
     /// The shooting nodes (all segments).
     #[serde(skip)]
     pub nodes: Vec<SVector<f64, NX>>,
@@ -1977,6 +1984,8 @@ where
     let nodes = sys.nodes(&a.y);
     let multipliers = multipliers_of(&a.monodromy)?;
     let max_modulus = max_modulus(&multipliers);
+    let residual = shooting_residual(sys, &p, period, &nodes)?;
+    let scale = nodes[0].amax().max(1.491_668_146_240_041_3e-154);
     Ok(ContinuationPoint {
         parameter: a.y[n],
         frequency_hz: forcing.frequency_hz,
@@ -1989,8 +1998,37 @@ where
         stable: max_modulus < 1.0,
         arclength: a.arclength,
         iterations: a.iterations,
+        residual,
+        relative_residual: if residual == 0.0 {
+            0.0
+        } else {
+            residual / scale
+        },
         nodes,
     })
+}
+
+/// The largest defect `|flow(x_i) - x_(i+1)|` of the shooting nodes
+/// (the last segment closing on the first node).
+fn shooting_residual<S, const NQ: usize, const NX: usize, const NU: usize>(
+    sys: &S,
+    p: &[f64],
+    period: f64,
+    nodes: &[SVector<f64, NX>],
+) -> Result<f64, Failure>
+where
+    S: SystemOf<NQ, NX, NU>,
+{
+    let (model, exc, _, _) = sys.instance(p)?;
+    let m = nodes.len();
+    let mut residual: f64 = 0.0;
+    for (i, x) in nodes.iter().enumerate() {
+        let (t0, len) = sys.segment_time(period, i);
+        let end = rk4_flow(&model, &exc, t0, len, x, sys.segment_steps(), None)
+            .map_err(|e| Failure::from_analysis(&e))?;
+        residual = residual.max((end - nodes[(i + 1) % m]).amax());
+    }
+    Ok(residual)
 }
 
 fn bifurcation_of<S, const NQ: usize, const NX: usize, const NU: usize>(
