@@ -7,7 +7,10 @@
 //! CSV files and figures and returns the claims it checked. `summary.json`
 //! and `report.md` collect them. Every file is written atomically; a
 //! directory that carbody did not write (no `.carbody-output` marker) and
-//! that is not empty is refused unless forced.
+//! that is not empty is refused unless forced. A run holds the lock file
+//! `.carbody-lock` (its process id) in the directory while it writes;
+//! a second run into the same directory refuses while that process
+//! lives, and takes over a lock whose process has ended.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -26,6 +29,98 @@ pub mod sway;
 /// Name of the marker file that identifies a directory carbody wrote.
 pub const MARKER: &str = ".carbody-output";
 
+/// Name of the lock file a run holds in its output directory.
+pub const LOCK: &str = ".carbody-lock";
+
+/// Whether process `pid` is running: `/proc/<pid>` where `/proc`
+/// exists; elsewhere every process counts as running (a stale lock is
+/// then removed by hand, as the message says).
+fn process_alive(pid: u32) -> bool {
+    let proc = Path::new("/proc");
+    !proc.is_dir() || proc.join(pid.to_string()).exists()
+}
+
+/// The lock of an output directory, removed when dropped (a run's end,
+/// whether it succeeded or failed).
+#[derive(Debug)]
+pub struct DirLock {
+    path: PathBuf,
+}
+
+impl DirLock {
+    /// Takes the lock of `dir` (which must exist): creates `dir/.carbody-lock`
+    /// with this process's id, or replaces one whose process has ended.
+    ///
+    /// # Errors
+    /// [`ReproduceError::Locked`] while another live process holds it,
+    /// [`ReproduceError::Io`].
+    pub fn acquire(dir: &Path) -> Result<Self, ReproduceError> {
+        use std::io::Write;
+        let path = dir.join(LOCK);
+        let io = |source| ReproduceError::Io {
+            path: path.clone(),
+            source,
+        };
+        // Two attempts: the second after removing a stale lock.
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    let held = Self { path: path.clone() };
+                    f.write_all(format!("{}\n", std::process::id()).as_bytes())
+                        .and_then(|()| f.sync_all())
+                        .map_err(io)?;
+                    return Ok(held);
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let text = std::fs::read_to_string(&path).unwrap_or_default();
+                    match text.trim().parse::<u32>() {
+                        Ok(pid) if process_alive(pid) => {
+                            return Err(ReproduceError::Locked {
+                                path: dir.to_path_buf(),
+                                pid,
+                            })
+                        }
+                        // A lock being written has no pid yet: the other
+                        // run is alive.
+                        Err(_) if text.is_empty() => {
+                            return Err(ReproduceError::Locked {
+                                path: dir.to_path_buf(),
+                                pid: 0,
+                            })
+                        }
+                        _ => {
+                            let _ = std::fs::remove_file(&path);
+                        }
+                    }
+                }
+                Err(e) => return Err(io(e)),
+            }
+        }
+        Err(ReproduceError::Locked {
+            path: dir.to_path_buf(),
+            pid: 0,
+        })
+    }
+}
+
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        // Only our own lock: a stale-lock takeover by another run must
+        // not lose its lock to us.
+        let ours = std::fs::read_to_string(&self.path)
+            .ok()
+            .and_then(|t| t.trim().parse::<u32>().ok())
+            == Some(std::process::id());
+        if ours {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
 /// A reproduction could not be completed.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -35,6 +130,19 @@ pub enum ReproduceError {
     NotOurs {
         /// The directory.
         path: PathBuf,
+    },
+    /// Another run writes into the same directory.
+    #[error(
+        "`{}` is being written by another `carbody reproduce` (process {pid}); wait for it \
+         to finish, or remove `{}` if that process is gone",
+        path.display(),
+        path.join(LOCK).display()
+    )]
+    Locked {
+        /// The directory.
+        path: PathBuf,
+        /// The process that holds the lock.
+        pid: u32,
     },
     /// A file could not be written or read.
     #[error("cannot write `{}`: {source}", path.display())]
@@ -218,7 +326,11 @@ pub fn prepare_dir(out: &Path, force: bool) -> Result<(), ReproduceError> {
         source,
     };
     if out.exists() {
-        let mut entries = std::fs::read_dir(out).map_err(io)?;
+        // A lock alone (a run that is starting or was killed) is not a
+        // foreign file.
+        let mut entries = std::fs::read_dir(out)
+            .map_err(io)?
+            .filter(|e| e.as_ref().map_or(true, |e| e.file_name() != LOCK));
         let empty = entries.next().is_none();
         if !empty && !out.join(MARKER).exists() && !force {
             return Err(ReproduceError::NotOurs {
@@ -240,6 +352,13 @@ pub fn prepare_dir(out: &Path, force: bool) -> Result<(), ReproduceError> {
 /// # Errors
 /// The first section's error, or an I/O error.
 pub fn run(ctx: &Context, force: bool, only: &[String]) -> Result<Summary, ReproduceError> {
+    // The lock first: a second run must not see the first one's marker
+    // half written and take the directory for a foreign one.
+    std::fs::create_dir_all(&ctx.out).map_err(|source| ReproduceError::Io {
+        path: ctx.out.clone(),
+        source,
+    })?;
+    let _lock = DirLock::acquire(&ctx.out)?;
     prepare_dir(&ctx.out, force)?;
     let mut summary = Summary {
         version: env!("CARGO_PKG_VERSION").to_owned(),
@@ -342,6 +461,43 @@ mod tests {
         assert!(dir.path().join(MARKER).exists());
         // Once marked, a rerun is allowed.
         prepare_dir(dir.path(), false).expect("ours");
+    }
+
+    #[test]
+    fn a_second_run_is_refused_while_the_first_holds_the_lock() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let lock = DirLock::acquire(dir.path()).expect("first");
+        let err = DirLock::acquire(dir.path()).expect_err("second");
+        assert!(
+            matches!(&err, ReproduceError::Locked { pid, .. } if *pid == std::process::id()),
+            "{err}"
+        );
+        assert!(err.to_string().contains("another `carbody reproduce`"));
+        drop(lock);
+        assert!(!dir.path().join(LOCK).exists(), "removed at the end");
+        let again = DirLock::acquire(dir.path()).expect("free again");
+        drop(again);
+    }
+
+    #[test]
+    fn a_stale_lock_of_an_ended_process_is_taken_over() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        // The id of a process that has ended (and been waited for).
+        let mut child = std::process::Command::new("true").spawn().expect("spawn");
+        let pid = child.id();
+        child.wait().expect("wait");
+        std::fs::write(dir.path().join(LOCK), format!("{pid}\n")).expect("write");
+        if process_alive(pid) {
+            // The id was reused at once (or no `/proc`): nothing to test.
+            return;
+        }
+        let lock = DirLock::acquire(dir.path()).expect("stale lock taken over");
+        let text = std::fs::read_to_string(dir.path().join(LOCK)).expect("read");
+        assert_eq!(text.trim(), std::process::id().to_string());
+        drop(lock);
+        // A directory with only a lock left is not foreign.
+        std::fs::write(dir.path().join(LOCK), b"1\n").expect("write");
+        prepare_dir(dir.path(), false).expect("a lock alone is ours");
     }
 
     #[test]
