@@ -21,6 +21,48 @@ use serde_json::Value;
 const FAST_NUMERICAL: &str = "--amplitude-min-m 0.003 --amplitude-max-m 0.006 --scan-points 4 \
     --refine-rounds 1 --refine-points 3 --dt-s 2e-3 --duration-s 900 --fit-from-s 500";
 
+/// The first-order multiple-scales threshold of Eq. 39 at the exact 2:1
+/// point (`sigma1 = sigma2 = 0`), from the parameters of `params` and the
+/// hand-written Eq. 13 (see `model_core::analysis::mms`): the bounce
+/// `w1^2 = 4 k_z / M`, `mu1 = 4 c_z / M`; the lower-centre sway mode
+/// `(rho, 1)` of `K_L = [[4 k_y, -4 k_y h], [-4 k_y h, 4 k_z b^2 + 4 k_y h^2
+/// - M g h + 2 K]]`, `M_L = diag(M, J)` by the quadratic in `w^2`; its
+/// modal inertia `I = J + M rho^2`, damping `mu2 = (4 c_y (rho - h)^2 +
+/// 4 c_z b^2) / I` and coupling `alpha3 = 8 a b^2 / I`;
+/// `F_c = 2 w1 w2 mu1 mu2 / alpha3` and `A0 = F_c / w1^2`.
+fn eq39_threshold_m(p: &Value) -> f64 {
+    let (m, j, h, b) = (num(&p["m_c"]), num(&p["j_cx"]), num(&p["h"]), num(&p["b"]));
+    let (k_z, a, c_z) = (num(&p["k_z"]), num(&p["a"]), num(&p["c_z"]));
+    let (k_y, c_y, k, g) = (
+        num(&p["k_y"]),
+        num(&p["c_y"]),
+        num(&p["k_arb"]),
+        num(&p["g"]),
+    );
+    let w1 = (4.0 * k_z / m).sqrt();
+    let mu1 = 4.0 * c_z / m;
+    let (k11, k12) = (4.0 * k_y, -4.0 * k_y * h);
+    let k22 = 4.0 * k_z * b * b + 4.0 * k_y * h * h - m * g * h + 2.0 * k;
+    // M J w^4 - (k11 J + k22 M) w^2 + (k11 k22 - k12^2) = 0.
+    let (qa, qb, qc) = (m * j, -(k11 * j + k22 * m), k11 * k22 - k12 * k12);
+    let disc = (qb * qb - 4.0 * qa * qc).sqrt();
+    let lower_centre = [(-qb - disc) / (2.0 * qa), (-qb + disc) / (2.0 * qa)]
+        .into_iter()
+        .map(|w2sq| {
+            // First row of (K_L - w^2 M_L) (rho, 1) = 0.
+            let rho = -k12 / (k11 - w2sq * m);
+            (w2sq, rho)
+        })
+        .find(|(_, rho)| *rho > 0.0)
+        .expect("a lower-centre sway mode");
+    let (w2sq, rho) = lower_centre;
+    let inertia = j + m * rho * rho;
+    let mu2 = (4.0 * c_y * (rho - h).powi(2) + 4.0 * c_z * b * b) / inertia;
+    let alpha3 = 8.0 * a * b * b / inertia;
+    let f_c = 2.0 * w1 * w2sq.sqrt() * mu1 * mu2 / alpha3;
+    f_c / (w1 * w1)
+}
+
 #[test]
 fn the_three_threshold_methods_share_one_json_contract() {
     let f = tuned_bounce_hz();
@@ -65,8 +107,20 @@ fn the_three_threshold_methods_share_one_json_contract() {
     let a_floquet = num(&floquet["threshold_amplitude_m"]);
     let a_numerical = num(&numerical["threshold_amplitude_m"]);
     println!("thresholds: mms {a_mms:.6e}, floquet {a_floquet:.6e}, numerical {a_numerical:.6e} m");
-    // The first-order value of model-core's tests.
-    assert!((a_mms - 3.990e-3).abs() < 1e-6, "{a_mms}");
+    // Eq. 39 evaluated here from the tuned parameters (the 3.990 mm of
+    // the reports).
+    let eq39 = eq39_threshold_m(&json(&argv("params --preset tuned --format json")));
+    // The program evaluates the same first-order formula through its
+    // scaled branch formulas; at the tuned 2:1 point the detunings are
+    // rounding (sigma1 from f's shortest form, sigma2 from the 1e-12 root
+    // find of k_z) and enter F_c only squared against mu2, so both agree
+    // to rounding; 1e-9 relative is far below any change of a coefficient
+    // (a factor in alpha3, mu2 or the lever moves it by 1e-2 and more).
+    assert!(
+        (a_mms / eq39 - 1.0).abs() < 1e-9,
+        "{a_mms} vs Eq. 39 {eq39}"
+    );
+    assert!((eq39 - 3.990e-3).abs() < 0.5e-6, "{eq39}");
     // The first-order MMS leaves out second-order terms that are large
     // for this car body: the bent bounce backbone and the mean bounce that
     // detunes the sway, about 10 % at the saturated bounce (alpha1 a1 /
