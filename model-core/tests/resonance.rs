@@ -9,7 +9,7 @@ use model_core::analysis::{
     InputPattern, MmsCoefficients, ModalOptions, ModalQuadratics, NoThreshold, Projection,
     ResonanceOptions, ResonancePair, SwayKind, SwayShape,
 };
-use model_core::nalgebra::SVector;
+use model_core::nalgebra::{SMatrix, SVector};
 use model_core::{InputSample, Model};
 
 mod common;
@@ -73,6 +73,87 @@ fn print_pair(p: &ResonancePair) {
 // Tests
 // ---------------------------------------------------------------------------
 
+/// [`Eq13`] without its analytic `stiffness_gradient`, so that the
+/// trait's default (central differences of `linear_mck`) runs.
+struct DefaultGradient(Eq13);
+
+impl Model<3, 6, 1> for DefaultGradient {
+    type Params = <Eq13 as Model<3, 6, 1>>::Params;
+    const NAME: &'static str = "Eq13 with the default stiffness gradient";
+    const DOF_NAMES: [&'static str; 3] = Eq13::DOF_NAMES;
+    const STATE_NAMES: [&'static str; 6] = Eq13::STATE_NAMES;
+    const INPUT_NAMES: [&'static str; 1] = Eq13::INPUT_NAMES;
+    const PARAMS: &'static [model_core::ParamInfo] = Eq13::PARAMS;
+
+    fn params(&self) -> &Self::Params {
+        self.0.params()
+    }
+    fn params_mut(&mut self) -> &mut Self::Params {
+        self.0.params_mut()
+    }
+    fn param(&self, name: &str) -> Result<f64, model_core::ParamError> {
+        self.0.param(name)
+    }
+    fn set_param(&mut self, name: &str, value: f64) -> Result<(), model_core::ParamError> {
+        self.0.set_param(name, value)
+    }
+    fn rhs(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> SVector<f64, 6> {
+        self.0.rhs(x, u)
+    }
+    fn jacobian(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> SMatrix<f64, 6, 6> {
+        self.0.jacobian(x, u)
+    }
+    fn input_jacobian(
+        &self,
+        x: &SVector<f64, 6>,
+        u: &InputSample<1>,
+    ) -> model_core::InputJacobian<6, 1> {
+        self.0.input_jacobian(x, u)
+    }
+    fn mass_matrix(&self, x: &SVector<f64, 6>) -> SMatrix<f64, 3, 3> {
+        self.0.mass_matrix(x)
+    }
+    fn linear_mck(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> model_core::LinearMck<3> {
+        self.0.linear_mck(x, u)
+    }
+    fn energy(&self, x: &SVector<f64, 6>, u: &InputSample<1>) -> f64 {
+        self.0.energy(x, u)
+    }
+}
+
+/// The trait's default `stiffness_gradient` against the closed form of
+/// Eq. 13 (`dK/dz`: `K_zz = 8 a`, `K_theta theta = 8 a b^2`; `dK/dtheta`:
+/// `K_z theta = K_theta z = 8 a b^2`; `dK/dy = 0`), written here from the
+/// equation, at a state away from rest.
+#[test]
+fn the_default_stiffness_gradient_matches_the_closed_form() {
+    let p = tuned();
+    let model = DefaultGradient(Eq13 { p });
+    let x = SVector::from([0.012, -0.03, 0.004, 0.1, -0.2, 0.05]);
+    let u = InputSample::new(SVector::from([0.003]), SVector::from([0.02]));
+    let got = model.stiffness_gradient(&x, &u);
+    let ab2 = 8.0 * p.a * p.b * p.b;
+    let mut want = [SMatrix::<f64, 3, 3>::zeros(); 3];
+    want[0][(0, 0)] = 8.0 * p.a;
+    want[0][(2, 2)] = ab2;
+    want[2][(0, 2)] = ab2;
+    want[2][(2, 0)] = ab2;
+    // K is linear in q, so the central difference is exact but for
+    // rounding: |K| ~ 4 k_z b^2 ~ 2e6 N/m rounded to 2.2e-16 relative and
+    // divided by 2 h = 2e-6 gives some 1e-3, against entries of
+    // 8 a b^2 ~ 3e7: 1e-9 of the scale bounds it with a margin of 100.
+    let scale = ab2;
+    for k in 0..3 {
+        let err = (got[k] - want[k]).amax();
+        assert!(err <= 1e-9 * scale, "dK/dq_{k}: {} vs {}", got[k], want[k]);
+    }
+    // The resonance finder's coefficients follow the default gradient too.
+    let mq = ok(modal_quadratics(&model, &x, &u, &ModalOptions::default()));
+    for k in 0..3 {
+        assert!((mq.stiffness_gradient[k] - want[k]).amax() <= 1e-9 * scale);
+    }
+}
+
 /// The analytic second derivatives against central differences of the
 /// analytic first derivatives (the Jacobian), away from rest.
 #[test]
@@ -93,7 +174,7 @@ fn stiffness_gradient_matches_finite_differences_of_the_jacobian() {
             analytic[k]
         );
     }
-    // And the trait's default (differences of K) agrees too.
+    // The resonance finder takes the model's own gradient.
     let mq = ok(modal_quadratics(&model, &x, &u, &ModalOptions::default()));
     assert_eq!(mq.stiffness_gradient, analytic);
     // dK/dz0 = -dK/dz: the air spring sees z_c - z0.
