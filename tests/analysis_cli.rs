@@ -3,6 +3,7 @@
 //! sway in long time integrations.
 
 mod cli_support;
+mod common;
 
 use std::f64::consts::PI;
 
@@ -173,6 +174,94 @@ fn response_gives_the_bounce_transmissibility() {
     );
 }
 
+/// The largest Floquet multiplier modulus of the sway of the hand-written
+/// Eq. 13 (`tests/common`) under `z0 = A cos(w t)`, written here apart
+/// from the program's Floquet analysis. On the invariant manifold
+/// `y = theta = 0` the bounce settles on its periodic response (a
+/// transient of 100 s: the bounce decays as `exp(-2 c_z t / M_c)`, below
+/// 1e-15 by then); the lateral-roll rows of Eq. 13 are linear in
+/// `(y, theta, y', theta')` for a given bounce, so their monodromy over
+/// one period is the flow of the four unit vectors, integrated with the
+/// bounce by classic RK4 at 1024 steps a period. The 6x6 monodromy is
+/// block triangular (the bounce row's `theta^2` has no first-order part
+/// at `theta = 0`), so this block decides the sway's stability.
+fn hand_sway_radius(p: &carbody::models::ThreeDofParams, f_hz: f64, amp: f64) -> f64 {
+    use carbody::model_core::nalgebra::Matrix4;
+    let w = 2.0 * PI * f_hz;
+    let period = 1.0 / f_hz;
+    let n = 1024;
+    let h = period / n as f64;
+    // State: bounce (z_c, z_c'), then the four columns of the sway block.
+    let f = |t: f64, s: &[f64; 18]| -> [f64; 18] {
+        let (z0, z0d) = (amp * (w * t).cos(), -amp * w * (w * t).sin());
+        let bounce = common::eq13_rhs(p, &[s[0], 0.0, 0.0, s[1], 0.0, 0.0], z0, z0d);
+        let mut d = [0.0; 18];
+        d[0] = bounce[0];
+        d[1] = bounce[3];
+        for c in 0..4 {
+            let q = &s[2 + 4 * c..6 + 4 * c];
+            let r = common::eq13_rhs(p, &[s[0], q[0], q[1], s[1], q[2], q[3]], z0, z0d);
+            d[2 + 4 * c..6 + 4 * c].copy_from_slice(&[r[1], r[2], r[4], r[5]]);
+        }
+        d
+    };
+    let step = |t: f64, s: &[f64; 18]| -> [f64; 18] {
+        let add = |a: &[f64; 18], k: &[f64; 18], c: f64| -> [f64; 18] {
+            std::array::from_fn(|i| a[i] + c * k[i])
+        };
+        let k1 = f(t, s);
+        let k2 = f(t + h / 2.0, &add(s, &k1, h / 2.0));
+        let k3 = f(t + h / 2.0, &add(s, &k2, h / 2.0));
+        let k4 = f(t + h, &add(s, &k3, h));
+        std::array::from_fn(|i| s[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+    };
+    let mut s = [0.0; 18];
+    let transient = (100.0 / period).ceil() as usize;
+    let mut t = 0.0;
+    for _ in 0..transient * n {
+        s = step(t, &s);
+        t += h;
+    }
+    // Restart the columns at the identity at the start of a period.
+    let t0 = (transient as f64) * period;
+    for c in 0..4 {
+        for r in 0..4 {
+            s[2 + 4 * c + r] = if r == c { 1.0 } else { 0.0 };
+        }
+    }
+    for i in 0..n {
+        s = step(t0 + i as f64 * h, &s);
+    }
+    let m = Matrix4::from_fn(|r, c| s[2 + 4 * c + r]);
+    m.complex_eigenvalues()
+        .iter()
+        .map(|l| l.norm())
+        .fold(0.0, f64::max)
+}
+
+/// The sway threshold of the hand-written Eq. 13: the first of nine
+/// amplitudes over `0..0.05` m (the program's default scan) whose sway
+/// multiplier leaves the unit circle, bisected to 1e-7 relative.
+fn hand_floquet_threshold_m(p: &carbody::models::ThreeDofParams, f_hz: f64) -> f64 {
+    let unstable = |a: f64| hand_sway_radius(p, f_hz, a) > 1.0;
+    let scan: Vec<f64> = (0..9).map(|i| 0.05 * i as f64 / 8.0).collect();
+    let k = scan
+        .iter()
+        .position(|a| unstable(*a))
+        .expect("an unstable amplitude below 0.05 m");
+    assert!(k > 0, "unstable at rest");
+    let (mut lo, mut hi) = (scan[k - 1], scan[k]);
+    while hi - lo > 1e-7 * hi {
+        let mid = 0.5 * (lo + hi);
+        if unstable(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 #[test]
 fn threshold_json_for_the_tuned_bounce_frequency() {
     let f = format!("{}", tuned_bounce_hz());
@@ -183,7 +272,16 @@ fn threshold_json_for_the_tuned_bounce_frequency() {
     };
     let v = threshold("--model three-dof --method floquet --format json");
     let a = num(&v["threshold_amplitude_m"]);
-    assert!(a.is_finite() && a > 0.0 && a < 0.05, "{a}");
+    // The program's bisection stops at a bracket of 1e-4 of the amplitude
+    // (the default `--relative-tolerance`); the hand-written search below
+    // is bisected to 1e-7, and both RK4 grids (256 steps a period and
+    // more) resolve the period to far better than 1e-6: 2e-4 relative.
+    let by_hand = hand_floquet_threshold_m(
+        &presets::three_dof("tuned").expect("tuned").params,
+        num(&v["frequency_hz"]),
+    );
+    println!("floquet threshold: program {a:e} m, by hand {by_hand:e} m");
+    assert!((a / by_hand - 1.0).abs() < 2e-4, "{a} vs by hand {by_hand}");
     assert_eq!(v["method"], "floquet");
     assert_eq!(v["outcome"], "found");
     assert_eq!(v["reason"], Value::Null);
