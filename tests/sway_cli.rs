@@ -25,11 +25,16 @@ const FAST_NUMERICAL: &str = "--amplitude-min-m 0.003 --amplitude-max-m 0.006 --
 /// point (`sigma1 = sigma2 = 0`), from the parameters of `params` and the
 /// hand-written Eq. 13 (see `model_core::analysis::mms`): the bounce
 /// `w1^2 = 4 k_z / M`, `mu1 = 4 c_z / M`; the lower-centre sway mode
-/// `(rho, 1)` of `K_L = [[4 k_y, -4 k_y h], [-4 k_y h, 4 k_z b^2 + 4 k_y h^2
-/// - M g h + 2 K]]`, `M_L = diag(M, J)` by the quadratic in `w^2`; its
-/// modal inertia `I = J + M rho^2`, damping `mu2 = (4 c_y (rho - h)^2 +
-/// 4 c_z b^2) / I` and coupling `alpha3 = 8 a b^2 / I`;
-/// `F_c = 2 w1 w2 mu1 mu2 / alpha3` and `A0 = F_c / w1^2`.
+/// `(rho, 1)` of `M_L = diag(M, J)` and
+///
+/// ```text
+/// K_L = [[4 k_y, -4 k_y h], [-4 k_y h, 4 k_z b^2 + 4 k_y h^2 - M g h + 2 K]]
+/// ```
+///
+/// by the quadratic in `w^2`; its modal inertia `I = J + M rho^2`,
+/// damping `mu2 = (4 c_y (rho - h)^2 + 4 c_z b^2) / I` and coupling
+/// `alpha3 = 8 a b^2 / I`; `F_c = 2 w1 w2 mu1 mu2 / alpha3` and
+/// `A0 = F_c / w1^2`.
 fn eq39_threshold_m(p: &Value) -> f64 {
     let (m, j, h, b) = (num(&p["m_c"]), num(&p["j_cx"]), num(&p["h"]), num(&p["b"]));
     let (k_z, a, c_z) = (num(&p["k_z"]), num(&p["a"]), num(&p["c_z"]));

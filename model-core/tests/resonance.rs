@@ -149,8 +149,8 @@ fn the_default_stiffness_gradient_matches_the_closed_form() {
     }
     // The resonance finder's coefficients follow the default gradient too.
     let mq = ok(modal_quadratics(&model, &x, &u, &ModalOptions::default()));
-    for k in 0..3 {
-        assert!((mq.stiffness_gradient[k] - want[k]).amax() <= 1e-9 * scale);
+    for (g, w) in mq.stiffness_gradient.iter().zip(&want) {
+        assert!((g - w).amax() <= 1e-9 * scale, "{g} vs {w}");
     }
 }
 
