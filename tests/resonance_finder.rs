@@ -12,6 +12,9 @@ use carbody::model_core::{InputSample, Model};
 use carbody::models::{TenDof, ThreeDof};
 use carbody::presets;
 
+#[path = "common/ten_dof.rs"]
+mod hand;
+
 fn ok<T>(r: Result<T, AnalysisError>) -> T {
     match r {
         Ok(v) => v,
@@ -258,6 +261,36 @@ fn ten_dof_reports_its_top_pairs() {
                         None => p.no_threshold.is_some(),
                     }
             }));
+            // The pairs are every pair of natural frequencies near 2:1:
+            // against the frequencies of an eigen-solve of the hand-written
+            // equations (`tests/common/ten_dof.rs`), each matched to 1e-9
+            // relative (both solve the same symmetric problem to some
+            // 1e-13; the closest two modes, the bogies' 9.354 Hz pair, are
+            // 2e-6 apart).
+            let hand_hz = hand::natural_frequencies_hz(&model.params);
+            let index = |f: f64| {
+                hand_hz
+                    .iter()
+                    .position(|g| (g - f).abs() <= 1e-9 * g)
+                    .unwrap_or_else(|| panic!("{f} Hz is no natural frequency: {hand_hz:?}"))
+            };
+            let reported: std::collections::BTreeSet<(usize, usize)> = internal
+                .pairs
+                .iter()
+                .map(|p| {
+                    (
+                        index(p.driver.frequency_hz),
+                        index(p.parametric.frequency_hz),
+                    )
+                })
+                .collect();
+            assert_eq!(reported.len(), internal.pairs.len(), "a pair twice");
+            let want: std::collections::BTreeSet<(usize, usize)> = (0..hand_hz.len())
+                .flat_map(|a| (0..hand_hz.len()).map(move |b| (a, b)))
+                .filter(|&(a, b)| (hand_hz[a] / hand_hz[b] - 2.0).abs() < options.ratio_tolerance)
+                .collect();
+            assert!(!want.is_empty());
+            assert_eq!(reported, want, "pairs near 2:1 of {hand_hz:?}");
             let bounce = mode_index(&mq, "car body bounce");
             let w = mq.modes[bounce].omega;
             let at = ok(mq.resonances_at(w, pattern, &options));

@@ -5,58 +5,14 @@
 //! at rest, `M` the diagonal of the declared inertias, and the symmetric
 //! `S = M^1/2 (M^-1 K) M^-1/2 = M^-1/2 K M^-1/2` is diagonalized by cyclic
 //! Jacobi rotations (Golub & Van Loan, Matrix Computations, 4th ed.,
-//! Sec. 8.5).
+//! Sec. 8.5), both in `tests/common/ten_dof.rs`.
 
 #[path = "common/ten_dof.rs"]
 mod hand;
 
-use std::f64::consts::PI;
 use std::process::Command;
 
-use hand::{ten_dof_jacobian, NQ, NX};
-
-/// The eigenvalues of the symmetric `a`, ascending, by cyclic Jacobi
-/// rotations until every off-diagonal entry is below `1e-15` of the
-/// largest diagonal one.
-fn jacobi_eigenvalues(mut a: [[f64; NQ]; NQ]) -> Vec<f64> {
-    for _sweep in 0..100 {
-        let scale = (0..NQ).map(|i| a[i][i].abs()).fold(0.0_f64, f64::max);
-        let off = (0..NQ)
-            .flat_map(|i| (0..NQ).filter(move |j| *j != i).map(move |j| (i, j)))
-            .map(|(i, j)| a[i][j].abs())
-            .fold(0.0_f64, f64::max);
-        if off <= 1e-15 * scale {
-            break;
-        }
-        for p in 0..NQ {
-            for q in p + 1..NQ {
-                if a[p][q] == 0.0 {
-                    continue;
-                }
-                // The rotation that zeroes a[p][q]: t = tan(angle), the
-                // smaller root of t^2 + 2 theta t - 1 = 0.
-                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let t = if theta == 0.0 { 1.0 } else { t };
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for row in a.iter_mut() {
-                    let (akp, akq) = (row[p], row[q]);
-                    row[p] = c * akp - s * akq;
-                    row[q] = s * akp + c * akq;
-                }
-                let (rp, rq) = (a[p], a[q]);
-                for k in 0..NQ {
-                    a[p][k] = c * rp[k] - s * rq[k];
-                    a[q][k] = s * rp[k] + c * rq[k];
-                }
-            }
-        }
-    }
-    let mut ev: Vec<f64> = (0..NQ).map(|i| a[i][i]).collect();
-    ev.sort_by(f64::total_cmp);
-    ev
-}
+use hand::{jacobi_eigenvalues, natural_frequencies_hz, NQ};
 
 #[test]
 fn jacobi_finds_the_eigenvalues_of_a_known_matrix() {
@@ -89,37 +45,7 @@ fn jacobi_finds_the_eigenvalues_of_a_known_matrix() {
 #[test]
 fn ten_dof_natural_frequencies_match_a_hand_written_eigen_solve() {
     let model = carbody::presets::ten_dof("paper").expect("preset");
-    let p = model.params;
-    let jac = ten_dof_jacobian(&p, &[0.0; NX]);
-    // The inertias of the declaration's `dofs` section, in the order of q.
-    let m = [
-        p.m_b, p.m_b, p.j_by, p.m_b, p.m_b, p.j_by, p.m_c, p.m_c, p.j_cy, p.j_cx,
-    ];
-    let mut s = [[0.0; NQ]; NQ];
-    for i in 0..NQ {
-        for j in 0..NQ {
-            // M^-1 K = -d(q'')/dq.
-            let d = -jac[NQ + i][j];
-            s[i][j] = (m[i] / m[j]).sqrt() * d;
-        }
-    }
-    // S must be symmetric for a conservative linear stiffness: a check of
-    // the hand-written equations themselves.
-    for i in 0..NQ {
-        for j in 0..i {
-            let scale = s[i][i].abs().max(s[j][j].abs());
-            assert!(
-                (s[i][j] - s[j][i]).abs() <= 1e-12 * scale,
-                "S[{i}][{j}] = {} vs {}",
-                s[i][j],
-                s[j][i]
-            );
-        }
-    }
-    let want: Vec<f64> = jacobi_eigenvalues(s)
-        .iter()
-        .map(|w2| w2.sqrt() / (2.0 * PI))
-        .collect();
+    let want = natural_frequencies_hz(&model.params);
 
     let out = Command::new(env!("CARGO_BIN_EXE_carbody"))
         .args([

@@ -296,3 +296,82 @@ pub fn ten_dof_jacobian_fd(
     }
     j
 }
+
+/// The eigenvalues of the symmetric `a`, ascending, by cyclic Jacobi
+/// rotations until every off-diagonal entry is below `1e-15` of the
+/// largest diagonal one.
+pub fn jacobi_eigenvalues(mut a: [[f64; NQ]; NQ]) -> Vec<f64> {
+    for _sweep in 0..100 {
+        let scale = (0..NQ).map(|i| a[i][i].abs()).fold(0.0_f64, f64::max);
+        let off = (0..NQ)
+            .flat_map(|i| (0..NQ).filter(move |j| *j != i).map(move |j| (i, j)))
+            .map(|(i, j)| a[i][j].abs())
+            .fold(0.0_f64, f64::max);
+        if off <= 1e-15 * scale {
+            break;
+        }
+        for p in 0..NQ {
+            for q in p + 1..NQ {
+                if a[p][q] == 0.0 {
+                    continue;
+                }
+                // The rotation that zeroes a[p][q]: t = tan(angle), the
+                // smaller root of t^2 + 2 theta t - 1 = 0.
+                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for row in a.iter_mut() {
+                    let (akp, akq) = (row[p], row[q]);
+                    row[p] = c * akp - s * akq;
+                    row[q] = s * akp + c * akq;
+                }
+                let (rp, rq) = (a[p], a[q]);
+                for k in 0..NQ {
+                    a[p][k] = c * rp[k] - s * rq[k];
+                    a[q][k] = s * rp[k] + c * rq[k];
+                }
+            }
+        }
+    }
+    let mut ev: Vec<f64> = (0..NQ).map(|i| a[i][i]).collect();
+    ev.sort_by(f64::total_cmp);
+    ev
+}
+
+/// The undamped natural frequencies (Hz, ascending) of the hand-written
+/// equations at rest: `M^-1 K` is minus the acceleration block of
+/// [`ten_dof_jacobian`] at `x = 0`, `M` the diagonal of the declared
+/// inertias, and the symmetric `S = M^1/2 (M^-1 K) M^-1/2 = M^-1/2 K M^-1/2`
+/// goes to [`jacobi_eigenvalues`]. Panics unless `S` is symmetric (a
+/// conservative linear stiffness), a check of the equations themselves.
+pub fn natural_frequencies_hz(p: &TenDofParams) -> Vec<f64> {
+    let jac = ten_dof_jacobian(p, &[0.0; NX]);
+    // The inertias of the declaration's `dofs` section, in the order of q.
+    let m = [
+        p.m_b, p.m_b, p.j_by, p.m_b, p.m_b, p.j_by, p.m_c, p.m_c, p.j_cy, p.j_cx,
+    ];
+    let mut s = [[0.0; NQ]; NQ];
+    for i in 0..NQ {
+        for j in 0..NQ {
+            // M^-1 K = -d(q'')/dq.
+            s[i][j] = (m[i] / m[j]).sqrt() * -jac[NQ + i][j];
+        }
+    }
+    for i in 0..NQ {
+        for j in 0..i {
+            let scale = s[i][i].abs().max(s[j][j].abs());
+            assert!(
+                (s[i][j] - s[j][i]).abs() <= 1e-12 * scale,
+                "S[{i}][{j}] = {} vs {}",
+                s[i][j],
+                s[j][i]
+            );
+        }
+    }
+    jacobi_eigenvalues(s)
+        .iter()
+        .map(|w2| w2.sqrt() / (2.0 * std::f64::consts::PI))
+        .collect()
+}
