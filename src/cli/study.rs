@@ -33,6 +33,8 @@ use serde_json::json;
 use super::common::{
     count_in, json_text, parse_range, three_dof, ModelArgs, ModelName, MAX_POINTS, MAX_THREADS,
 };
+use model_core::number::Shortest;
+
 use super::error::CliError;
 use super::sway_args::{SearchArgs, SwayMethodArgs};
 use crate::figures::Figure;
@@ -205,17 +207,27 @@ pub fn run(a: &StudyArgs) -> Result<(), CliError> {
         a.model.preset,
         method.name(),
         match frequency {
-            StudyFrequency::Fixed(f) => format!(", f = {f} Hz"),
+            StudyFrequency::Fixed(f) => format!(", f = {} Hz", Shortest(f)),
             _ => ", f = 2 f_sway".to_owned(),
         }
     );
     let figure = sway::study_figure(&title, &format!("{name}{unit}"), &points);
     let mut written = vec![a.output.join(table.0)];
+    let figure_files = [a.output.join("study.svg"), a.output.join("study.png")];
+    let existed = figure_files.clone().map(|f| f.exists());
     write_file(&a.output.join(table.0), &table.1)?;
     if points.iter().any(|p| p.threshold_amplitude_m.is_some()) {
-        let [svg, png] = figure
-            .write(&a.output.join("study"))
-            .map_err(|e| CliError::Failed(e.to_string()))?;
+        let [svg, png] = figure.write(&a.output.join("study")).map_err(|e| {
+            // A failed run leaves no file of its own behind: the table
+            // just written, and a figure file this run created.
+            let _ = std::fs::remove_file(a.output.join(table.0));
+            for (f, was) in figure_files.iter().zip(existed) {
+                if !was {
+                    let _ = std::fs::remove_file(f);
+                }
+            }
+            CliError::Failed(e.to_string())
+        })?;
         written.push(svg);
         written.push(png);
     } else {
