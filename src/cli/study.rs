@@ -32,7 +32,10 @@ use model_core::Model;
 use serde::Serialize;
 use serde_json::json;
 
-use super::common::{input_index, json_text, parse_range, three_dof, Built, ModelArgs, ModelName};
+use super::common::{
+    count_in, input_index, json_text, parse_range, three_dof, Built, ModelArgs, ModelName,
+    MAX_POINTS, MAX_THREADS,
+};
 use super::error::CliError;
 use super::sway_args::{SearchArgs, SwayMethodArgs};
 use crate::figures::{Figure, LinePlot, Series, SeriesStyle};
@@ -75,7 +78,7 @@ enum StudyFormat {
 pub struct StudyArgs {
     #[command(flatten)]
     pub(crate) model: ModelArgs,
-    /// The parameter and its values, NAME=FROM:TO:N (SI), e.g. c_z=5e3:2e4:7.
+    /// The parameter and its values, NAME=FROM:TO:N (SI), e.g. c_z=5e3:2e4:7; N at most 10 000.
     #[arg(long, value_name = "NAME=FROM:TO:N")]
     vary: String,
     /// Excitation frequency f of z0 = A cos(2 pi f t) at every point [Hz].
@@ -107,7 +110,7 @@ pub struct StudyArgs {
     /// Output directory.
     #[arg(long, value_name = "DIR")]
     output: PathBuf,
-    /// Worker threads (0: rayon's default, all cores or RAYON_NUM_THREADS).
+    /// Worker threads (0: rayon's default, all cores or RAYON_NUM_THREADS), at most 1024.
     #[arg(long, value_name = "N", default_value_t = 0)]
     threads: usize,
     /// The excited input of a model other than the paper's (default: its
@@ -129,7 +132,9 @@ fn parse_vary(s: &str) -> Result<(String, Vec<f64>), CliError> {
             "malformed `--vary` `{s}`: the parameter name is empty"
         )));
     }
-    Ok((name.to_owned(), parse_range(range, "--vary")?))
+    let values = parse_range(range, "--vary")?;
+    count_in("--vary", values.len(), 1, MAX_POINTS)?;
+    Ok((name.to_owned(), values))
 }
 
 fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
@@ -176,10 +181,10 @@ pub fn run(a: &StudyArgs) -> Result<(), CliError> {
     let method: ThresholdMethod = a.method.into();
     let mut template = ThresholdRequest::new(method, 1.0);
     a.search.apply(&mut template)?;
-    a.sway.apply(&mut template, a.search.scan_points);
+    a.sway.apply(&mut template, a.search.scan_points)?;
     let retune = a.model.preset == "tuned" && !a.hold_kz;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads)
+        .num_threads(count_in("--threads", a.threads, 0, MAX_THREADS)?)
         .build()
         .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
     let points =
@@ -216,17 +221,27 @@ pub fn run(a: &StudyArgs) -> Result<(), CliError> {
         a.model.preset,
         method.name(),
         match frequency {
-            StudyFrequency::Fixed(f) => format!(", f = {f} Hz"),
+            StudyFrequency::Fixed(f) => format!(", f = {} Hz", Shortest(f)),
             _ => ", f = 2 f_sway".to_owned(),
         }
     );
     let figure = sway::study_figure(&title, &format!("{name}{unit}"), &points);
     let mut written = vec![a.output.join(table.0)];
+    let figure_files = [a.output.join("study.svg"), a.output.join("study.png")];
+    let existed = figure_files.clone().map(|f| f.exists());
     write_file(&a.output.join(table.0), &table.1)?;
     if points.iter().any(|p| p.threshold_amplitude_m.is_some()) {
-        let [svg, png] = figure
-            .write(&a.output.join("study"))
-            .map_err(|e| CliError::Failed(e.to_string()))?;
+        let [svg, png] = figure.write(&a.output.join("study")).map_err(|e| {
+            // A failed run leaves no file of its own behind: the table
+            // just written, and a figure file this run created.
+            let _ = std::fs::remove_file(a.output.join(table.0));
+            for (f, was) in figure_files.iter().zip(existed) {
+                if !was {
+                    let _ = std::fs::remove_file(f);
+                }
+            }
+            CliError::Failed(e.to_string())
+        })?;
         written.push(svg);
         written.push(png);
     } else {
@@ -352,9 +367,9 @@ where
     let input_name = M::INPUT_NAMES[input];
     let mut template = ThresholdRequest::new(method, 1.0);
     a.search.apply(&mut template)?;
-    a.sway.apply(&mut template, a.search.scan_points);
+    a.sway.apply(&mut template, a.search.scan_points)?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads)
+        .num_threads(count_in("--threads", a.threads, 0, MAX_THREADS)?)
         .build()
         .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
     let points = pool

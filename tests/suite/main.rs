@@ -2,21 +2,23 @@
 //! crate graph is linked once: each file is a module; `common` holds the
 //! hand-written equations of the paper and `cli_support` runs the binary.
 
-mod cli_support;
-mod common;
-
 mod airspring_cli;
 mod airspring_vehicle;
 mod analysis_cli;
 mod cli;
+mod cli_fuzz;
+mod cli_support;
+mod common;
 mod continuation;
 mod language;
 mod platform_cli;
 mod reproduce_cli;
+mod reproduce_crash;
 mod resonance_finder;
 mod sway_cli;
 mod ten_dof_cli;
 mod ten_dof_equations;
+mod ten_dof_modes_by_hand;
 mod ten_dof_threshold;
 mod three_dof_air;
 mod three_dof_dynamics;
