@@ -184,6 +184,33 @@ impl Series {
     }
 }
 
+/// A branch of solutions `(x, y, stable)` in its order along the branch
+/// as two series: the stable runs solid (`"<label>, stable"`), the
+/// unstable runs dashed (`"<label>, unstable"`). Where the stability
+/// changes between two points, the segment between them is drawn in the
+/// style of the first, so the curve stays connected; each run is broken
+/// (a non-finite point) where the other takes over.
+pub fn branch_series(label: &str, points: &[(f64, f64, bool)]) -> [Series; 2] {
+    let mut stable: Vec<(f64, f64)> = Vec::new();
+    let mut unstable: Vec<(f64, f64)> = Vec::new();
+    let mut previous: Option<bool> = None;
+    let gap = (f64::NAN, f64::NAN);
+    for &(x, y, s) in points {
+        if let Some(p) = previous.filter(|p| *p != s) {
+            let closing = if p { &mut stable } else { &mut unstable };
+            closing.push((x, y));
+            closing.push(gap);
+        }
+        let run = if s { &mut stable } else { &mut unstable };
+        run.push((x, y));
+        previous = Some(s);
+    }
+    [
+        Series::line(format!("{label}, stable"), stable),
+        Series::line(format!("{label}, unstable"), unstable).style(SeriesStyle::Dashed),
+    ]
+}
+
 /// A line plot of several series on common axes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinePlot {
@@ -953,6 +980,40 @@ fn write_png<F: Figure>(figure: &F, path: &Path) -> Result<(), FigureError> {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn branch_series_split_at_stability_changes() {
+        let t = |x: f64, s: bool| (x, 10.0 * x, s);
+        let [stable, unstable] = branch_series(
+            "b",
+            &[
+                t(0.0, true),
+                t(1.0, true),
+                t(2.0, false),
+                t(3.0, false),
+                t(4.0, true),
+            ],
+        );
+        let finite = |s: &Series| -> Vec<Option<f64>> {
+            s.points
+                .iter()
+                .map(|p| p.0.is_finite().then_some(p.0))
+                .collect()
+        };
+        // The segment 1-2 is stable (closing at 2), 3-4 unstable.
+        assert_eq!(
+            finite(&stable),
+            [Some(0.0), Some(1.0), Some(2.0), None, Some(4.0)]
+        );
+        assert_eq!(finite(&unstable), [Some(2.0), Some(3.0), Some(4.0), None]);
+        assert_eq!(stable.label, "b, stable");
+        assert_eq!(unstable.style, SeriesStyle::Dashed);
+        assert!(stable
+            .points
+            .iter()
+            .all(|p| !p.0.is_finite() || p.1 == 10.0 * p.0));
+    }
+
     use super::*;
 
     fn map(values: Vec<Option<f64>>) -> HeatMap {

@@ -18,7 +18,8 @@ pub struct ReproduceArgs {
     /// Write into a non-empty directory that carbody did not write.
     #[arg(long)]
     force: bool,
-    /// Run only these sections (repeatable): modes, airspring, sway, compare, chart.
+    /// Run only these sections (repeatable): modes, airspring, sway, compare, chart,
+    /// bump-stops.
     #[arg(long = "only", value_name = "SECTION")]
     only: Vec<String>,
 }

@@ -18,8 +18,10 @@ use crate::figures::FigureError;
 use crate::output::write_atomic;
 
 pub mod airspring;
+pub mod bump_stops;
 pub mod chart;
 pub mod compare;
+pub mod continued;
 pub mod modes;
 pub mod sway;
 
@@ -100,6 +102,53 @@ pub struct Claim {
     pub preset: String,
 }
 
+/// A table of a section's results for the report (comparisons between
+/// methods, a study's rows).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Table {
+    /// Heading above the table.
+    pub title: String,
+    /// Column headings.
+    pub columns: Vec<String>,
+    /// The rows, one cell per column.
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// An empty table with a title and its column headings.
+    pub fn new(title: impl Into<String>, columns: &[&str]) -> Self {
+        Self {
+            title: title.into(),
+            columns: columns.iter().map(|c| (*c).to_owned()).collect(),
+            rows: Vec::new(),
+        }
+    }
+
+    /// Appends a row.
+    pub fn row(&mut self, cells: Vec<String>) {
+        self.rows.push(cells);
+    }
+
+    /// The table in Markdown, a heading of level 3 above it.
+    pub fn markdown(&self) -> String {
+        let mut md = format!("\n### {}\n\n|", cell(&self.title));
+        for c in &self.columns {
+            md.push_str(&format!(" {} |", cell(c)));
+        }
+        md.push_str("\n|");
+        md.push_str(&"---|".repeat(self.columns.len()));
+        md.push('\n');
+        for r in &self.rows {
+            md.push('|');
+            for c in r {
+                md.push_str(&format!(" {} |", cell(c)));
+            }
+            md.push('\n');
+        }
+        md
+    }
+}
+
 /// What one section produced.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SectionReport {
@@ -111,6 +160,8 @@ pub struct SectionReport {
     pub claims: Vec<Claim>,
     /// Further remarks for the report.
     pub notes: Vec<String>,
+    /// Tables of results for the report (after the notes).
+    pub tables: Vec<Table>,
     /// Wall time (s).
     pub seconds: f64,
 }
@@ -123,6 +174,7 @@ impl SectionReport {
             files: Vec::new(),
             claims: Vec::new(),
             notes: Vec::new(),
+            tables: Vec::new(),
             seconds: 0.0,
         }
     }
@@ -205,6 +257,7 @@ pub fn sections() -> Vec<(&'static str, SectionFn)> {
         ("compare", compare::run as SectionFn),
         ("chart", chart::run as SectionFn),
         ("sway", sway::run as SectionFn),
+        ("bump-stops", bump_stops::run as SectionFn),
     ]
 }
 
@@ -310,6 +363,9 @@ pub fn report_markdown(summary: &Summary) -> String {
         for n in &s.notes {
             md.push_str(&format!("- {n}\n"));
         }
+        for t in &s.tables {
+            md.push_str(&t.markdown());
+        }
         if !s.files.is_empty() {
             md.push_str("\nFiles:\n\n");
             for f in &s.files {
@@ -342,6 +398,16 @@ mod tests {
         assert!(dir.path().join(MARKER).exists());
         // Once marked, a rerun is allowed.
         prepare_dir(dir.path(), false).expect("ours");
+    }
+
+    #[test]
+    fn tables_render_as_markdown_with_escaped_cells() {
+        let mut t = Table::new("PD | Floquet", &["a", "b"]);
+        t.row(vec!["1".into(), "x|y".into()]);
+        assert_eq!(
+            t.markdown(),
+            "\n### PD \\| Floquet\n\n| a | b |\n|---|---|\n| 1 | x\\|y |\n"
+        );
     }
 
     #[test]

@@ -4,6 +4,14 @@
 //! amplitude (Fig. 8) beside the multiple-scales curves, time histories
 //! (Fig. 9), and parameter studies of the threshold.
 //!
+//! Figs. 6-8 also show the branches found by numerical continuation
+//! ([`super::continued`]): the forced response and, from each of its
+//! period doublings, the swaying (period-2T) branch, stable solid and
+//! unstable dashed, the period doublings marked. A table compares the
+//! period doublings with the Floquet and multiple-scales thresholds, and
+//! the swaying branch with the multiple-scales coupled branch and the RK4
+//! steady states of Fig. 8.
+//!
 //! Everything is computed for the `tuned` preset (`a = 4.13e6 N/m^2`,
 //! `k_z` solved for the 2:1 condition the analysis assumes) at its bounce
 //! natural frequency, where the paper puts Fig. 6 (`sigma1 = 0`). Every
@@ -11,8 +19,9 @@
 //! lower-centre sway mode (`y_c = rho theta_c`; `theta_c = y_c = 0` is
 //! invariant and would never sway).
 
-use model_core::analysis::{Detuning, Projection, SwayKind, SweepDirection};
+use model_core::analysis::{Detuning, Parameter, Projection, SwayKind, SweepDirection};
 
+use super::continued::{self, Response};
 use super::{sig, Claim, Context, ReproduceError, SectionReport, Status};
 use crate::figures::{LinePlot, Series, SeriesStyle};
 use crate::models::ThreeDof;
@@ -155,11 +164,51 @@ pub fn run(ctx: &Context) -> Result<SectionReport, ReproduceError> {
 
     ctx.say("[reproduce] sway: thresholds ...");
     let th = thresholds(ctx, &mut report, &model, &mode, &grids)?;
+    ctx.say("[reproduce] sway: continuation ...");
+    let (by_amplitude, by_frequency) = continuation(ctx, &mut report, &model, f_b, &grids)?;
     ctx.say("[reproduce] sway: Figs. 6 and 8 ...");
-    let fig6 = fig6(ctx, &mut report, &model, f_b, &grids)?;
-    fig8(ctx, &mut report, &model, f_b, &grids, &fig6, &th)?;
+    let fig6 = fig6(ctx, &mut report, &model, f_b, &grids, &by_amplitude)?;
+    let fig8_rows = fig8(
+        ctx,
+        &mut report,
+        &model,
+        f_b,
+        &grids,
+        &fig6,
+        &th,
+        &by_amplitude,
+    )?;
     ctx.say("[reproduce] sway: Fig. 7 ...");
-    fig7(ctx, &mut report, &model, f_b, &grids)?;
+    fig7(ctx, &mut report, &model, f_b, &grids, &by_frequency)?;
+    let started = std::time::Instant::now();
+    let frequency: Vec<(f64, &Response)> = by_frequency.iter().map(|(a, r)| (*a, r)).collect();
+    let table = continued::comparison_table(
+        &model,
+        &by_amplitude,
+        &frequency,
+        &[
+            PAPER_AMPLITUDE_M,
+            LARGE_AMPLITUDE_M,
+            10e-3,
+            FIG_MAX_AMPLITUDE_M,
+        ],
+        &fig8_rows,
+        grids.sweep.rel_tol,
+        EXCITED_FACTOR * SEED_RAD,
+        SECTION,
+    )?;
+    report.tables.push(table);
+    report.notes.push(format!(
+        "The comparison table below: {} s (the Floquet threshold searches at the period \
+         doublings' frequencies, bisected to {:e} relative, and the continued orbits at the \
+         check amplitudes). The RK4 sweep points stop when every amplitude changes by less \
+         than {:e} per window of two periods; where the sway settles slowly that leaves a \
+         drift of a few 1e-3, the size of their differences to the continued orbits (runs \
+         settled to 1e-6, in the bump-stops section, agree with them to about 1e-4).",
+        sig(started.elapsed().as_secs_f64(), 2),
+        continued::FLOQUET_TOLERANCE,
+        grids.sweep.rel_tol
+    ));
     ctx.say("[reproduce] sway: Fig. 9 ...");
     fig9(ctx, &mut report, &model, f_b, &grids, &th)?;
     ctx.say("[reproduce] sway: parameter studies ...");
@@ -393,12 +442,85 @@ fn thresholds(
     Ok(Thresholds { mms, floquet })
 }
 
+/// The continued branches of Figs. 6-8: the amplitude response at the
+/// bounce frequency up to the largest amplitude of Figs. 6 and 8, the
+/// frequency responses of Fig. 7 at 4.5 and 8 mm over its range, each
+/// with the swaying branches from its period doublings.
+fn continuation(
+    ctx: &Context,
+    report: &mut SectionReport,
+    model: &ThreeDof,
+    f_b: f64,
+    grids: &Grids,
+) -> Result<(Response, Vec<(f64, Response)>), ReproduceError> {
+    let by_amplitude = continued::response(
+        model,
+        Parameter::Amplitude,
+        1e-3,
+        FIG_MAX_AMPLITUDE_M,
+        f_b,
+        SECTION,
+    )?;
+    ctx.write(
+        report,
+        "fig8_continuation.csv",
+        continued::branches_csv(&by_amplitude).as_bytes(),
+    )?;
+    ctx.write(
+        report,
+        "fig8_continuation_bifurcations.csv",
+        continued::bifurcations_csv(&by_amplitude).as_bytes(),
+    )?;
+    report.notes.push(format!(
+        "Continuation (Figs. 6 and 8) in the amplitude from 1 to {} mm at f = {} Hz, from rest \
+         with theta_c = {SEED_RAD} rad: {} (fig8_continuation.csv; the same branches are drawn \
+         in Figs. 6 and 8, stable solid, unstable dashed).",
+        sig(1e3 * FIG_MAX_AMPLITUDE_M, 3),
+        sig(f_b, 17),
+        continued::summary(&by_amplitude)
+    ));
+    let span = grids.fig7_half_span_hz;
+    let mut by_frequency = Vec::new();
+    for amp in [PAPER_AMPLITUDE_M, LARGE_AMPLITUDE_M] {
+        let r = continued::response(
+            model,
+            Parameter::Frequency,
+            f_b - span,
+            f_b + span,
+            amp,
+            SECTION,
+        )?;
+        let t = tag(amp);
+        ctx.write(
+            report,
+            &format!("fig7_{t}_continuation.csv"),
+            continued::branches_csv(&r).as_bytes(),
+        )?;
+        ctx.write(
+            report,
+            &format!("fig7_{t}_continuation_bifurcations.csv"),
+            continued::bifurcations_csv(&r).as_bytes(),
+        )?;
+        report.notes.push(format!(
+            "Continuation (Fig. 7) in the frequency from {} to {} Hz at A = {} mm: {} \
+             (fig7_{t}_continuation.csv).",
+            sig(f_b - span, 8),
+            sig(f_b + span, 8),
+            sig(1e3 * amp, 3),
+            continued::summary(&r)
+        ));
+        by_frequency.push((amp, r));
+    }
+    Ok((by_amplitude, by_frequency))
+}
+
 fn fig6(
     ctx: &Context,
     report: &mut SectionReport,
     model: &ThreeDof,
     f_b: f64,
     grids: &Grids,
+    branches: &Response,
 ) -> Result<Vec<MmsRow>, ReproduceError> {
     let amps = linspace(0.0, FIG_MAX_AMPLITUDE_M, grids.fig6_points);
     let rows = sway::mms_curve(
@@ -415,13 +537,14 @@ fn fig6(
     for q in Quantity::ALL {
         let plot = sway::mms_figure(
             &format!(
-                "Fig. 6: MMS response vs excitation amplitude, f = {} Hz ({PRESET})",
+                "Fig. 6: MMS response vs excitation amplitude, f = {} Hz ({PRESET}), and continuation",
                 sig(f_b, 6)
             ),
             SweepOver::Amplitude,
             q,
             &rows,
         );
+        let plot = continued::add_to_figure(plot, SweepOver::Amplitude, q, branches);
         ctx.figure(report, &format!("fig6_{}", q.stem()), &plot)?;
     }
     Ok(rows)
@@ -451,6 +574,7 @@ fn excited(r: &SweepRow) -> bool {
     r.roll_rad > EXCITED_FACTOR * SEED_RAD
 }
 
+#[allow(clippy::too_many_arguments)]
 fn fig8(
     ctx: &Context,
     report: &mut SectionReport,
@@ -459,7 +583,8 @@ fn fig8(
     grids: &Grids,
     mms: &[MmsRow],
     th: &Thresholds,
-) -> Result<(), ReproduceError> {
+    branches: &Response,
+) -> Result<Vec<SweepRow>, ReproduceError> {
     let amps = linspace(0.0, FIG_MAX_AMPLITUDE_M, grids.fig8_points);
     let rows = sweep_rows(model, SweepOver::Amplitude, &amps, f_b, &grids.sweep)?;
     ctx.write(
@@ -470,7 +595,7 @@ fn fig8(
     for q in Quantity::ALL {
         let plot = sway::sweep_figure(
             &format!(
-                "Fig. 8: response vs excitation amplitude, f = {} Hz, RK4 sweeps and MMS",
+                "Fig. 8: response vs excitation amplitude, f = {} Hz, RK4 sweeps, MMS, continuation",
                 sig(f_b, 6)
             ),
             SweepOver::Amplitude,
@@ -478,6 +603,7 @@ fn fig8(
             &rows,
             mms,
         );
+        let plot = continued::add_to_figure(plot, SweepOver::Amplitude, q, branches);
         ctx.figure(report, &format!("fig8_{}", q.stem()), &plot)?;
     }
     let unconverged = rows.iter().filter(|r| !r.converged).count();
@@ -694,7 +820,7 @@ fn fig8(
         reason: "the first-order MMS neglects second-order terms of about 10 % here (backbone bending, mean bounce)".into(),
         preset: PRESET.into(),
     });
-    Ok(())
+    Ok(rows)
 }
 
 fn fig7(
@@ -703,6 +829,7 @@ fn fig7(
     model: &ThreeDof,
     f_b: f64,
     grids: &Grids,
+    branches: &[(f64, Response)],
 ) -> Result<(), ReproduceError> {
     let span = grids.fig7_half_span_hz;
     let freqs = linspace(f_b - span, f_b + span, grids.fig7_points);
@@ -733,7 +860,7 @@ fn fig7(
         for q in Quantity::ALL {
             let plot = sway::sweep_figure(
                 &format!(
-                    "Fig. 7: response vs excitation frequency, A = {} mm, RK4 sweeps and MMS",
+                    "Fig. 7: response vs excitation frequency, A = {} mm, RK4 sweeps, MMS, continuation",
                     sig(1e3 * amp, 3)
                 ),
                 SweepOver::Frequency,
@@ -741,6 +868,10 @@ fn fig7(
                 &rows,
                 &mms,
             );
+            let plot = match branches.iter().find(|(a, _)| *a == amp) {
+                Some((_, r)) => continued::add_to_figure(plot, SweepOver::Frequency, q, r),
+                None => plot,
+            };
             ctx.figure(report, &format!("fig7_{t}_{}", q.stem()), &plot)?;
         }
         // The band where the sway is excited.
