@@ -5,6 +5,7 @@
 mod airspring_cli;
 mod airspring_vehicle;
 mod analysis_cli;
+mod bump_stops;
 mod cli;
 mod cli_fuzz;
 mod cli_support;
