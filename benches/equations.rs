@@ -1,7 +1,11 @@
 //! Generated 3-DOF equations against the hand-written Eq. 13, in one run.
 //!
 //! `cargo bench --bench equations`; compare the medians of
-//! `rhs/generated` with `rhs/hand_written` and of the two `jacobian`s.
+//! `three_dof_rhs/generated` with `three_dof_rhs/hand_written` (one
+//! right-hand side of the tuned-`a` 3-DOF at a fixed state and input) and
+//! of the two `three_dof_jacobian`s (the analytic Jacobian `d rhs/dx`).
+//! The group names are unique across the benches, so criterion compares
+//! each with its own baseline only.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -23,7 +27,7 @@ fn bench(c: &mut Criterion) {
     let x = SVector::from(xs);
     let u = InputSample::new(SVector::from([0.004]), SVector::from([0.03]));
 
-    let mut g = c.benchmark_group("rhs");
+    let mut g = c.benchmark_group("three_dof_rhs");
     g.bench_function("generated", |b| {
         b.iter(|| black_box(&model).rhs(black_box(&x), black_box(&u)))
     });
@@ -39,7 +43,7 @@ fn bench(c: &mut Criterion) {
     });
     g.finish();
 
-    let mut g = c.benchmark_group("jacobian");
+    let mut g = c.benchmark_group("three_dof_jacobian");
     g.bench_function("generated", |b| {
         b.iter(|| black_box(&model).jacobian(black_box(&x), black_box(&u)))
     });

@@ -6,8 +6,10 @@
 //! from 0.5 to 2.5 Hz, `z0 = 4 mm cos(2 pi f t)`, 100 s each with 1 ms
 //! RK4 steps (`2e7` steps, `8e7` right-hand sides per sweep), from rest
 //! with a roll of `1e-4` rad; the result is the final state of every run.
-//! Both paths do the same work per step: three excitation samples (value
-//! and rate, one `sin_cos` each), four right-hand sides, the RK4
+//! Both paths do the same work per step: the excitation samples (value
+//! and rate, one `sin_cos` each: three per step by hand, two in
+//! model-core's loop, which reuses the sample at a step's end as the next
+//! step's first, the same number), four right-hand sides, the RK4
 //! combination, step times from the index, and a finiteness check of the
 //! state.
 //!
@@ -16,7 +18,12 @@
 //! - `sweep/hand_written_1_thread`: the same loop written out over
 //!   `[f64; 6]` with the hand-written Eq. 13 (`tests/common/mod.rs`);
 //! - `sweep/generated_2_threads`: the generated sweep with the
-//!   frequencies shared by a rayon pool of two threads.
+//!   frequencies shared by a rayon pool of two threads;
+//! - `sweep/generated_recurrent_1_thread`: the generated sweep with the
+//!   input evaluated by the rotation recurrence (`Recurrent(Harmonic)`,
+//!   two rotations per step instead of three `sin_cos`), as
+//!   `carbody simulate --frequency-hz 0.5:2.5:200` runs it (which also
+//!   keeps every state's max and RMS over the last 20 %).
 //!
 //! The issue asks for generated within 1.10x of hand-written on one
 //! thread and a speed-up of at least 1.8x on two threads; compare the
@@ -32,7 +39,7 @@ use std::time::Duration;
 
 use carbody::model_core::integrate::Rk4;
 use carbody::model_core::nalgebra::SVector;
-use carbody::model_core::Harmonic;
+use carbody::model_core::{Harmonic, Recurrent};
 use carbody::models::{ThreeDof, ThreeDofParams};
 use carbody::presets;
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -60,6 +67,21 @@ fn generated_run(model: &ThreeDof, f: f64) -> [f64; 6] {
     match Rk4::new(DT_S).integrate_final(
         model,
         &Harmonic::from_hz(AMPLITUDE_M, f),
+        0.0,
+        x0,
+        DURATION_S,
+    ) {
+        Ok(end) => end.x.into(),
+        Err(_) => [f64::NAN; 6],
+    }
+}
+
+/// The generated run with the input by the rotation recurrence.
+fn recurrent_run(model: &ThreeDof, f: f64) -> [f64; 6] {
+    let x0 = SVector::from(start());
+    match Rk4::new(DT_S).integrate_final(
+        model,
+        &Recurrent(Harmonic::from_hz(AMPLITUDE_M, f)),
         0.0,
         x0,
         DURATION_S,
@@ -124,6 +146,16 @@ fn bench(c: &mut Criterion) {
             );
         }
     }
+    for &f in [fs[0], fs[FREQUENCIES / 2], fs[FREQUENCIES - 1]].iter() {
+        let (a, b) = (generated_run(&model, f), recurrent_run(&model, f));
+        for j in 0..6 {
+            let scale = a[j].abs().max(1e-12);
+            assert!(
+                (a[j] - b[j]).abs() <= 1e-12 * scale,
+                "f = {f}: component {j}"
+            );
+        }
+    }
     let two = match rayon::ThreadPoolBuilder::new().num_threads(2).build() {
         Ok(pool) => pool,
         Err(e) => panic!("{e}"),
@@ -144,6 +176,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             fs.iter()
                 .map(|&f| hand_run(black_box(&p), f))
+                .collect::<Vec<_>>()
+        })
+    });
+    g.bench_function("generated_recurrent_1_thread", |b| {
+        b.iter(|| {
+            fs.iter()
+                .map(|&f| recurrent_run(black_box(&model), f))
                 .collect::<Vec<_>>()
         })
     });

@@ -1,18 +1,24 @@
 //! Generated 10-DOF equations against the hand-written resolved Eqs.
 //! 42-57, in one run.
 //!
-//! `cargo bench --bench ten_dof`; compare the medians of `rhs/generated`
-//! with `rhs/hand_written` and of the `jacobian`s. The hand-written
-//! Jacobian is analytic (each equation's forces replaced by their
-//! gradients); `jacobian/hand_written_fd` is central finite differences
-//! of the hand-written rhs (40 rhs evaluations), for scale.
+//! `cargo bench --bench ten_dof`; compare the medians of
+//! `ten_dof_rhs/generated` with `ten_dof_rhs/hand_written` and of the
+//! `ten_dof_jacobian`s. The hand-written Jacobian is analytic (each
+//! equation's forces replaced by their gradients);
+//! `ten_dof_jacobian/hand_written_fd` is central finite differences of the
+//! hand-written rhs (40 rhs evaluations), for scale. (The group names
+//! differ from the 3-DOF's of `benches/equations.rs`, so criterion never
+//! compares one model's timings with the other's baseline.)
 //!
-//! `track_sweep/*` integrates the vehicle on a sine track at 20 speeds
+//! `ten_dof_track_sweep/*` integrates the vehicle on a sine track at 20 speeds
 //! (150-300 km/h, 30 m wavelength, 10 mm, the wheelset lags of the
 //! paper's geometry), 20 s each with 1 ms RK4 steps (`4e5` steps):
 //! `generated` through model-core's `Rk4::integrate_final` under a
 //! `PhasedHarmonic`, `hand_written` the same grid and arithmetic written
-//! out over `[f64; 20]` with the hand-written equations. Inside an
+//! out over `[f64; 20]` with the hand-written equations,
+//! `generated_recurrent` the generated run with the track input evaluated
+//! by the rotation recurrence (`Recurrent`, as `carbody simulate` runs
+//! it). Inside an
 //! integrator's loop the parameter-only parts of the generated equations
 //! are computed once, which the single-call `rhs` bench cannot show.
 
@@ -24,7 +30,7 @@ use std::time::Duration;
 
 use carbody::model_core::integrate::Rk4;
 use carbody::model_core::nalgebra::SVector;
-use carbody::model_core::{InputSample, Model, PhasedHarmonic};
+use carbody::model_core::{InputSample, Model, PhasedHarmonic, Recurrent};
 use carbody::models::{TenDof, TenDofParams};
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -39,7 +45,7 @@ fn bench(c: &mut Criterion) {
     let (u, ud) = ([0.004, -0.002, 0.003, 0.001], [0.03, 0.01, -0.02, 0.04]);
     let us = InputSample::new(SVector::from(u), SVector::from(ud));
 
-    let mut g = c.benchmark_group("rhs");
+    let mut g = c.benchmark_group("ten_dof_rhs");
     g.bench_function("generated", |b| {
         b.iter(|| black_box(&model).rhs(black_box(&x), black_box(&us)))
     });
@@ -48,7 +54,7 @@ fn bench(c: &mut Criterion) {
     });
     g.finish();
 
-    let mut g = c.benchmark_group("jacobian");
+    let mut g = c.benchmark_group("ten_dof_jacobian");
     g.bench_function("generated", |b| {
         b.iter(|| black_box(&model).jacobian(black_box(&x), black_box(&us)))
     });
@@ -95,6 +101,15 @@ fn start() -> [f64; hand::NX] {
 
 fn generated_run(model: &TenDof, v: f64) -> [f64; hand::NX] {
     let e = track(&model.params, v);
+    match Rk4::new(DT_S).integrate_final(model, &e, 0.0, SVector::from(start()), DURATION_S) {
+        Ok(end) => end.x.into(),
+        Err(_) => [f64::NAN; hand::NX],
+    }
+}
+
+/// The generated run with the track input by the rotation recurrence.
+fn recurrent_run(model: &TenDof, v: f64) -> [f64; hand::NX] {
+    let e = Recurrent(track(&model.params, v));
     match Rk4::new(DT_S).integrate_final(model, &e, 0.0, SVector::from(start()), DURATION_S) {
         Ok(end) => end.x.into(),
         Err(_) => [f64::NAN; hand::NX],
@@ -162,7 +177,17 @@ fn sweep(c: &mut Criterion) {
             );
         }
     }
-    let mut g = c.benchmark_group("track_sweep");
+    for &v in [vs[0], vs[SPEEDS - 1]].iter() {
+        let (a, b) = (generated_run(&model, v), recurrent_run(&model, v));
+        let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for j in 0..hand::NX {
+            assert!(
+                (a[j] - b[j]).abs() <= 1e-12 * scale,
+                "v = {v}: component {j}"
+            );
+        }
+    }
+    let mut g = c.benchmark_group("ten_dof_track_sweep");
     g.sample_size(10).measurement_time(Duration::from_secs(10));
     g.bench_function("generated", |b| {
         b.iter(|| {
@@ -175,6 +200,13 @@ fn sweep(c: &mut Criterion) {
         b.iter(|| {
             vs.iter()
                 .map(|&v| hand_run(black_box(&p), v))
+                .collect::<Vec<_>>()
+        })
+    });
+    g.bench_function("generated_recurrent", |b| {
+        b.iter(|| {
+            vs.iter()
+                .map(|&v| recurrent_run(black_box(&model), v))
                 .collect::<Vec<_>>()
         })
     });

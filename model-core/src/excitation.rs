@@ -8,6 +8,138 @@ use crate::model::InputSample;
 pub trait Excitation<const NU: usize>: Sync {
     /// Input values and rates at time `t` (s).
     fn sample(&self, t: f64) -> InputSample<NU>;
+
+    /// The excitation as harmonic forms, when it allows a fixed-step
+    /// integrator to evaluate it on its time grid by a rotation
+    /// recurrence instead of `sin`/`cos` at every stage time (see
+    /// [`Recurrent`]). `None`, the default: every sample is
+    /// [`Excitation::sample`].
+    fn recurrence(&self) -> Option<HarmonicForm<NU>> {
+        None
+    }
+}
+
+/// A harmonic excitation as linear forms in the sine and cosine of one
+/// phase per input: with `theta_k = omega t + phase[k]`,
+///
+/// ```text
+/// u_k  = value[k][0] sin(theta_k) + value[k][1] cos(theta_k)
+/// u_k' = rate[k][0]  sin(theta_k) + rate[k][1]  cos(theta_k)
+/// ```
+///
+/// The coefficients are those the excitation's own `sample` multiplies
+/// with, so at the same phases [`HarmonicForm::from_phases`] gives its
+/// values bit for bit (up to the sign of a zero).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HarmonicForm<const NU: usize> {
+    /// Common circular frequency `omega` (rad/s).
+    pub omega: f64,
+    /// Phase offset of each input (rad).
+    pub phase: [f64; NU],
+    /// Coefficients of `(sin, cos)` in each input's value.
+    pub value: [[f64; 2]; NU],
+    /// Coefficients of `(sin, cos)` in each input's rate.
+    pub rate: [[f64; 2]; NU],
+}
+
+impl<const NU: usize> HarmonicForm<NU> {
+    /// `(sin theta_k, cos theta_k)` of every input at time `t` (s).
+    pub fn phases(&self, t: f64) -> [(f64, f64); NU] {
+        core::array::from_fn(|k| (self.omega * t + self.phase[k]).sin_cos())
+    }
+
+    /// `(sin theta_k, cos theta_k)` of every input at the time `t + t_lo`
+    /// (s), where `t_lo` is a correction below the last place of `t` (0
+    /// for a time that is a number), with the argument
+    /// `omega (t + t_lo) + phase[k]` carried to twice the working
+    /// precision: the rounding error of the product (exactly, by a fused
+    /// multiply-add) and of the sum (exactly, by Knuth's two-sum) enter by
+    /// `sin(a + e) = sin a + e cos a` (`|e|` of the order of an ulp of
+    /// `a`, so the neglected `e^2` is far below an ulp). Each value is
+    /// then within about one ulp of the sine and cosine of the exact
+    /// argument, where [`HarmonicForm::phases`] is off by the rounding of
+    /// its argument, about `1e-16 |omega t|`. Meant for a few calls per
+    /// run (the fused multiply-add is in software where the target has
+    /// none).
+    pub fn phases_accurate(&self, t: f64, t_lo: f64) -> [(f64, f64); NU] {
+        let p = self.omega * t;
+        let p_err = self.omega.mul_add(t, -p) + self.omega * t_lo;
+        core::array::from_fn(|k| {
+            let phi = self.phase[k];
+            let (a, sum_err) = two_sum(p, phi);
+            let e = p_err + sum_err;
+            let (s, c) = a.sin_cos();
+            (s + e * c, c - e * s)
+        })
+    }
+
+    /// The input sample at the phases `sc` (`(sin, cos)` of each input).
+    #[inline]
+    pub fn from_phases(&self, sc: &[(f64, f64); NU]) -> InputSample<NU> {
+        let mut out = InputSample::zero();
+        for (k, &(s, c)) in sc.iter().enumerate() {
+            out.value[k] = self.value[k][0] * s + self.value[k][1] * c;
+            out.rate[k] = self.rate[k][0] * s + self.rate[k][1] * c;
+        }
+        out
+    }
+
+    /// The input sample at time `t` (s).
+    pub fn sample(&self, t: f64) -> InputSample<NU> {
+        self.from_phases(&self.phases(t))
+    }
+}
+
+/// Knuth's two-sum: `(s, e)` with `s = fl(a + b)` and `s + e = a + b`
+/// exactly.
+pub(crate) fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let bp = s - a;
+    (s, (a - (s - bp)) + (b - bp))
+}
+
+/// An excitation that is harmonic in time, one frequency for all inputs.
+pub trait HarmonicExcitation<const NU: usize>: Excitation<NU> {
+    /// Its harmonic forms: `self.harmonic_form().sample(t)` equals
+    /// `self.sample(t)`.
+    fn harmonic_form(&self) -> HarmonicForm<NU>;
+}
+
+/// A harmonic excitation that lets the fixed-step integrator
+/// ([`crate::integrate::Rk4`]) evaluate it by a rotation recurrence on its
+/// time grid instead of `sin`/`cos` at every stage time.
+///
+/// The steps are then those of the exact grid `t0 + i dt` (`dt` the step
+/// as a number), each of the size `dt`, the last one ending at `t_end`.
+/// Each block of 128 steps starts from the sine and cosine of the exact
+/// argument at the block's first time ([`HarmonicForm::phases_accurate`])
+/// and reaches the stage times of the block by one rotation each, through
+/// a table of `(sin, cos)` of `omega m dt / 2` computed once per run. Each
+/// value is within a few ulp of the sine and cosine of the exact argument,
+/// without drift along the run (the recurrence restarts every block; the
+/// table's own rounding is of one ulp). The sampled run instead steps
+/// between the times `t0 + i dt` rounded to numbers and evaluates
+/// [`Excitation::sample`] there, with the rounding of its argument
+/// `omega t` (about `1e-16 |omega t|`, some `3e-12` rad after `1e4` s at
+/// 1 Hz): the two runs differ by these roundings only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Recurrent<E>(pub E);
+
+impl<const NU: usize, E: HarmonicExcitation<NU>> Excitation<NU> for Recurrent<E> {
+    #[inline]
+    fn sample(&self, t: f64) -> InputSample<NU> {
+        self.0.sample(t)
+    }
+
+    fn recurrence(&self) -> Option<HarmonicForm<NU>> {
+        Some(self.0.harmonic_form())
+    }
+}
+
+impl<const NU: usize, E: HarmonicExcitation<NU>> HarmonicExcitation<NU> for Recurrent<E> {
+    fn harmonic_form(&self) -> HarmonicForm<NU> {
+        self.0.harmonic_form()
+    }
 }
 
 /// No excitation: every input at rest at zero.
@@ -86,6 +218,25 @@ impl Excitation<1> for Harmonic {
     }
 }
 
+impl Harmonic {
+    /// `(sin, cos)` coefficients of the value and of the rate.
+    fn coefficients(&self) -> ([f64; 2], [f64; 2]) {
+        ([0.0, self.amplitude], [-self.amplitude * self.omega, 0.0])
+    }
+}
+
+impl HarmonicExcitation<1> for Harmonic {
+    fn harmonic_form(&self) -> HarmonicForm<1> {
+        let (value, rate) = self.coefficients();
+        HarmonicForm {
+            omega: self.omega,
+            phase: [self.phase],
+            value: [value],
+            rate: [rate],
+        }
+    }
+}
+
 /// One harmonic input of a model with several inputs, the others at
 /// rest at zero. An `input` index outside the model's inputs moves none.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,6 +257,24 @@ impl<const NU: usize> Excitation<NU> for InputHarmonic<NU> {
             s.rate[self.input] = r;
         }
         s
+    }
+}
+
+impl<const NU: usize> HarmonicExcitation<NU> for InputHarmonic<NU> {
+    fn harmonic_form(&self) -> HarmonicForm<NU> {
+        let mut form = HarmonicForm {
+            omega: self.harmonic.omega,
+            phase: [0.0; NU],
+            value: [[0.0; 2]; NU],
+            rate: [[0.0; 2]; NU],
+        };
+        if self.input < NU {
+            let (value, rate) = self.harmonic.coefficients();
+            form.phase[self.input] = self.harmonic.phase;
+            form.value[self.input] = value;
+            form.rate[self.input] = rate;
+        }
+        form
     }
 }
 
@@ -138,6 +307,25 @@ impl<const NU: usize> Excitation<NU> for PhasedHarmonic<NU> {
     }
 }
 
+impl<const NU: usize> HarmonicExcitation<NU> for PhasedHarmonic<NU> {
+    fn harmonic_form(&self) -> HarmonicForm<NU> {
+        let parts = |k: usize| {
+            Harmonic {
+                amplitude: self.amplitude[k],
+                omega: self.omega,
+                phase: self.phase[k],
+            }
+            .coefficients()
+        };
+        HarmonicForm {
+            omega: self.omega,
+            phase: self.phase,
+            value: core::array::from_fn(|k| parts(k).0),
+            rate: core::array::from_fn(|k| parts(k).1),
+        }
+    }
+}
+
 /// An excitation from a closure `t -> InputSample`.
 #[derive(Clone, Copy)]
 pub struct FnExcitation<F>(pub F);
@@ -160,6 +348,16 @@ where
 impl<const NU: usize, E: Excitation<NU> + ?Sized> Excitation<NU> for &E {
     fn sample(&self, t: f64) -> InputSample<NU> {
         (**self).sample(t)
+    }
+
+    fn recurrence(&self) -> Option<HarmonicForm<NU>> {
+        (**self).recurrence()
+    }
+}
+
+impl<const NU: usize, E: HarmonicExcitation<NU> + ?Sized> HarmonicExcitation<NU> for &E {
+    fn harmonic_form(&self) -> HarmonicForm<NU> {
+        (**self).harmonic_form()
     }
 }
 

@@ -45,7 +45,10 @@ pub mod track;
 
 pub use element::{ForcePartials, StatePartials, StatefulElement};
 pub use error::{IntegrationError, ParamError};
-pub use excitation::{Excitation, FnExcitation, Harmonic, InputHarmonic, PhasedHarmonic, Rest};
+pub use excitation::{
+    Excitation, FnExcitation, Harmonic, HarmonicExcitation, HarmonicForm, InputHarmonic,
+    PhasedHarmonic, Recurrent, Rest,
+};
 pub use model::{InputJacobian, InputSample, LinearMck, Model, ParamInfo};
 pub use nalgebra;
 pub use registry::{DeclaredModel, ModelVisitor};

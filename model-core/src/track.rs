@@ -42,7 +42,7 @@ use std::path::Path;
 
 use thiserror::Error;
 
-use crate::excitation::Excitation;
+use crate::excitation::{Excitation, HarmonicExcitation, HarmonicForm};
 use crate::model::InputSample;
 
 /// A track excitation could not be built.
@@ -335,6 +335,19 @@ impl<const NU: usize> WheelsetTrack<NU> {
         let lag = *self.lags.get(k)?;
         let (s, c) = (self.omega * t - lag).sin_cos();
         Some((self.amplitude_m * s, self.amplitude_m * self.omega * c))
+    }
+}
+
+impl<const NU: usize> HarmonicExcitation<NU> for WheelsetTrack<NU> {
+    /// `theta_k = w t - beta_k`, `z_tk = A0 sin(theta_k)`,
+    /// `z_tk' = (A0 w) cos(theta_k)`.
+    fn harmonic_form(&self) -> HarmonicForm<NU> {
+        HarmonicForm {
+            omega: self.omega,
+            phase: self.lags.map(|b| -b),
+            value: [[self.amplitude_m, 0.0]; NU],
+            rate: [[0.0, self.amplitude_m * self.omega]; NU],
+        }
     }
 }
 

@@ -1,6 +1,9 @@
 //! `carbody merge`: joins the shards of a chart (`carbody chart --shard
 //! K/N`) into `chart.csv`, `chart.json` and the figures, the same bytes
-//! as an unsharded run.
+//! as an unsharded run; and the shards of a `simulate` ensemble
+//! (`carbody simulate --frequency-hz F0:F1:N --shard K/N`, given as their
+//! CSV files) into `ensemble.csv` and `ensemble.json`
+//! ([`super::ensemble`]).
 //!
 //! Inputs are shard CSV files (`chart.shard-K-of-N.csv`, each with its
 //! `.json` beside it) or directories, from which every
@@ -23,7 +26,8 @@ pub struct MergeArgs {
     /// Output directory for chart.csv, chart.json, chart.svg, chart.png (created if missing).
     #[arg(long, value_name = "DIR")]
     output: PathBuf,
-    /// Shard CSV files, or directories holding them.
+    /// Shard CSV files, or directories holding them (chart shards); the
+    /// CSV files of `simulate` ensemble shards.
     #[arg(value_name = "SHARD", required = true)]
     inputs: Vec<PathBuf>,
 }
@@ -154,6 +158,14 @@ fn parse_cell(mu: &str, growth: &str, stable: &str, at: &str) -> Result<CellValu
 }
 
 pub fn run(a: &MergeArgs) -> Result<(), CliError> {
+    // Shards of a `simulate` ensemble are CSV files with ensemble
+    // metadata beside them.
+    if a.inputs
+        .first()
+        .is_some_and(|f| f.is_file() && super::ensemble::read_meta(f).is_some())
+    {
+        return super::ensemble::merge(&a.inputs, &a.output);
+    }
     let files = shard_files(&a.inputs)?;
     let mut first: Option<(ChartMeta, PathBuf)> = None;
     let mut seen_shards: HashMap<usize, PathBuf> = HashMap::new();

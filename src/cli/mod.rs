@@ -13,6 +13,7 @@ mod commands;
 pub(crate) mod common;
 pub mod compare;
 mod continuation;
+pub mod ensemble;
 pub(crate) mod error;
 mod generic;
 mod merge;

@@ -9,7 +9,7 @@ use clap::{Args, ValueEnum};
 use model_core::integrate::{Dopri5, DopriOutput, Rk4, Rodas4, Trajectory};
 use model_core::nalgebra::{Const, DimMin, SVector};
 use model_core::number::Shortest;
-use model_core::{Excitation, Harmonic, IntegrationError, Model, WheelsetTrack};
+use model_core::{Excitation, Harmonic, IntegrationError, Model, Recurrent, WheelsetTrack};
 
 use super::common::{
     bounded, parse_assignment, positive, ten_dof, three_dof, write_trajectory, ModelArgs,
@@ -36,19 +36,20 @@ pub struct SimulateArgs {
     /// Amplitude A0, in the unit of the excited input: of the bogie frame
     /// bounce z0 = A0 cos(2 pi f t) [m] (three-dof, and any model's
     /// `--input`), or of the track z_tk = A0 sin(w t - beta_k) [m] (ten-dof).
+    /// A range `A0:A1:K` runs an ensemble (see `--frequency-hz`).
     #[arg(
         long,
         visible_alias = "amplitude",
         value_name = "A",
         allow_hyphen_values = true
     )]
-    amplitude_m: Option<f64>,
+    amplitude_m: Option<String>,
     /// The input moved by the harmonic excitation (models other than
     /// ten-dof; default: the model's first input); the others stay at rest.
     #[arg(long, value_name = "NAME")]
     input: Option<String>,
     #[command(flatten)]
-    track: SineTrackArgs,
+    track: SimTrackArgs,
     /// All four wheelsets in phase, z_tk = A0 sin(2 pi f t): the limit of
     /// an infinite wavelength (ten-dof; with `--frequency-hz`, no speed).
     #[arg(long)]
@@ -93,11 +94,115 @@ pub struct SimulateArgs {
     /// Write one row every N steps (plus the last one).
     #[arg(long, value_name = "N", default_value_t = 1)]
     every: usize,
-    /// Output CSV file: header `t` then the state names.
+    /// Output CSV file: header `t` then the state names (an ensemble: one
+    /// summary row per run, and its metadata in FILE.json).
     #[arg(long, value_name = "FILE.csv")]
     output: PathBuf,
+    /// Ensembles: the fraction of each run, at its end, over which every
+    /// state's largest modulus and RMS are taken.
+    #[arg(long, value_name = "W", default_value_t = super::ensemble::DEFAULT_WINDOW)]
+    window: f64,
+    /// Ensembles: compute only shard K of N, the runs r (0-based, grid
+    /// order) with r % N == K - 1; `carbody merge` joins the shards.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Ensembles: worker threads (0: rayon's default, all cores or
+    /// RAYON_NUM_THREADS).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    threads: usize,
+    /// RK4: evaluate the harmonic input by sin/cos at every stage time,
+    /// on the step times rounded to numbers, instead of the rotation
+    /// recurrence on the exact grid t = i H (the default; the two agree
+    /// to the rounding of the input's argument).
+    #[arg(long)]
+    plain_input: bool,
+}
+
+/// The sine track flags of `simulate`: those of [`SineTrackArgs`], the
+/// frequency also as a range `F0:F1:N` (an ensemble).
+#[derive(Debug, Args)]
+pub struct SimTrackArgs {
+    /// Excitation frequency f [Hz]: of the bogie frame bounce
+    /// z0 = A cos(2 pi f t) (three-dof), or of the track, whose wavelength
+    /// is then L = v / f (ten-dof, instead of `--wavelength-m`). A range
+    /// `F0:F1:N` (and/or one of `--amplitude-m`) runs an ensemble of
+    /// independent runs in parallel, one summary row each.
+    #[arg(long, value_name = "F", allow_hyphen_values = true)]
+    pub frequency_hz: Option<String>,
+    /// Vehicle speed v on the track [km/h] (ten-dof).
+    #[arg(long, value_name = "V", allow_hyphen_values = true)]
+    pub speed_kmh: Option<f64>,
+    /// Track wavelength L [m] (ten-dof, instead of `--frequency-hz`):
+    /// f = v / L.
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
+    pub wavelength_m: Option<f64>,
+}
+
+/// A value flag that may also be a range `START:END:COUNT`.
+#[derive(Debug, Clone, PartialEq)]
+enum Values {
+    One(f64),
+    Range(Vec<f64>),
+}
+
+fn values(s: Option<&str>, flag: &str) -> Result<Option<Values>, CliError> {
+    let Some(s) = s else { return Ok(None) };
+    if s.contains(':') {
+        return Ok(Some(Values::Range(super::common::parse_range(s, flag)?)));
+    }
+    s.trim()
+        .parse::<f64>()
+        .map(|v| Some(Values::One(v)))
+        .map_err(|_| CliError::BadInput(format!("`{flag}` `{s}`: not a number")))
+}
+
+/// The flags of a single run: one frequency and one amplitude, or `None`
+/// when one of them is a range.
+struct Single {
+    amplitude_m: Option<f64>,
+    track: SineTrackArgs,
+}
+
+fn single(a: &SimulateArgs) -> Result<Option<Single>, CliError> {
+    let amp = values(a.amplitude_m.as_deref(), "--amplitude-m")?;
+    let freq = values(a.track.frequency_hz.as_deref(), "--frequency-hz")?;
+    let one = |v: Option<Values>| match v {
+        None => Some(None),
+        Some(Values::One(x)) => Some(Some(x)),
+        Some(Values::Range(_)) => None,
+    };
+    Ok(match (one(amp), one(freq)) {
+        (Some(amplitude_m), Some(frequency_hz)) => Some(Single {
+            amplitude_m,
+            track: SineTrackArgs {
+                frequency_hz,
+                speed_kmh: a.track.speed_kmh,
+                wavelength_m: a.track.wavelength_m,
+            },
+        }),
+        _ => None,
+    })
+}
+
+/// The values of an ensemble flag: a range, or one value as a range of one.
+fn ensemble_values(s: Option<&str>, flag: &str) -> Result<Vec<f64>, CliError> {
+    match values(s, flag)? {
+        None => Err(CliError::BadInput(format!(
+            "`{flag}` is required for this model"
+        ))),
+        Some(Values::One(v)) => Ok(vec![v]),
+        Some(Values::Range(v)) => Ok(v),
+    }
 }
 pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
+    let Some(one) = single(a)? else {
+        return run_ensemble(a);
+    };
+    if a.shard.is_some() {
+        return Err(CliError::BadInput(
+            "`--shard` applies to ensembles (a range `--frequency-hz F0:F1:N` or `--amplitude-m A0:A1:K`)".into(),
+        ));
+    }
     let duration = positive("--duration-s", a.duration_s)?;
     let dt = positive("--dt-s", a.dt_s)?;
     if a.every == 0 {
@@ -138,8 +243,8 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
     match a.model.builtin()? {
         ModelName::ThreeDof => {
             for (given, flag) in [
-                (a.track.speed_kmh.is_some(), "--speed-kmh"),
-                (a.track.wavelength_m.is_some(), "--wavelength-m"),
+                (one.track.speed_kmh.is_some(), "--speed-kmh"),
+                (one.track.wavelength_m.is_some(), "--wavelength-m"),
                 (a.in_phase, "--in-phase"),
                 (a.track_profile.is_some(), "--track-profile"),
             ] {
@@ -149,16 +254,16 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
                     )));
                 }
             }
-            let amplitude = positive("--amplitude-m", required(a.amplitude_m, "--amplitude-m")?)?;
+            let amplitude = positive("--amplitude-m", required(one.amplitude_m, "--amplitude-m")?)?;
             let frequency = positive(
                 "--frequency-hz",
-                required(a.track.frequency_hz, "--frequency-hz")?,
+                required(one.track.frequency_hz, "--frequency-hz")?,
             )?;
             let model = three_dof(&a.model)?;
             let mut x0 = SVector::<f64, 6>::zeros();
             x0[2] = 1e-4;
             let exc = Harmonic::from_hz(amplitude, frequency);
-            let traj = run_model_with(&model, a, x0, &exc, None, duration, dt)?;
+            let traj = run_model_with(&model, a, x0, &Recurrent(exc), None, duration, dt)?;
             write_trajectory(&traj, &a.output)
         }
         ModelName::TenDof => {
@@ -167,9 +272,9 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
             x0[9] = 1e-4;
             let traj = if let Some(path) = &a.track_profile {
                 for (given, flag) in [
-                    (a.amplitude_m.is_some(), "--amplitude-m"),
-                    (a.track.frequency_hz.is_some(), "--frequency-hz"),
-                    (a.track.wavelength_m.is_some(), "--wavelength-m"),
+                    (one.amplitude_m.is_some(), "--amplitude-m"),
+                    (one.track.frequency_hz.is_some(), "--frequency-hz"),
+                    (one.track.wavelength_m.is_some(), "--wavelength-m"),
                     (a.in_phase, "--in-phase"),
                 ] {
                     if given {
@@ -178,7 +283,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
                         )));
                     }
                 }
-                let speed = required(a.track.speed_kmh, "--speed-kmh")?;
+                let speed = required(one.track.speed_kmh, "--speed-kmh")?;
                 let track = profile_track(&model, path, speed, duration)?;
                 let note = format!(
                     "track: profile `{}` ({} samples over [{} m, {} m]) at v = {:.3} m/s",
@@ -190,32 +295,285 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
                 );
                 run_model_with(&model, a, x0, &track, Some(&note), duration, dt)?
             } else {
-                let amplitude = required(a.amplitude_m, "--amplitude-m")?;
+                let amplitude = required(one.amplitude_m, "--amplitude-m")?;
                 let track = if a.in_phase {
-                    if a.track.speed_kmh.is_some() || a.track.wavelength_m.is_some() {
+                    if one.track.speed_kmh.is_some() || one.track.wavelength_m.is_some() {
                         return Err(CliError::BadInput(
                             "`--in-phase` takes `--frequency-hz` only, not `--speed-kmh` or `--wavelength-m`".into(),
                         ));
                     }
                     let f = positive(
                         "--frequency-hz",
-                        required(a.track.frequency_hz, "--frequency-hz")?,
+                        required(one.track.frequency_hz, "--frequency-hz")?,
                     )?;
                     WheelsetTrack::in_phase(positive("--amplitude-m", amplitude)?, f)?
                 } else {
-                    let speed = required(a.track.speed_kmh, "--speed-kmh")?;
+                    let speed = required(one.track.speed_kmh, "--speed-kmh")?;
                     sine_track(
                         &model,
                         speed,
-                        a.track.frequency_hz,
-                        a.track.wavelength_m,
+                        one.track.frequency_hz,
+                        one.track.wavelength_m,
                         amplitude,
                     )?
                 };
-                run_model_with(&model, a, x0, &track, Some(&describe(&track)), duration, dt)?
+                let note = describe(&track);
+                run_model_with(&model, a, x0, &Recurrent(track), Some(&note), duration, dt)?
             };
             write_trajectory(&traj, &a.output)
         }
+    }
+}
+
+/// Applies `--init` to `x0` and states the initial state on stderr.
+fn initial_state<M, const NQ: usize, const NX: usize, const NU: usize>(
+    a: &SimulateArgs,
+    x0: &mut SVector<f64, NX>,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    for s in &a.init {
+        let (name, v) = parse_assignment(s, "--init")?;
+        let i = M::state_index(&name).ok_or_else(|| {
+            CliError::BadInput(format!(
+                "unknown state `{name}` in --init; valid: {}",
+                M::STATE_NAMES.join(", ")
+            ))
+        })?;
+        x0[i] = v;
+    }
+    let init: Vec<String> = M::STATE_NAMES
+        .iter()
+        .zip(x0.iter())
+        .filter(|(_, v)| **v != 0.0)
+        .map(|(n, v)| format!("{n}={v}"))
+        .collect();
+    eprintln!(
+        "initial state: {} (all others 0)",
+        if init.is_empty() {
+            "all 0".to_owned()
+        } else {
+            init.join(", ")
+        }
+    );
+    Ok(())
+}
+
+/// The settings of an ensemble shared by every model.
+struct EnsembleSetup {
+    frequencies: Vec<f64>,
+    amplitudes: Vec<f64>,
+    duration: f64,
+    dt: f64,
+    window: f64,
+    shard: Option<super::chart::Shard>,
+    pool: rayon::ThreadPool,
+}
+
+fn ensemble_setup(a: &SimulateArgs, amplitude_flag: &str) -> Result<EnsembleSetup, CliError> {
+    if a.integrator != IntegratorName::Rk4 {
+        return Err(CliError::BadInput(
+            "ensembles integrate with `--integrator rk4`".into(),
+        ));
+    }
+    if a.plain_input {
+        return Err(CliError::BadInput(
+            "`--plain-input` applies to single runs, not ensembles".into(),
+        ));
+    }
+    let frequencies = ensemble_values(a.track.frequency_hz.as_deref(), "--frequency-hz")?;
+    super::common::each(&frequencies, |f| positive("--frequency-hz", f))?;
+    let amplitudes = ensemble_values(a.amplitude_m.as_deref(), amplitude_flag)?;
+    super::common::each(&amplitudes, |v| positive(amplitude_flag, v))?;
+    super::ensemble::check_size(frequencies.len(), amplitudes.len())?;
+    let duration = positive("--duration-s", a.duration_s)?;
+    let dt = positive("--dt-s", a.dt_s)?;
+    bounded(
+        "time steps (`--duration-s` / `--dt-s`)",
+        duration / dt,
+        MAX_STEPS,
+        0.0,
+    )?;
+    let window = super::ensemble::check_window(a.window)?;
+    let shard = a
+        .shard
+        .as_deref()
+        .map(super::chart::Shard::parse)
+        .transpose()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()
+        .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
+    Ok(EnsembleSetup {
+        frequencies,
+        amplitudes,
+        duration,
+        dt,
+        window,
+        shard,
+        pool,
+    })
+}
+
+impl EnsembleSetup {
+    #[allow(clippy::too_many_arguments)]
+    fn run<M, E, const NQ: usize, const NX: usize, const NU: usize>(
+        self,
+        model: &M,
+        names: (&str, &str),
+        excitation: String,
+        amplitude_column: &str,
+        x0: SVector<f64, NX>,
+        excitations: impl Fn(f64, f64) -> Result<E, CliError>,
+        output: &std::path::Path,
+    ) -> Result<(), CliError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        let mut excs = Vec::with_capacity(self.frequencies.len() * self.amplitudes.len());
+        for &f in &self.frequencies {
+            for &amp in &self.amplitudes {
+                excs.push(excitations(f, amp)?);
+            }
+        }
+        let meta = super::ensemble::EnsembleMeta {
+            format: super::ensemble::FORMAT.into(),
+            model: names.0.into(),
+            preset: names.1.into(),
+            params: crate::sway::params_json(model).map_err(|e| CliError::Failed(e.to_string()))?,
+            excitation,
+            amplitude_column: amplitude_column.into(),
+            frequencies_hz: self.frequencies,
+            amplitudes: self.amplitudes,
+            duration_s: self.duration,
+            dt_s: self.dt,
+            window: self.window,
+            states: M::STATE_NAMES.iter().map(|s| (*s).to_owned()).collect(),
+            initial_state: x0.iter().copied().collect(),
+            shard: self.shard,
+        };
+        super::ensemble::run(model, &meta, x0, &excs, &self.pool, output)
+    }
+}
+
+/// `simulate` with a range of frequencies and/or amplitudes, the paper's
+/// models.
+fn run_ensemble(a: &SimulateArgs) -> Result<(), CliError> {
+    match a.model.builtin()? {
+        ModelName::ThreeDof => {
+            super::common::no_track_flags(&[
+                (a.track.speed_kmh.is_some(), "--speed-kmh"),
+                (a.track.wavelength_m.is_some(), "--wavelength-m"),
+                (a.in_phase, "--in-phase"),
+                (a.track_profile.is_some(), "--track-profile"),
+            ])?;
+            let setup = ensemble_setup(a, "--amplitude-m")?;
+            let model = three_dof(&a.model)?;
+            let mut x0 = SVector::<f64, 6>::zeros();
+            x0[2] = 1e-4;
+            initial_state::<crate::models::ThreeDof, 3, 6, 1>(a, &mut x0)?;
+            setup.run(
+                &model,
+                (ModelName::ThreeDof.name(), &a.model.preset),
+                "bogie frame bounce z0 = A cos(2 pi f t)".into(),
+                "amplitude_m",
+                x0,
+                |f, amp| Ok(Recurrent(Harmonic::from_hz(amp, f))),
+                &a.output,
+            )
+        }
+        ModelName::TenDof => {
+            if a.track_profile.is_some() || a.track.wavelength_m.is_some() {
+                return Err(CliError::BadInput(
+                    "ensembles of the ten-dof take `--frequency-hz` with `--speed-kmh` or `--in-phase`,                      not `--wavelength-m` or `--track-profile`"
+                        .into(),
+                ));
+            }
+            let setup = ensemble_setup(a, "--amplitude-m")?;
+            let model = ten_dof(&a.model)?;
+            let mut x0 = SVector::<f64, 20>::zeros();
+            x0[9] = 1e-4;
+            initial_state::<crate::models::TenDof, 10, 20, 4>(a, &mut x0)?;
+            let (excitation, speed) = if a.in_phase {
+                if a.track.speed_kmh.is_some() {
+                    return Err(CliError::BadInput(
+                        "`--in-phase` takes `--frequency-hz` only, not `--speed-kmh`".into(),
+                    ));
+                }
+                (
+                    "track: all wheelsets in phase, z_tk = A sin(2 pi f t)".to_owned(),
+                    None,
+                )
+            } else {
+                let v = required(a.track.speed_kmh, "--speed-kmh")?;
+                super::track::speed_mps(v)?;
+                (
+                    format!("track: z_tk = A sin(2 pi f t - beta_k) at {v} km/h, L_r = v / f"),
+                    Some(v),
+                )
+            };
+            setup.run(
+                &model,
+                (ModelName::TenDof.name(), &a.model.preset),
+                excitation,
+                "amplitude_m",
+                x0,
+                |f, amp| {
+                    Ok(Recurrent(match speed {
+                        None => WheelsetTrack::in_phase(amp, f)?,
+                        Some(v) => sine_track(&model, v, Some(f), None, amp)?,
+                    }))
+                },
+                &a.output,
+            )
+        }
+    }
+}
+
+/// `simulate` with a range of frequencies and/or amplitudes, any
+/// registered model.
+fn run_model_ensemble<M, const NQ: usize, const NX: usize, const NU: usize>(
+    b: &super::common::Built<M>,
+    a: &SimulateArgs,
+) -> Result<(), CliError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    super::common::no_track_flags(&[
+        (a.track.speed_kmh.is_some(), "--speed-kmh"),
+        (a.track.wavelength_m.is_some(), "--wavelength-m"),
+        (a.in_phase, "--in-phase"),
+        (a.track_profile.is_some(), "--track-profile"),
+    ])?;
+    let setup = ensemble_setup(a, "--amplitude")?;
+    let input = super::common::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
+    let mut x0 = b.model.rest_state();
+    if let Some(roll) = crate::sway::roles_of::<M, NQ, NX, NU>().roll {
+        x0[roll] += 1e-4;
+    }
+    initial_state::<M, NQ, NX, NU>(a, &mut x0)?;
+    setup.run(
+        &b.model,
+        (&b.name, &b.preset),
+        format!(
+            "{} = A cos(2 pi f t), other inputs at rest",
+            M::INPUT_NAMES[input]
+        ),
+        "amplitude",
+        x0,
+        |f, amp| Ok(Recurrent(Harmonic::from_hz(amp, f).on_input::<NU>(input))),
+        &a.output,
+    )
+}
+
+/// An excitation without its recurrence: sampled at every stage time.
+struct Sampled<'a, E>(&'a E);
+
+impl<const NU: usize, E: Excitation<NU>> Excitation<NU> for Sampled<'_, E> {
+    fn sample(&self, t: f64) -> model_core::InputSample<NU> {
+        self.0.sample(t)
     }
 }
 
@@ -238,35 +596,17 @@ where
     E: Excitation<NU>,
     Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
 {
-    for s in &a.init {
-        let (name, v) = parse_assignment(s, "--init")?;
-        let i = M::state_index(&name).ok_or_else(|| {
-            CliError::BadInput(format!(
-                "unknown state `{name}` in --init; valid: {}",
-                M::STATE_NAMES.join(", ")
-            ))
-        })?;
-        x0[i] = v;
-    }
-    let init: Vec<String> = M::STATE_NAMES
-        .iter()
-        .zip(x0.iter())
-        .filter(|(_, v)| **v != 0.0)
-        .map(|(n, v)| format!("{n}={v}"))
-        .collect();
     if let Some(note) = note {
         eprintln!("{note}");
     }
-    eprintln!(
-        "initial state: {} (all others 0)",
-        if init.is_empty() {
-            "all 0".to_owned()
-        } else {
-            init.join(", ")
-        }
-    );
+    initial_state::<M, NQ, NX, NU>(a, &mut x0)?;
     let spacing = dt * a.every as f64;
     let traj = match a.integrator {
+        IntegratorName::Rk4 if a.plain_input => {
+            Rk4::new(dt)
+                .with_every(a.every)
+                .integrate(model, &Sampled(exc), 0.0, x0, duration)
+        }
         IntegratorName::Rk4 => Rk4::new(dt)
             .with_every(a.every)
             .integrate(model, exc, 0.0, x0, duration),
@@ -312,6 +652,14 @@ where
     M: Model<NQ, NX, NU>,
     Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
 {
+    let Some(one) = single(a)? else {
+        return run_model_ensemble(b, a);
+    };
+    if a.shard.is_some() {
+        return Err(CliError::BadInput(
+            "`--shard` applies to ensembles (a range `--frequency-hz F0:F1:N` or `--amplitude A0:A1:K`)".into(),
+        ));
+    }
     let duration = positive("--duration-s", a.duration_s)?;
     let dt = positive("--dt-s", a.dt_s)?;
     if a.every == 0 {
@@ -322,13 +670,13 @@ where
         positive("--atol", a.atol)?;
     }
     super::common::no_track_flags(&[
-        (a.track.speed_kmh.is_some(), "--speed-kmh"),
-        (a.track.wavelength_m.is_some(), "--wavelength-m"),
+        (one.track.speed_kmh.is_some(), "--speed-kmh"),
+        (one.track.wavelength_m.is_some(), "--wavelength-m"),
         (a.in_phase, "--in-phase"),
         (a.track_profile.is_some(), "--track-profile"),
     ])?;
     let input = super::common::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
-    let amplitude = required(a.amplitude_m, "--amplitude")?;
+    let amplitude = required(one.amplitude_m, "--amplitude")?;
     if !amplitude.is_finite() {
         return Err(CliError::BadInput(format!(
             "`--amplitude` must be finite, got {amplitude}"
@@ -336,7 +684,7 @@ where
     }
     let frequency = positive(
         "--frequency-hz",
-        required(a.track.frequency_hz, "--frequency-hz")?,
+        required(one.track.frequency_hz, "--frequency-hz")?,
     )?;
     let mut x0 = b.model.rest_state();
     if let Some(roll) = crate::sway::roles_of::<M, NQ, NX, NU>().roll {
@@ -347,6 +695,6 @@ where
         "excitation: {} = {amplitude} cos(2 pi {frequency} t), other inputs at rest",
         M::INPUT_NAMES[input]
     );
-    let traj = run_model_with(&b.model, a, x0, &exc, Some(&note), duration, dt)?;
+    let traj = run_model_with(&b.model, a, x0, &Recurrent(exc), Some(&note), duration, dt)?;
     write_trajectory(&traj, &a.output)
 }

@@ -30,8 +30,8 @@ use super::stepper::{finite_augmented, Stepper};
 use super::trajectory::{Outcome, Stats, Trajectory};
 use super::validate::{at_least_one, finite_positive, finite_state, require, span};
 use crate::error::IntegrationError;
-use crate::excitation::Excitation;
-use crate::model::Model;
+use crate::excitation::{two_sum, Excitation, HarmonicForm};
+use crate::model::{InputSample, Model};
 
 /// Right-hand-side evaluations of one RK4 step.
 const RHS_PER_STEP: usize = 4;
@@ -142,9 +142,14 @@ impl Rk4 {
         let expected = (n / every).saturating_add(2).min(1 << 20);
         traj.t.reserve(expected);
         traj.x.reserve(expected);
+        // A counter rather than `i % every`: no division in the loop.
+        let mut next = every;
         let end = self.run(model, excitation, t0, x0, t_end, n, |i, t, x| {
-            if i % every == 0 || i == n {
+            if i == next || i == n || i == 0 {
                 traj.push(t, *x);
+                if i == next {
+                    next = next.saturating_add(every);
+                }
             }
         })?;
         traj.outcome = end.outcome;
@@ -208,6 +213,12 @@ impl Rk4 {
 
     /// The stepping loop: `n` steps, `on_sample(i, t, x)` after step `i`
     /// (and for `i = 0` with the initial state).
+    ///
+    /// An excitation sample at the end of a step is the next step's first
+    /// when the two times are the same number (always on a grid from
+    /// `t0 = 0`), so a step samples the excitation twice, not three times,
+    /// with the same result. An excitation with a
+    /// [`Excitation::recurrence`] is evaluated by [`run_recurrent`].
     #[allow(clippy::too_many_arguments)]
     fn run<M, E, F, const NQ: usize, const NX: usize, const NU: usize>(
         &self,
@@ -225,19 +236,41 @@ impl Rk4 {
         F: FnMut(usize, f64, &SVector<f64, NX>),
     {
         finite_state(&M::STATE_NAMES, t0, &x0)?;
-        let mut x = x0;
-        let mut t = t0;
-        on_sample(0, t, &x);
-        for i in 1..=n {
-            // Times from the index, not by summation, so they do not drift.
-            let t_next = grid_time(t0, t_end, self.dt, i, n);
-            rk4_step_inplace(model, excitation, t, &mut x, t_next - t);
-            t = t_next;
-            finite_state(&M::STATE_NAMES, t, &x)?;
-            on_sample(i, t, &x);
-        }
+        let x = if let Some(form) = excitation.recurrence().filter(|_| n > 1) {
+            let grid = Grid {
+                t0,
+                t_end,
+                dt: self.dt,
+                n,
+            };
+            run_recurrent(model, &form, &grid, x0, on_sample)?
+        } else {
+            let mut x = x0;
+            let mut t = t0;
+            on_sample(0, t, &x);
+            let mut u0 = excitation.sample(t);
+            for i in 1..=n {
+                // Times from the index, not by summation, so they do not drift.
+                let t_next = grid_time(t0, t_end, self.dt, i, n);
+                let h = t_next - t;
+                let t_mid = t + 0.5 * h;
+                let t_one = t + h;
+                let u_mid = excitation.sample(t_mid);
+                let u1 = excitation.sample(t_one);
+                rk4_stages(model, &mut x, h, &u0, &u_mid, &u1);
+                t = t_next;
+                finite_state(&M::STATE_NAMES, t, &x)?;
+                on_sample(i, t, &x);
+                u0 = if t_one == t_next {
+                    u1
+                } else {
+                    excitation.sample(t_next)
+                };
+            }
+            x
+        };
         Ok(FinalState {
-            t,
+            t: if n == 0 { t0 } else { t_end },
             x,
             outcome: Outcome::Reached,
             stats: Stats {
@@ -247,6 +280,128 @@ impl Rk4 {
             },
         })
     }
+}
+
+/// Half steps in a block of the rotation recurrence: a block of 128 RK4
+/// steps starts from `sin`/`cos` of its first time.
+const BLOCK_HALF_STEPS: usize = 256;
+
+/// The time grid of a run: `n` steps of `dt` from `t0`, the last one
+/// ending exactly at `t_end`.
+#[derive(Debug, Clone, Copy)]
+struct Grid {
+    t0: f64,
+    t_end: f64,
+    dt: f64,
+    n: usize,
+}
+
+impl Grid {
+    fn time(&self, i: usize) -> f64 {
+        grid_time(self.t0, self.t_end, self.dt, i, self.n)
+    }
+
+    /// `t0 + i dt` exactly, as a number and a correction below its last
+    /// place (`i < 2^53`: the conversion is exact; the product's error by
+    /// a fused multiply-add, the sum's by two-sum).
+    fn exact_time(&self, i: usize) -> (f64, f64) {
+        let k = i as f64;
+        let q = k * self.dt;
+        let q_err = k.mul_add(self.dt, -q);
+        let (hi, sum_err) = two_sum(self.t0, q);
+        (hi, q_err + sum_err)
+    }
+}
+
+/// `(sin, cos)` of `omega m dt / 2` for `m = 0 ..= BLOCK_HALF_STEPS`.
+struct RotationTable {
+    sc: [(f64, f64); BLOCK_HALF_STEPS + 1],
+}
+
+impl RotationTable {
+    fn new(omega: f64, dt: f64) -> Self {
+        let half = 0.5 * dt;
+        let mut sc = [(0.0, 1.0); BLOCK_HALF_STEPS + 1];
+        for (m, v) in sc.iter_mut().enumerate() {
+            *v = (omega * (m as f64 * half)).sin_cos();
+        }
+        Self { sc }
+    }
+
+    /// The phases `sc0` advanced by `m` half steps:
+    /// `sin(a + b) = sin a cos b + cos a sin b`,
+    /// `cos(a + b) = cos a cos b - sin a sin b`.
+    #[inline(always)]
+    fn advance<const NU: usize>(&self, sc0: &[(f64, f64); NU], m: usize) -> [(f64, f64); NU] {
+        let (sb, cb) = self.sc[m];
+        core::array::from_fn(|k| {
+            let (sa, ca) = sc0[k];
+            (sa * cb + ca * sb, ca * cb - sa * sb)
+        })
+    }
+}
+
+/// The stepping loop of [`Rk4::run`] for an excitation with harmonic
+/// forms ([`crate::Recurrent`]): the stage times of each block of
+/// `BLOCK_HALF_STEPS / 2` steps are reached from `sin`/`cos` of the exact
+/// argument at the block's first time by one rotation each, through a
+/// table of `omega m dt / 2` (each value within a few ulp of the exact
+/// sine and cosine, without drift along the run). Every step but the last
+/// is of the size `dt` (the exact grid `t0 + i dt`, where the plain loop
+/// steps between its times rounded to numbers); the last one, which may
+/// be shortened, ends exactly at `t_end` and samples the excitation
+/// directly. The samples passed to `on_sample` carry the plain loop's
+/// times.
+fn run_recurrent<M, F, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    form: &HarmonicForm<NU>,
+    grid: &Grid,
+    x0: SVector<f64, NX>,
+    mut on_sample: F,
+) -> Result<SVector<f64, NX>, IntegrationError>
+where
+    M: Model<NQ, NX, NU>,
+    F: FnMut(usize, f64, &SVector<f64, NX>),
+{
+    let table = RotationTable::new(form.omega, grid.dt);
+    let n = grid.n;
+    let dt = grid.dt;
+    let mut x = x0;
+    on_sample(0, grid.t0, &x);
+    let mut i = 0;
+    while i < n {
+        // The block's first time t0 + i dt, exactly, as a number and a
+        // correction below its last place (i < 2^53: exact conversion).
+        let (t_hi, t_lo) = grid.exact_time(i);
+        let anchor = form.phases_accurate(t_hi, t_lo);
+        let mut u0 = form.from_phases(&anchor);
+        let steps = (BLOCK_HALF_STEPS / 2).min(n - i);
+        for m in 1..=steps {
+            let idx = i + m;
+            if idx < n {
+                let u_mid = form.from_phases(&table.advance(&anchor, 2 * m - 1));
+                let u1 = form.from_phases(&table.advance(&anchor, 2 * m));
+                rk4_stages(model, &mut x, dt, &u0, &u_mid, &u1);
+                let t = grid.time(idx);
+                finite_state(&M::STATE_NAMES, t, &x)?;
+                on_sample(idx, t, &x);
+                u0 = u1;
+            } else {
+                // The last step, from the exact t0 + (n - 1) dt, ends
+                // exactly at t_end (t_end - t_hi is exact: Sterbenz).
+                let (t_hi, t_lo) = grid.exact_time(idx - 1);
+                let h = (grid.t_end - t_hi) - t_lo;
+                let (mid_hi, mid_err) = two_sum(t_hi, 0.5 * h);
+                let u_mid = form.from_phases(&form.phases_accurate(mid_hi, mid_err + t_lo));
+                let u1 = form.from_phases(&form.phases_accurate(grid.t_end, 0.0));
+                rk4_stages(model, &mut x, h, &u0, &u_mid, &u1);
+                finite_state(&M::STATE_NAMES, grid.t_end, &x)?;
+                on_sample(idx, grid.t_end, &x);
+            }
+        }
+        i += steps;
+    }
+    Ok(x)
 }
 
 /// One classic RK4 step of size `h` (s) from state `x` at time `t` (s);
@@ -287,13 +442,31 @@ pub fn rk4_step_inplace<M, E, const NQ: usize, const NX: usize, const NU: usize>
     let u0 = excitation.sample(t);
     let u_mid = excitation.sample(t + half);
     let u1 = excitation.sample(t + h);
+    rk4_stages(model, x, h, &u0, &u_mid, &u1);
+}
+
+/// The stages and the combination of one RK4 step of size `h` from `x`,
+/// in place, given the input samples at the step's start, midpoint and
+/// end.
+#[inline(always)]
+fn rk4_stages<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    x: &mut SVector<f64, NX>,
+    h: f64,
+    u0: &InputSample<NU>,
+    u_mid: &InputSample<NU>,
+    u1: &InputSample<NU>,
+) where
+    M: Model<NQ, NX, NU>,
+{
+    let half = 0.5 * h;
     // Component loops rather than vector expressions: the same
     // arithmetic, which the compiler keeps in registers for small NX.
     let stage = |k: &SVector<f64, NX>, c: f64| SVector::<f64, NX>::from_fn(|j, _| x[j] + c * k[j]);
-    let k1 = model.rhs(x, &u0);
-    let k2 = model.rhs(&stage(&k1, half), &u_mid);
-    let k3 = model.rhs(&stage(&k2, half), &u_mid);
-    let k4 = model.rhs(&stage(&k3, h), &u1);
+    let k1 = model.rhs(x, u0);
+    let k2 = model.rhs(&stage(&k1, half), u_mid);
+    let k3 = model.rhs(&stage(&k2, half), u_mid);
+    let k4 = model.rhs(&stage(&k3, h), u1);
     let sixth = h / 6.0;
     for j in 0..NX {
         x[j] += (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * sixth;
