@@ -425,8 +425,12 @@ impl Cx<'_> {
 fn emit_rhs(cx: &Cx<'_>) -> TokenStream {
     let (cr, nx, args) = (&cx.m.crate_path, cx.nx, cx.args());
     let (pre, out) = cx.block(&cx.eq.rhs);
+    // Always inlined: inside an integrator's loop the parameter-only
+    // subexpressions (divisions by the inertias, products of parameters)
+    // are then computed once for the whole run instead of once per call;
+    // a large model's rhs (the 10-DOF) is otherwise left out of line.
     quote! {
-        #[inline]
+        #[inline(always)]
         fn rhs(&self, #args) -> #cr::nalgebra::SVector<f64, #nx> {
             #pre
             #cr::nalgebra::SVector::<f64, #nx>::from([#(#out),*])
