@@ -329,6 +329,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
 fn initial_state<M, const NQ: usize, const NX: usize, const NU: usize>(
     a: &SimulateArgs,
     x0: &mut SVector<f64, NX>,
+    note: Option<&str>,
 ) -> Result<(), CliError>
 where
     M: Model<NQ, NX, NU>,
@@ -349,6 +350,10 @@ where
         .filter(|(_, v)| **v != 0.0)
         .map(|(n, v)| format!("{n}={v}"))
         .collect();
+    // After the checks: bad input prints its one message line only.
+    if let Some(note) = note {
+        eprintln!("{note}");
+    }
     eprintln!(
         "initial state: {} (all others 0)",
         if init.is_empty() {
@@ -473,7 +478,7 @@ fn run_ensemble(a: &SimulateArgs) -> Result<(), CliError> {
             let model = three_dof(&a.model)?;
             let mut x0 = SVector::<f64, 6>::zeros();
             x0[2] = 1e-4;
-            initial_state::<crate::models::ThreeDof, 3, 6, 1>(a, &mut x0)?;
+            initial_state::<crate::models::ThreeDof, 3, 6, 1>(a, &mut x0, None)?;
             setup.run(
                 &model,
                 (ModelName::ThreeDof.name(), &a.model.preset),
@@ -495,7 +500,7 @@ fn run_ensemble(a: &SimulateArgs) -> Result<(), CliError> {
             let model = ten_dof(&a.model)?;
             let mut x0 = SVector::<f64, 20>::zeros();
             x0[9] = 1e-4;
-            initial_state::<crate::models::TenDof, 10, 20, 4>(a, &mut x0)?;
+            initial_state::<crate::models::TenDof, 10, 20, 4>(a, &mut x0, None)?;
             let (excitation, speed) = if a.in_phase {
                 if a.track.speed_kmh.is_some() {
                     return Err(CliError::BadInput(
@@ -553,7 +558,7 @@ where
     if let Some(roll) = crate::sway::roles_of::<M, NQ, NX, NU>().roll {
         x0[roll] += 1e-4;
     }
-    initial_state::<M, NQ, NX, NU>(a, &mut x0)?;
+    initial_state::<M, NQ, NX, NU>(a, &mut x0, None)?;
     setup.run(
         &b.model,
         (&b.name, &b.preset),
@@ -596,10 +601,7 @@ where
     E: Excitation<NU>,
     Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
 {
-    if let Some(note) = note {
-        eprintln!("{note}");
-    }
-    initial_state::<M, NQ, NX, NU>(a, &mut x0)?;
+    initial_state::<M, NQ, NX, NU>(a, &mut x0, note)?;
     let spacing = dt * a.every as f64;
     let traj = match a.integrator {
         IntegratorName::Rk4 if a.plain_input => {
