@@ -11,6 +11,7 @@ mod cli_fuzz;
 mod cli_support;
 mod common;
 mod continuation;
+mod ensemble_cli;
 mod language;
 mod platform_cli;
 mod reproduce_cli;

@@ -7,4 +7,5 @@ mod airspring;
 mod continuation;
 mod integrators;
 mod mms;
+mod recurrence;
 mod resonance;
