@@ -474,3 +474,38 @@ mod tests {
         );
     }
 }
+
+/// A table as CSV text through the `csv` crate (quoting as needed):
+/// `header`, then one record per row.
+pub fn csv_text<R>(what: &str, header: &[String], rows: R) -> Result<String, CliError>
+where
+    R: IntoIterator<Item = Vec<String>>,
+{
+    let fail = |e: &dyn std::fmt::Display| CliError::Failed(format!("cannot write {what}: {e}"));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(header).map_err(|e| fail(&e))?;
+    for rec in rows {
+        w.write_record(&rec).map_err(|e| fail(&e))?;
+    }
+    let bytes = w.into_inner().map_err(|e| fail(&e))?;
+    String::from_utf8(bytes).map_err(|e| fail(&e))
+}
+
+/// The harmonic excitation of a generic model's JSON outputs.
+#[derive(Debug, serde::Serialize)]
+pub struct Excited<'a> {
+    /// The excited input.
+    pub input: &'a str,
+    /// `u = A cos(2 pi f t)`.
+    pub form: String,
+}
+
+impl<'a> Excited<'a> {
+    /// The excitation of `input`.
+    pub fn of(input: &'a str) -> Self {
+        Self {
+            input,
+            form: format!("{input} = A cos(2 pi f t)"),
+        }
+    }
+}

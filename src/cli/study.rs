@@ -33,8 +33,8 @@ use serde::Serialize;
 use serde_json::json;
 
 use super::common::{
-    count_in, input_index, json_text, parse_range, three_dof, Built, ModelArgs, ModelName,
-    MAX_POINTS, MAX_THREADS,
+    count_in, csv_text, input_index, json_text, parse_range, three_dof, Built, Excited, ModelArgs,
+    ModelName, MAX_POINTS, MAX_THREADS,
 };
 use super::error::CliError;
 use super::sway_args::{SearchArgs, SwayMethodArgs};
@@ -269,7 +269,7 @@ struct GenericStudy<'a> {
     model: &'a str,
     preset: &'a str,
     params: serde_json::Value,
-    excitation: serde_json::Value,
+    excitation: Excited<'a>,
     vary: Vary<'a>,
     method: &'static str,
     frequency: StudyFrequencyJson,
@@ -294,9 +294,7 @@ struct StudyFrequencyJson {
 /// The CSV of a generic study: the parameter, then
 /// `frequency_hz,bounce_frequency_hz,sway_frequency_hz,sway_radius_m,threshold_amplitude,no_threshold_below,outcome,reason`.
 fn generic_study_csv(name: &str, points: &[GenericStudyPoint]) -> Result<String, CliError> {
-    let fail = |e: csv::Error| CliError::Failed(format!("cannot write the study table: {e}"));
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record([
+    let header = [
         name,
         "frequency_hz",
         "bounce_frequency_hz",
@@ -306,11 +304,11 @@ fn generic_study_csv(name: &str, points: &[GenericStudyPoint]) -> Result<String,
         "no_threshold_below",
         "outcome",
         "reason",
-    ])
-    .map_err(fail)?;
+    ]
+    .map(String::from);
     let opt = |v: Option<f64>| v.map(|v| Shortest(v).to_string()).unwrap_or_default();
-    for p in points {
-        w.write_record([
+    let records = points.iter().map(|p| {
+        vec![
             Shortest(p.value).to_string(),
             opt(p.frequency_hz),
             opt(p.bounce_frequency_hz),
@@ -320,13 +318,9 @@ fn generic_study_csv(name: &str, points: &[GenericStudyPoint]) -> Result<String,
             opt(p.no_threshold_below),
             p.outcome.clone(),
             p.reason.clone().unwrap_or_default(),
-        ])
-        .map_err(fail)?;
-    }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| CliError::Failed(format!("cannot write the study table: {e}")))?;
-    String::from_utf8(bytes).map_err(|e| CliError::Failed(e.to_string()))
+        ]
+    });
+    csv_text("the study table", &header, records)
 }
 
 /// `study` for any registered model: the Floquet or numerical threshold
@@ -380,10 +374,7 @@ where
                 model: &b.name,
                 preset: &b.preset,
                 params: sway::params_json(&b.model)?,
-                excitation: serde_json::json!({
-                    "input": input_name,
-                    "form": format!("{input_name} = A cos(2 pi f t)"),
-                }),
+                excitation: Excited::of(input_name),
                 vary: Vary {
                     name: &name,
                     unit: info.unit,

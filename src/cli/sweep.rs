@@ -45,8 +45,8 @@ use serde::Serialize;
 use serde_json::json;
 
 use super::common::{
-    count_in, input_index, json_text, three_dof, time_steps, Built, ModelArgs, ModelName,
-    MAX_POINTS, MAX_THREADS,
+    count_in, csv_text, input_index, json_text, three_dof, time_steps, Built, Excited, ModelArgs,
+    ModelName, MAX_POINTS, MAX_THREADS,
 };
 use super::error::CliError;
 use super::sway_args::{DetuningArg, ProjectionArg, SwayArg};
@@ -477,12 +477,6 @@ struct GenericSweepMeta<'a> {
 }
 
 #[derive(Debug, Serialize)]
-struct Excited<'a> {
-    input: &'a str,
-    form: String,
-}
-
-#[derive(Debug, Serialize)]
 #[serde(untagged)]
 enum Fixed {
     Amplitude { amplitude: f64 },
@@ -493,42 +487,33 @@ enum Fixed {
 /// for every DOF `<dof>_h1,<dof>_h05,<dof>_hpp`, then
 /// `converged,reseeded,t_end_s`.
 fn generic_sweep_csv(dofs: &[&str], rows: &[GenericSweepRow]) -> Result<String, CliError> {
-    let fail = |e: csv::Error| CliError::Failed(format!("cannot write the sweep table: {e}"));
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let mut header = vec![
-        "direction".to_owned(),
-        "frequency_hz".into(),
-        "amplitude".into(),
-    ];
+    let mut header: Vec<String> = ["direction", "frequency_hz", "amplitude"]
+        .map(String::from)
+        .to_vec();
     for d in dofs {
         header.extend([format!("{d}_h1"), format!("{d}_h05"), format!("{d}_hpp")]);
     }
-    header.extend(["converged".into(), "reseeded".into(), "t_end_s".into()]);
-    w.write_record(&header).map_err(fail)?;
-    for r in rows {
+    header.extend(["converged", "reseeded", "t_end_s"].map(String::from));
+    let records = rows.iter().map(|r| {
         let mut rec = vec![
             r.direction.to_owned(),
             Shortest(r.frequency_hz).to_string(),
             Shortest(r.amplitude).to_string(),
         ];
         for d in &r.dofs {
-            rec.extend([
-                Shortest(d.first_harmonic).to_string(),
-                Shortest(d.half_harmonic).to_string(),
-                Shortest(d.half_peak_to_peak).to_string(),
-            ]);
+            rec.extend(
+                [d.first_harmonic, d.half_harmonic, d.half_peak_to_peak]
+                    .map(|v| Shortest(v).to_string()),
+            );
         }
         rec.extend([
             r.converged.to_string(),
             r.reseeded.to_string(),
             Shortest(r.t_end_s).to_string(),
         ]);
-        w.write_record(&rec).map_err(fail)?;
-    }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| CliError::Failed(format!("cannot write the sweep table: {e}")))?;
-    String::from_utf8(bytes).map_err(|e| CliError::Failed(e.to_string()))
+        rec
+    });
+    csv_text("the sweep table", &header, records)
 }
 
 /// `sweep` for any registered model: the steady amplitudes of every DOF
@@ -651,10 +636,7 @@ where
         model: &b.name,
         preset: &b.preset,
         params: sway::params_json(model)?,
-        excitation: Excited {
-            input: input_name,
-            form: format!("{input_name} = A cos(2 pi f t)"),
-        },
+        excitation: Excited::of(input_name),
         over: match over {
             SweepOver::Frequency => "frequency",
             _ => "amplitude",
