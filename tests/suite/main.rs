@@ -25,4 +25,3 @@ mod ten_dof_threshold;
 mod three_dof_air;
 mod three_dof_dynamics;
 mod three_dof_equations;
-mod ui;

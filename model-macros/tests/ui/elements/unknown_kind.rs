@@ -1,0 +1,11 @@
+model_macros::vehicle_model! {
+    struct Osc {
+        params { m: f64 = 1.0, k: f64 = 10.0, a: f64 = 1.0 }
+        dofs { z: m }
+        elements {
+            s: quadratic_sprng(k, a, z),
+        }
+    }
+}
+
+fn main() {}

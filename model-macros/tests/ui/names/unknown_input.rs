@@ -1,0 +1,12 @@
+model_macros::vehicle_model! {
+    struct Osc {
+        params { m: f64 = 1.0, k: f64 = 10.0 }
+        inputs { z0 }
+        dofs { z: m }
+        elements {
+            s: spring(k, z - z00),
+        }
+    }
+}
+
+fn main() {}

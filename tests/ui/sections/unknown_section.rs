@@ -1,8 +1,0 @@
-carbody::vehicle_model! {
-    struct Osc {
-        parms { m: f64 = 1.0 }
-        dofs { z: m }
-    }
-}
-
-fn main() {}
