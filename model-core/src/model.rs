@@ -124,6 +124,27 @@ pub trait Model<const NQ: usize, const NX: usize, const NU: usize>: Sync {
     /// Analytic Jacobian `d rhs / d x`.
     fn jacobian(&self, x: &SVector<f64, NX>, u: &InputSample<NU>) -> SMatrix<f64, NX, NX>;
 
+    /// The product `jacobian(x, u) * m`: a stage of the variational
+    /// equations `Phi' = J Phi` that the integrators solve for monodromy
+    /// matrices and sensitivities.
+    ///
+    /// The default forms the Jacobian and multiplies. `vehicle_model!`
+    /// generates a product that knows the Jacobian's structure: it skips
+    /// the structural zeros and copies the rows of the kinematic identity
+    /// `q' = q'` instead of multiplying them by 1. The sums run over the
+    /// same columns in the same ascending order as nalgebra's product, so
+    /// the two agree bit for bit (up to the sign of a zero) wherever the
+    /// entries are finite.
+    #[inline]
+    fn jacobian_mul(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &InputSample<NU>,
+        m: &SMatrix<f64, NX, NX>,
+    ) -> SMatrix<f64, NX, NX> {
+        self.jacobian(x, u) * m
+    }
+
     /// Analytic Jacobians of the right-hand side with respect to the inputs
     /// and their rates.
     fn input_jacobian(&self, x: &SVector<f64, NX>, u: &InputSample<NU>) -> InputJacobian<NX, NU>;

@@ -453,6 +453,61 @@ fn emit_jacobian(cx: &Cx<'_>) -> TokenStream {
     }
 }
 
+/// `jacobian(x, u) * m` without forming the Jacobian: each row sums only
+/// its structurally nonzero entries, in ascending column order (nalgebra's
+/// order, so the result is the same bit for bit), and an entry that is the
+/// constant 1 or -1 (the kinematic rows `q' = q'`) copies the row of `m`.
+fn emit_jacobian_mul(cx: &Cx<'_>) -> TokenStream {
+    let (cr, nx, args) = (&cx.m.crate_path, cx.nx, cx.args());
+    let a = &cx.eq.arena;
+    let flat: Vec<Id> = cx.eq.jac.iter().flatten().copied().collect();
+    let (pre, outs) = cx.block(&flat);
+    let mut entries = TokenStream::new();
+    let mut rows = TokenStream::new();
+    for r in 0..nx {
+        let mut sum: Option<TokenStream> = None;
+        for k in 0..nx {
+            let id = flat[r * nx + k];
+            if a.is_zero(id) {
+                continue;
+            }
+            let term = match a.as_const(id) {
+                Some(1.0) => quote!(m[(#k, c)]),
+                Some(-1.0) => quote!((-m[(#k, c)])),
+                _ => {
+                    let name = format_ident!("j_{}_{}", r, k);
+                    let e = &outs[r * nx + k];
+                    entries.extend(quote!(let #name: f64 = #e;));
+                    quote!((#name * m[(#k, c)]))
+                }
+            };
+            sum = Some(match sum {
+                None => term,
+                Some(s) => quote!(#s + #term),
+            });
+        }
+        if let Some(s) = sum {
+            rows.extend(quote!(out[(#r, c)] = #s;));
+        }
+    }
+    quote! {
+        #[inline]
+        fn jacobian_mul(
+            &self,
+            #args,
+            m: &#cr::nalgebra::SMatrix<f64, #nx, #nx>,
+        ) -> #cr::nalgebra::SMatrix<f64, #nx, #nx> {
+            #pre
+            #entries
+            let mut out = #cr::nalgebra::SMatrix::<f64, #nx, #nx>::zeros();
+            for c in 0..#nx {
+                #rows
+            }
+            out
+        }
+    }
+}
+
 fn emit_input_jacobian(cx: &Cx<'_>) -> TokenStream {
     let (cr, nx, nu, args) = (&cx.m.crate_path, cx.nx, cx.nu, cx.args());
     let a = &cx.eq.arena;
@@ -737,6 +792,7 @@ pub fn generate(m: &ir::Model, eq: &Equations) -> TokenStream {
     let functions = [
         emit_rhs(&cx),
         emit_jacobian(&cx),
+        emit_jacobian_mul(&cx),
         emit_input_jacobian(&cx),
         emit_mass_matrix(&cx),
         emit_linear_mck(&cx),

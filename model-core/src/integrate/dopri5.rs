@@ -898,7 +898,7 @@ impl Dopri5 {
     {
         let names = &M::STATE_NAMES;
         let k1 = Self::start_derivative(model, excitation, *t, x, work)?;
-        let p1 = model.jacobian(x, &excitation.sample(*t)) * *phi;
+        let p1 = model.jacobian_mul(x, &excitation.sample(*t), phi);
         let tol = self.tol;
         loop {
             let (last, h, t_new) =
@@ -908,7 +908,7 @@ impl Dopri5 {
             // k_i = f(y_i, u_i), P_i = J(y_i, u_i) Y_i.
             let stage = |y: SVector<f64, NX>, yp: SMatrix<f64, NX, NX>, tt: f64| {
                 let u = excitation.sample(tt);
-                (model.rhs(&y, &u), model.jacobian(&y, &u) * yp)
+                (model.rhs(&y, &u), model.jacobian_mul(&y, &u, &yp))
             };
             let (k2, p2) = stage(x0 + k1 * (h * A21), f0 + p1 * (h * A21), tc + C2 * h);
             let (k3, p3) = stage(

@@ -659,7 +659,8 @@ pub fn rk4_variational_step_inplace<M, E, const NQ: usize, const NX: usize, cons
     let u4 = excitation.sample(t + h);
     // Component loops rather than vector and matrix expressions: the same
     // arithmetic in the same order (bit for bit), without the temporaries.
-    // The products with the Jacobian stay nalgebra's.
+    // The products with the Jacobian are the model's `jacobian_mul`, which
+    // for a generated model skips the Jacobian's structural zeros.
     let x_stage = |k: &SVector<f64, NX>, c: f64| {
         let mut y = *x;
         for j in 0..NX {
@@ -675,16 +676,16 @@ pub fn rk4_variational_step_inplace<M, E, const NQ: usize, const NX: usize, cons
         m
     };
     let k1 = model.rhs(x, &u1);
-    let p1 = model.jacobian(x, &u1) * *phi;
+    let p1 = model.jacobian_mul(x, &u1, phi);
     let x2 = x_stage(&k1, half);
     let k2 = model.rhs(&x2, &u2);
-    let p2 = model.jacobian(&x2, &u2) * phi_stage(&p1, half);
+    let p2 = model.jacobian_mul(&x2, &u2, &phi_stage(&p1, half));
     let x3 = x_stage(&k2, half);
     let k3 = model.rhs(&x3, &u2);
-    let p3 = model.jacobian(&x3, &u2) * phi_stage(&p2, half);
+    let p3 = model.jacobian_mul(&x3, &u2, &phi_stage(&p2, half));
     let x4 = x_stage(&k3, h);
     let k4 = model.rhs(&x4, &u4);
-    let p4 = model.jacobian(&x4, &u4) * phi_stage(&p3, h);
+    let p4 = model.jacobian_mul(&x4, &u4, &phi_stage(&p3, h));
     for j in 0..NX {
         x[j] += (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * sixth;
     }

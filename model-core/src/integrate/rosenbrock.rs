@@ -795,7 +795,7 @@ impl Rodas4 {
         };
         let stage = |tt: f64, y: &SVector<f64, NX>, yp: &SMatrix<f64, NX, NX>| {
             let u = excitation.sample(tt);
-            (model.rhs(y, &u), model.jacobian(y, &u) * yp)
+            (model.rhs(y, &u), model.jacobian_mul(y, &u, yp))
         };
         let inv_h = 1.0 / h;
         let ft = &cache.f_t;
