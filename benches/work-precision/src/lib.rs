@@ -246,6 +246,20 @@ pub enum Side {
 pub const SIDES: [Side; 3] = [Side::Carbody, Side::Diffsol, Side::DiffsolFaer];
 
 impl Side {
+    /// Its name on the command line.
+    pub fn token(self) -> &'static str {
+        match self {
+            Self::Carbody => "carbody",
+            Self::Diffsol => "diffsol",
+            Self::DiffsolFaer => "diffsol-faer",
+        }
+    }
+
+    /// The side with that command-line name.
+    pub fn from_token(token: &str) -> Option<Self> {
+        SIDES.into_iter().find(|s| s.token() == token)
+    }
+
     /// Its name in the tables.
     pub fn name(self) -> &'static str {
         match self {

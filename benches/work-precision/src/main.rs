@@ -2,10 +2,14 @@
 //!
 //! ```text
 //! work-precision [report] [--rounds N]   accuracy, steps and alternating timings (default 11 rounds)
-//! work-precision time SIDE [--repeat N]  N sweeps at each rtol of the comparison by one side
-//!                                        (carbody | diffsol | diffsol-faer), for alternating
-//!                                        whole-process runs
+//! work-precision time SIDE [--repeat N]  N sweeps at each rtol of the curves by one side
+//!                                        (carbody | diffsol | diffsol-faer), then its errors
+//! work-precision combine < LINES         the ratios at equal accuracy of alternating `time` runs
 //! ```
+//!
+//! Times are the CPU time of the measuring thread where the system
+//! reports it (`/proc/thread-self/schedstat`), else wall time; the output
+//! says which.
 
 use std::hint::black_box;
 use std::process::ExitCode;
@@ -17,20 +21,57 @@ use work_precision::{
     Reference, Run, Side, ATOL_PER_RTOL, CURVE_RTOLS, FREQUENCIES_HZ, REFERENCE_DT_S, RTOLS, SIDES,
 };
 
+/// The CPU time (s) of the calling thread, where the system reports it.
+fn cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns as f64 * 1e-9)
+}
+
+/// A stopwatch on the thread's CPU time, or on wall time where that is
+/// not reported.
+#[derive(Debug, Clone, Copy)]
+enum Stopwatch {
+    Cpu(f64),
+    Wall(Instant),
+}
+
+impl Stopwatch {
+    fn start() -> Self {
+        match cpu_seconds() {
+            Some(s) => Self::Cpu(s),
+            None => Self::Wall(Instant::now()),
+        }
+    }
+
+    /// Seconds since the start.
+    fn seconds(self) -> f64 {
+        match self {
+            Self::Cpu(s0) => cpu_seconds().map_or(f64::NAN, |s| s - s0),
+            Self::Wall(t0) => t0.elapsed().as_secs_f64(),
+        }
+    }
+
+    fn clock_name(self) -> &'static str {
+        match self {
+            Self::Cpu(_) => "thread CPU time",
+            Self::Wall(_) => "wall time",
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
         None | Some("report") => count_flag(&args, "--rounds", 11).map(report),
-        Some("time") => {
-            let side = match args.get(1).map(String::as_str) {
-                Some("carbody") => Ok(Side::Carbody),
-                Some("diffsol") => Ok(Side::Diffsol),
-                Some("diffsol-faer") => Ok(Side::DiffsolFaer),
-                _ => Err("time: expected `carbody`, `diffsol` or `diffsol-faer`".to_string()),
-            };
-            side.and_then(|s| count_flag(&args, "--repeat", 20).map(|n| time(s, n)))
-        }
-        Some(other) => Err(format!("unknown command `{other}`; valid: report, time")),
+        Some("time") => match args.get(1).and_then(|a| Side::from_token(a)) {
+            Some(side) => count_flag(&args, "--repeat", 20).map(|n| time(side, n)),
+            None => Err("time: expected `carbody`, `diffsol` or `diffsol-faer`".to_string()),
+        },
+        Some("combine") => combine(std::io::stdin().lines().map_while(Result::ok)),
+        Some(other) => Err(format!(
+            "unknown command `{other}`; valid: report, time, combine"
+        )),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -60,24 +101,38 @@ fn load() -> String {
         .unwrap_or_else(|| "unknown".to_string())
 }
 
-/// Wall time (s) of one whole sweep by `side` at `rtol`.
+/// Time (s) of one whole sweep by `side` at `rtol`.
 fn timed_sweep(model: &ThreeDof, side: Side, rtol: f64) -> f64 {
-    let start = Instant::now();
+    let watch = Stopwatch::start();
     black_box(sweep(black_box(model), side, rtol));
-    start.elapsed().as_secs_f64()
+    watch.seconds()
 }
 
+/// One line per rtol of the curves: the side, the rtol, the error of
+/// its sweep and the time of `repeat` sweeps (s), as `combine` reads them.
 fn time(side: Side, repeat: usize) {
     let m = model();
-    for &rtol in &RTOLS {
-        let start = Instant::now();
+    let clock = Stopwatch::start().clock_name();
+    // One untimed sweep at each rtol first (the first touches of the
+    // code and data would otherwise go to the first timing).
+    for &rtol in &CURVE_RTOLS {
+        black_box(sweep(black_box(&m), side, rtol));
+    }
+    let mut seconds = Vec::new();
+    for &rtol in &CURVE_RTOLS {
+        let watch = Stopwatch::start();
         for _ in 0..repeat {
             black_box(sweep(black_box(&m), side, rtol));
         }
-        let s = start.elapsed().as_secs_f64();
+        seconds.push(watch.seconds());
+    }
+    let refs = references(&m);
+    for (&rtol, s) in CURVE_RTOLS.iter().zip(seconds) {
+        let e = sweep_error(&sweep(&m, side, rtol), &refs);
         println!(
-            "{} rtol={rtol:e} repeat={repeat} seconds={s:.6}",
-            side.name()
+            "side={} rtol={rtol:e} error={e:e} repeat={repeat} seconds={s:.6} clock={}",
+            side.token(),
+            clock.replace(' ', "_")
         );
     }
 }
@@ -110,6 +165,7 @@ fn curve_index(rtol: f64) -> usize {
 
 fn report(rounds: usize) {
     println!("load at start: {}", load());
+    println!("clock: {}", Stopwatch::start().clock_name());
     let m = model();
     let f_list: Vec<String> = FREQUENCIES_HZ.iter().map(|f| f.to_string()).collect();
     println!(
@@ -183,7 +239,7 @@ fn report(rounds: usize) {
 
     println!(
         "\ntimes at equal rtol ({rounds} alternating rounds, one whole sweep of 5 runs \
-         each; median wall time; median of the per-round ratios):"
+         each; median time; median of the per-round ratios):"
     );
     println!("| rtol | solver | median [ms] | ratio carbody / solver |");
     println!("| --- | --- | --- | --- |");
@@ -276,4 +332,124 @@ fn at_error(
         }
     }
     (times, ratios)
+}
+
+/// One `time` process: its side, and per rtol of the curves the error
+/// and the time of one sweep (s).
+#[derive(Debug, Clone)]
+struct Process {
+    side: Side,
+    curve: Vec<(f64, f64)>,
+}
+
+/// The value of `key=` in a `time` line.
+fn field<'a>(line: &'a str, key: &str) -> Option<&'a str> {
+    line.split_whitespace()
+        .find_map(|w| w.strip_prefix(key)?.strip_prefix('='))
+}
+
+/// Reads the lines of `time` processes (each a block of one line per
+/// rtol of the curves) and prints, for the i-th carbody process paired
+/// with the i-th process of each peer, the ratio carbody / peer at equal
+/// accuracy at each rtol of the comparison, anchored on either side.
+fn combine(lines: impl Iterator<Item = String>) -> Result<(), String> {
+    let mut processes: Vec<Process> = Vec::new();
+    let mut clock = None;
+    for line in lines {
+        let Some(token) = field(&line, "side") else {
+            continue;
+        };
+        let side = Side::from_token(token).ok_or(format!("unknown side in `{line}`"))?;
+        let num = |key: &str| -> Result<f64, String> {
+            field(&line, key)
+                .and_then(|v| v.parse::<f64>().ok())
+                .ok_or(format!("no {key} in `{line}`"))
+        };
+        let (rtol, e, repeat, s) = (num("rtol")?, num("error")?, num("repeat")?, num("seconds")?);
+        clock = field(&line, "clock").map(str::to_string).or(clock);
+        let k = curve_index(rtol);
+        let fresh = match processes.last() {
+            Some(p) => p.side != side || p.curve.len() == CURVE_RTOLS.len(),
+            None => true,
+        };
+        if fresh {
+            if k != 0 {
+                return Err(format!(
+                    "a process block must start at rtol {:e}",
+                    CURVE_RTOLS[0]
+                ));
+            }
+            processes.push(Process {
+                side,
+                curve: Vec::new(),
+            });
+        }
+        let Some(p) = processes.last_mut() else {
+            return Err("no process".to_string());
+        };
+        if p.curve.len() != k {
+            return Err(format!("rtol {rtol:e} out of order"));
+        }
+        p.curve.push((e, s / repeat));
+    }
+    if processes.iter().any(|p| p.curve.len() != CURVE_RTOLS.len()) {
+        return Err("an incomplete process block".to_string());
+    }
+    let of =
+        |side: Side| -> Vec<&Process> { processes.iter().filter(|p| p.side == side).collect() };
+    let carbody = of(Side::Carbody);
+    println!("clock: {}", clock.unwrap_or_else(|| "unknown".to_string()));
+    println!("| peer | pairs | anchor | rtol | error | carbody [ms] | peer [ms] | ratio carbody / peer (min, max) |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    for &peer in &SIDES[1..] {
+        let peers = of(peer);
+        let pairs = carbody.len().min(peers.len());
+        if pairs == 0 {
+            continue;
+        }
+        for &rtol in &RTOLS {
+            let k = curve_index(rtol);
+            for anchor_is_carbody in [true, false] {
+                let mut ratios = Vec::new();
+                let (mut tc, mut tp) = (Vec::new(), Vec::new());
+                let mut e = f64::NAN;
+                for (c, p) in carbody.iter().zip(&peers) {
+                    let (anchor, other) = if anchor_is_carbody { (c, p) } else { (p, c) };
+                    let (ea, ta) = anchor.curve[k];
+                    e = ea;
+                    if let Some(to) = time_at_error(&other.curve, ea) {
+                        let (a, b) = if anchor_is_carbody {
+                            (ta, to)
+                        } else {
+                            (to, ta)
+                        };
+                        tc.push(a);
+                        tp.push(b);
+                        ratios.push(a / b);
+                    }
+                }
+                let name = if anchor_is_carbody {
+                    Side::Carbody
+                } else {
+                    peer
+                }
+                .name();
+                if ratios.is_empty() {
+                    println!("| {} | {pairs} | {name} | {rtol:e} | {e:.2e} | outside the other curve | | |", peer.name());
+                    continue;
+                }
+                let lo = ratios.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = ratios.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                println!(
+                    "| {} | {} | {name} | {rtol:e} | {e:.2e} | {:.3} | {:.3} | {:.3} ({lo:.3}, {hi:.3}) |",
+                    peer.name(),
+                    ratios.len(),
+                    1e3 * median(&tc),
+                    1e3 * median(&tp),
+                    median(&ratios)
+                );
+            }
+        }
+    }
+    Ok(())
 }
