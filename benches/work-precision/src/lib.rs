@@ -299,6 +299,38 @@ pub fn sweep_error(runs: &[Run], references: &[Reference]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The rtol at which `side`'s sweep error is `target` within 1 %, by
+/// bisection on `log rtol` between `rtol_lo` and `rtol_hi` (the error
+/// grows with rtol over this problem's range; the bracket must hold the
+/// target). Returns the rtol and the error it gives; after 40 halvings,
+/// the last midpoint.
+pub fn matched_rtol(
+    model: &ThreeDof,
+    refs: &[Reference],
+    side: Side,
+    target: f64,
+    rtol_lo: f64,
+    rtol_hi: f64,
+) -> (f64, f64) {
+    let (mut lo, mut hi) = (rtol_lo.ln(), rtol_hi.ln());
+    let mut best = (f64::NAN, f64::NAN);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        let rtol = mid.exp();
+        let e = sweep_error(&sweep(model, side, rtol), refs);
+        best = (rtol, e);
+        if (e / target).ln().abs() < 0.01 {
+            break;
+        }
+        if e > target {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    best
+}
+
 /// The median of `values` (the mean of the middle two for an even count).
 pub fn median(values: &[f64]) -> f64 {
     let mut v = values.to_vec();
