@@ -17,8 +17,9 @@ use std::time::Instant;
 
 use carbody::models::ThreeDof;
 use work_precision::{
-    error, median, model, reference_with_dt, references, sweep, sweep_error, time_at_error,
-    Reference, Run, Side, ATOL_PER_RTOL, CURVE_RTOLS, FREQUENCIES_HZ, REFERENCE_DT_S, RTOLS, SIDES,
+    error, matched_rtol, median, model, reference_with_dt, references, sweep, sweep_error,
+    time_at_error, Reference, Run, Side, ATOL_PER_RTOL, CURVE_RTOLS, FREQUENCIES_HZ,
+    REFERENCE_DT_S, RTOLS, SIDES,
 };
 
 /// The CPU time (s) of the calling thread, where the system reports it.
@@ -216,6 +217,28 @@ fn report(rounds: usize) {
                 a.rhs_evals
             );
             acc[s].push(a);
+        }
+    }
+
+    println!(
+        "\nthe peers' work at carbody's error (their rtol found by bisection to 1 % of the error):"
+    );
+    println!("| rtol | carbody error | peer | peer rtol | peer error | steps | rejected | rhs evals | carbody rhs evals |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    for &rtol in &RTOLS {
+        let k = curve_index(rtol);
+        let target = acc[0][k].error;
+        for &side in &SIDES[1..] {
+            let (r, e) = matched_rtol(&m, &refs, side, target, 0.3 * rtol, 30.0 * rtol);
+            let a = accuracy(&sweep(&m, side, r), &refs);
+            println!(
+                "| {rtol:e} | {target:.3e} | {} | {r:.4e} | {e:.3e} | {} | {} | {} | {} |",
+                side.name(),
+                a.steps,
+                a.rejected,
+                a.rhs_evals,
+                acc[0][k].rhs_evals
+            );
         }
     }
 
