@@ -26,7 +26,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::stepper::{finite_augmented, Stepper};
+use super::stepper::{check_limit, finite_augmented, Stepper};
 use super::trajectory::{Outcome, Stats, Trajectory};
 use super::validate::{at_least_one, finite_positive, finite_state, require, span};
 use crate::error::IntegrationError;
@@ -633,6 +633,107 @@ impl<const NX: usize> Stepper<NX> for Rk4 {
         *t = t_new;
         Ok(())
     }
+
+    /// [`Stepper::step_inplace`] until `t_limit`, with the excitation
+    /// sample at a step's end taken as the next step's first where the two
+    /// times are the same number: the same steps bit for bit, with two
+    /// excitation samples a step where the grid allows it instead of three.
+    fn advance_inplace<M, E, const NQ: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t: &mut f64,
+        x: &mut SVector<f64, NX>,
+        t_limit: f64,
+        work: &mut Rk4Work,
+    ) -> Result<(), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        check_limit(*t, t_limit)?;
+        let mut carried = EndSample::None;
+        while *t < t_limit {
+            let start = *t;
+            let (h, t_new) = self.grid_step(start, t_limit, work);
+            let (u0, u_mid, t_one, u1) = carried.samples(excitation, start, h);
+            let mut y = *x;
+            rk4_stages(model, &mut y, h, &u0, &u_mid, &u1);
+            work.stats.steps += 1;
+            work.stats.rhs_evals += RHS_PER_STEP;
+            finite_augmented(&M::STATE_NAMES, start + h, &y, None)?;
+            *x = y;
+            *t = t_new;
+            carried = EndSample::At(t_one, u1);
+        }
+        Ok(())
+    }
+
+    /// [`Stepper::variational_step_inplace`] until `t_limit`, reusing the
+    /// end sample as [`Rk4`]'s `advance_inplace` does.
+    fn advance_variational_inplace<M, E, const NQ: usize, const NU: usize>(
+        &self,
+        model: &M,
+        excitation: &E,
+        t: &mut f64,
+        x: &mut SVector<f64, NX>,
+        phi: &mut SMatrix<f64, NX, NX>,
+        t_limit: f64,
+        work: &mut Rk4Work,
+    ) -> Result<(), IntegrationError>
+    where
+        M: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        check_limit(*t, t_limit)?;
+        let mut carried = EndSample::None;
+        while *t < t_limit {
+            let start = *t;
+            let (h, t_new) = self.grid_step(start, t_limit, work);
+            let (u1, u2, t_one, u4) = carried.samples(excitation, start, h);
+            let (mut y, mut p) = (*x, *phi);
+            rk4_variational_stages(model, &mut y, &mut p, h, &u1, &u2, &u4);
+            work.stats.steps += 1;
+            work.stats.rhs_evals += RHS_PER_STEP;
+            finite_augmented(&M::STATE_NAMES, start + h, &y, Some(&p))?;
+            *x = y;
+            *phi = p;
+            *t = t_new;
+            carried = EndSample::At(t_one, u4);
+        }
+        Ok(())
+    }
+}
+
+/// The excitation sample at the end of the previous step, if any.
+enum EndSample<const NU: usize> {
+    None,
+    At(f64, InputSample<NU>),
+}
+
+impl<const NU: usize> EndSample<NU> {
+    /// The samples of a step of size `h` from `start`, at the start, the
+    /// midpoint and the end, with the end's time: the start's is the
+    /// carried one when its time is `start` exactly.
+    #[inline(always)]
+    fn samples<E: Excitation<NU>>(
+        self,
+        excitation: &E,
+        start: f64,
+        h: f64,
+    ) -> (InputSample<NU>, InputSample<NU>, f64, InputSample<NU>) {
+        let first = match self {
+            EndSample::At(t, u) if t == start => u,
+            _ => excitation.sample(start),
+        };
+        let t_one = start + h;
+        (
+            first,
+            excitation.sample(start + 0.5 * h),
+            t_one,
+            excitation.sample(t_one),
+        )
+    }
 }
 
 /// One classic RK4 step of size `h` (s) from time `t` (s) of the state `x`
@@ -653,10 +754,29 @@ pub fn rk4_variational_step_inplace<M, E, const NQ: usize, const NX: usize, cons
     E: Excitation<NU>,
 {
     let half = 0.5 * h;
-    let sixth = h / 6.0;
     let u1 = excitation.sample(t);
     let u2 = excitation.sample(t + half);
     let u4 = excitation.sample(t + h);
+    rk4_variational_stages(model, x, phi, h, &u1, &u2, &u4);
+}
+
+/// The stages and the combination of one variational RK4 step of size `h`
+/// from `(x, phi)`, in place, given the input samples at the step's
+/// start, midpoint and end.
+#[inline(always)]
+fn rk4_variational_stages<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    x: &mut SVector<f64, NX>,
+    phi: &mut SMatrix<f64, NX, NX>,
+    h: f64,
+    u1: &InputSample<NU>,
+    u2: &InputSample<NU>,
+    u4: &InputSample<NU>,
+) where
+    M: Model<NQ, NX, NU>,
+{
+    let half = 0.5 * h;
+    let sixth = h / 6.0;
     // Component loops rather than vector and matrix expressions: the same
     // arithmetic in the same order (bit for bit), without the temporaries.
     // The products with the Jacobian are the model's `jacobian_mul`, which
@@ -675,17 +795,17 @@ pub fn rk4_variational_step_inplace<M, E, const NQ: usize, const NX: usize, cons
         }
         m
     };
-    let k1 = model.rhs(x, &u1);
-    let p1 = model.jacobian_mul(x, &u1, phi);
+    let k1 = model.rhs(x, u1);
+    let p1 = model.jacobian_mul(x, u1, phi);
     let x2 = x_stage(&k1, half);
-    let k2 = model.rhs(&x2, &u2);
-    let p2 = model.jacobian_mul(&x2, &u2, &phi_stage(&p1, half));
+    let k2 = model.rhs(&x2, u2);
+    let p2 = model.jacobian_mul(&x2, u2, &phi_stage(&p1, half));
     let x3 = x_stage(&k2, half);
-    let k3 = model.rhs(&x3, &u2);
-    let p3 = model.jacobian_mul(&x3, &u2, &phi_stage(&p2, half));
+    let k3 = model.rhs(&x3, u2);
+    let p3 = model.jacobian_mul(&x3, u2, &phi_stage(&p2, half));
     let x4 = x_stage(&k3, h);
-    let k4 = model.rhs(&x4, &u4);
-    let p4 = model.jacobian_mul(&x4, &u4, &phi_stage(&p3, h));
+    let k4 = model.rhs(&x4, u4);
+    let p4 = model.jacobian_mul(&x4, u4, &phi_stage(&p3, h));
     for j in 0..NX {
         x[j] += (k1[j] + (k2[j] + k3[j]) * 2.0 + k4[j]) * sixth;
     }

@@ -1369,3 +1369,79 @@ fn sample_counts_are_bounded() {
         .integrate(&p.model, &p.excitation, 0.0, p.x0, 1.0);
     assert!(ok.is_ok());
 }
+
+/// A counting wrapper: how many times the integrator sampled the input.
+struct Counted<'a> {
+    inner: &'a Harmonic,
+    calls: std::sync::atomic::AtomicUsize,
+}
+
+impl Excitation<1> for Counted<'_> {
+    fn sample(&self, t: f64) -> InputSample<1> {
+        self.calls
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.inner.sample(t)
+    }
+}
+
+/// RK4's `advance_inplace` and `advance_variational_inplace` reuse the
+/// end sample of a step as the next one's first where the two times are
+/// the same number; the steps must stay those of `step_inplace` and
+/// `variational_step_inplace` called one by one (the trait's default
+/// loops), bit for bit, and the reuse must actually happen.
+#[test]
+fn rk4_advance_reuses_end_samples_without_changing_a_bit() {
+    let p = forced();
+    // 0.1 s steps from 0 to 7.3 s: `i dt + dt` and `(i + 1) dt` differ
+    // at some steps of this grid, so both branches run.
+    let rk4 = Rk4::new(0.1);
+    let (t0, t_end) = (0.0, 7.3);
+    let by_steps = |variational: bool| {
+        let mut work = Stepper::<2>::work(&rk4);
+        let (mut t, mut x, mut phi) = (t0, p.x0, SMatrix::<f64, 2, 2>::identity());
+        while t < t_end {
+            let r = if variational {
+                rk4.variational_step_inplace(
+                    &p.model,
+                    &p.excitation,
+                    &mut t,
+                    &mut x,
+                    &mut phi,
+                    t_end,
+                    &mut work,
+                )
+            } else {
+                rk4.step_inplace(&p.model, &p.excitation, &mut t, &mut x, t_end, &mut work)
+            };
+            assert!(r.is_ok());
+        }
+        (t, x, phi)
+    };
+    let counted = Counted {
+        inner: &p.excitation,
+        calls: std::sync::atomic::AtomicUsize::new(0),
+    };
+    let mut work = Stepper::<2>::work(&rk4);
+    let (mut t, mut x) = (t0, p.x0);
+    assert!(rk4
+        .advance_inplace(&p.model, &counted, &mut t, &mut x, t_end, &mut work)
+        .is_ok());
+    let (ts, xs, _) = by_steps(false);
+    assert_eq!((t, x), (ts, xs));
+    let steps = <Rk4 as Stepper<2>>::stats(&work).steps;
+    let plain_calls = counted.calls.swap(0, std::sync::atomic::Ordering::Relaxed);
+    assert_eq!(steps, 73);
+    assert!(
+        plain_calls < 3 * steps && plain_calls > 2 * steps,
+        "{plain_calls} samples in {steps} steps"
+    );
+
+    let mut work = Stepper::<2>::work(&rk4);
+    let (mut t, mut x, mut phi) = (t0, p.x0, SMatrix::<f64, 2, 2>::identity());
+    assert!(rk4
+        .advance_variational_inplace(&p.model, &counted, &mut t, &mut x, &mut phi, t_end, &mut work)
+        .is_ok());
+    assert_eq!((t, x, phi), by_steps(true));
+    let calls = counted.calls.load(std::sync::atomic::Ordering::Relaxed);
+    assert_eq!(calls, plain_calls);
+}
