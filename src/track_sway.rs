@@ -35,12 +35,13 @@
 //! and `in_phase` after `frequency_hz`.
 
 use model_core::{two_bogie_distances, Model, TrackError, WheelsetTrack};
-use serde_json::{json, Value};
+use serde_json::Value;
 
 use crate::models::TenDof;
 use crate::sway::{
-    floquet_search, numerical_search, params_json, sway_mode, threshold_json_of, SwayError,
-    ThresholdHead, ThresholdMethod, ThresholdReport, ThresholdRequest,
+    floquet_search, numerical_search, param_values, sway_mode, to_json_value, ExcitationJson,
+    SwayError, ThresholdHead, ThresholdMethod, ThresholdOutput, ThresholdReport, ThresholdRequest,
+    TrackJson,
 };
 
 #[cfg(doc)]
@@ -146,18 +147,18 @@ impl SineTrack {
     }
 
     /// The `excitation` object of the threshold JSON.
-    fn excitation_json(&self) -> Value {
+    fn excitation_json(&self) -> ExcitationJson {
         let form = if self.in_phase {
             "z_tk = A sin(2 pi f t), all wheelsets in phase, f = v / L"
         } else {
             "z_tk = A sin(2 pi f t - beta_k), beta_k = 2 pi d_k / L, f = v / L"
         };
-        json!({
-            "input": TenDof::INPUT_NAMES.join(", "),
-            "form": form,
-            "wheelset_distances_m": self.base.distances_m(),
-            "phase_lags_rad": self.phase_lags_rad(),
-        })
+        ExcitationJson {
+            input: TenDof::INPUT_NAMES.join(", "),
+            form: form.to_owned(),
+            wheelset_distances_m: Some(self.base.distances_m()),
+            phase_lags_rad: Some(self.phase_lags_rad()),
+        }
     }
 }
 
@@ -201,7 +202,7 @@ pub fn track_threshold(
 /// The JSON of `carbody threshold --model ten-dof`: the contract of
 /// [`crate::sway::threshold_json`] with `speed_kmh`, `wavelength_m` and
 /// `in_phase` after `frequency_hz`, and the track's wheelset distances
-/// and phase lags in `excitation`.
+/// and phase lags in `excitation` ([`track_threshold_output`]).
 ///
 /// # Errors
 /// [`SwayError::Param`] (not expected).
@@ -212,18 +213,34 @@ pub fn track_threshold_json(
     request: &ThresholdRequest,
     report: &ThresholdReport,
 ) -> Result<Value, SwayError> {
+    Ok(to_json_value(&track_threshold_output(
+        model, preset, track, request, report,
+    )?))
+}
+
+/// The typed output of `carbody threshold --model ten-dof`.
+///
+/// # Errors
+/// [`SwayError::Param`] (not expected).
+pub fn track_threshold_output(
+    model: &TenDof,
+    preset: &str,
+    track: &SineTrack,
+    request: &ThresholdRequest,
+    report: &ThresholdReport,
+) -> Result<ThresholdOutput, SwayError> {
     let head = ThresholdHead {
         model: TenDof::NAME,
         preset,
-        params: params_json(model)?,
+        params: param_values(model)?,
         excitation: track.excitation_json(),
-        extra: vec![
-            ("speed_kmh", json!(track.speed_kmh())),
-            ("wavelength_m", json!(track.wavelength_m())),
-            ("in_phase", json!(track.in_phase())),
-        ],
+        track: Some(TrackJson {
+            speed_kmh: track.speed_kmh(),
+            wavelength_m: track.wavelength_m(),
+            in_phase: track.in_phase(),
+        }),
     };
-    Ok(threshold_json_of(head, request, report))
+    Ok(ThresholdOutput::new(head, request, report))
 }
 
 #[cfg(test)]

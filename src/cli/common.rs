@@ -377,7 +377,7 @@ pub fn non_negative(name: &str, v: f64) -> Result<f64, CliError> {
 }
 
 /// Pretty JSON text with a final newline.
-pub fn json_text(v: &serde_json::Value) -> Result<String, CliError> {
+pub fn json_text<T: serde::Serialize + ?Sized>(v: &T) -> Result<String, CliError> {
     let mut s = serde_json::to_string_pretty(v)
         .map_err(|e| CliError::Failed(format!("cannot format JSON: {e}")))?;
     s.push('\n');

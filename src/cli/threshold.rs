@@ -61,14 +61,14 @@
 
 use clap::{Args, ValueEnum};
 use model_core::Model;
-use serde_json::Value;
 
 use super::common::{emit, json_text, positive, ten_dof, three_dof, ModelArgs, ModelName};
 use super::error::CliError;
 use super::sway_args::{SearchArgs, SwayMethodArgs};
 use super::track::{sine_track_shape, SineTrackArgs};
 use crate::sway;
-use crate::track_sway::{track_threshold, track_threshold_json};
+use crate::sway::{MmsOutput, ThresholdOutput};
+use crate::track_sway::{track_threshold, track_threshold_output};
 
 /// How the threshold is computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -146,7 +146,7 @@ pub fn run(a: &ThresholdArgs) -> Result<(), CliError> {
             let request = request(a, positive("--frequency-hz", f)?)?;
             let model = three_dof(&a.model)?;
             let result = sway::threshold(&model, &request)?;
-            sway::threshold_json(&model, &a.model.preset, &request, &result)?
+            sway::threshold_output(&model, &a.model.preset, &request, &result)?
         }
         ModelName::TenDof => {
             let speed = a.track.speed_kmh.ok_or_else(|| {
@@ -166,7 +166,7 @@ pub fn run(a: &ThresholdArgs) -> Result<(), CliError> {
             )?;
             let request = request(a, track.frequency_hz())?;
             let result = track_threshold(&model, &track, &request)?;
-            track_threshold_json(&model, &a.model.preset, &track, &request, &result)?
+            track_threshold_output(&model, &a.model.preset, &track, &request, &result)?
         }
     };
     let text = match a.format {
@@ -207,82 +207,85 @@ where
     let input = super::common::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
     let request = request(a, positive("--frequency-hz", f)?)?;
     let report = sway::generic_threshold(&b.model, input, &request)?;
-    let json = sway::generic_threshold_json(&b.model, &b.preset, input, &request, &report)?;
+    let output = sway::generic_threshold_output(&b.model, &b.preset, input, &request, &report)?;
     let text = match a.format {
-        ThresholdFormat::Json => json_text(&json)?,
-        ThresholdFormat::Text => summary(&json),
+        ThresholdFormat::Json => json_text(&output)?,
+        ThresholdFormat::Text => summary(&output),
     };
     emit(&text, None)
 }
 
-fn summary(r: &Value) -> String {
-    let f = r["frequency_hz"].as_f64().unwrap_or(f64::NAN);
-    let track = match (r["speed_kmh"].as_f64(), r["wavelength_m"].as_f64()) {
-        (Some(v), Some(l)) => format!(
-            " (track at {v} km/h, L = {l} m, {})",
-            if r["in_phase"] == true {
+fn summary(r: &ThresholdOutput) -> String {
+    let f = r.frequency_hz;
+    let track = match &r.track {
+        Some(t) => format!(
+            " (track at {} km/h, L = {} m, {})",
+            t.speed_kmh,
+            t.wavelength_m,
+            if t.in_phase {
                 "all wheelsets in phase"
             } else {
                 "wheelsets lagging"
             }
         ),
-        _ => String::new(),
+        None => String::new(),
     };
     let head = format!(
         "{} (preset `{}`), {} at {f} Hz{track}, method {}:",
-        r["model"].as_str().unwrap_or("?"),
-        r["preset"].as_str().unwrap_or("?"),
-        r["excitation"]["form"].as_str().unwrap_or("?"),
-        r["method"].as_str().unwrap_or("?"),
+        r.model, r.preset, r.excitation.form, r.method,
     );
-    match r["threshold_amplitude_m"].as_f64() {
-        Some(a) if r["method"] == "mms" && r["mms"]["theory"] == "pair" => {
-            format!(
+    let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
+    let bracket = |k: usize| r.bracket_m.map_or(f64::NAN, |b| b[k]);
+    let Some(a) = r.threshold_amplitude_m else {
+        return format!(
+            "{head}\n  no threshold: {}\n",
+            r.reason.as_deref().unwrap_or("?")
+        );
+    };
+    match (r.method, &r.mms) {
+        ("mms", Some(MmsOutput::Resonance(d))) if d.theory == "pair" => format!(
             "{head}\n  threshold amplitude {a:.6e} (first-order theory of the 2:1 pair: driver \
              {}, parametric mode {})\n",
-            r["mms"]["pair"]["driver"]["label"].as_str().unwrap_or("?"),
-            r["mms"]["pair"]["parametric"]["label"].as_str().unwrap_or("?"),
-        )
-        }
-        Some(a) if r["method"] == "mms" && r["mms"]["theory"] == "parametric" => format!(
+            d.pair.as_ref().map_or("?", |p| p.driver.label.as_str()),
+            d.pair.as_ref().map_or("?", |p| p.parametric.label.as_str()),
+        ),
+        ("mms", Some(MmsOutput::Resonance(d))) if d.theory == "parametric" => format!(
             "{head}\n  threshold amplitude {a:.6e} (first-order theory of the parametric \
              resonance of mode {} under the full linear response)\n",
-            r["mms"]["parametric"]["mode"]["label"]
-                .as_str()
-                .unwrap_or("?"),
+            d.parametric.as_ref().map_or("?", |p| p.mode.label.as_str()),
         ),
-        Some(a) if r["method"] == "mms" => format!(
+        ("mms", mms) => format!(
             "{head}\n  threshold amplitude {a:.6e} m ({} projection, {} detuning; saturated \
              relative bounce {:.6e} m; sway radius {} m)\n",
-            r["settings"]["projection"].as_str().unwrap_or("?"),
-            r["settings"]["detuning"].as_str().unwrap_or("?"),
-            r["mms"]["saturated_relative_bounce_m"]
-                .as_f64()
-                .unwrap_or(f64::NAN),
-            r["sway"]["rho_m"].as_f64().unwrap_or(f64::NAN),
+            r.settings.projection.unwrap_or("?"),
+            r.settings.detuning.unwrap_or("?"),
+            match mms {
+                Some(MmsOutput::CarBody(m)) => nan(m.saturated_relative_bounce_m),
+                _ => f64::NAN,
+            },
+            r.sway.rho_m,
         ),
-        Some(a) if r["method"] == "numerical" => format!(
+        ("numerical", _) => format!(
             "{head}\n  threshold amplitude {a:.6e} m (bracket {} .. {} m, {} interpolation; \
              {} runs of {} s from an initial roll of {} rad along the sway mode)\n",
-            r["bracket_m"][0].as_f64().unwrap_or(f64::NAN),
-            r["bracket_m"][1].as_f64().unwrap_or(f64::NAN),
-            r["numerical"]["interpolation"].as_str().unwrap_or("?"),
-            r["evaluations"].as_u64().unwrap_or(0),
-            r["settings"]["duration_s"].as_f64().unwrap_or(f64::NAN),
-            r["initial_roll_rad"].as_f64().unwrap_or(f64::NAN),
+            bracket(0),
+            bracket(1),
+            r.numerical
+                .as_ref()
+                .and_then(|n| n.interpolation)
+                .unwrap_or("?"),
+            r.evaluations.unwrap_or(0),
+            nan(r.settings.duration_s),
+            nan(r.initial_roll_rad),
         ),
-        Some(a) => format!(
+        _ => format!(
             "{head}\n  threshold amplitude {a:.6e} m (bracket {} .. {} m; \
              max |multiplier| {:.6} below, {:.6} above; initial roll {} rad)\n",
-            r["bracket_m"][0].as_f64().unwrap_or(f64::NAN),
-            r["bracket_m"][1].as_f64().unwrap_or(f64::NAN),
-            r["max_multiplier_below"].as_f64().unwrap_or(f64::NAN),
-            r["max_multiplier_above"].as_f64().unwrap_or(f64::NAN),
-            r["initial_roll_rad"].as_f64().unwrap_or(f64::NAN),
-        ),
-        None => format!(
-            "{head}\n  no threshold: {}\n",
-            r["reason"].as_str().unwrap_or("?")
+            bracket(0),
+            bracket(1),
+            nan(r.max_multiplier_below),
+            nan(r.max_multiplier_above),
+            nan(r.initial_roll_rad),
         ),
     }
 }

@@ -1,26 +1,133 @@
-//! The JSON outputs of the threshold analyses.
+//! The JSON outputs of the threshold analyses, as typed values: each
+//! struct serializes to the keys of the contract, in its order.
+
+use serde::ser::SerializeMap;
 
 use super::*;
 
-/// The excitation text of the JSON outputs.
-pub(super) fn excitation_json() -> Value {
-    let input = ThreeDof::INPUT_NAMES[0];
-    json!({"input": input, "form": format!("{input} = A cos(2 pi f t)")})
+/// Values by name, serialized as a JSON object in their order (the
+/// resolved parameters of a model, a mode shape by DOF).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct NamedValues(pub Vec<(String, f64)>);
+
+impl NamedValues {
+    /// `names` paired with `values` (the shorter of the two decides).
+    pub fn zip<S: AsRef<str>>(names: &[S], values: &[f64]) -> Self {
+        Self(
+            names
+                .iter()
+                .zip(values)
+                .map(|(n, v)| (n.as_ref().to_owned(), *v))
+                .collect(),
+        )
+    }
+
+    /// The value of `name`.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.0.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+    }
+}
+
+impl Serialize for NamedValues {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (name, value) in &self.0 {
+            map.serialize_entry(name, value)?;
+        }
+        map.end()
+    }
+}
+
+/// A typed output as a JSON value (`null` in the impossible case that it
+/// does not serialize: every output here has string keys only).
+pub(crate) fn to_json_value<T: Serialize + ?Sized>(v: &T) -> Value {
+    serde_json::to_value(v).unwrap_or(Value::Null)
+}
+
+/// The `excitation` object of the threshold JSON: the input moved and the
+/// form of its motion.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExcitationJson {
+    /// The input (or inputs, comma-separated).
+    pub input: String,
+    /// Its motion, as a formula.
+    pub form: String,
+    /// The distances of the wheelsets from the first (m): a track only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wheelset_distances_m: Option<[f64; 4]>,
+    /// The phase lags `beta_k` of the wheelsets (rad): a track only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub phase_lags_rad: Option<[f64; 4]>,
+}
+
+impl ExcitationJson {
+    /// `input = A cos(2 pi f t)`.
+    pub fn harmonic(input: &str) -> Self {
+        Self {
+            input: input.to_owned(),
+            form: format!("{input} = A cos(2 pi f t)"),
+            wheelset_distances_m: None,
+            phase_lags_rad: None,
+        }
+    }
+}
+
+/// The `sway` object of the JSON outputs: the sway mode with its radius
+/// and the bounce-to-sway frequency ratio.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SwayJson {
+    /// `lower-centre` or `upper-centre`.
+    pub kind: &'static str,
+    /// Signed sway radius `rho = y_c / theta_c` (m/rad).
+    pub rho_m: f64,
+    /// `|rho|` (m).
+    pub radius_m: f64,
+    /// Sway frequency (Hz).
+    pub frequency_hz: f64,
+    /// Bounce frequency (Hz).
+    pub bounce_frequency_hz: f64,
+    /// Bounce over sway frequency.
+    pub frequency_ratio: f64,
+}
+
+impl From<&SwayMode> for SwayJson {
+    fn from(s: &SwayMode) -> Self {
+        Self {
+            kind: kind_name(s.kind),
+            rho_m: s.rho_m,
+            radius_m: s.rho_m.abs(),
+            frequency_hz: s.frequency_hz,
+            bounce_frequency_hz: s.bounce_frequency_hz,
+            frequency_ratio: s.bounce_frequency_hz / s.frequency_hz,
+        }
+    }
 }
 
 /// The sway mode as JSON.
 pub fn sway_json(s: &SwayMode) -> Value {
-    json!({
-        "kind": kind_name(s.kind),
-        "rho_m": s.rho_m,
-        "radius_m": s.rho_m.abs(),
-        "frequency_hz": s.frequency_hz,
-        "bounce_frequency_hz": s.bounce_frequency_hz,
-        "frequency_ratio": s.bounce_frequency_hz / s.frequency_hz,
-    })
+    to_json_value(&SwayJson::from(s))
 }
 
-/// The resolved parameters of a model as a JSON object, name -> SI value.
+/// The resolved parameters of a model, name -> SI value, in declaration
+/// order.
+///
+/// # Errors
+/// [`SwayError::Param`] (not expected: the names are the model's own).
+pub fn param_values<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+) -> Result<NamedValues, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+{
+    let mut out = Vec::with_capacity(M::PARAMS.len());
+    for p in M::PARAMS {
+        out.push((p.name.to_owned(), model.param(p.name)?));
+    }
+    Ok(NamedValues(out))
+}
+
+/// The resolved parameters of a model as a JSON object, name -> SI value
+/// ([`param_values`]).
 ///
 /// # Errors
 /// [`SwayError::Param`] (not expected: the names are the model's own).
@@ -30,47 +137,80 @@ pub fn params_json<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU>,
 {
-    let mut map = serde_json::Map::new();
-    for p in M::PARAMS {
-        map.insert(p.name.to_owned(), json!(model.param(p.name)?));
-    }
-    Ok(Value::Object(map))
+    Ok(to_json_value(&param_values(model)?))
 }
 
-/// The `settings` object of the threshold JSON for `request`'s method:
-/// every key present, `null` where it does not apply to the method.
+/// The `settings` object of the threshold JSON: every key present for
+/// every method, `null` where it does not apply to the method.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ThresholdSettings {
+    /// RK4 steps per period (floquet).
+    pub steps_per_period: Option<usize>,
+    /// `h |lambda|max` limit of the step (floquet).
+    pub max_h_lambda: Option<f64>,
+    /// Relative shooting tolerance (floquet).
+    pub shooting_tolerance: Option<f64>,
+    /// Amplitudes of the first scan (floquet, numerical).
+    pub scan_points: Option<usize>,
+    /// Bisection tolerance, relative (floquet).
+    pub relative_tolerance: Option<f64>,
+    /// `exact` or `literal` (mms).
+    pub projection: Option<&'static str>,
+    /// `consistent` or `literal` (mms).
+    pub detuning: Option<&'static str>,
+    /// RK4 step (s, numerical).
+    pub dt_s: Option<f64>,
+    /// Run length (s, numerical).
+    pub duration_s: Option<f64>,
+    /// Start of the fitted windows (s, numerical).
+    pub fit_from_s: Option<f64>,
+    /// Refinements of the bracket (numerical).
+    pub refine_rounds: Option<usize>,
+    /// Amplitudes per refinement (numerical).
+    pub refine_points: Option<usize>,
+    /// Cap of the roll envelope over the initial roll (numerical).
+    pub cap_factor: Option<f64>,
+}
+
+impl From<&ThresholdRequest> for ThresholdSettings {
+    fn from(request: &ThresholdRequest) -> Self {
+        let method = request.method;
+        let o = &request.floquet;
+        let n = &request.numerical;
+        let floquet = method == ThresholdMethod::Floquet;
+        let numerical = method == ThresholdMethod::Numerical;
+        let mms = method == ThresholdMethod::Mms;
+        Self {
+            steps_per_period: floquet.then_some(o.floquet.steps_per_period),
+            max_h_lambda: floquet.then_some(o.floquet.max_h_lambda),
+            shooting_tolerance: floquet.then_some(o.floquet.tolerance),
+            scan_points: match method {
+                ThresholdMethod::Floquet => Some(o.scan_points),
+                ThresholdMethod::Numerical => Some(n.scan_points),
+                _ => None,
+            },
+            relative_tolerance: floquet.then_some(o.relative_tolerance),
+            projection: mms.then_some(projection_name(request.projection)),
+            detuning: mms.then_some(detuning_name(request.detuning)),
+            dt_s: numerical.then_some(n.dt_s),
+            duration_s: numerical.then_some(n.duration_s),
+            fit_from_s: numerical.then_some(n.fit_from_s),
+            refine_rounds: numerical.then_some(n.refine_rounds),
+            refine_points: numerical.then_some(n.refine_points),
+            cap_factor: numerical.then_some(n.cap_factor),
+        }
+    }
+}
+
+/// The `settings` object of the threshold JSON for `request`'s method
+/// ([`ThresholdSettings`]).
 pub fn settings_json(request: &ThresholdRequest) -> Value {
-    let method = request.method;
-    let o = &request.floquet;
-    let n = &request.numerical;
-    let only = |m: ThresholdMethod, v: Value| if method == m { v } else { Value::Null };
-    let floquet = |v| only(ThresholdMethod::Floquet, v);
-    let numerical = |v| only(ThresholdMethod::Numerical, v);
-    let mms = |v| only(ThresholdMethod::Mms, v);
-    json!({
-        "steps_per_period": floquet(json!(o.floquet.steps_per_period)),
-        "max_h_lambda": floquet(json!(o.floquet.max_h_lambda)),
-        "shooting_tolerance": floquet(json!(o.floquet.tolerance)),
-        "scan_points": match method {
-            ThresholdMethod::Floquet => json!(o.scan_points),
-            ThresholdMethod::Numerical => json!(n.scan_points),
-            _ => Value::Null,
-        },
-        "relative_tolerance": floquet(json!(o.relative_tolerance)),
-        "projection": mms(json!(projection_name(request.projection))),
-        "detuning": mms(json!(detuning_name(request.detuning))),
-        "dt_s": numerical(json!(n.dt_s)),
-        "duration_s": numerical(json!(n.duration_s)),
-        "fit_from_s": numerical(json!(n.fit_from_s)),
-        "refine_rounds": numerical(json!(n.refine_rounds)),
-        "refine_points": numerical(json!(n.refine_points)),
-        "cap_factor": numerical(json!(n.cap_factor)),
-    })
+    to_json_value(&ThresholdSettings::from(request))
 }
 
 /// The JSON of `carbody threshold` (one contract for every method; see
 /// the command's docs): every key is present for every method, `null`
-/// where it does not apply.
+/// where it does not apply ([`ThresholdOutput`]).
 ///
 /// # Errors
 /// [`SwayError::Param`] (not expected).
@@ -80,14 +220,29 @@ pub fn threshold_json(
     request: &ThresholdRequest,
     report: &ThresholdReport,
 ) -> Result<Value, SwayError> {
+    Ok(to_json_value(&threshold_output(
+        model, preset, request, report,
+    )?))
+}
+
+/// The typed output of `carbody threshold` for the 3-DOF.
+///
+/// # Errors
+/// [`SwayError::Param`] (not expected).
+pub fn threshold_output(
+    model: &ThreeDof,
+    preset: &str,
+    request: &ThresholdRequest,
+    report: &ThresholdReport,
+) -> Result<ThresholdOutput, SwayError> {
     let head = ThresholdHead {
         model: ThreeDof::NAME,
         preset,
-        params: params_json(model)?,
-        excitation: excitation_json(),
-        extra: Vec::new(),
+        params: param_values(model)?,
+        excitation: ExcitationJson::harmonic(ThreeDof::INPUT_NAMES[0]),
+        track: None,
     };
-    Ok(threshold_json_of(head, request, report))
+    Ok(ThresholdOutput::new(head, request, report))
 }
 
 /// What the threshold JSON says about the model and its excitation.
@@ -97,120 +252,250 @@ pub(crate) struct ThresholdHead<'a> {
     /// Preset name.
     pub preset: &'a str,
     /// Resolved parameters.
-    pub params: Value,
+    pub params: NamedValues,
     /// The `excitation` object.
-    pub excitation: Value,
-    /// Further fields of this kind of excitation, placed after
-    /// `frequency_hz`.
-    pub extra: Vec<(&'static str, Value)>,
+    pub excitation: ExcitationJson,
+    /// The track's fields, placed after `frequency_hz`.
+    pub track: Option<TrackJson>,
 }
 
-/// The threshold JSON of [`threshold_json`] for any model and excitation.
-pub(crate) fn threshold_json_of(
-    head: ThresholdHead<'_>,
-    request: &ThresholdRequest,
-    report: &ThresholdReport,
-) -> Value {
-    let null = Value::Null;
-    let (mut below, mut above, mut escape, mut last_stable, mut evaluations) = (
-        null.clone(),
-        null.clone(),
-        null.clone(),
-        null.clone(),
-        null.clone(),
-    );
-    let (mut mms, mut numerical, mut floquet_json) = (null.clone(), null.clone(), null.clone());
-    let method = report.method;
-    match &report.details {
-        ThresholdDetails::Floquet(d) => {
-            below = json!(d.max_multiplier_below);
-            above = json!(d.max_multiplier_above);
-            escape = json!(d.escape_amplitude_m);
-            last_stable = json!(d.last_stable_amplitude_m);
-            evaluations = json!(d.evaluations);
-            floquet_json = json!({
-                "unstable_block": d.unstable_block,
-                "sway_multipliers": d.sway_multipliers,
-                "bounce_multipliers": d.bounce_multipliers,
-                "critical_dofs": d.critical_dofs,
-            });
-        }
-        ThresholdDetails::Numerical(d) => {
-            escape = json!(d.escape_amplitude_m);
-            last_stable = json!(d.last_stable_amplitude_m);
-            evaluations = json!(d.samples.len());
-            numerical = json!({
-                "samples": d.samples,
-                "interpolation": d.interpolation,
-                "initial_state": "rest with theta_c = initial_roll_rad and y_c = rho initial_roll_rad (along the sway mode)",
-                "envelope": "half peak-to-peak theta_c over windows of two excitation periods",
-            });
-        }
-        ThresholdDetails::Resonance(d) => {
-            mms = json!({
-                "theory": d.theory,
-                "pair": d.pair,
-                "parametric": d.parametric,
-            });
-        }
-        ThresholdDetails::Mms(d) => {
-            mms = json!({
-                "threshold_forcing_m_s2": d.threshold_forcing_m_s2,
-                "saturated_relative_bounce_m": d.saturated_relative_bounce_m,
-                "fold_amplitude_m": d.fold_amplitude_m,
-                "sigma1_rad_s": d.sigma1_rad_s,
-                "sigma2_rad_s": d.sigma2_rad_s,
-                "detuning_sum_rad_s": d.detuning_sum_rad_s,
-                "coefficients": {
-                    "lever_m": d.coefficients.lever_m,
-                    "modal_inertia_kg_m2": d.coefficients.modal_inertia,
-                    "mu1_per_s": d.coefficients.mu1,
-                    "omega1_rad_s": d.coefficients.omega1(),
-                    "alpha2": d.coefficients.alpha2,
-                    "mu2_per_s": d.coefficients.mu2,
-                    "omega2_rad_s": d.coefficients.omega2(),
-                    "alpha3": d.coefficients.alpha3,
-                },
-                "readings": d.readings,
-            });
+/// The fields of a sine track in the threshold JSON of the 10-DOF.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TrackJson {
+    /// Speed (km/h).
+    pub speed_kmh: f64,
+    /// Wavelength `L = v / f` (m).
+    pub wavelength_m: f64,
+    /// All wheelsets in phase.
+    pub in_phase: bool,
+}
+
+/// The `floquet` object of the threshold JSON.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FloquetJson {
+    /// `sway` or `bounce`, the block that leaves the unit circle.
+    pub unstable_block: Option<&'static str>,
+    /// Largest sway-block `|multiplier|` below and above.
+    pub sway_multipliers: Option<[f64; 2]>,
+    /// Largest bounce-block `|multiplier|` below and above.
+    pub bounce_multipliers: Option<[f64; 2]>,
+    /// The DOFs of the critical Floquet vector.
+    pub critical_dofs: Option<Vec<CriticalDof>>,
+}
+
+/// The coefficients of Eq. 16 in the threshold JSON (physical units).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MmsCoefficientsJson {
+    /// Lever of the air springs' roll moment (m).
+    pub lever_m: f64,
+    /// Modal inertia of the sway (kg m^2).
+    pub modal_inertia_kg_m2: f64,
+    /// Bounce damping `mu1` (1/s).
+    pub mu1_per_s: f64,
+    /// Bounce frequency `omega1` (rad/s).
+    pub omega1_rad_s: f64,
+    /// Sway coupling `alpha2`.
+    pub alpha2: f64,
+    /// Sway damping `mu2` (1/s).
+    pub mu2_per_s: f64,
+    /// Sway frequency `omega2` (rad/s).
+    pub omega2_rad_s: f64,
+    /// Bounce coupling `alpha3`.
+    pub alpha3: f64,
+}
+
+impl From<&MmsCoefficients> for MmsCoefficientsJson {
+    fn from(c: &MmsCoefficients) -> Self {
+        Self {
+            lever_m: c.lever_m,
+            modal_inertia_kg_m2: c.modal_inertia,
+            mu1_per_s: c.mu1,
+            omega1_rad_s: c.omega1(),
+            alpha2: c.alpha2,
+            mu2_per_s: c.mu2,
+            omega2_rad_s: c.omega2(),
+            alpha3: c.alpha3,
         }
     }
-    let initial_roll = if method == ThresholdMethod::Mms {
-        null.clone()
-    } else {
-        json!(request.initial_roll_rad)
-    };
-    let mut out = serde_json::Map::new();
-    out.insert("model".into(), json!(head.model));
-    out.insert("preset".into(), json!(head.preset));
-    out.insert("params".into(), head.params);
-    out.insert("method".into(), json!(method.name()));
-    out.insert("frequency_hz".into(), json!(report.frequency_hz));
-    for (k, v) in head.extra {
-        out.insert(k.into(), v);
+}
+
+/// The `mms` object of the threshold JSON of the 3-DOF (Eq. 16 theory).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MmsJson {
+    /// The threshold forcing `F_c = A_c w^2` (m/s^2).
+    pub threshold_forcing_m_s2: Option<f64>,
+    /// The saturated relative bounce amplitude (m).
+    pub saturated_relative_bounce_m: Option<f64>,
+    /// The fold of a subcritical onset (m).
+    pub fold_amplitude_m: Option<f64>,
+    /// `sigma1` (rad/s).
+    pub sigma1_rad_s: f64,
+    /// `sigma2` (rad/s).
+    pub sigma2_rad_s: f64,
+    /// The detuning used (rad/s).
+    pub detuning_sum_rad_s: f64,
+    /// The coefficients of Eq. 16.
+    pub coefficients: MmsCoefficientsJson,
+    /// The four readings.
+    pub readings: Vec<MmsReading>,
+}
+
+/// The `mms` object of the threshold JSON: the 3-DOF's Eq. 16 theory or
+/// the 2:1 finder's first-order theory of a generic model.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+#[non_exhaustive]
+pub enum MmsOutput {
+    /// The 3-DOF's theory.
+    CarBody(MmsJson),
+    /// The 2:1 finder's (`theory`, `pair`, `parametric`).
+    Resonance(Box<ResonanceDetails>),
+}
+
+/// The `numerical` object of the threshold JSON.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NumericalJson {
+    /// Every run, by increasing amplitude.
+    pub samples: Vec<GrowthSample>,
+    /// `linear` or `midpoint`.
+    pub interpolation: Option<&'static str>,
+    /// How the runs start.
+    pub initial_state: &'static str,
+    /// How the envelope is measured.
+    pub envelope: &'static str,
+}
+
+/// The output of `carbody threshold`, key for key in the order of the
+/// contract (the command's docs).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ThresholdOutput {
+    /// Model name.
+    pub model: &'static str,
+    /// Preset name.
+    pub preset: String,
+    /// Resolved parameters.
+    pub params: NamedValues,
+    /// `mms`, `floquet` or `numerical`.
+    pub method: &'static str,
+    /// Excitation frequency (Hz).
+    pub frequency_hz: f64,
+    /// The track of the 10-DOF (its keys, flattened; absent otherwise).
+    #[serde(flatten)]
+    pub track: Option<TrackJson>,
+    /// The excitation.
+    pub excitation: ExcitationJson,
+    /// Smallest amplitude searched.
+    pub amplitude_min_m: f64,
+    /// Largest amplitude searched.
+    pub amplitude_max_m: f64,
+    /// Initial roll (rad); `None` for mms.
+    pub initial_roll_rad: Option<f64>,
+    /// The threshold.
+    pub threshold_amplitude_m: Option<f64>,
+    /// The final bracket.
+    pub bracket_m: Option<[f64; 2]>,
+    /// The outcome's name.
+    pub outcome: &'static str,
+    /// Why there is no threshold.
+    pub reason: Option<String>,
+    /// Largest `|multiplier|` at the largest stable amplitude.
+    pub max_multiplier_below: Option<f64>,
+    /// The same at the smallest unstable amplitude.
+    pub max_multiplier_above: Option<f64>,
+    /// Where the response escaped.
+    pub escape_amplitude_m: Option<f64>,
+    /// The largest stable amplitude below an escape.
+    pub last_stable_amplitude_m: Option<f64>,
+    /// Analyses or runs performed.
+    pub evaluations: Option<usize>,
+    /// The settings.
+    pub settings: ThresholdSettings,
+    /// The sway mode.
+    pub sway: SwayJson,
+    /// Floquet details.
+    pub floquet: Option<FloquetJson>,
+    /// Multiple-scales details.
+    pub mms: Option<MmsOutput>,
+    /// Numerical details.
+    pub numerical: Option<NumericalJson>,
+}
+
+impl ThresholdOutput {
+    /// The output of `report` (computed for `request`) with `head`.
+    pub(crate) fn new(
+        head: ThresholdHead<'_>,
+        request: &ThresholdRequest,
+        report: &ThresholdReport,
+    ) -> Self {
+        let method = report.method;
+        let mut out = Self {
+            model: head.model,
+            preset: head.preset.to_owned(),
+            params: head.params,
+            method: method.name(),
+            frequency_hz: report.frequency_hz,
+            track: head.track,
+            excitation: head.excitation,
+            amplitude_min_m: request.amplitude_min_m,
+            amplitude_max_m: request.amplitude_max_m,
+            initial_roll_rad: (method != ThresholdMethod::Mms).then_some(request.initial_roll_rad),
+            threshold_amplitude_m: report.threshold_amplitude_m,
+            bracket_m: report.bracket_m,
+            outcome: report.outcome.name(),
+            reason: report.reason.clone(),
+            max_multiplier_below: None,
+            max_multiplier_above: None,
+            escape_amplitude_m: None,
+            last_stable_amplitude_m: None,
+            evaluations: None,
+            settings: ThresholdSettings::from(request),
+            sway: SwayJson::from(&report.sway),
+            floquet: None,
+            mms: None,
+            numerical: None,
+        };
+        match &report.details {
+            ThresholdDetails::Floquet(d) => {
+                out.max_multiplier_below = d.max_multiplier_below;
+                out.max_multiplier_above = d.max_multiplier_above;
+                out.escape_amplitude_m = d.escape_amplitude_m;
+                out.last_stable_amplitude_m = d.last_stable_amplitude_m;
+                out.evaluations = d.evaluations;
+                out.floquet = Some(FloquetJson {
+                    unstable_block: d.unstable_block,
+                    sway_multipliers: d.sway_multipliers,
+                    bounce_multipliers: d.bounce_multipliers,
+                    critical_dofs: d.critical_dofs.clone(),
+                });
+            }
+            ThresholdDetails::Numerical(d) => {
+                out.escape_amplitude_m = d.escape_amplitude_m;
+                out.last_stable_amplitude_m = d.last_stable_amplitude_m;
+                out.evaluations = Some(d.samples.len());
+                out.numerical = Some(NumericalJson {
+                    samples: d.samples.clone(),
+                    interpolation: d.interpolation,
+                    initial_state: "rest with theta_c = initial_roll_rad and y_c = rho \
+                                    initial_roll_rad (along the sway mode)",
+                    envelope: "half peak-to-peak theta_c over windows of two excitation periods",
+                });
+            }
+            ThresholdDetails::Resonance(d) => {
+                out.mms = Some(MmsOutput::Resonance(d.clone()));
+            }
+            ThresholdDetails::Mms(d) => {
+                out.mms = Some(MmsOutput::CarBody(MmsJson {
+                    threshold_forcing_m_s2: d.threshold_forcing_m_s2,
+                    saturated_relative_bounce_m: d.saturated_relative_bounce_m,
+                    fold_amplitude_m: d.fold_amplitude_m,
+                    sigma1_rad_s: d.sigma1_rad_s,
+                    sigma2_rad_s: d.sigma2_rad_s,
+                    detuning_sum_rad_s: d.detuning_sum_rad_s,
+                    coefficients: MmsCoefficientsJson::from(&d.coefficients),
+                    readings: d.readings.clone(),
+                }));
+            }
+        }
+        out
     }
-    out.insert("excitation".into(), head.excitation);
-    let rest = json!({
-        "amplitude_min_m": request.amplitude_min_m,
-        "amplitude_max_m": request.amplitude_max_m,
-        "initial_roll_rad": initial_roll,
-        "threshold_amplitude_m": report.threshold_amplitude_m,
-        "bracket_m": report.bracket_m,
-        "outcome": report.outcome.name(),
-        "reason": report.reason,
-        "max_multiplier_below": below,
-        "max_multiplier_above": above,
-        "escape_amplitude_m": escape,
-        "last_stable_amplitude_m": last_stable,
-        "evaluations": evaluations,
-        "settings": settings_json(request),
-        "sway": sway_json(&report.sway),
-        "floquet": floquet_json,
-        "mms": mms,
-        "numerical": numerical,
-    });
-    if let Value::Object(rest) = rest {
-        out.extend(rest);
-    }
-    Value::Object(out)
 }

@@ -89,7 +89,7 @@ use model_core::number::Shortest;
 use model_core::{Excitation, Harmonic, InputSample, Model, ParamError, Roles};
 use rayon::prelude::*;
 use serde::Serialize;
-use serde_json::{json, Value};
+use serde_json::Value;
 
 use crate::figures::{LinePlot, Series, SeriesStyle};
 use crate::format::sig;

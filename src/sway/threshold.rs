@@ -558,7 +558,7 @@ where
 }
 
 /// The threshold JSON of [`generic_threshold`] (the contract of
-/// `carbody threshold`).
+/// `carbody threshold`; [`generic_threshold_output`]).
 ///
 /// # Errors
 /// [`SwayError::Param`] (not expected).
@@ -572,15 +572,34 @@ pub fn generic_threshold_json<M, const NQ: usize, const NX: usize, const NU: usi
 where
     M: Model<NQ, NX, NU>,
 {
+    Ok(to_json_value(&generic_threshold_output(
+        model, preset, input, request, report,
+    )?))
+}
+
+/// The typed output of `carbody threshold` for [`generic_threshold`].
+///
+/// # Errors
+/// [`SwayError::Param`] (not expected).
+pub fn generic_threshold_output<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    preset: &str,
+    input: usize,
+    request: &ThresholdRequest,
+    report: &ThresholdReport,
+) -> Result<ThresholdOutput, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+{
     let name = M::INPUT_NAMES.get(input).copied().unwrap_or("?");
     let head = ThresholdHead {
         model: M::NAME,
         preset,
-        params: params_json(model)?,
-        excitation: json!({"input": name, "form": format!("{name} = A cos(2 pi f t)")}),
-        extra: Vec::new(),
+        params: param_values(model)?,
+        excitation: ExcitationJson::harmonic(name),
+        track: None,
     };
-    Ok(threshold_json_of(head, request, report))
+    Ok(ThresholdOutput::new(head, request, report))
 }
 
 pub(super) fn mms_method(
