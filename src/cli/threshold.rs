@@ -23,7 +23,8 @@
 //!   "evaluations": analyses performed (floquet) or runs (numerical), or null,
 //!   "settings": {..}: every key for every method, null where it does not apply,
 //!   "sway": {"kind", "rho_m", "radius_m", "frequency_hz", "bounce_frequency_hz", "frequency_ratio"},
-//!   "floquet": {"unstable_block", "sway_multipliers", "bounce_multipliers"} or null,
+//!   "floquet": {"unstable_block", "sway_multipliers", "bounce_multipliers", "critical_dofs",
+//!               "orbit_residual", "orbit_relative_residual"} or null,
 //!   "mms": {"threshold_forcing_m_s2", "saturated_relative_bounce_m", "fold_amplitude_m",
 //!           "sigma1_rad_s", "sigma2_rad_s", "detuning_sum_rad_s", "coefficients",
 //!           "readings": [{projection, detuning, threshold_amplitude_m, reason}; 4]} or null,
@@ -35,6 +36,10 @@
 //! has the `"wheelset_distances_m"` and `"phase_lags_rad"` of the track;
 //! its `"sway"` is the car body sway mode of the 10-DOF, `"floquet"`'s
 //! `bounce` block the vertical motions of the car body and both bogies.
+//! `floquet.orbit_residual` is the shooting residual `|x(T) - x(0)|max`
+//! of the periodic orbit at the smallest unstable amplitude (state units),
+//! `orbit_relative_residual` the same over `|x(0)|max`: at most
+//! `settings.shooting_tolerance` (relative `1e-12` by default).
 //! Methods `floquet` and `numerical` only: `mms` is the 3-DOF's
 //! one-mode-pair theory (exit code 2).
 //!

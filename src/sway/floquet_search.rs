@@ -134,8 +134,18 @@ where
 
 /// Which block loses stability between `lower` (stable) and `upper`
 /// (unstable) under `family`: the periodic orbit is found again at
-/// `lower` from `guess` and at `upper` from it. `None` when either
-/// shooting escapes.
+/// `lower` from `guess` and at `upper` from it, whose monodromy matrix
+/// and shooting residuals are returned too. `None` when either shooting
+/// escapes.
+/// The block moduli below and above a loss of stability, the monodromy
+/// matrix above it and the residuals of that orbit.
+pub(super) type Classified<const NX: usize> = (
+    BlockModuli,
+    BlockModuli,
+    SMatrix<f64, NX, NX>,
+    OrbitResidual,
+);
+
 #[allow(clippy::too_many_arguments)]
 pub(super) fn classify_instability<M, E, F, const NQ: usize, const NX: usize, const NU: usize>(
     model: &M,
@@ -145,7 +155,7 @@ pub(super) fn classify_instability<M, E, F, const NQ: usize, const NX: usize, co
     upper: f64,
     guess: &SVector<f64, NX>,
     options: &model_core::analysis::FloquetOptions,
-) -> Result<Option<(BlockModuli, BlockModuli, SMatrix<f64, NX, NX>)>, SwayError>
+) -> Result<Option<Classified<NX>>, SwayError>
 where
     M: Model<NQ, NX, NU>,
     E: Excitation<NU>,
@@ -166,7 +176,24 @@ where
         block_moduli::<M, NQ, NX, NU>(&lo.orbit.monodromy),
         block_moduli::<M, NQ, NX, NU>(&hi.orbit.monodromy),
         hi.orbit.monodromy,
+        OrbitResidual::of(&hi.orbit),
     )))
+}
+
+/// The shooting residuals of a periodic orbit.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct OrbitResidual {
+    absolute: f64,
+    relative: f64,
+}
+
+impl OrbitResidual {
+    fn of<const NX: usize>(orbit: &model_core::analysis::PeriodicOrbit<NX>) -> Self {
+        Self {
+            absolute: orbit.residual,
+            relative: orbit.relative_residual,
+        }
+    }
 }
 
 /// The Floquet threshold (module docs) of `model` under the excitations
@@ -206,6 +233,8 @@ where
         sway_multipliers: None,
         bounce_multipliers: None,
         critical_dofs: None,
+        orbit_residual: None,
+        orbit_relative_residual: None,
         steps_per_period: o.floquet.steps_per_period,
         max_h_lambda: o.floquet.max_h_lambda,
         shooting_tolerance: o.floquet.tolerance,
@@ -233,6 +262,8 @@ where
                     Ok(fl) => {
                         d.evaluations = Some(evaluations + 1);
                         d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&fl.orbit.monodromy));
+                        d.orbit_residual = Some(fl.orbit.residual);
+                        d.orbit_relative_residual = Some(fl.orbit.relative_residual);
                     }
                     Err(e) if e.is_escape() => {}
                     Err(e) => return Err(SwayError::from(e)),
@@ -240,8 +271,10 @@ where
                 None
             };
             match classified {
-                Some((below, above, monodromy)) => {
+                Some((below, above, monodromy, residual)) => {
                     d.evaluations = Some(evaluations + 2);
+                    d.orbit_residual = Some(residual.absolute);
+                    d.orbit_relative_residual = Some(residual.relative);
                     d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&monodromy));
                     d.sway_multipliers = Some([below.sway, above.sway]);
                     d.bounce_multipliers = Some([below.bounce, above.bounce]);

@@ -281,6 +281,12 @@ pub struct FloquetJson {
     pub bounce_multipliers: Option<[f64; 2]>,
     /// The DOFs of the critical Floquet vector.
     pub critical_dofs: Option<Vec<CriticalDof>>,
+    /// The shooting residual of the orbit at the smallest unstable
+    /// amplitude (state units).
+    pub orbit_residual: Option<f64>,
+    /// The same relative to the orbit's scale: at most
+    /// `settings.shooting_tolerance`.
+    pub orbit_relative_residual: Option<f64>,
 }
 
 /// The coefficients of Eq. 16 in the threshold JSON (physical units).
@@ -466,6 +472,8 @@ impl ThresholdOutput {
                     sway_multipliers: d.sway_multipliers,
                     bounce_multipliers: d.bounce_multipliers,
                     critical_dofs: d.critical_dofs.clone(),
+                    orbit_residual: d.orbit_residual,
+                    orbit_relative_residual: d.orbit_relative_residual,
                 });
             }
             ThresholdDetails::Numerical(d) => {

@@ -39,6 +39,11 @@ pub struct StudyPoint {
     pub outcome: String,
     /// Why there is no threshold.
     pub reason: Option<String>,
+    /// Method floquet: the shooting residual of the orbit at the smallest
+    /// unstable amplitude ([`FloquetDetails::orbit_residual`]).
+    pub orbit_residual: Option<f64>,
+    /// Its relative residual: at most the shooting tolerance.
+    pub orbit_relative_residual: Option<f64>,
 }
 
 /// The threshold of `base` with parameter `name` set to each of `values`
@@ -102,6 +107,8 @@ pub(super) fn study_point(
         no_threshold_below_m: None,
         outcome: "failed".into(),
         reason: None,
+        orbit_residual: None,
+        orbit_relative_residual: None,
     };
     let result = (|| -> Result<ThresholdReport, SwayError> {
         model.set_param(name, value)?;
@@ -131,11 +138,21 @@ pub(super) fn study_point(
                 _ => None,
             };
             point.outcome = r.outcome.name().into();
+            (point.orbit_residual, point.orbit_relative_residual) = orbit_residuals(&r);
             point.reason = r.reason;
         }
         Err(e) => point.reason = Some(e.to_string()),
     }
     point
+}
+
+/// The orbit residuals of a Floquet threshold (`None` for the other
+/// methods).
+fn orbit_residuals(r: &ThresholdReport) -> (Option<f64>, Option<f64>) {
+    match &r.details {
+        ThresholdDetails::Floquet(d) => (d.orbit_residual, d.orbit_relative_residual),
+        _ => (None, None),
+    }
 }
 
 /// The header of [`study_csv`] after the parameter's column.
@@ -190,6 +207,11 @@ pub struct GenericStudyPoint {
     pub outcome: String,
     /// Why there is no threshold.
     pub reason: Option<String>,
+    /// Method floquet: the shooting residual of the orbit at the smallest
+    /// unstable amplitude ([`FloquetDetails::orbit_residual`]).
+    pub orbit_residual: Option<f64>,
+    /// Its relative residual: at most the shooting tolerance.
+    pub orbit_relative_residual: Option<f64>,
 }
 
 /// The threshold ([`generic_threshold`], method Floquet or numerical) of
@@ -240,6 +262,8 @@ where
                 no_threshold_below: None,
                 outcome: "failed".into(),
                 reason: None,
+                orbit_residual: None,
+                orbit_relative_residual: None,
             };
             let result = (|| -> Result<ThresholdReport, SwayError> {
                 let mut model = base.clone();
@@ -268,6 +292,7 @@ where
                         _ => None,
                     };
                     point.outcome = r.outcome.name().into();
+                    (point.orbit_residual, point.orbit_relative_residual) = orbit_residuals(&r);
                     point.reason = r.reason;
                 }
                 Err(e) => point.reason = Some(e.to_string()),

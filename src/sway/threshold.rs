@@ -299,6 +299,15 @@ pub struct FloquetDetails {
     /// amplitude, by decreasing share: how a model without roles tells
     /// what loses stability.
     pub critical_dofs: Option<Vec<CriticalDof>>,
+    /// The shooting residual `|x(T) - x(0)|max` (state units) of the
+    /// periodic orbit at the smallest unstable amplitude, the orbit whose
+    /// monodromy matrix gives `critical_dofs`; `None` without a threshold
+    /// or when that orbit was not found again.
+    pub orbit_residual: Option<f64>,
+    /// The same relative to the orbit's scale
+    /// ([`model_core::analysis::PeriodicOrbit::relative_residual`]): at
+    /// most the shooting tolerance.
+    pub orbit_relative_residual: Option<f64>,
     /// Settings used.
     pub steps_per_period: usize,
     /// `h |lambda|max` limit of the step.

@@ -231,6 +231,16 @@ fn mathieu_threshold_matches_an_independent_floquet_bisection() {
     assert!(rel(got, want) < 1e-6, "{got} vs {want}");
     assert_eq!(t["outcome"], "found");
     assert_eq!(t["excitation"]["input"], "u");
+    // The orbit at the threshold (the oscillator's rest, a model without
+    // sway states) carries its shooting residual, at most the documented
+    // relative tolerance 1e-12 of the shooting.
+    let floquet = &t["floquet"];
+    assert_eq!(t["settings"]["shooting_tolerance"].as_f64(), Some(1e-12));
+    let relative = floquet["orbit_relative_residual"]
+        .as_f64()
+        .expect("a relative residual");
+    assert!(floquet["orbit_residual"].as_f64().is_some(), "{floquet}");
+    assert!((0.0..=1e-12).contains(&relative), "{floquet}");
 }
 
 #[test]

@@ -101,6 +101,7 @@ fn the_three_threshold_methods_share_one_json_contract() {
     assert_eq!(mms["settings"]["projection"], "exact");
     assert_eq!(mms["mms"]["readings"].as_array().map(Vec::len), Some(4));
     assert_eq!(floquet["floquet"]["unstable_block"], "sway");
+    assert_orbit_residual(&floquet["floquet"], &floquet["settings"]);
     assert!(numerical["numerical"]["samples"]
         .as_array()
         .is_some_and(|s| s.len() == 7));
@@ -204,6 +205,22 @@ fn sweep_writes_both_directions_and_the_mms_curve() {
     assert_eq!(meta["points"], 6);
 }
 
+/// The shooting residual of the Floquet orbit at the threshold, as a
+/// Floquet output reports it: present, and its relative value at most the
+/// documented shooting tolerance (`FloquetOptions::tolerance`, relative
+/// `1e-12` by default), which the shooting's stopping test guarantees.
+fn assert_orbit_residual(floquet: &Value, settings: &Value) {
+    let tolerance = num(&settings["shooting_tolerance"]);
+    assert_eq!(tolerance, 1e-12, "the documented default");
+    let absolute = num(&floquet["orbit_residual"]);
+    let relative = num(&floquet["orbit_relative_residual"]);
+    assert!(absolute >= 0.0 && relative >= 0.0, "{floquet}");
+    assert!(relative <= tolerance, "{floquet}");
+    // The relative residual is the absolute one over `|x(0)|max`: both
+    // zero or both not.
+    assert_eq!(absolute == 0.0, relative == 0.0, "{floquet}");
+}
+
 #[test]
 fn study_writes_json_or_csv_and_a_figure() {
     let dir = tempdir();
@@ -262,6 +279,23 @@ fn study_writes_json_or_csv_and_a_figure() {
         .map(|r| r[6].parse().expect("threshold"))
         .collect();
     assert!(t[1] < t[0] && t[1] < t[2], "{t:?}");
+
+    // JSON and Floquet: every point carries the residual of its orbit.
+    let out = dir.path().join("floquet-json");
+    run_ok(&argv_with(
+        &format!(
+            "study --preset tuned --vary k_arb=1.9e6:2.1e6:2 --frequency-hz {f} --hold-kz \
+             --method floquet --format json --output"
+        ),
+        &[utf8(&out)],
+    ));
+    let v = read_json(&out.join("study.json"));
+    let points = v["points"].as_array().expect("points");
+    assert_eq!(points.len(), 2);
+    for p in points {
+        assert_eq!(p["outcome"], "found", "{p}");
+        assert_orbit_residual(p, &v["settings"]);
+    }
 }
 
 #[test]
