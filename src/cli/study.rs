@@ -18,7 +18,10 @@
 //!   threshold`), `points`: one object per value with `value`, `k_z`,
 //!   `frequency_hz`, `bounce_frequency_hz`, `sway_frequency_hz`,
 //!   `sway_radius_m`, `threshold_amplitude_m` (m, `null` when none),
-//!   `outcome` and `reason`;
+//!   `no_threshold_below_m`, `outcome`, `reason`, and (method floquet,
+//!   else `null`) `orbit_residual` and `orbit_relative_residual`: the
+//!   shooting residual of the orbit at the threshold, as in `carbody
+//!   threshold`'s `floquet` object;
 //! - `study.csv` (`--format csv`): the parameter's name, then
 //!   `k_z,frequency_hz,bounce_frequency_hz,sway_frequency_hz,sway_radius_m,threshold_amplitude_m,outcome,reason`;
 //! - `study.svg`, `study.png`: the threshold (mm) against the parameter
@@ -30,7 +33,6 @@ use clap::{Args, ValueEnum};
 use model_core::number::Shortest;
 use model_core::Model;
 use serde::Serialize;
-use serde_json::json;
 
 use super::common::{
     count_in, csv_text, input_index, json_text, parse_range, three_dof, Built, Excited, ModelArgs,
@@ -42,7 +44,8 @@ use crate::figures::{Figure, LinePlot, Series, SeriesStyle};
 use crate::models::ThreeDof;
 use crate::output::write_atomic;
 use crate::sway::{
-    self, kind_name, GenericStudyPoint, StudyFrequency, ThresholdMethod, ThresholdRequest,
+    self, kind_name, GenericStudyPoint, NamedValues, StudyFrequency, StudyPoint, ThresholdMethod,
+    ThresholdRequest, ThresholdSettings,
 };
 
 /// The threshold methods of `study`.
@@ -192,21 +195,26 @@ pub fn run(a: &StudyArgs) -> Result<(), CliError> {
 
     let table = match a.format {
         StudyFormat::Json => {
-            let v = json!({
-                "model": ThreeDof::NAME,
-                "preset": a.model.preset,
-                "params": sway::params_json(&base)?,
-                "vary": {"name": name, "unit": info.unit, "values": values},
-                "method": method.name(),
-                "frequency": match frequency {
-                    StudyFrequency::Fixed(f) => json!({"mode": "fixed", "frequency_hz": f}),
-                    _ => json!({"mode": "at-resonance", "frequency_hz": null}),
+            let v = ThreeDofStudy {
+                model: ThreeDof::NAME,
+                preset: &a.model.preset,
+                params: sway::param_values(&base)?,
+                vary: Vary {
+                    name: &name,
+                    unit: info.unit,
+                    values: &values,
                 },
-                "kz": if retune && name != "k_z" { "retuned" } else { "held" },
-                "sway": kind_name(template.sway),
-                "settings": sway::settings_json(&template),
-                "points": points,
-            });
+                method: method.name(),
+                frequency: StudyFrequencyJson::of(frequency),
+                kz: if retune && name != "k_z" {
+                    "retuned"
+                } else {
+                    "held"
+                },
+                sway: kind_name(template.sway),
+                settings: ThresholdSettings::from(&template),
+                points: &points,
+            };
             ("study.json", json_text(&v)?)
         }
         StudyFormat::Csv => ("study.csv", sway::study_csv(&name, &points)),
@@ -263,18 +271,33 @@ pub fn run(a: &StudyArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The `study.json` of the 3-DOF.
+#[derive(Debug, Serialize)]
+struct ThreeDofStudy<'a> {
+    model: &'a str,
+    preset: &'a str,
+    params: NamedValues,
+    vary: Vary<'a>,
+    method: &'static str,
+    frequency: StudyFrequencyJson,
+    kz: &'static str,
+    sway: &'static str,
+    settings: ThresholdSettings,
+    points: &'a [StudyPoint],
+}
+
 /// The `study.json` of a generic model.
 #[derive(Debug, Serialize)]
 struct GenericStudy<'a> {
     model: &'a str,
     preset: &'a str,
-    params: serde_json::Value,
+    params: NamedValues,
     excitation: Excited<'a>,
     vary: Vary<'a>,
     method: &'static str,
     frequency: StudyFrequencyJson,
     sway: &'static str,
-    settings: serde_json::Value,
+    settings: ThresholdSettings,
     points: &'a [GenericStudyPoint],
 }
 
@@ -289,6 +312,21 @@ struct Vary<'a> {
 struct StudyFrequencyJson {
     mode: &'static str,
     frequency_hz: Option<f64>,
+}
+
+impl StudyFrequencyJson {
+    fn of(frequency: StudyFrequency) -> Self {
+        match frequency {
+            StudyFrequency::Fixed(f) => Self {
+                mode: "fixed",
+                frequency_hz: Some(f),
+            },
+            _ => Self {
+                mode: "at-resonance",
+                frequency_hz: None,
+            },
+        }
+    }
 }
 
 /// The CSV of a generic study: the parameter, then
@@ -373,7 +411,7 @@ where
             let v = GenericStudy {
                 model: &b.name,
                 preset: &b.preset,
-                params: sway::params_json(&b.model)?,
+                params: sway::param_values(&b.model)?,
                 excitation: Excited::of(input_name),
                 vary: Vary {
                     name: &name,
@@ -381,21 +419,11 @@ where
                     values: &values,
                 },
                 method: method.name(),
-                frequency: match frequency {
-                    StudyFrequency::Fixed(f) => StudyFrequencyJson {
-                        mode: "fixed",
-                        frequency_hz: Some(f),
-                    },
-                    _ => StudyFrequencyJson {
-                        mode: "at-resonance",
-                        frequency_hz: None,
-                    },
-                },
+                frequency: StudyFrequencyJson::of(frequency),
                 sway: kind_name(template.sway),
-                settings: sway::settings_json(&template),
+                settings: ThresholdSettings::from(&template),
                 points: &points,
             };
-            let v = serde_json::to_value(&v).map_err(|e| CliError::Failed(e.to_string()))?;
             ("study.json", json_text(&v)?)
         }
         StudyFormat::Csv => ("study.csv", generic_study_csv(&name, &points)?),
