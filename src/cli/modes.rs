@@ -28,11 +28,11 @@ use clap::{Args, ValueEnum};
 use model_core::analysis::{modal_analysis, ModalAnalysis, ModalOptions, Mode, SwayKind};
 use model_core::nalgebra::SVector;
 use model_core::{InputSample, Model};
-use serde_json::{json, Map, Value};
+use serde::Serialize;
 
 use super::common::{emit, json_text, ten_dof, three_dof, ModelArgs, ModelName};
 use super::error::CliError;
-use crate::sway::{params_json, zero_input_equilibrium};
+use crate::sway::{param_values, zero_input_equilibrium, NamedValues};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ModesFormat {
@@ -85,14 +85,6 @@ where
     Ok((x, modal))
 }
 
-fn named(names: &[String], values: &[f64]) -> Value {
-    let mut m = Map::new();
-    for (n, v) in names.iter().zip(values) {
-        m.insert(n.clone(), json!(v));
-    }
-    Value::Object(m)
-}
-
 fn sway_kind(mode: &Mode) -> Option<&'static str> {
     mode.sway.as_ref().map(|s| match s.kind {
         SwayKind::LowerCentre => "lower-centre",
@@ -100,9 +92,50 @@ fn sway_kind(mode: &Mode) -> Option<&'static str> {
     })
 }
 
+/// The output of `carbody modes` (the module docs).
+#[derive(Debug, Serialize)]
+struct ModesReport {
+    model: &'static str,
+    preset: String,
+    params: NamedValues,
+    linearized_about: LinearizedAbout,
+    dof_names: Vec<String>,
+    modes: Vec<ModeJson>,
+    two_to_one: Option<TwoToOne>,
+    max_real_part_per_s: f64,
+    unmatched_eigenvalues_per_s: Vec<[f64; 2]>,
+}
+
+#[derive(Debug, Serialize)]
+struct LinearizedAbout {
+    state: NamedValues,
+    inputs: NamedValues,
+}
+
+#[derive(Debug, Serialize)]
+struct ModeJson {
+    frequency_hz: f64,
+    damped_frequency_hz: f64,
+    damping_ratio: f64,
+    eigenvalue_per_s: [f64; 2],
+    label: String,
+    dominant_dof: String,
+    sway_radius_m: Option<f64>,
+    sway_kind: Option<&'static str>,
+    shape: NamedValues,
+    energy_share: NamedValues,
+}
+
+#[derive(Debug, Serialize)]
+struct TwoToOne {
+    bounce_hz: f64,
+    lower_centre_sway_hz: f64,
+    ratio: f64,
+}
+
 /// The car body bounce mode (or any bounce mode) and the lowest
 /// lower-centre sway, with the ratio of their undamped frequencies.
-fn two_to_one(modal: &ModalAnalysis) -> Value {
+fn two_to_one(modal: &ModalAnalysis) -> Option<TwoToOne> {
     let bounce = modal
         .modes
         .iter()
@@ -115,122 +148,107 @@ fn two_to_one(modal: &ModalAnalysis) -> Value {
             .is_some_and(|s| s.kind == SwayKind::LowerCentre)
     });
     match (bounce, sway) {
-        (Some(b), Some(s)) if s.frequency_hz > 0.0 => json!({
-            "bounce_hz": b.frequency_hz,
-            "lower_centre_sway_hz": s.frequency_hz,
-            "ratio": b.frequency_hz / s.frequency_hz,
+        (Some(b), Some(s)) if s.frequency_hz > 0.0 => Some(TwoToOne {
+            bounce_hz: b.frequency_hz,
+            lower_centre_sway_hz: s.frequency_hz,
+            ratio: b.frequency_hz / s.frequency_hz,
         }),
-        _ => Value::Null,
+        _ => None,
     }
 }
 
 fn modes_report<M, const NQ: usize, const NX: usize, const NU: usize>(
     model: &M,
     preset: &str,
-) -> Result<Value, CliError>
+) -> Result<ModesReport, CliError>
 where
     M: Model<NQ, NX, NU>,
 {
     let (x, modal) = analyse(model)?;
     let dofs = &modal.dof_names;
-    let modes: Vec<Value> = modal
+    let modes = modal
         .modes
         .iter()
-        .map(|m| {
-            json!({
-                "frequency_hz": m.frequency_hz,
-                "damped_frequency_hz": m.damped_frequency_hz,
-                "damping_ratio": m.damping_ratio,
-                "eigenvalue_per_s": m.eigenvalue,
-                "label": m.label,
-                "dominant_dof": m.dominant_dof,
-                "sway_radius_m": m.sway.as_ref().map(|s| s.rho_m),
-                "sway_kind": sway_kind(m),
-                "shape": named(dofs, &m.shape),
-                "energy_share": named(dofs, &m.energy_share),
-            })
+        .map(|m| ModeJson {
+            frequency_hz: m.frequency_hz,
+            damped_frequency_hz: m.damped_frequency_hz,
+            damping_ratio: m.damping_ratio,
+            eigenvalue_per_s: m.eigenvalue,
+            label: m.label.clone(),
+            dominant_dof: m.dominant_dof.clone(),
+            sway_radius_m: m.sway.as_ref().map(|s| s.rho_m),
+            sway_kind: sway_kind(m),
+            shape: NamedValues::zip(dofs, &m.shape),
+            energy_share: NamedValues::zip(dofs, &m.energy_share),
         })
         .collect();
-    let state_names: Vec<String> = M::STATE_NAMES.iter().map(|s| (*s).to_owned()).collect();
-    let input_names: Vec<String> = M::INPUT_NAMES.iter().map(|s| (*s).to_owned()).collect();
-    Ok(json!({
-        "model": M::NAME,
-        "preset": preset,
-        "params": params_json(model)?,
-        "linearized_about": {
-            "state": named(&state_names, x.as_slice()),
-            "inputs": named(&input_names, &vec![0.0; NU]),
+    Ok(ModesReport {
+        model: M::NAME,
+        preset: preset.to_owned(),
+        params: param_values(model)?,
+        linearized_about: LinearizedAbout {
+            state: NamedValues::zip(&M::STATE_NAMES, x.as_slice()),
+            inputs: NamedValues::zip(&M::INPUT_NAMES, &[0.0; NU]),
         },
-        "dof_names": dofs,
-        "modes": modes,
-        "two_to_one": two_to_one(&modal),
-        "max_real_part_per_s": modal.max_real_part,
-        "unmatched_eigenvalues_per_s": modal.unmatched_eigenvalues,
-    }))
+        dof_names: dofs.clone(),
+        two_to_one: two_to_one(&modal),
+        modes,
+        max_real_part_per_s: modal.max_real_part,
+        unmatched_eigenvalues_per_s: modal.unmatched_eigenvalues.clone(),
+    })
 }
 
-fn table(report: &Value) -> String {
+fn table(report: &ModesReport) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let dofs: Vec<&str> = report["dof_names"]
-        .as_array()
-        .map(|a| a.iter().filter_map(Value::as_str).collect())
-        .unwrap_or_default();
+    let dofs = &report.dof_names;
     let _ = writeln!(
         s,
         "{} (preset `{}`): modes about the static equilibrium at zero input",
-        report["model"].as_str().unwrap_or("?"),
-        report["preset"].as_str().unwrap_or("?"),
+        report.model, report.preset,
     );
     let _ = writeln!(
         s,
         "{:>3}  {:>9}  {:>9}  {:>8}  {:>9}  {:<14}  label",
         "#", "f [Hz]", "f_d [Hz]", "zeta", "rho [m]", "sway"
     );
-    let empty = Vec::new();
-    let modes = report["modes"].as_array().unwrap_or(&empty);
-    for (k, m) in modes.iter().enumerate() {
-        let num = |key: &str| m[key].as_f64().unwrap_or(f64::NAN);
-        let rho = m["sway_radius_m"]
-            .as_f64()
+    for (k, m) in report.modes.iter().enumerate() {
+        let rho = m
+            .sway_radius_m
             .map_or_else(|| "-".to_owned(), |r| format!("{r:+.4}"));
         let _ = writeln!(
             s,
             "{:>3}  {:>9.4}  {:>9.4}  {:>8.5}  {:>9}  {:<14}  {}",
             k + 1,
-            num("frequency_hz"),
-            num("damped_frequency_hz"),
-            num("damping_ratio"),
+            m.frequency_hz,
+            m.damped_frequency_hz,
+            m.damping_ratio,
             rho,
-            m["sway_kind"].as_str().unwrap_or("-"),
-            m["label"].as_str().unwrap_or(""),
+            m.sway_kind.unwrap_or("-"),
+            m.label,
         );
     }
     let _ = writeln!(s, "\nmode shapes (largest component +1; m and rad):");
     let _ = write!(s, "{:>3}", "#");
-    for d in &dofs {
+    for d in dofs {
         let _ = write!(s, "  {d:>10}");
     }
     let _ = writeln!(s);
-    for (k, m) in modes.iter().enumerate() {
+    for (k, m) in report.modes.iter().enumerate() {
         let _ = write!(s, "{:>3}", k + 1);
-        for d in &dofs {
-            let v = m["shape"][*d].as_f64().unwrap_or(f64::NAN);
+        for d in dofs {
+            let v = m.shape.get(d).unwrap_or(f64::NAN);
             // Rounding noise of exactly uncoupled DOFs prints as 0, not -0.00000.
             let v = if v.abs() < 5e-6 { 0.0 } else { v };
             let _ = write!(s, "  {v:>10.5}");
         }
         let _ = writeln!(s);
     }
-    let t = &report["two_to_one"];
-    if let (Some(b), Some(w), Some(r)) = (
-        t["bounce_hz"].as_f64(),
-        t["lower_centre_sway_hz"].as_f64(),
-        t["ratio"].as_f64(),
-    ) {
+    if let Some(t) = &report.two_to_one {
         let _ = writeln!(
             s,
-            "\n2:1 check: bounce {b:.4} Hz / lower-centre sway {w:.4} Hz = {r:.4}"
+            "\n2:1 check: bounce {:.4} Hz / lower-centre sway {:.4} Hz = {:.4}",
+            t.bounce_hz, t.lower_centre_sway_hz, t.ratio
         );
     } else {
         let _ = writeln!(
