@@ -42,7 +42,6 @@ use model_core::analysis::{
 use model_core::number::Shortest;
 use model_core::{Harmonic, Model};
 use serde::Serialize;
-use serde_json::json;
 
 use super::common::{
     count_in, csv_text, input_index, json_text, three_dof, time_steps, Built, Excited, ModelArgs,
@@ -53,7 +52,7 @@ use super::sway_args::{DetuningArg, ProjectionArg, SwayArg};
 use crate::figures::{Figure, LinePlot, Series, SeriesStyle};
 use crate::models::ThreeDof;
 use crate::output::write_atomic;
-use crate::sway::{self, kind_name, Quantity, SweepOver, SweepSettings};
+use crate::sway::{self, kind_name, NamedValues, Quantity, SwayJson, SweepOver, SweepSettings};
 
 /// What is swept.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -338,27 +337,40 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
     let sway_mode = sway::sway_mode(&model, kind)?;
     let converged = rows.iter().filter(|r| r.converged).count();
     let reseeded = rows.iter().filter(|r| r.reseeded).count();
-    let meta = json!({
-        "model": ThreeDof::NAME,
-        "preset": a.model.preset,
-        "params": sway::params_json(&model)?,
-        "excitation": {"input": "z0", "form": "z0 = A cos(2 pi f t)"},
-        "over": match over { SweepOver::Frequency => "frequency", _ => "amplitude" },
-        "values": vs,
-        "fixed": match over {
-            SweepOver::Frequency => json!({"amplitude_m": fixed}),
-            _ => json!({"frequency_hz": fixed}),
+    let meta = ThreeDofSweepMeta {
+        model: ThreeDof::NAME,
+        preset: &a.model.preset,
+        params: sway::param_values(&model)?,
+        excitation: Excited::of("z0"),
+        over: match over {
+            SweepOver::Frequency => "frequency",
+            _ => "amplitude",
         },
-        "directions": directions.iter().map(|d| sway::direction_name(*d)).collect::<Vec<_>>(),
-        "initial_roll_rad": settings.initial_roll_rad,
-        "initial_state": "rest with theta_c = initial_roll_rad and y_c = rho initial_roll_rad (along the sway mode); re-seeded when the sway decays below it",
-        "settings": settings,
-        "sway": sway::sway_json(&sway_mode),
-        "mms": {"projection": sway::projection_name(a.projection.into()), "detuning": sway::detuning_name(a.detuning.into()), "points": fine.len()},
-        "points": rows.len(),
-        "converged_points": converged,
-        "reseeded_points": reseeded,
-    });
+        values: &vs,
+        fixed: match over {
+            SweepOver::Frequency => FixedSi::Amplitude { amplitude_m: fixed },
+            _ => FixedSi::Frequency {
+                frequency_hz: fixed,
+            },
+        },
+        directions: directions
+            .iter()
+            .map(|d| sway::direction_name(*d))
+            .collect(),
+        initial_roll_rad: settings.initial_roll_rad,
+        initial_state: "rest with theta_c = initial_roll_rad and y_c = rho initial_roll_rad \
+                        (along the sway mode); re-seeded when the sway decays below it",
+        settings: &settings,
+        sway: SwayJson::from(&sway_mode),
+        mms: SweepMms {
+            projection: sway::projection_name(a.projection.into()),
+            detuning: sway::detuning_name(a.detuning.into()),
+            points: fine.len(),
+        },
+        points: rows.len(),
+        converged_points: converged,
+        reseeded_points: reseeded,
+    };
     let title = |what: &str| {
         format!(
             "3-DOF (preset {}): {what}, {}",
@@ -457,12 +469,49 @@ pub struct GenericSweepRow {
     pub t_end_s: f64,
 }
 
+/// The summary JSON of the 3-DOF's sweep (`sweep.json`).
+#[derive(Debug, Serialize)]
+struct ThreeDofSweepMeta<'a> {
+    model: &'a str,
+    preset: &'a str,
+    params: NamedValues,
+    excitation: Excited<'a>,
+    over: &'static str,
+    values: &'a [f64],
+    fixed: FixedSi,
+    directions: Vec<&'static str>,
+    initial_roll_rad: f64,
+    initial_state: &'static str,
+    settings: &'a SweepSettings,
+    sway: SwayJson,
+    mms: SweepMms,
+    points: usize,
+    converged_points: usize,
+    reseeded_points: usize,
+}
+
+/// The fixed excitation of the 3-DOF's sweep, in SI units.
+#[derive(Debug, Serialize)]
+#[serde(untagged)]
+enum FixedSi {
+    Amplitude { amplitude_m: f64 },
+    Frequency { frequency_hz: f64 },
+}
+
+/// The multiple-scales curve beside the 3-DOF's sweep.
+#[derive(Debug, Serialize)]
+struct SweepMms {
+    projection: &'static str,
+    detuning: &'static str,
+    points: usize,
+}
+
 /// The summary JSON of a generic sweep (`sweep.json`).
 #[derive(Debug, Serialize)]
 struct GenericSweepMeta<'a> {
     model: &'a str,
     preset: &'a str,
-    params: serde_json::Value,
+    params: NamedValues,
     excitation: Excited<'a>,
     over: &'static str,
     values: &'a [f64],
@@ -635,7 +684,7 @@ where
     let meta = GenericSweepMeta {
         model: &b.name,
         preset: &b.preset,
-        params: sway::params_json(model)?,
+        params: sway::param_values(model)?,
         excitation: Excited::of(input_name),
         over: match over {
             SweepOver::Frequency => "frequency",
@@ -693,7 +742,6 @@ where
         plot.to_svg().map_err(|e| CliError::Failed(e.to_string()))?;
     }
     let table = generic_sweep_csv(&M::DOF_NAMES, &rows)?;
-    let meta = serde_json::to_value(&meta).map_err(|e| CliError::Failed(e.to_string()))?;
     let mut written = Vec::new();
     for (name, text) in [("sweep.csv", table), ("sweep.json", json_text(&meta)?)] {
         let path = a.output.join(name);
