@@ -3,7 +3,7 @@
 use clap::{Args, ValueEnum};
 use model_core::Model;
 
-use super::common::{emit, ten_dof, three_dof, ModelArgs, ModelName};
+use super::common::{emit, json_text, ten_dof, three_dof, ModelArgs, ModelName};
 use super::error::CliError;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -45,14 +45,8 @@ where
 {
     match format {
         ParamsFormat::Json => {
-            let mut map = serde_json::Map::new();
-            for p in M::PARAMS {
-                let v = model.param(p.name)?;
-                map.insert(p.name.to_owned(), serde_json::json!(v));
-            }
-            let s = serde_json::to_string_pretty(&serde_json::Value::Object(map))
-                .map_err(|e| CliError::Failed(e.to_string()))?;
-            emit(&format!("{s}\n"), None)
+            let values = crate::sway::param_values(model)?;
+            emit(&json_text(&values)?, None)
         }
         ParamsFormat::Toml => {
             let mut s = format!(

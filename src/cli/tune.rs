@@ -19,12 +19,28 @@ use clap::{Args, ValueEnum};
 use model_core::analysis::{tune_frequency_ratio, ModeSelector, TuneOptions};
 use model_core::number::Shortest;
 use model_core::Model;
-use serde_json::json;
+use serde::Serialize;
 
 use super::common::Built;
 use super::common::{emit, json_text, positive, ModelArgs};
 use super::error::CliError;
-use crate::sway::params_json;
+use crate::sway::{param_values, NamedValues};
+
+/// The output of `tune --format json` (the module docs).
+#[derive(Debug, Serialize)]
+struct TuneReport<'a> {
+    model: &'a str,
+    preset: &'a str,
+    param: &'a str,
+    unit: &'a str,
+    initial_value: f64,
+    value: f64,
+    target_ratio: f64,
+    ratio: f64,
+    modes: &'a [model_core::analysis::TunedMode; 2],
+    evaluations: usize,
+    params: NamedValues,
+}
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum TuneFormat {
@@ -122,19 +138,19 @@ where
         other => CliError::from(other),
     })?;
     let text = match a.format {
-        TuneFormat::Json => json_text(&json!({
-            "model": b.name,
-            "preset": b.preset,
-            "param": t.param,
-            "unit": unit,
-            "initial_value": t.initial_value,
-            "value": t.value,
-            "target_ratio": t.target_ratio,
-            "ratio": t.ratio,
-            "modes": t.modes,
-            "evaluations": t.evaluations,
-            "params": params_json(&model)?,
-        }))?,
+        TuneFormat::Json => json_text(&TuneReport {
+            model: &b.name,
+            preset: &b.preset,
+            param: &t.param,
+            unit,
+            initial_value: t.initial_value,
+            value: t.value,
+            target_ratio: t.target_ratio,
+            ratio: t.ratio,
+            modes: &t.modes,
+            evaluations: t.evaluations,
+            params: param_values(&model)?,
+        })?,
         TuneFormat::Text => format!(
             "{} (preset `{}`): {} = {} {unit} (was {}) gives {} / {} = {:.6} / {:.6} Hz = {:.12} (target {})\n",
             b.name,
