@@ -299,6 +299,15 @@ pub struct FloquetDetails {
     /// amplitude, by decreasing share: how a model without roles tells
     /// what loses stability.
     pub critical_dofs: Option<Vec<CriticalDof>>,
+    /// The shooting residual `|x(T) - x(0)|max` (state units) of the
+    /// periodic orbit at the smallest unstable amplitude, the orbit whose
+    /// monodromy matrix gives `critical_dofs`; `None` without a threshold
+    /// or when that orbit was not found again.
+    pub orbit_residual: Option<f64>,
+    /// The same relative to the orbit's scale
+    /// ([`model_core::analysis::PeriodicOrbit::relative_residual`]): at
+    /// most the shooting tolerance.
+    pub orbit_relative_residual: Option<f64>,
     /// Settings used.
     pub steps_per_period: usize,
     /// `h |lambda|max` limit of the step.
@@ -558,7 +567,7 @@ where
 }
 
 /// The threshold JSON of [`generic_threshold`] (the contract of
-/// `carbody threshold`).
+/// `carbody threshold`; [`generic_threshold_output`]).
 ///
 /// # Errors
 /// [`SwayError::Param`] (not expected).
@@ -572,15 +581,34 @@ pub fn generic_threshold_json<M, const NQ: usize, const NX: usize, const NU: usi
 where
     M: Model<NQ, NX, NU>,
 {
+    Ok(to_json_value(&generic_threshold_output(
+        model, preset, input, request, report,
+    )?))
+}
+
+/// The typed output of `carbody threshold` for [`generic_threshold`].
+///
+/// # Errors
+/// [`SwayError::Param`] (not expected).
+pub fn generic_threshold_output<M, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    preset: &str,
+    input: usize,
+    request: &ThresholdRequest,
+    report: &ThresholdReport,
+) -> Result<ThresholdOutput, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+{
     let name = M::INPUT_NAMES.get(input).copied().unwrap_or("?");
     let head = ThresholdHead {
         model: M::NAME,
         preset,
-        params: params_json(model)?,
-        excitation: json!({"input": name, "form": format!("{name} = A cos(2 pi f t)")}),
-        extra: Vec::new(),
+        params: param_values(model)?,
+        excitation: ExcitationJson::harmonic(name),
+        track: None,
     };
-    Ok(threshold_json_of(head, request, report))
+    Ok(ThresholdOutput::new(head, request, report))
 }
 
 pub(super) fn mms_method(
