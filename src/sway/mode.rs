@@ -175,8 +175,11 @@ where
 }
 
 /// The static equilibrium of `model` at zero input, searched from the
-/// zero state: the state about which the modal, frequency-response and
-/// Floquet analyses linearise or start.
+/// model's rest state ([`Model::rest_state`]: the zero state, with the
+/// internal states of stateful elements such as the thermodynamic air
+/// spring's gas masses and pressures at their rest values, where a zero
+/// would be unphysical): the state about which the modal,
+/// frequency-response and Floquet analyses linearise or start.
 ///
 /// # Errors
 /// [`AnalysisError`] when the static equilibrium is not found.
@@ -189,7 +192,7 @@ where
     let eq = static_equilibrium(
         model,
         &SVector::zeros(),
-        &SVector::zeros(),
+        &model.rest_state(),
         &EquilibriumOptions::default(),
     )?;
     Ok(eq.x)

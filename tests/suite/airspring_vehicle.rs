@@ -204,3 +204,54 @@ fn the_default_static_load_is_a_quarter_of_the_car_body_weight() {
     let load = carbody::model_core::airspring::AirSpringParams::default().static_load;
     assert_eq!(load, p.m_c * p.g / 4.0, "{load} vs {}", p.m_c * p.g / 4.0);
 }
+
+/// The generic `modes` of `three-dof-air` linearises the full 14-state
+/// model about its rest state (gas masses and temperatures at their rest
+/// values: a search from the zero state would divide by zero gas mass).
+/// Its damped mechanical modes must be those of `air_vehicle_modes`,
+/// which classifies the eigenvectors of the same model's state matrix by
+/// their gas and mechanical parts: the damped frequency `Im lambda / 2 pi`
+/// and the damping ratio `-Re lambda / |lambda|`. Both solve the same
+/// 14 x 14 eigenproblem, so 1e-9 relative covers the rounding of the two
+/// paths. (The generic `frequency_hz` is the undamped frequency of the
+/// frozen-gas `(M, K)`, which for this model is not `|lambda| / 2 pi`:
+/// the gas states' stiffness is not in `K`.)
+#[test]
+fn the_generic_modes_of_three_dof_air_are_its_state_matrix_modes() {
+    let generic = crate::cli_support::json(&[
+        "modes",
+        "--model",
+        "three-dof-air",
+        "--preset",
+        "paper",
+        "--format",
+        "json",
+    ]);
+    let reference = ok(air_vehicle_modes(&ThreeDofAirSpring::default()));
+    let modes = generic["modes"].as_array().expect("modes");
+    assert_eq!(modes.len(), reference.mechanical.len());
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+    for m in &reference.mechanical {
+        let g = modes
+            .iter()
+            .find(|g| {
+                g["damped_frequency_hz"]
+                    .as_f64()
+                    .is_some_and(|fd| close(fd, m.damped_frequency_hz))
+            })
+            .unwrap_or_else(|| panic!("{} not among {modes:?}", m.label));
+        let zeta = g["damping_ratio"].as_f64().expect("zeta");
+        assert!(
+            close(zeta, m.damping_ratio),
+            "{}: {zeta} vs {}",
+            m.label,
+            m.damping_ratio
+        );
+        assert!(
+            g["label"].as_str().is_some_and(|l| l.ends_with(&m.label)),
+            "{} labelled {}",
+            m.label,
+            g["label"]
+        );
+    }
+}
