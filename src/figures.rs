@@ -930,21 +930,42 @@ fn with_extension(stem: &Path, ext: &str) -> PathBuf {
     stem.with_file_name(name)
 }
 
+/// Draws both files before either is put in place: the SVG in memory and
+/// the PNG into a temporary file beside its target. Only when both are
+/// drawn are they moved onto their paths, so a figure whose drawing
+/// fails part-way (on either backend) leaves no file at `<stem>.svg` or
+/// `<stem>.png`, nor a temporary one.
 fn write_both<F: Figure>(figure: &F, stem: &Path) -> Result<[PathBuf; 2], FigureError> {
     let svg_path = with_extension(stem, "svg");
     let png_path = with_extension(stem, "png");
     let svg = svg_string(figure)?;
-    write_atomic(&svg_path, svg.as_bytes()).map_err(|source| FigureError::Io {
-        path: svg_path.clone(),
-        source,
-    })?;
-    write_png(figure, &png_path)?;
-    Ok([svg_path, png_path])
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| FigureError::Io { path, source }
+    };
+    if let Some(dir) = png_path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+    }
+    let png_tmp = render_png(figure, &png_path)?;
+    let placed = write_atomic(&svg_path, svg.as_bytes())
+        .map_err(io(&svg_path))
+        .and_then(|()| {
+            std::fs::rename(&png_tmp, &png_path).map_err(|e| {
+                // The pair is incomplete: take the new SVG away again.
+                let _ = std::fs::remove_file(&svg_path);
+                io(&png_path)(e)
+            })
+        });
+    if placed.is_err() {
+        let _ = std::fs::remove_file(&png_tmp);
+    }
+    placed.map(|()| [svg_path, png_path])
 }
 
-/// Renders into a temporary `.png` beside `path` (the encoder picks the
-/// format from the extension), then renames it onto `path`.
-fn write_png<F: Figure>(figure: &F, path: &Path) -> Result<(), FigureError> {
+/// Renders the figure into a temporary `.png` beside `path` (the encoder
+/// picks the format from the extension) and returns the temporary path;
+/// on failure the temporary file is removed.
+fn render_png<F: Figure>(figure: &F, path: &Path) -> Result<PathBuf, FigureError> {
     static COUNTER: AtomicUsize = AtomicUsize::new(0);
     ensure_font()?;
     let name = path
@@ -958,24 +979,27 @@ fn write_png<F: Figure>(figure: &F, path: &Path) -> Result<(), FigureError> {
     ));
     let result = (|| {
         {
+            // Dropping the backend after a failed draw still writes what
+            // was drawn: the file is removed below.
             let root = BitMapBackend::new(&tmp, figure.size()).into_drawing_area();
             figure.draw(&root)?;
         }
-        if !tmp.exists() {
-            return Err(render_error(
+        if tmp.exists() {
+            Ok(())
+        } else {
+            Err(render_error(
                 figure.title(),
                 &"the PNG encoder wrote nothing",
-            ));
+            ))
         }
-        std::fs::rename(&tmp, path).map_err(|source| FigureError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
     })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    match result {
+        Ok(()) => Ok(tmp),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
     }
-    result
 }
 
 #[cfg(test)]

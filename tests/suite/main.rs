@@ -12,6 +12,7 @@ mod cli_support;
 mod common;
 mod continuation;
 mod ensemble_cli;
+mod figure_files;
 mod language;
 mod platform_cli;
 mod reproduce_cli;
