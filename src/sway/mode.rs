@@ -174,8 +174,8 @@ where
     Ok(x)
 }
 
-/// The static equilibrium of `model` at zero input, searched from the
-/// zero state: the state about which the modal, frequency-response and
+/// The static equilibrium of `model` at zero input, searched from its
+/// rest state ([`Model::rest_state`]): the state about which the modal, frequency-response and
 /// Floquet analyses linearise or start.
 ///
 /// # Errors
@@ -186,10 +186,13 @@ pub fn zero_input_equilibrium<M, const NQ: usize, const NX: usize, const NU: usi
 where
     M: Model<NQ, NX, NU>,
 {
+    // From the rest state, not from zeros: a stateful element's internal
+    // states (an air spring's gas mass and temperature) are not zero at
+    // rest, and its rates are not finite there.
     let eq = static_equilibrium(
         model,
         &SVector::zeros(),
-        &SVector::zeros(),
+        &model.rest_state(),
         &EquilibriumOptions::default(),
     )?;
     Ok(eq.x)

@@ -93,3 +93,25 @@ fn frozen_state_stiffness_exceeds_the_quadratic_fit() {
     let k_quad = quad.linear_mck(&SVector::zeros(), &InputSample::zero()).K[(0, 0)];
     assert!(k_air > 2.0 * k_quad, "{k_air} vs {k_quad}");
 }
+
+/// The analyses linearise about the zero-input equilibrium, which is
+/// searched from the rest state: from the zero state the gas masses and
+/// temperatures are zero and the residual is not finite (`modes`,
+/// `response`, `threshold`, `chart` and `tune` of `three-dof-air` failed
+/// so). The rest state already is the equilibrium.
+#[test]
+fn the_zero_input_equilibrium_is_found_from_the_rest_state() {
+    let m = ThreeDofAirSpring::default();
+    let x = carbody::sway::zero_input_equilibrium(&m).expect("equilibrium");
+    let rest = m.rest_state();
+    assert!(m.rhs(&x, &InputSample::zero()).abs().max() < 1e-9);
+    assert!(
+        (x - rest).abs().max() <= 1e-9 * rest.abs().max(),
+        "{x} {rest}"
+    );
+    let modes = crate::cli_support::json(&crate::cli_support::argv(
+        "modes --model three-dof-air --format json",
+    ));
+    let n = modes["modes"].as_array().map_or(0, Vec::len);
+    assert!(n >= 3, "{modes}");
+}
