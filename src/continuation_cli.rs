@@ -451,15 +451,25 @@ pub fn summary<const NX: usize>(
             "branch {k} (period {} T): {} points in {parameter} from {} to {}, stop: {}",
             b.period_multiple,
             b.points.len(),
-            b.from,
-            b.to,
+            Shortest(b.from),
+            Shortest(b.to),
             serde_json::to_string(&b.stop).unwrap_or_default()
         );
         for f in &b.bifurcations {
             let _ = writeln!(
                 out,
-                "  {} at {parameter} = {} (frequency {} Hz, amplitude {}), multiplier {:+.6} {:+.6}i",
-                f.kind, f.parameter, f.frequency_hz, f.amplitude, f.critical.re, f.critical.im
+                "  {} at {parameter} = {} (frequency {} Hz, amplitude {}), multiplier {} {}{}i",
+                f.kind,
+                Shortest(f.parameter),
+                Shortest(f.frequency_hz),
+                Shortest(f.amplitude),
+                Shortest(f.critical.re),
+                if f.critical.im.is_sign_negative() {
+                    "-"
+                } else {
+                    "+"
+                },
+                Shortest(f.critical.im.abs())
             );
         }
     }

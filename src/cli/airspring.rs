@@ -67,6 +67,7 @@ use model_core::airspring::{
     amplitude_sweep, fit_quadratic, log_space, AirSpring, AirSpringError, AirSpringParams,
     DynamicStiffness, Eq7Reading, GasModel, QuadraticFit, StiffnessOptions, EQ7_PAPER,
 };
+use model_core::number::Shortest;
 use model_core::Model;
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
@@ -339,14 +340,14 @@ const CSV_HEADER: &str = "frequency_hz,amplitude_m,stiffness_n_per_m,loss_angle_
 fn point_csv(d: &DynamicStiffness) -> String {
     format!(
         "{},{},{},{},{},{},{},{},{},{}",
-        d.frequency_hz,
-        d.amplitude,
-        d.magnitude(),
-        d.loss_angle_deg(),
-        d.storage,
-        d.loss,
-        d.mean_force_change,
-        d.quadratic_coefficient(),
+        Shortest(d.frequency_hz),
+        Shortest(d.amplitude),
+        Shortest(d.magnitude()),
+        Shortest(d.loss_angle_deg()),
+        Shortest(d.storage),
+        Shortest(d.loss),
+        Shortest(d.mean_force_change),
+        Shortest(d.quadratic_coefficient()),
         d.periods,
         d.converged
     )
@@ -517,25 +518,33 @@ fn fit(a: &FitArgs) -> Result<(), CliError> {
             let mut s = String::from(CSV_HEADER);
             s.push_str(",fitted_n_per_m,residual_n_per_m\n");
             for (d, r) in points.iter().zip(&fit.residuals) {
-                let _ = writeln!(s, "{},{},{}", point_csv(d), fit.eval(d.amplitude), r);
+                let _ = writeln!(
+                    s,
+                    "{},{},{}",
+                    point_csv(d),
+                    Shortest(fit.eval(d.amplitude)),
+                    Shortest(*r)
+                );
             }
             s
         }
         FitFormat::Text => {
             let mut s = format!(
-                "Quadratic fit of |K| at {f} Hz over {} amplitudes from {} to {} m\n",
+                "Quadratic fit of |K| at {} Hz over {} amplitudes from {} to {} m\n",
+                Shortest(f),
                 amps.len(),
-                amps[0],
-                amps[amps.len() - 1]
+                Shortest(amps[0]),
+                Shortest(amps[amps.len() - 1])
             );
             s.push_str(&fit.report());
             let (best, diff) = fit.closest_reading();
             let _ = writeln!(
                 s,
-                "Closest reading of Eq. 7: X in {}, K in MN/m (RMS difference {diff:.4e} N/m, \
-                 {:.1} % of a0)",
+                "Closest reading of Eq. 7: X in {}, K in MN/m (RMS difference {} N/m, \
+                 {} % of a0)",
                 best.unit(),
-                100.0 * diff / fit.c0
+                Shortest(diff),
+                Shortest(100.0 * diff / fit.c0)
             );
             s
         }

@@ -58,6 +58,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use model_core::analysis::{floquet, AnalysisError, FloquetOptions};
 use model_core::nalgebra::SVector;
+use model_core::number::Shortest;
 use model_core::{Excitation, Harmonic, Model};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -382,10 +383,16 @@ pub fn csv_text(grid: &Grid, rows: &[ChartRow]) -> String {
                     growth_rate_per_s,
                 } => writeln!(
                     s,
-                    "{rv},{cv},{max_multiplier},{growth_rate_per_s},{}",
+                    "{},{},{},{},{}",
+                    Shortest(rv),
+                    Shortest(*cv),
+                    Shortest(*max_multiplier),
+                    Shortest(*growth_rate_per_s),
                     *max_multiplier < 1.0
                 ),
-                CellValue::Escapes { .. } => writeln!(s, "{rv},{cv},,,false"),
+                CellValue::Escapes { .. } => {
+                    writeln!(s, "{},{},,,false", Shortest(rv), Shortest(*cv))
+                }
             };
         }
     }

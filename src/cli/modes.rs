@@ -27,6 +27,7 @@
 use clap::{Args, ValueEnum};
 use model_core::analysis::{modal_analysis, ModalAnalysis, ModalOptions, Mode, SwayKind};
 use model_core::nalgebra::SVector;
+use model_core::number::{shortest, Shortest};
 use model_core::{InputSample, Model};
 use serde_json::{json, Map, Value};
 
@@ -184,19 +185,19 @@ fn table(report: &Value) -> String {
     );
     let _ = writeln!(
         s,
-        "{:>3}  {:>9}  {:>9}  {:>8}  {:>9}  {:<14}  label",
+        "{:>3}  {:>22}  {:>22}  {:>22}  {:>22}  {:<14}  label",
         "#", "f [Hz]", "f_d [Hz]", "zeta", "rho [m]", "sway"
     );
     let empty = Vec::new();
     let modes = report["modes"].as_array().unwrap_or(&empty);
     for (k, m) in modes.iter().enumerate() {
-        let num = |key: &str| m[key].as_f64().unwrap_or(f64::NAN);
+        let num = |key: &str| shortest(m[key].as_f64().unwrap_or(f64::NAN));
         let rho = m["sway_radius_m"]
             .as_f64()
-            .map_or_else(|| "-".to_owned(), |r| format!("{r:+.4}"));
+            .map_or_else(|| "-".to_owned(), shortest);
         let _ = writeln!(
             s,
-            "{:>3}  {:>9.4}  {:>9.4}  {:>8.5}  {:>9}  {:<14}  {}",
+            "{:>3}  {:>22}  {:>22}  {:>22}  {:>22}  {:<14}  {}",
             k + 1,
             num("frequency_hz"),
             num("damped_frequency_hz"),
@@ -209,16 +210,14 @@ fn table(report: &Value) -> String {
     let _ = writeln!(s, "\nmode shapes (largest component +1; m and rad):");
     let _ = write!(s, "{:>3}", "#");
     for d in &dofs {
-        let _ = write!(s, "  {d:>10}");
+        let _ = write!(s, "  {d:>22}");
     }
     let _ = writeln!(s);
     for (k, m) in modes.iter().enumerate() {
         let _ = write!(s, "{:>3}", k + 1);
         for d in &dofs {
-            let v = m["shape"][*d].as_f64().unwrap_or(f64::NAN);
-            // Rounding noise of exactly uncoupled DOFs prints as 0, not -0.00000.
-            let v = if v.abs() < 5e-6 { 0.0 } else { v };
-            let _ = write!(s, "  {v:>10.5}");
+            let v = shortest(m["shape"][*d].as_f64().unwrap_or(f64::NAN));
+            let _ = write!(s, "  {v:>22}");
         }
         let _ = writeln!(s);
     }
@@ -230,7 +229,10 @@ fn table(report: &Value) -> String {
     ) {
         let _ = writeln!(
             s,
-            "\n2:1 check: bounce {b:.4} Hz / lower-centre sway {w:.4} Hz = {r:.4}"
+            "\n2:1 check: bounce {} Hz / lower-centre sway {} Hz = {}",
+            Shortest(b),
+            Shortest(w),
+            Shortest(r)
         );
     } else {
         let _ = writeln!(

@@ -6,6 +6,7 @@ use clap::{Args, ValueEnum};
 use model_core::analysis::{
     modal_quadratics, InputPattern, ModalOptions, ResonanceOptions, ResonanceTable,
 };
+use model_core::number::Shortest;
 use model_core::Model;
 
 use super::common::{emit, json_text, positive, ten_dof, three_dof, ModelArgs, ModelName};
@@ -99,7 +100,7 @@ fn report(
             let mut s = table_text("internal 2:1 pairs (each at w = w_a)", internal);
             if let Some(t) = at {
                 s.push_str(&table_text(
-                    &format!("at {} Hz", a.frequency_hz.unwrap_or_default()),
+                    &format!("at {} Hz", Shortest(a.frequency_hz.unwrap_or_default())),
                     t,
                 ));
             }
@@ -144,17 +145,17 @@ fn table_text(title: &str, t: &ResonanceTable) -> String {
     }
     for p in &t.pairs {
         let threshold = match (p.threshold, &p.no_threshold) {
-            (Some(a), _) => format!("{:.4} mm", a * 1e3),
+            (Some(a), _) => format!("{} m", Shortest(a)),
             (None, Some(why)) => format!("none ({why:?})"),
             (None, None) => "none".to_owned(),
         };
         s.push_str(&format!(
-            "  {} {:.4} Hz  x  {} {:.4} Hz   ratio {:.4}   threshold {}\n",
+            "  {} {} Hz  x  {} {} Hz   ratio {}   threshold {}\n",
             p.driver.label,
-            p.driver.frequency_hz,
+            Shortest(p.driver.frequency_hz),
             p.parametric.label,
-            p.parametric.frequency_hz,
-            p.frequency_ratio,
+            Shortest(p.parametric.frequency_hz),
+            Shortest(p.frequency_ratio),
             threshold
         ));
     }

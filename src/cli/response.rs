@@ -20,6 +20,7 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use model_core::analysis::{frequency_response, FrequencyResponse};
+use model_core::number::Shortest;
 use model_core::{InputSample, Model};
 use serde_json::{json, Map, Value};
 
@@ -95,11 +96,12 @@ where
                         let h = r.entry(n, i, k).unwrap_or_default();
                         let _ = writeln!(
                             s,
-                            "{f},{input},{dof},{},{},{},{}",
-                            h.norm(),
-                            h.arg(),
-                            h.re,
-                            h.im
+                            "{},{input},{dof},{},{},{},{}",
+                            Shortest(*f),
+                            Shortest(h.norm()),
+                            Shortest(h.arg()),
+                            Shortest(h.re),
+                            Shortest(h.im)
                         );
                     }
                 }

@@ -60,6 +60,7 @@
 //! `--refine-rounds` times.
 
 use clap::{Args, ValueEnum};
+use model_core::number::Shortest;
 use model_core::Model;
 use serde_json::Value;
 
@@ -216,10 +217,12 @@ where
 }
 
 fn summary(r: &Value) -> String {
-    let f = r["frequency_hz"].as_f64().unwrap_or(f64::NAN);
+    let f = Shortest(r["frequency_hz"].as_f64().unwrap_or(f64::NAN));
     let track = match (r["speed_kmh"].as_f64(), r["wavelength_m"].as_f64()) {
         (Some(v), Some(l)) => format!(
-            " (track at {v} km/h, L = {l} m, {})",
+            " (track at {} km/h, L = {} m, {})",
+            Shortest(v),
+            Shortest(l),
             if r["in_phase"] == true {
                 "all wheelsets in phase"
             } else {
@@ -235,50 +238,54 @@ fn summary(r: &Value) -> String {
         r["excitation"]["form"].as_str().unwrap_or("?"),
         r["method"].as_str().unwrap_or("?"),
     );
-    match r["threshold_amplitude_m"].as_f64() {
+    match r["threshold_amplitude_m"].as_f64().map(Shortest) {
         Some(a) if r["method"] == "mms" && r["mms"]["theory"] == "pair" => {
             format!(
-            "{head}\n  threshold amplitude {a:.6e} (first-order theory of the 2:1 pair: driver \
+                "{head}\n  threshold amplitude {a} (first-order theory of the 2:1 pair: driver \
              {}, parametric mode {})\n",
-            r["mms"]["pair"]["driver"]["label"].as_str().unwrap_or("?"),
-            r["mms"]["pair"]["parametric"]["label"].as_str().unwrap_or("?"),
-        )
+                r["mms"]["pair"]["driver"]["label"].as_str().unwrap_or("?"),
+                r["mms"]["pair"]["parametric"]["label"]
+                    .as_str()
+                    .unwrap_or("?"),
+            )
         }
         Some(a) if r["method"] == "mms" && r["mms"]["theory"] == "parametric" => format!(
-            "{head}\n  threshold amplitude {a:.6e} (first-order theory of the parametric \
+            "{head}\n  threshold amplitude {a} (first-order theory of the parametric \
              resonance of mode {} under the full linear response)\n",
             r["mms"]["parametric"]["mode"]["label"]
                 .as_str()
                 .unwrap_or("?"),
         ),
         Some(a) if r["method"] == "mms" => format!(
-            "{head}\n  threshold amplitude {a:.6e} m ({} projection, {} detuning; saturated \
-             relative bounce {:.6e} m; sway radius {} m)\n",
+            "{head}\n  threshold amplitude {a} m ({} projection, {} detuning; saturated \
+             relative bounce {} m; sway radius {} m)\n",
             r["settings"]["projection"].as_str().unwrap_or("?"),
             r["settings"]["detuning"].as_str().unwrap_or("?"),
-            r["mms"]["saturated_relative_bounce_m"]
-                .as_f64()
-                .unwrap_or(f64::NAN),
-            r["sway"]["rho_m"].as_f64().unwrap_or(f64::NAN),
+            Shortest(
+                r["mms"]["saturated_relative_bounce_m"]
+                    .as_f64()
+                    .unwrap_or(f64::NAN)
+            ),
+            Shortest(r["sway"]["rho_m"].as_f64().unwrap_or(f64::NAN)),
         ),
         Some(a) if r["method"] == "numerical" => format!(
-            "{head}\n  threshold amplitude {a:.6e} m (bracket {} .. {} m, {} interpolation; \
+            "{head}\n  threshold amplitude {a} m (bracket {} .. {} m, {} interpolation; \
              {} runs of {} s from an initial roll of {} rad along the sway mode)\n",
-            r["bracket_m"][0].as_f64().unwrap_or(f64::NAN),
-            r["bracket_m"][1].as_f64().unwrap_or(f64::NAN),
+            Shortest(r["bracket_m"][0].as_f64().unwrap_or(f64::NAN)),
+            Shortest(r["bracket_m"][1].as_f64().unwrap_or(f64::NAN)),
             r["numerical"]["interpolation"].as_str().unwrap_or("?"),
             r["evaluations"].as_u64().unwrap_or(0),
-            r["settings"]["duration_s"].as_f64().unwrap_or(f64::NAN),
-            r["initial_roll_rad"].as_f64().unwrap_or(f64::NAN),
+            Shortest(r["settings"]["duration_s"].as_f64().unwrap_or(f64::NAN)),
+            Shortest(r["initial_roll_rad"].as_f64().unwrap_or(f64::NAN)),
         ),
         Some(a) => format!(
-            "{head}\n  threshold amplitude {a:.6e} m (bracket {} .. {} m; \
-             max |multiplier| {:.6} below, {:.6} above; initial roll {} rad)\n",
-            r["bracket_m"][0].as_f64().unwrap_or(f64::NAN),
-            r["bracket_m"][1].as_f64().unwrap_or(f64::NAN),
-            r["max_multiplier_below"].as_f64().unwrap_or(f64::NAN),
-            r["max_multiplier_above"].as_f64().unwrap_or(f64::NAN),
-            r["initial_roll_rad"].as_f64().unwrap_or(f64::NAN),
+            "{head}\n  threshold amplitude {a} m (bracket {} .. {} m; \
+             max |multiplier| {} below, {} above; initial roll {} rad)\n",
+            Shortest(r["bracket_m"][0].as_f64().unwrap_or(f64::NAN)),
+            Shortest(r["bracket_m"][1].as_f64().unwrap_or(f64::NAN)),
+            Shortest(r["max_multiplier_below"].as_f64().unwrap_or(f64::NAN)),
+            Shortest(r["max_multiplier_above"].as_f64().unwrap_or(f64::NAN)),
+            Shortest(r["initial_roll_rad"].as_f64().unwrap_or(f64::NAN)),
         ),
         None => format!(
             "{head}\n  no threshold: {}\n",

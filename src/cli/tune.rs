@@ -136,7 +136,7 @@ where
             "params": params_json(&model)?,
         }))?,
         TuneFormat::Text => format!(
-            "{} (preset `{}`): {} = {} {unit} (was {}) gives {} / {} = {:.6} / {:.6} Hz = {:.12} (target {})\n",
+            "{} (preset `{}`): {} = {} {unit} (was {}) gives {} / {} = {} / {} Hz = {} (target {})\n",
             b.name,
             b.preset,
             t.param,
@@ -144,9 +144,9 @@ where
             Shortest(t.initial_value),
             t.modes[0].label,
             t.modes[1].label,
-            t.modes[0].frequency_hz,
-            t.modes[1].frequency_hz,
-            t.ratio,
+            Shortest(t.modes[0].frequency_hz),
+            Shortest(t.modes[1].frequency_hz),
+            Shortest(t.ratio),
             Shortest(t.target_ratio)
         ),
     };

@@ -28,6 +28,7 @@ use model_core::airspring::{
 };
 use model_core::analysis::Threshold;
 use model_core::integrate::Rodas4;
+use model_core::number::{shortest, Shortest};
 use model_core::Model as _;
 
 use super::{sig, Claim, Context, ReproduceError, SectionReport, Status};
@@ -93,12 +94,12 @@ const POINT_HEADER: &str = "frequency_hz,amplitude_m,stiffness_n_per_m,loss_angl
 fn point_row(d: &DynamicStiffness) -> String {
     format!(
         "{},{},{},{},{},{},{},{}",
-        d.frequency_hz,
-        d.amplitude,
-        d.magnitude(),
-        d.loss_angle_deg(),
-        d.storage,
-        d.loss,
+        Shortest(d.frequency_hz),
+        Shortest(d.amplitude),
+        Shortest(d.magnitude()),
+        Shortest(d.loss_angle_deg()),
+        Shortest(d.storage),
+        Shortest(d.loss),
         d.periods,
         d.converged
     )
@@ -304,9 +305,9 @@ fn fig4(
             csv,
             "{},{},{},{}",
             point_row(d),
-            fit.eval(d.amplitude),
-            r,
-            best.paper_stiffness(d.amplitude)
+            Shortest(fit.eval(d.amplitude)),
+            Shortest(*r),
+            Shortest(best.paper_stiffness(d.amplitude))
         );
     }
     ctx.write(report, "fig4_fit_2hz.csv", csv.as_bytes())?;
@@ -428,7 +429,7 @@ fn force_law_note(
 }
 
 fn outcome_fields(t: &Threshold) -> (&'static str, String, String, String) {
-    let num = |x: f64| x.to_string();
+    let num = shortest;
     match t {
         Threshold::Found {
             amplitude,
@@ -474,11 +475,11 @@ fn vehicle_files(
             modes,
             "state-space,{},{},{},{},{},,{}",
             m.label,
-            m.eigenvalue[0],
-            m.eigenvalue[1],
-            m.frequency_hz,
-            m.damping_ratio,
-            m.sway_radius_m.map(|r| r.to_string()).unwrap_or_default()
+            Shortest(m.eigenvalue[0]),
+            Shortest(m.eigenvalue[1]),
+            Shortest(m.frequency_hz),
+            Shortest(m.damping_ratio),
+            m.sway_radius_m.map(shortest).unwrap_or_default()
         );
     }
     for g in &c.air_modes.gas {
@@ -487,14 +488,23 @@ fn vehicle_files(
             .and_then(|v| v.as_str().map(str::to_owned))
             .unwrap_or_default();
         let tau = if g.time_constant_s.is_finite() {
-            g.time_constant_s.to_string()
+            shortest(g.time_constant_s)
         } else {
             String::new()
         };
-        let _ = writeln!(modes, "state-space,{kind},{},0,,,{tau},", g.eigenvalue);
+        let _ = writeln!(
+            modes,
+            "state-space,{kind},{},0,,,{tau},",
+            Shortest(g.eigenvalue)
+        );
     }
     for m in &c.air_modes.frozen {
-        let _ = writeln!(modes, "frozen-state,{},,,{},,,", m.label, m.frequency_hz);
+        let _ = writeln!(
+            modes,
+            "frozen-state,{},,,{},,,",
+            m.label,
+            Shortest(m.frequency_hz)
+        );
     }
     ctx.write(report, "airspring_vehicle_modes.csv", modes.as_bytes())?;
 
@@ -509,10 +519,8 @@ fn vehicle_files(
                 "{},{},{},{o},{a},{lo},{hi},{}",
                 s.name,
                 t.at,
-                t.frequency_hz,
-                t.relative_bounce_m
-                    .map(|r| r.to_string())
-                    .unwrap_or_default()
+                Shortest(t.frequency_hz),
+                t.relative_bounce_m.map(shortest).unwrap_or_default()
             );
         }
     }
@@ -527,13 +535,13 @@ fn vehicle_files(
                 st,
                 "{},{},{},{},{},{},{},{}",
                 s.name,
-                p.frequency_hz,
-                p.amplitude_m,
+                Shortest(p.frequency_hz),
+                Shortest(p.amplitude_m),
                 p.outcome,
-                p.t_end_s,
-                p.relative_bounce_m,
-                p.lateral_m,
-                p.roll_rad
+                Shortest(p.t_end_s),
+                Shortest(p.relative_bounce_m),
+                Shortest(p.lateral_m),
+                Shortest(p.roll_rad)
             );
         }
     }

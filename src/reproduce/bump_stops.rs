@@ -32,6 +32,7 @@ use model_core::analysis::{
     SteadyResponse, SwayKind,
 };
 use model_core::nalgebra::SVector;
+use model_core::number::Shortest;
 use model_core::{Harmonic, Model};
 use rayon::prelude::*;
 
@@ -340,16 +341,17 @@ pub fn run(ctx: &Context) -> Result<SectionReport, ReproduceError> {
                     "-".into(),
                 ]);
                 csv.push_str(&format!(
-                    "{a},{stops},continuation,swaying branch,true,,{},{},{},{},{},\n",
-                    p.relative_bounce_m,
-                    p.roll_rad,
-                    p.lateral_m,
-                    p.peak_travel_m,
-                    if stops {
+                    "{},{stops},continuation,swaying branch,true,,{},{},{},{},{},\n",
+                    Shortest(*a),
+                    Shortest(p.relative_bounce_m),
+                    Shortest(p.roll_rad),
+                    Shortest(p.lateral_m),
+                    Shortest(p.peak_travel_m),
+                    Shortest(if stops {
                         1e3 * force(p.peak_travel_m)
                     } else {
                         0.0
-                    }
+                    })
                 ));
             }
             for r in runs
@@ -374,16 +376,17 @@ pub fn run(ctx: &Context) -> Result<SectionReport, ReproduceError> {
                     format!("{:.1e}", r.last_change),
                 ]);
                 csv.push_str(&format!(
-                    "{a},{stops},rk4,{},{},{},{},{},{},{},{},{}\n",
+                    "{},{stops},rk4,{},{},{},{},{},{},{},{},{}\n",
+                    Shortest(*a),
                     r.start.name().replace(',', ";"),
                     r.converged,
-                    r.t_end_s,
-                    r.relative_bounce_m,
-                    r.roll_rad,
-                    r.lateral_m,
-                    r.peak_travel_m,
-                    1e3 * f,
-                    r.last_change
+                    Shortest(r.t_end_s),
+                    Shortest(r.relative_bounce_m),
+                    Shortest(r.roll_rad),
+                    Shortest(r.lateral_m),
+                    Shortest(r.peak_travel_m),
+                    Shortest(1e3 * f),
+                    Shortest(r.last_change)
                 ));
             }
         }
@@ -394,17 +397,17 @@ pub fn run(ctx: &Context) -> Result<SectionReport, ReproduceError> {
     {
         csv.push_str(&format!(
             "{},{},rk4,{},{},{},{},{},{},{},{},{}\n",
-            r.amplitude_m,
+            Shortest(r.amplitude_m),
             r.stops,
             r.start.name().replace(',', ";"),
             r.converged,
-            r.t_end_s,
-            r.relative_bounce_m,
-            r.roll_rad,
-            r.lateral_m,
-            r.peak_travel_m,
-            1e3 * force(r.peak_travel_m),
-            r.last_change
+            Shortest(r.t_end_s),
+            Shortest(r.relative_bounce_m),
+            Shortest(r.roll_rad),
+            Shortest(r.lateral_m),
+            Shortest(r.peak_travel_m),
+            Shortest(1e3 * force(r.peak_travel_m)),
+            Shortest(r.last_change)
         ));
     }
     report.tables.push(table);

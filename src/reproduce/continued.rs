@@ -20,6 +20,7 @@ use model_core::analysis::{
 };
 use model_core::integrate::rk4_step_inplace;
 use model_core::nalgebra::SVector;
+use model_core::number::Shortest;
 use model_core::{Excitation, Harmonic, Model};
 use serde::Serialize;
 
@@ -408,14 +409,14 @@ pub fn branches_csv(response: &Response) -> String {
                 "{},{index},{},{},{},{},{},{},{},{},{}\n",
                 b.label,
                 b.branch.period_multiple,
-                p.frequency_hz,
-                p.amplitude_m,
+                Shortest(p.frequency_hz),
+                Shortest(p.amplitude_m),
                 p.stable,
-                p.max_multiplier,
-                a.relative_bounce_m,
-                a.roll_rad,
-                a.lateral_m,
-                a.peak_travel_m
+                Shortest(p.max_multiplier),
+                Shortest(a.relative_bounce_m),
+                Shortest(a.roll_rad),
+                Shortest(a.lateral_m),
+                Shortest(a.peak_travel_m)
             ));
         }
     }
@@ -437,12 +438,12 @@ pub fn bifurcations_csv(response: &Response) -> String {
                 "{},{},{},{},{},{},{},{}\n",
                 b.label,
                 f.kind.name(),
-                f.frequency_hz,
-                f.amplitude_m,
-                f.critical.0,
-                f.critical.1,
+                Shortest(f.frequency_hz),
+                Shortest(f.amplitude_m),
+                Shortest(f.critical.0),
+                Shortest(f.critical.1),
                 f.located,
-                f.amplitudes.relative_bounce_m
+                Shortest(f.amplitudes.relative_bounce_m)
             ));
         }
     }

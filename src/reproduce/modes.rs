@@ -1,6 +1,7 @@
 //! Modal tables of the paper's models and the 2:1 condition of Eq. 31.
 
 use model_core::analysis::{modal_analysis, ModalAnalysis, ModalOptions, SwayKind};
+use model_core::number::{shortest, Shortest};
 use model_core::{InputSample, Model};
 
 use super::{sig, Claim, Context, ReproduceError, SectionReport, Status};
@@ -30,15 +31,15 @@ where
         let rho = m
             .sway
             .as_ref()
-            .map(|s| s.rho_m.to_string())
+            .map(|s| shortest(s.rho_m))
             .unwrap_or_default();
         csv.push_str(&format!(
             "{},{},{},{},{},{},{}\n",
             k + 1,
             m.label,
-            m.frequency_hz,
-            m.damped_frequency_hz,
-            m.damping_ratio,
+            Shortest(m.frequency_hz),
+            Shortest(m.damped_frequency_hz),
+            Shortest(m.damping_ratio),
             m.dominant_dof,
             rho
         ));

@@ -20,6 +20,7 @@
 //! invariant and would never sway).
 
 use model_core::analysis::{Detuning, Parameter, Projection, SwayKind, SweepDirection};
+use model_core::number::{shortest, Shortest};
 
 use super::continued::{self, Response};
 use super::{sig, Claim, Context, ReproduceError, SectionReport, Status};
@@ -257,9 +258,7 @@ fn thresholds(
                 "mms,{},{},{},{},{}\n",
                 r.projection,
                 r.detuning,
-                r.threshold_amplitude_m
-                    .map(|v| v.to_string())
-                    .unwrap_or_default(),
+                r.threshold_amplitude_m.map(shortest).unwrap_or_default(),
                 if r.threshold_amplitude_m.is_some() {
                     "found"
                 } else {
@@ -273,9 +272,7 @@ fn thresholds(
         csv.push_str(&format!(
             "{},,,{},{},{}\n",
             r.method.name(),
-            r.threshold_amplitude_m
-                .map(|v| v.to_string())
-                .unwrap_or_default(),
+            r.threshold_amplitude_m.map(shortest).unwrap_or_default(),
             r.outcome.name(),
             r.reason.as_deref().unwrap_or("").replace(',', ";")
         ));
@@ -288,14 +285,12 @@ fn thresholds(
         for g in &d.samples {
             s.push_str(&format!(
                 "{},{},{},{},{},{},{}\n",
-                g.amplitude_m,
-                g.growth_rate_per_s
-                    .map(|v| v.to_string())
-                    .unwrap_or_default(),
+                Shortest(g.amplitude_m),
+                g.growth_rate_per_s.map(shortest).unwrap_or_default(),
                 g.grows,
-                g.cap_reached_s.map(|v| v.to_string()).unwrap_or_default(),
-                g.final_roll_rad,
-                g.t_end_s,
+                g.cap_reached_s.map(shortest).unwrap_or_default(),
+                Shortest(g.final_roll_rad),
+                Shortest(g.t_end_s),
                 g.escaped.as_deref().unwrap_or("").replace(',', ";")
             ));
         }
@@ -1260,12 +1255,12 @@ fn studies(
             "{},k_z,sway_frequency_hz,sway_radius_m,frequency_hz,mms_threshold_amplitude_m,floquet_threshold_amplitude_m,floquet_outcome\n",
             c.name
         );
-        let opt = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+        let opt = |v: Option<f64>| v.map(shortest).unwrap_or_default();
         for (a, b) in m.iter().zip(&f) {
             csv.push_str(&format!(
                 "{},{},{},{},{},{},{},{}\n",
-                a.value,
-                a.k_z,
+                Shortest(a.value),
+                Shortest(a.k_z),
                 opt(a.sway_frequency_hz),
                 opt(a.sway_radius_m),
                 opt(a.frequency_hz),

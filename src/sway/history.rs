@@ -156,12 +156,12 @@ impl TimeHistory {
         for i in 0..self.t_s.len() {
             s.push_str(&format!(
                 "{},{},{},{},{},{}\n",
-                self.t_s[i],
-                self.z0_m[i],
-                self.bounce_m[i],
-                self.relative_bounce_m[i],
-                self.roll_rad[i],
-                self.lateral_m[i]
+                Shortest(self.t_s[i]),
+                Shortest(self.z0_m[i]),
+                Shortest(self.bounce_m[i]),
+                Shortest(self.relative_bounce_m[i]),
+                Shortest(self.roll_rad[i]),
+                Shortest(self.lateral_m[i])
             ));
         }
         s
@@ -177,16 +177,16 @@ impl TimeHistory {
         for e in &self.envelope {
             s.push_str(&format!(
                 "{},{},{},{},{},{},{},{},{},{}\n",
-                e.t_s,
-                e.relative_bounce_m,
-                e.roll_rad,
-                e.lateral_m,
-                e.relative_bounce_range_m[0],
-                e.relative_bounce_range_m[1],
-                e.roll_range_rad[0],
-                e.roll_range_rad[1],
-                e.lateral_range_m[0],
-                e.lateral_range_m[1]
+                Shortest(e.t_s),
+                Shortest(e.relative_bounce_m),
+                Shortest(e.roll_rad),
+                Shortest(e.lateral_m),
+                Shortest(e.relative_bounce_range_m[0]),
+                Shortest(e.relative_bounce_range_m[1]),
+                Shortest(e.roll_range_rad[0]),
+                Shortest(e.roll_range_rad[1]),
+                Shortest(e.lateral_range_m[0]),
+                Shortest(e.lateral_range_m[1])
             ));
         }
         s

@@ -96,22 +96,25 @@ pub const MMS_CSV_HEADER: &str = "frequency_hz,amplitude_m,threshold_amplitude_m
 pub fn mms_csv(rows: &[MmsRow]) -> String {
     let mut s = String::from(MMS_CSV_HEADER);
     s.push('\n');
-    let opt = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+    let opt = |v: Option<f64>| v.map(|v| Shortest(v).to_string()).unwrap_or_default();
     let branch = |b: &Option<BranchAmplitudes>| match b {
         Some(b) => format!(
             "{},{},{},{}",
-            b.relative_bounce_m, b.roll_rad, b.lateral_m, b.stable
+            Shortest(b.relative_bounce_m),
+            Shortest(b.roll_rad),
+            Shortest(b.lateral_m),
+            b.stable
         ),
         None => ",,,".to_owned(),
     };
     for r in rows {
         s.push_str(&format!(
             "{},{},{},{},{},{},{},{}\n",
-            r.frequency_hz,
-            r.amplitude_m,
+            Shortest(r.frequency_hz),
+            Shortest(r.amplitude_m),
             opt(r.threshold_amplitude_m),
             r.coupled_solutions,
-            r.single.relative_bounce_m,
+            Shortest(r.single.relative_bounce_m),
             r.single.stable,
             branch(&r.plus),
             branch(&r.minus)

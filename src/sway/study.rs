@@ -145,7 +145,7 @@ pub const STUDY_CSV_COLUMNS: &str = "k_z,frequency_hz,bounce_frequency_hz,sway_f
 /// empty cells for missing values; the reason quoted).
 pub fn study_csv(name: &str, points: &[StudyPoint]) -> String {
     let mut s = format!("{name},{STUDY_CSV_COLUMNS}\n");
-    let opt = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+    let opt = |v: Option<f64>| v.map(|v| Shortest(v).to_string()).unwrap_or_default();
     for p in points {
         let reason = p
             .reason
@@ -154,8 +154,8 @@ pub fn study_csv(name: &str, points: &[StudyPoint]) -> String {
             .unwrap_or_default();
         s.push_str(&format!(
             "{},{},{},{},{},{},{},{},{},{}\n",
-            p.value,
-            p.k_z,
+            Shortest(p.value),
+            Shortest(p.k_z),
             opt(p.frequency_hz),
             opt(p.bounce_frequency_hz),
             opt(p.sway_frequency_hz),

@@ -226,7 +226,8 @@ pub fn sweep(
 pub const SWEEP_CSV_HEADER: &str = "direction,frequency_hz,amplitude_m,relative_bounce_m,bounce_m,roll_rad,lateral_m,relative_bounce_hpp_m,roll_hpp_rad,lateral_hpp_m,converged,reseeded,t_end_s,initial_roll_rad";
 
 /// The rows of a sweep as CSV ([`SWEEP_CSV_HEADER`]; SI units; harmonic
-/// amplitudes and half peak-to-peak values of the last window).
+/// amplitudes and half peak-to-peak values of the last window; numbers in
+/// shortest round-trip form).
 pub fn sweep_csv(rows: &[SweepRow], initial_roll_rad: f64) -> String {
     let mut s = String::from(SWEEP_CSV_HEADER);
     s.push('\n');
@@ -234,19 +235,19 @@ pub fn sweep_csv(rows: &[SweepRow], initial_roll_rad: f64) -> String {
         s.push_str(&format!(
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.direction,
-            r.frequency_hz,
-            r.amplitude_m,
-            r.relative_bounce_m,
-            r.bounce_m,
-            r.roll_rad,
-            r.lateral_m,
-            r.relative_bounce_hpp_m,
-            r.roll_hpp_rad,
-            r.lateral_hpp_m,
+            Shortest(r.frequency_hz),
+            Shortest(r.amplitude_m),
+            Shortest(r.relative_bounce_m),
+            Shortest(r.bounce_m),
+            Shortest(r.roll_rad),
+            Shortest(r.lateral_m),
+            Shortest(r.relative_bounce_hpp_m),
+            Shortest(r.roll_hpp_rad),
+            Shortest(r.lateral_hpp_m),
             r.converged,
             r.reseeded,
-            r.t_end_s,
-            initial_roll_rad
+            Shortest(r.t_end_s),
+            Shortest(initial_roll_rad)
         ));
     }
     s

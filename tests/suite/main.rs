@@ -18,6 +18,7 @@ mod platform_cli;
 mod reproduce_cli;
 mod reproduce_crash;
 mod resonance_finder;
+mod shortest_outputs;
 mod sway_cli;
 mod ten_dof_cli;
 mod ten_dof_equations;

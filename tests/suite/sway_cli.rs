@@ -192,7 +192,9 @@ fn sweep_writes_both_directions_and_the_mms_curve() {
     assert_eq!(amps("down"), [0.008, 0.004, 0.0]);
     // Every row states the initial roll; the first point of each
     // direction starts re-seeded from rest.
-    assert!(rows.iter().all(|r| r[columns - 1] == "0.0001"));
+    assert!(rows
+        .iter()
+        .all(|r| r[columns - 1].parse::<f64>() == Ok(1e-4)));
     assert!(rows[0][11] == "true" && rows[3][11] == "true");
 
     let mms = Csv::read(&out.join("sweep_mms.csv"));

@@ -191,3 +191,96 @@ impl Csv {
             .collect()
     }
 }
+
+/// The numeric tokens of a text: maximal runs that read as a number,
+/// not part of a name (`z_t1`, `fig11`).
+pub fn numbers(text: &str) -> Vec<&str> {
+    let b = text.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    let name_char = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
+    while i < b.len() {
+        let start = i;
+        let prev_is_name = start > 0 && (name_char(b[start - 1]) || b[start - 1] == b'.');
+        if b[i] == b'-' {
+            i += 1;
+        }
+        let digits_from = i;
+        while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'.') {
+            i += 1;
+        }
+        if i == digits_from || !b[digits_from..i].iter().any(u8::is_ascii_digit) {
+            i = start + 1;
+            continue;
+        }
+        if i < b.len() && (b[i] == b'e' || b[i] == b'E') {
+            let mut j = i + 1;
+            if j < b.len() && (b[j] == b'-' || b[j] == b'+') {
+                j += 1;
+            }
+            let exp_from = j;
+            while j < b.len() && b[j].is_ascii_digit() {
+                j += 1;
+            }
+            if j > exp_from {
+                i = j;
+            }
+        }
+        let next_is_name = i < b.len() && name_char(b[i]);
+        if !prev_is_name && !next_is_name {
+            out.push(&text[start..i]);
+        }
+        i = i.max(start + 1);
+    }
+    out
+}
+
+/// The significant digits of a decimal token, without sign, point,
+/// exponent and leading or trailing zeros.
+pub fn significant(token: &str) -> String {
+    let mantissa = token.split(['e', 'E']).next().unwrap_or("");
+    let digits: String = mantissa.chars().filter(char::is_ascii_digit).collect();
+    digits
+        .trim_start_matches('0')
+        .trim_end_matches('0')
+        .to_owned()
+}
+
+/// Checks that every number of `text` is in shortest round-trip form:
+/// it reads back to an `f64` whose shortest digits (Rust's `{:e}`, the
+/// shortest decimal that reads back to the same bits) are its own, and it
+/// is no longer than the shorter of the plain and exponent forms, or (JSON)
+/// it is serde_json's own form of that `f64` (the same digits, with `.0`
+/// on an integral value and plain decimals down to 1e-5).
+pub fn assert_shortest(what: &str, text: &str) {
+    assert_shortest_in(what, text, false);
+}
+
+/// [`assert_shortest`] for JSON text.
+pub fn assert_shortest_json(what: &str, text: &str) {
+    assert_shortest_in(what, text, true);
+}
+
+fn assert_shortest_in(what: &str, text: &str, json: bool) {
+    for t in numbers(text) {
+        let Ok(v) = t.parse::<f64>() else {
+            panic!("{what}: `{t}` does not read as a number");
+        };
+        let exp = format!("{v:e}");
+        let plain = format!("{v}");
+        assert_eq!(
+            significant(t),
+            significant(&exp),
+            "{what}: `{t}` is not the shortest round-trip digits of {exp}"
+        );
+        let json_form = json
+            .then(|| serde_json::to_string(&v).ok())
+            .flatten()
+            .is_some_and(|j| j == t);
+        assert!(
+            t.len() <= exp.len().min(plain.len()) || json_form,
+            "{what}: `{t}` ({} characters) is longer than `{exp}`",
+            t.len()
+        );
+    }
+}
