@@ -443,12 +443,25 @@ pub fn write_chart(
     };
     let csv = dir.join("chart.csv");
     let json = dir.join("chart.json");
-    write_file(&csv, &csv_text(&meta.grid, rows))?;
-    write_file(&json, &meta_text(&meta)?)?;
+    let json_text = meta_text(&meta)?;
+    // The figure first: it is what fails on the data (no cell with a
+    // periodic response); a failed run leaves none of its files behind.
     let [svg, png] = heat_map(&meta, rows)
         .write(&dir.join("chart"))
         .map_err(|e| CliError::Failed(e.to_string()))?;
-    Ok(vec![csv, json, svg, png])
+    let mut written = vec![svg, png];
+    for (path, text) in [(csv, csv_text(&meta.grid, rows)), (json, json_text)] {
+        if let Err(e) = write_file(&path, &text) {
+            for f in &written {
+                let _ = std::fs::remove_file(f);
+            }
+            return Err(e);
+        }
+        written.push(path);
+    }
+    // The order of the files as before: tables, then the figure.
+    written.rotate_left(2);
+    Ok(written)
 }
 
 /// The metadata as JSON text.

@@ -58,21 +58,22 @@ impl Cell {
             utf8(&out),
         ]);
         let (code, _, err) = run(&args);
+        if code != 0 {
+            // A chart whose only cell has no periodic response has
+            // nothing to draw: the figure fails (exit 1) and the run
+            // leaves no file behind.
+            assert!(
+                code == 1 && err.contains("no periodic response at 1 cells"),
+                "{args:?}: {err}"
+            );
+            assert!(!out.join("chart.csv").exists(), "{args:?}");
+            return None;
+        }
         let csv = Csv::read(&out.join("chart.csv"));
         let row = csv.rows.first().expect("one cell");
         let field = row
             .get(csv.column("max_multiplier"))
             .expect("max_multiplier");
-        if field.is_empty() {
-            // A chart whose only cell has no periodic response has
-            // nothing to draw: its CSV is written, its figure fails.
-            assert!(
-                err.contains("no periodic response at 1 cells"),
-                "{args:?}: {err}"
-            );
-            return None;
-        }
-        assert_eq!(code, 0, "{args:?}: {err}");
         Some(field.parse().expect("a number"))
     }
 
