@@ -51,7 +51,7 @@ struct Sub {
 /// directory, `{dir}` an existing empty directory, `{file}` an existing
 /// text file, `{missing}` a path that does not exist, `{toml_*}` the
 /// parameter files written by [`fixtures`], `{shards}` a directory with
-/// a malformed chart shard.
+/// a malformed chart shard, `{ensemble}` a malformed ensemble shard.
 const SUBS: &[Sub] = &[
     Sub {
         words: &["simulate"],
@@ -141,6 +141,7 @@ const SUBS: &[Sub] = &[
             ("--format", Some("json"), true),
         ],
         extra: &[
+            "--model",
             "--preset",
             "--params",
             "--set",
@@ -185,7 +186,7 @@ const SUBS: &[Sub] = &[
             ("--refine-points", Some("2"), false),
             ("--format", Some("json"), true),
         ],
-        extra: &["--initial-roll-rad", "--set"],
+        extra: &["--model", "--initial-roll-rad", "--set"],
         positional: &[],
     },
     Sub {
@@ -197,6 +198,7 @@ const SUBS: &[Sub] = &[
             ("--output", Some("{out}/chart"), true),
         ],
         extra: &[
+            "--model",
             "--preset",
             "--set",
             "--params",
@@ -256,6 +258,7 @@ const SUBS: &[Sub] = &[
             ("--output", Some("{out}/sweep"), true),
         ],
         extra: &[
+            "--model",
             "--preset",
             "--set",
             "--direction",
@@ -278,6 +281,7 @@ const SUBS: &[Sub] = &[
             ("--output", Some("{out}/study"), true),
         ],
         extra: &[
+            "--model",
             "--preset",
             "--set",
             "--params",
@@ -304,7 +308,7 @@ const SUBS: &[Sub] = &[
             ("--relative-tolerance", Some("0.1"), false),
             ("--output", Some("{out}/study"), true),
         ],
-        extra: &["--format", "--initial-roll-rad"],
+        extra: &["--model", "--format", "--initial-roll-rad"],
         positional: &[],
     },
     Sub {
@@ -331,6 +335,7 @@ const SUBS: &[Sub] = &[
             ("--format", Some("json"), true),
         ],
         extra: &[
+            "--model",
             "--preset",
             "--set",
             "--params",
@@ -343,6 +348,178 @@ const SUBS: &[Sub] = &[
             "--two-param-to",
         ],
         positional: &[],
+    },
+    // The other built-in models, through the subcommands that run them:
+    // the 10-DOF's own threshold and the generic runners of the 3-DOF on
+    // thermodynamic air springs.
+    Sub {
+        words: &["threshold"],
+        base: &[
+            ("--model", Some("ten-dof"), false),
+            ("--speed-kmh", Some("250"), true),
+            ("--wavelength-m", Some("28"), true),
+            ("--method", Some("floquet"), false),
+            ("--amplitude-max-m", Some("0.01"), true),
+            ("--steps-per-period", Some("32"), false),
+            ("--scan-points", Some("3"), false),
+            ("--relative-tolerance", Some("0.1"), false),
+            ("--format", Some("json"), true),
+        ],
+        extra: &[
+            "--preset",
+            "--set",
+            "--params",
+            "--frequency-hz",
+            "--in-phase",
+            "--amplitude-min-m",
+            "--method",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["threshold"],
+        base: &[
+            ("--model", Some("three-dof-air"), false),
+            ("--frequency-hz", Some("1"), true),
+            ("--method", Some("floquet"), false),
+            ("--amplitude-max-m", Some("0.01"), true),
+            ("--steps-per-period", Some("32"), false),
+            ("--scan-points", Some("3"), false),
+            ("--relative-tolerance", Some("0.1"), false),
+            ("--format", Some("json"), true),
+        ],
+        extra: &["--preset", "--set", "--params", "--input", "--method"],
+        positional: &[],
+    },
+    Sub {
+        words: &["chart"],
+        base: &[
+            ("--model", Some("three-dof-air"), false),
+            ("--frequency-hz", Some("0.9:1.1:2"), true),
+            ("--amplitude-m", Some("0:0.01:2"), true),
+            ("--steps-per-period", Some("32"), false),
+            ("--output", Some("{out}/chart"), true),
+        ],
+        extra: &["--preset", "--set", "--input", "--shard", "--threads"],
+        positional: &[],
+    },
+    Sub {
+        words: &["sweep"],
+        base: &[
+            ("--model", Some("three-dof-air"), false),
+            ("--over", Some("amplitude"), true),
+            ("--from", Some("0.001"), true),
+            ("--to", Some("0.002"), true),
+            ("--steps", Some("2"), true),
+            ("--frequency-hz", Some("1"), true),
+            ("--dt-s", Some("0.01"), false),
+            ("--max-time-s", Some("1"), false),
+            ("--min-time-s", Some("0.5"), false),
+            ("--output", Some("{out}/sweep"), true),
+        ],
+        extra: &[
+            "--preset",
+            "--set",
+            "--params",
+            "--input",
+            "--direction",
+            "--amplitude",
+            "--initial-roll-rad",
+            "--threads",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["study"],
+        base: &[
+            ("--model", Some("three-dof-air"), false),
+            ("--vary", Some("h=0.5:0.6:2"), true),
+            ("--method", Some("floquet"), false),
+            ("--frequency-hz", Some("1"), true),
+            ("--amplitude-max-m", Some("0.01"), true),
+            ("--steps-per-period", Some("32"), false),
+            ("--scan-points", Some("3"), false),
+            ("--relative-tolerance", Some("0.1"), false),
+            ("--output", Some("{out}/study"), true),
+        ],
+        extra: &["--set", "--input", "--at-resonance", "--format", "--method"],
+        positional: &[],
+    },
+    Sub {
+        words: &["tune"],
+        base: &[
+            ("--model", Some("ten-dof"), false),
+            ("--param", Some("k_z"), true),
+            ("--ratio", Some("0.5"), true),
+            ("--mode", Some("1"), true),
+            ("--mode", Some("2"), true),
+            ("--format", Some("json"), true),
+        ],
+        extra: &["--preset", "--set", "--params", "--range-factor"],
+        positional: &[],
+    },
+    Sub {
+        words: &["tune"],
+        base: &[
+            ("--model", Some("three-dof-air"), false),
+            ("--param", Some("k_arb"), true),
+            ("--ratio", Some("0.5"), true),
+            ("--mode", Some("1"), true),
+            ("--mode", Some("2"), true),
+            ("--format", Some("json"), true),
+        ],
+        extra: &["--preset", "--set", "--range-factor"],
+        positional: &[],
+    },
+    Sub {
+        words: &["continue"],
+        base: &[
+            ("--model", Some("ten-dof"), false),
+            ("--preset", Some("tuned"), false),
+            ("--param", Some("frequency"), true),
+            ("--from", Some("0.9"), true),
+            ("--to", Some("1.0"), true),
+            ("--amplitude", Some("0.001"), true),
+            ("--max-points", Some("2"), false),
+            ("--output", Some("{out}/cont"), true),
+            ("--format", Some("json"), true),
+        ],
+        extra: &[
+            "--set",
+            "--input",
+            "--frequency-hz",
+            "--segments",
+            "--switch-at-pd",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["continue"],
+        base: &[
+            ("--model", Some("three-dof-air"), false),
+            ("--param", Some("frequency"), true),
+            ("--from", Some("0.9"), true),
+            ("--to", Some("1.0"), true),
+            ("--amplitude", Some("0.001"), true),
+            ("--max-points", Some("2"), false),
+            ("--output", Some("{out}/cont"), true),
+            ("--format", Some("json"), true),
+        ],
+        extra: &["--set", "--input", "--segments", "--two-param"],
+        positional: &[],
+    },
+    Sub {
+        // The shards of an ensemble: CSV files rather than directories.
+        words: &["merge"],
+        base: &[("--output", Some("{out}/merged"), true)],
+        extra: &[],
+        positional: &[
+            "{ensemble}",
+            "{ensemble}",
+            "{shards}",
+            "{file}",
+            "{missing}",
+        ],
     },
     Sub {
         words: &["compare"],
@@ -465,6 +642,7 @@ const WEIRD: &[&str] = &[
     "{toml_empty}",
     "{toml_binary}",
     "{shards}",
+    "{ensemble}",
     "three-dof",
     "ten-dof",
     "three-dof-air",
@@ -597,7 +775,13 @@ fn argv_of(sub: &Sub, edits: &[Edit]) -> Vec<String> {
         argv.extend(v);
     }
     if sub.words == ["merge"] && tail.is_empty() {
-        tail.push("{shards}".to_owned());
+        tail.push(
+            sub.positional
+                .first()
+                .copied()
+                .unwrap_or("{shards}")
+                .to_owned(),
+        );
     }
     argv.extend(tail);
     argv
@@ -616,6 +800,13 @@ fn fixtures(root: &Path) -> PathBuf {
     w("unknown.toml", b"no_such_parameter = 1.0\n");
     w("empty.toml", b"");
     w("binary.toml", &[0xff, 0xfe, 0x00, 0x80, b'=', b'\n']);
+    // An ensemble shard whose rows and metadata do not fit together.
+    std::fs::write(
+        dir.join("ens.shard.csv"),
+        b"frequency_hz,amplitude_m,z_c_max_abs,z_c_rms\n1,0.004,NaN,\n2,x\n",
+    )
+    .expect("fixture");
+    std::fs::write(dir.join("ens.shard.json"), b"{\"model\": 1}").expect("fixture");
     std::fs::write(
         dir.join("shards/chart.shard-1-of-2.csv"),
         b"frequency_hz,amplitude_m\n1,NaN,7\n\xff\n",
@@ -638,6 +829,7 @@ fn resolve(arg: &str, input: &Path, out: &Path) -> String {
         .replace("{toml_empty}", &p("empty.toml"))
         .replace("{toml_binary}", &p("binary.toml"))
         .replace("{shards}", &p("shards"))
+        .replace("{ensemble}", &p("ens.shard.csv"))
 }
 
 /// Every regular file under `dir`, with its length.
