@@ -19,6 +19,7 @@ mod reproduce_cli;
 mod reproduce_crash;
 mod resonance_finder;
 mod shortest_outputs;
+mod steady_8mm;
 mod sway_cli;
 mod ten_dof_cli;
 mod ten_dof_equations;

@@ -72,3 +72,19 @@ pub fn eq13_jacobian(p: &ThreeDofParams, x: &[f64; 6], z0: f64) -> [[f64; 6]; 6]
     jac[5][5] = -(4.0 * cz * b * b + 4.0 * cy * h * h) / j;
     jac
 }
+
+/// The lower-centre sway radius `rho = y / theta` (m/rad) of the undamped
+/// lateral-roll block of Eq. 13, `K - lambda M` singular for the smaller
+/// root `lambda` of `m J l^2 - (k11 J + k22 m) l + k11 k22 - k12^2 = 0`.
+pub fn lower_sway_radius(p: &ThreeDofParams) -> f64 {
+    let k11 = 4.0 * p.k_y;
+    let k12 = -4.0 * p.k_y * p.h;
+    let k22 = 4.0 * p.k_z * p.b * p.b + 4.0 * p.k_y * p.h * p.h - p.m_c * p.g * p.h + 2.0 * p.k_arb;
+    let (a, b, c) = (
+        p.m_c * p.j_cx,
+        -(k11 * p.j_cx + k22 * p.m_c),
+        k11 * k22 - k12 * k12,
+    );
+    let lambda = (-b - (b * b - 4.0 * a * c).sqrt()) / (2.0 * a);
+    -k12 / (k11 - lambda * p.m_c)
+}
