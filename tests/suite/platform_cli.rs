@@ -701,7 +701,8 @@ fn mms_thresholds_of_user_models_match_the_closed_forms() {
 /// oscillator's one DOF; for the renamed car body the lateral and roll
 /// DOFs only (on the periodic response without sway the bounce decouples
 /// from the sway block, so the sway's critical vector has no bounce),
-/// lateral first (the sway radius is about 14 m/rad).
+/// lateral first (the sway radius is about 14 m/rad), with the roll's
+/// share of an independently computed critical vector.
 #[test]
 fn the_critical_floquet_vector_names_the_unstable_dofs() {
     let bin = example();
@@ -750,5 +751,164 @@ fn the_critical_floquet_vector_names_the_unstable_dofs() {
         .map(|d| d["dof"].as_str().expect("name"))
         .collect();
     assert_eq!(names, ["lat", "phi"], "{dofs:?}");
-    assert!(dofs[1]["share"].as_f64().expect("share") < 1.0);
+    assert_eq!(dofs[0]["share"].as_f64(), Some(1.0), "{dofs:?}");
+    // The roll's share against an independent one: the critical vector
+    // of the sway block's monodromy of the hand-written Eq. 13, on the
+    // same RK4 grid (the default 256 steps a period) at the amplitude of
+    // the vector's monodromy (the upper end of the bracket). The two
+    // differ by rounding and the shooting tolerance of the program's
+    // periodic orbit (1e-12), divided by the gap between the critical
+    // multiplier (-1) and its partner of the lightly damped lower sway
+    // (about -0.98, the pair's product being e^(-2 zeta w T) with zeta
+    // 0.0026): below 1e-10, so 1e-9.
+    let amplitude = s["bracket_m"][1].as_f64().expect("bracket");
+    let f = s["frequency_hz"].as_f64().expect("frequency");
+    let steps = s["settings"]["steps_per_period"]
+        .as_u64()
+        .and_then(|n| usize::try_from(n).ok())
+        .expect("steps per period");
+    let p = carbody::presets::three_dof("tuned").expect("tuned").params;
+    let r = sway_floquet_vector(&p, f, amplitude, steps);
+    let [y, th, yd, thd] = r.vector;
+    let reference = (th * th + thd * thd) / (y * y + yd * yd);
+    let share = dofs[1]["share"].as_f64().expect("share");
+    assert!(
+        rel(share, reference) < 1e-9,
+        "roll share {share} against {reference}"
+    );
+    assert!((r.multiplier + 1.0).abs() < 1e-5, "{r:?}");
+    // Why the share is not 1 / rho^2 (a ratio of 9.98, not the sway
+    // radius of 14.04 m): the vector is a state, positions and rates.
+    // The Floquet solution's harmonics at f/2 stand in the sway mode's
+    // ratio, lateral / roll = rho (to the small phase of the damping),
+    // but its roll also carries a harmonic at 3 f / 2 of 14 % (the
+    // parametric term 8 a b^2 z theta of Eq. 13 makes it of f and f/2;
+    // the lateral has 0.1 %), which enters the roll rate three times
+    // over: the rate's share is twice the positions'.
+    let rho = crate::common::lower_sway_radius(&p);
+    assert!(rel(r.lateral[0] / r.roll[0], rho) < 0.02, "{r:?} rho {rho}");
+    assert!(r.roll[1] > 0.1 * r.roll[0], "{r:?}");
+    assert!(r.lateral[1] < 0.01 * r.lateral[0], "{r:?}");
+    assert!(share > 1.5 / (rho * rho), "{share} against 1/rho^2");
+    let (position, rate) = (y / th, yd / thd);
+    assert!(rel(position, rho) < 0.1 && rate < 0.7 * rho, "{r:?}");
+}
+
+/// The critical Floquet vector of the sway block and the harmonics of
+/// its Floquet solution over one period.
+#[derive(Debug)]
+struct SwayFloquet {
+    /// The multiplier of largest modulus (real here).
+    multiplier: f64,
+    /// Its eigenvector `(v_y, v_theta, v_y', v_theta')`, unit length.
+    vector: [f64; 4],
+    /// Amplitudes of the harmonics at f/2, 3 f/2 and 5 f/2 of `y_c` along
+    /// the solution from the vector (anti-periodic over the period, so
+    /// only odd harmonics of f/2 and one period determines them).
+    lateral: [f64; 3],
+    /// The same of `theta_c`.
+    roll: [f64; 3],
+}
+
+/// The critical Floquet vector of the lateral-roll block of the tuned
+/// 3-DOF about its forced bounce under `z0 = A cos(2 pi f t)`, from the
+/// hand-written Eq. 13 (`common::eq13_rhs`, `common::eq13_jacobian`) with
+/// RK4 of `n` steps a period: the bounce's periodic orbit by running 400
+/// periods from rest (its transient falls by e^-140), then the 4 x 4
+/// variational matrix of `(y_c, theta_c, y_c', theta_c')` over one period
+/// beside the bounce, the stages of the matrix at the stages of the
+/// bounce.
+fn sway_floquet_vector(
+    p: &carbody::models::ThreeDofParams,
+    frequency_hz: f64,
+    amplitude: f64,
+    n: usize,
+) -> SwayFloquet {
+    use crate::common::{eq13_jacobian, eq13_rhs};
+    use carbody::model_core::nalgebra::{Matrix4, Vector4};
+    let w = 2.0 * std::f64::consts::PI * frequency_hz;
+    let period = 1.0 / frequency_hz;
+    let h = period / n as f64;
+    let input = |t: f64| (amplitude * (w * t).cos(), -amplitude * w * (w * t).sin());
+    let rhs = |t: f64, x: &[f64; 6]| {
+        let (z0, z0d) = input(t);
+        eq13_rhs(p, x, z0, z0d)
+    };
+    // The sway block of the Jacobian at the state x (rows y'', theta''
+    // and the kinematic rows), in the order (y, theta, y', theta').
+    let block = |t: f64, x: &[f64; 6]| {
+        let j = eq13_jacobian(p, x, input(t).0);
+        let idx = [1, 2, 4, 5];
+        Matrix4::from_fn(|r, c| j[idx[r]][idx[c]])
+    };
+    let add = |a: &[f64; 6], k: &[f64; 6], s: f64| std::array::from_fn(|i| a[i] + s * k[i]);
+    let mut x = [0.0; 6];
+    for i in 0..400 * n {
+        let t = (i % n) as f64 * h;
+        let k1 = rhs(t, &x);
+        let k2 = rhs(t + 0.5 * h, &add(&x, &k1, 0.5 * h));
+        let k3 = rhs(t + 0.5 * h, &add(&x, &k2, 0.5 * h));
+        let k4 = rhs(t + h, &add(&x, &k3, h));
+        x = std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+    }
+    let mut m = Matrix4::<f64>::identity();
+    let mut path = Vec::with_capacity(n);
+    for i in 0..n {
+        path.push(m);
+        let t = i as f64 * h;
+        let k1 = rhs(t, &x);
+        let x2 = add(&x, &k1, 0.5 * h);
+        let k2 = rhs(t + 0.5 * h, &x2);
+        let x3 = add(&x, &k2, 0.5 * h);
+        let k3 = rhs(t + 0.5 * h, &x3);
+        let x4 = add(&x, &k3, h);
+        let k4 = rhs(t + h, &x4);
+        let m1 = block(t, &x) * m;
+        let m2 = block(t + 0.5 * h, &x2) * (m + m1 * (0.5 * h));
+        let m3 = block(t + 0.5 * h, &x3) * (m + m2 * (0.5 * h));
+        let m4 = block(t + h, &x4) * (m + m3 * h);
+        m += (m1 + m2 * 2.0 + m3 * 2.0 + m4) * (h / 6.0);
+        x = std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+    }
+    let mu = m
+        .complex_eigenvalues()
+        .iter()
+        .copied()
+        .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+        .expect("eigenvalues");
+    assert!(
+        mu.im.abs() < 1e-9 * mu.norm(),
+        "a real critical multiplier: {mu}"
+    );
+    // The eigenvector: the null vector of M - mu I, the right singular
+    // vector of its smallest singular value.
+    let svd = (m - Matrix4::identity() * mu.re).svd(false, true);
+    let v_t = svd.v_t.expect("v^T");
+    let k = svd
+        .singular_values
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(k, _)| k)
+        .expect("singular values");
+    let v: Vector4<f64> = v_t.row(k).transpose();
+    // The solution q(t) = X(t) v at the step points of the period; the
+    // harmonic at k f/2 over one period T of an anti-periodic function
+    // (k odd): 2/n |sum q_j exp(-i pi k j / n)|.
+    let q: Vec<Vector4<f64>> = path.iter().map(|x| x * v).collect();
+    let harmonic = |c: usize, k: usize| {
+        let (mut re, mut im) = (0.0, 0.0);
+        for (j, x) in q.iter().enumerate() {
+            let phase = std::f64::consts::PI * (k * j) as f64 / n as f64;
+            re += x[c] * phase.cos();
+            im += x[c] * phase.sin();
+        }
+        2.0 / n as f64 * re.hypot(im)
+    };
+    SwayFloquet {
+        multiplier: mu.re,
+        vector: [v[0], v[1], v[2], v[3]],
+        lateral: [1, 3, 5].map(|k| harmonic(0, k)),
+        roll: [1, 3, 5].map(|k| harmonic(1, k)),
+    }
 }
