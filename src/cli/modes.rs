@@ -27,6 +27,7 @@
 use clap::{Args, ValueEnum};
 use model_core::analysis::{modal_analysis, ModalAnalysis, ModalOptions, Mode, SwayKind};
 use model_core::nalgebra::SVector;
+use model_core::number::{shortest, Shortest};
 use model_core::{InputSample, Model};
 use serde::Serialize;
 
@@ -209,20 +210,18 @@ fn table(report: &ModesReport) -> String {
     );
     let _ = writeln!(
         s,
-        "{:>3}  {:>9}  {:>9}  {:>8}  {:>9}  {:<14}  label",
+        "{:>3}  {:>22}  {:>22}  {:>22}  {:>22}  {:<14}  label",
         "#", "f [Hz]", "f_d [Hz]", "zeta", "rho [m]", "sway"
     );
     for (k, m) in report.modes.iter().enumerate() {
-        let rho = m
-            .sway_radius_m
-            .map_or_else(|| "-".to_owned(), |r| format!("{r:+.4}"));
+        let rho = m.sway_radius_m.map_or_else(|| "-".to_owned(), shortest);
         let _ = writeln!(
             s,
-            "{:>3}  {:>9.4}  {:>9.4}  {:>8.5}  {:>9}  {:<14}  {}",
+            "{:>3}  {:>22}  {:>22}  {:>22}  {:>22}  {:<14}  {}",
             k + 1,
-            m.frequency_hz,
-            m.damped_frequency_hz,
-            m.damping_ratio,
+            shortest(m.frequency_hz),
+            shortest(m.damped_frequency_hz),
+            shortest(m.damping_ratio),
             rho,
             m.sway_kind.unwrap_or("-"),
             m.label,
@@ -231,24 +230,24 @@ fn table(report: &ModesReport) -> String {
     let _ = writeln!(s, "\nmode shapes (largest component +1; m and rad):");
     let _ = write!(s, "{:>3}", "#");
     for d in dofs {
-        let _ = write!(s, "  {d:>10}");
+        let _ = write!(s, "  {d:>22}");
     }
     let _ = writeln!(s);
     for (k, m) in report.modes.iter().enumerate() {
         let _ = write!(s, "{:>3}", k + 1);
         for d in dofs {
-            let v = m.shape.get(d).unwrap_or(f64::NAN);
-            // Rounding noise of exactly uncoupled DOFs prints as 0, not -0.00000.
-            let v = if v.abs() < 5e-6 { 0.0 } else { v };
-            let _ = write!(s, "  {v:>10.5}");
+            let v = shortest(m.shape.get(d).unwrap_or(f64::NAN));
+            let _ = write!(s, "  {v:>22}");
         }
         let _ = writeln!(s);
     }
     if let Some(t) = &report.two_to_one {
         let _ = writeln!(
             s,
-            "\n2:1 check: bounce {:.4} Hz / lower-centre sway {:.4} Hz = {:.4}",
-            t.bounce_hz, t.lower_centre_sway_hz, t.ratio
+            "\n2:1 check: bounce {} Hz / lower-centre sway {} Hz = {}",
+            Shortest(t.bounce_hz),
+            Shortest(t.lower_centre_sway_hz),
+            Shortest(t.ratio)
         );
     } else {
         let _ = writeln!(

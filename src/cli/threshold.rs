@@ -65,6 +65,7 @@
 //! `--refine-rounds` times.
 
 use clap::{Args, ValueEnum};
+use model_core::number::Shortest;
 use model_core::Model;
 
 use super::common::{emit, json_text, positive, ten_dof, three_dof, ModelArgs, ModelName};
@@ -221,12 +222,12 @@ where
 }
 
 fn summary(r: &ThresholdOutput) -> String {
-    let f = r.frequency_hz;
+    let f = Shortest(r.frequency_hz);
     let track = match &r.track {
         Some(t) => format!(
             " (track at {} km/h, L = {} m, {})",
-            t.speed_kmh,
-            t.wavelength_m,
+            Shortest(t.speed_kmh),
+            Shortest(t.wavelength_m),
             if t.in_phase {
                 "all wheelsets in phase"
             } else {
@@ -241,7 +242,7 @@ fn summary(r: &ThresholdOutput) -> String {
     );
     let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
     let bracket = |k: usize| r.bracket_m.map_or(f64::NAN, |b| b[k]);
-    let Some(a) = r.threshold_amplitude_m else {
+    let Some(a) = r.threshold_amplitude_m.map(Shortest) else {
         return format!(
             "{head}\n  no threshold: {}\n",
             r.reason.as_deref().unwrap_or("?")
@@ -249,48 +250,48 @@ fn summary(r: &ThresholdOutput) -> String {
     };
     match (r.method, &r.mms) {
         ("mms", Some(MmsOutput::Resonance(d))) if d.theory == "pair" => format!(
-            "{head}\n  threshold amplitude {a:.6e} (first-order theory of the 2:1 pair: driver \
+            "{head}\n  threshold amplitude {a} (first-order theory of the 2:1 pair: driver \
              {}, parametric mode {})\n",
             d.pair.as_ref().map_or("?", |p| p.driver.label.as_str()),
             d.pair.as_ref().map_or("?", |p| p.parametric.label.as_str()),
         ),
         ("mms", Some(MmsOutput::Resonance(d))) if d.theory == "parametric" => format!(
-            "{head}\n  threshold amplitude {a:.6e} (first-order theory of the parametric \
+            "{head}\n  threshold amplitude {a} (first-order theory of the parametric \
              resonance of mode {} under the full linear response)\n",
             d.parametric.as_ref().map_or("?", |p| p.mode.label.as_str()),
         ),
         ("mms", mms) => format!(
-            "{head}\n  threshold amplitude {a:.6e} m ({} projection, {} detuning; saturated \
-             relative bounce {:.6e} m; sway radius {} m)\n",
+            "{head}\n  threshold amplitude {a} m ({} projection, {} detuning; saturated \
+             relative bounce {} m; sway radius {} m)\n",
             r.settings.projection.unwrap_or("?"),
             r.settings.detuning.unwrap_or("?"),
             match mms {
-                Some(MmsOutput::CarBody(m)) => nan(m.saturated_relative_bounce_m),
-                _ => f64::NAN,
+                Some(MmsOutput::CarBody(m)) => Shortest(nan(m.saturated_relative_bounce_m)),
+                _ => Shortest(f64::NAN),
             },
-            r.sway.rho_m,
+            Shortest(r.sway.rho_m),
         ),
         ("numerical", _) => format!(
-            "{head}\n  threshold amplitude {a:.6e} m (bracket {} .. {} m, {} interpolation; \
+            "{head}\n  threshold amplitude {a} m (bracket {} .. {} m, {} interpolation; \
              {} runs of {} s from an initial roll of {} rad along the sway mode)\n",
-            bracket(0),
-            bracket(1),
+            Shortest(bracket(0)),
+            Shortest(bracket(1)),
             r.numerical
                 .as_ref()
                 .and_then(|n| n.interpolation)
                 .unwrap_or("?"),
             r.evaluations.unwrap_or(0),
-            nan(r.settings.duration_s),
-            nan(r.initial_roll_rad),
+            Shortest(nan(r.settings.duration_s)),
+            Shortest(nan(r.initial_roll_rad)),
         ),
         _ => format!(
-            "{head}\n  threshold amplitude {a:.6e} m (bracket {} .. {} m; \
-             max |multiplier| {:.6} below, {:.6} above; initial roll {} rad)\n",
-            bracket(0),
-            bracket(1),
-            nan(r.max_multiplier_below),
-            nan(r.max_multiplier_above),
-            nan(r.initial_roll_rad),
+            "{head}\n  threshold amplitude {a} m (bracket {} .. {} m; \
+             max |multiplier| {} below, {} above; initial roll {} rad)\n",
+            Shortest(bracket(0)),
+            Shortest(bracket(1)),
+            Shortest(nan(r.max_multiplier_below)),
+            Shortest(nan(r.max_multiplier_above)),
+            Shortest(nan(r.initial_roll_rad)),
         ),
     }
 }

@@ -189,6 +189,9 @@ pub fn zero_input_equilibrium<M, const NQ: usize, const NX: usize, const NU: usi
 where
     M: Model<NQ, NX, NU>,
 {
+    // From the rest state, not from zeros: a stateful element's internal
+    // states (an air spring's gas mass and temperature) are not zero at
+    // rest, and its rates are not finite there.
     let eq = static_equilibrium(
         model,
         &SVector::zeros(),

@@ -16,7 +16,8 @@
 //! `CLI_FUZZ_SEED=N` draws another sample, `CLI_FUZZ_CASES=N` changes its
 //! size.
 //!
-//! Self-contained: the helpers live in this file.
+//! The helpers live in this file, but for the checks of the number
+//! forms, shared with `shortest_outputs` through `cli_support`.
 
 use std::collections::BTreeSet;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -27,6 +28,8 @@ use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestCaseError, TestRunner};
+
+use crate::cli_support::{assert_shortest, assert_shortest_json};
 
 /// The longest an in-process case may take before the test fails: every
 /// base command below runs in well under a second, so a case that takes
@@ -48,7 +51,7 @@ struct Sub {
 /// directory, `{dir}` an existing empty directory, `{file}` an existing
 /// text file, `{missing}` a path that does not exist, `{toml_*}` the
 /// parameter files written by [`fixtures`], `{shards}` a directory with
-/// a malformed chart shard.
+/// a malformed chart shard, `{ensemble}` a malformed ensemble shard.
 const SUBS: &[Sub] = &[
     Sub {
         words: &["simulate"],
@@ -138,6 +141,7 @@ const SUBS: &[Sub] = &[
             ("--format", Some("json"), true),
         ],
         extra: &[
+            "--model",
             "--preset",
             "--params",
             "--set",
@@ -182,7 +186,7 @@ const SUBS: &[Sub] = &[
             ("--refine-points", Some("2"), false),
             ("--format", Some("json"), true),
         ],
-        extra: &["--initial-roll-rad", "--set"],
+        extra: &["--model", "--initial-roll-rad", "--set"],
         positional: &[],
     },
     Sub {
@@ -194,6 +198,7 @@ const SUBS: &[Sub] = &[
             ("--output", Some("{out}/chart"), true),
         ],
         extra: &[
+            "--model",
             "--preset",
             "--set",
             "--params",
@@ -253,6 +258,7 @@ const SUBS: &[Sub] = &[
             ("--output", Some("{out}/sweep"), true),
         ],
         extra: &[
+            "--model",
             "--preset",
             "--set",
             "--direction",
@@ -275,6 +281,7 @@ const SUBS: &[Sub] = &[
             ("--output", Some("{out}/study"), true),
         ],
         extra: &[
+            "--model",
             "--preset",
             "--set",
             "--params",
@@ -301,7 +308,7 @@ const SUBS: &[Sub] = &[
             ("--relative-tolerance", Some("0.1"), false),
             ("--output", Some("{out}/study"), true),
         ],
-        extra: &["--format", "--initial-roll-rad"],
+        extra: &["--model", "--format", "--initial-roll-rad"],
         positional: &[],
     },
     Sub {
@@ -328,6 +335,7 @@ const SUBS: &[Sub] = &[
             ("--format", Some("json"), true),
         ],
         extra: &[
+            "--model",
             "--preset",
             "--set",
             "--params",
@@ -340,6 +348,178 @@ const SUBS: &[Sub] = &[
             "--two-param-to",
         ],
         positional: &[],
+    },
+    // The other built-in models, through the subcommands that run them:
+    // the 10-DOF's own threshold and the generic runners of the 3-DOF on
+    // thermodynamic air springs.
+    Sub {
+        words: &["threshold"],
+        base: &[
+            ("--model", Some("ten-dof"), false),
+            ("--speed-kmh", Some("250"), true),
+            ("--wavelength-m", Some("28"), true),
+            ("--method", Some("floquet"), false),
+            ("--amplitude-max-m", Some("0.01"), true),
+            ("--steps-per-period", Some("32"), false),
+            ("--scan-points", Some("3"), false),
+            ("--relative-tolerance", Some("0.1"), false),
+            ("--format", Some("json"), true),
+        ],
+        extra: &[
+            "--preset",
+            "--set",
+            "--params",
+            "--frequency-hz",
+            "--in-phase",
+            "--amplitude-min-m",
+            "--method",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["threshold"],
+        base: &[
+            ("--model", Some("three-dof-air"), false),
+            ("--frequency-hz", Some("1"), true),
+            ("--method", Some("floquet"), false),
+            ("--amplitude-max-m", Some("0.01"), true),
+            ("--steps-per-period", Some("32"), false),
+            ("--scan-points", Some("3"), false),
+            ("--relative-tolerance", Some("0.1"), false),
+            ("--format", Some("json"), true),
+        ],
+        extra: &["--preset", "--set", "--params", "--input", "--method"],
+        positional: &[],
+    },
+    Sub {
+        words: &["chart"],
+        base: &[
+            ("--model", Some("three-dof-air"), false),
+            ("--frequency-hz", Some("0.9:1.1:2"), true),
+            ("--amplitude-m", Some("0:0.01:2"), true),
+            ("--steps-per-period", Some("32"), false),
+            ("--output", Some("{out}/chart"), true),
+        ],
+        extra: &["--preset", "--set", "--input", "--shard", "--threads"],
+        positional: &[],
+    },
+    Sub {
+        words: &["sweep"],
+        base: &[
+            ("--model", Some("three-dof-air"), false),
+            ("--over", Some("amplitude"), true),
+            ("--from", Some("0.001"), true),
+            ("--to", Some("0.002"), true),
+            ("--steps", Some("2"), true),
+            ("--frequency-hz", Some("1"), true),
+            ("--dt-s", Some("0.01"), false),
+            ("--max-time-s", Some("1"), false),
+            ("--min-time-s", Some("0.5"), false),
+            ("--output", Some("{out}/sweep"), true),
+        ],
+        extra: &[
+            "--preset",
+            "--set",
+            "--params",
+            "--input",
+            "--direction",
+            "--amplitude",
+            "--initial-roll-rad",
+            "--threads",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["study"],
+        base: &[
+            ("--model", Some("three-dof-air"), false),
+            ("--vary", Some("h=0.5:0.6:2"), true),
+            ("--method", Some("floquet"), false),
+            ("--frequency-hz", Some("1"), true),
+            ("--amplitude-max-m", Some("0.01"), true),
+            ("--steps-per-period", Some("32"), false),
+            ("--scan-points", Some("3"), false),
+            ("--relative-tolerance", Some("0.1"), false),
+            ("--output", Some("{out}/study"), true),
+        ],
+        extra: &["--set", "--input", "--at-resonance", "--format", "--method"],
+        positional: &[],
+    },
+    Sub {
+        words: &["tune"],
+        base: &[
+            ("--model", Some("ten-dof"), false),
+            ("--param", Some("k_z"), true),
+            ("--ratio", Some("0.5"), true),
+            ("--mode", Some("1"), true),
+            ("--mode", Some("2"), true),
+            ("--format", Some("json"), true),
+        ],
+        extra: &["--preset", "--set", "--params", "--range-factor"],
+        positional: &[],
+    },
+    Sub {
+        words: &["tune"],
+        base: &[
+            ("--model", Some("three-dof-air"), false),
+            ("--param", Some("k_arb"), true),
+            ("--ratio", Some("0.5"), true),
+            ("--mode", Some("1"), true),
+            ("--mode", Some("2"), true),
+            ("--format", Some("json"), true),
+        ],
+        extra: &["--preset", "--set", "--range-factor"],
+        positional: &[],
+    },
+    Sub {
+        words: &["continue"],
+        base: &[
+            ("--model", Some("ten-dof"), false),
+            ("--preset", Some("tuned"), false),
+            ("--param", Some("frequency"), true),
+            ("--from", Some("0.9"), true),
+            ("--to", Some("1.0"), true),
+            ("--amplitude", Some("0.001"), true),
+            ("--max-points", Some("2"), false),
+            ("--output", Some("{out}/cont"), true),
+            ("--format", Some("json"), true),
+        ],
+        extra: &[
+            "--set",
+            "--input",
+            "--frequency-hz",
+            "--segments",
+            "--switch-at-pd",
+        ],
+        positional: &[],
+    },
+    Sub {
+        words: &["continue"],
+        base: &[
+            ("--model", Some("three-dof-air"), false),
+            ("--param", Some("frequency"), true),
+            ("--from", Some("0.9"), true),
+            ("--to", Some("1.0"), true),
+            ("--amplitude", Some("0.001"), true),
+            ("--max-points", Some("2"), false),
+            ("--output", Some("{out}/cont"), true),
+            ("--format", Some("json"), true),
+        ],
+        extra: &["--set", "--input", "--segments", "--two-param"],
+        positional: &[],
+    },
+    Sub {
+        // The shards of an ensemble: CSV files rather than directories.
+        words: &["merge"],
+        base: &[("--output", Some("{out}/merged"), true)],
+        extra: &[],
+        positional: &[
+            "{ensemble}",
+            "{ensemble}",
+            "{shards}",
+            "{file}",
+            "{missing}",
+        ],
     },
     Sub {
         words: &["compare"],
@@ -462,6 +642,7 @@ const WEIRD: &[&str] = &[
     "{toml_empty}",
     "{toml_binary}",
     "{shards}",
+    "{ensemble}",
     "three-dof",
     "ten-dof",
     "three-dof-air",
@@ -594,7 +775,13 @@ fn argv_of(sub: &Sub, edits: &[Edit]) -> Vec<String> {
         argv.extend(v);
     }
     if sub.words == ["merge"] && tail.is_empty() {
-        tail.push("{shards}".to_owned());
+        tail.push(
+            sub.positional
+                .first()
+                .copied()
+                .unwrap_or("{shards}")
+                .to_owned(),
+        );
     }
     argv.extend(tail);
     argv
@@ -613,6 +800,13 @@ fn fixtures(root: &Path) -> PathBuf {
     w("unknown.toml", b"no_such_parameter = 1.0\n");
     w("empty.toml", b"");
     w("binary.toml", &[0xff, 0xfe, 0x00, 0x80, b'=', b'\n']);
+    // An ensemble shard whose rows and metadata do not fit together.
+    std::fs::write(
+        dir.join("ens.shard.csv"),
+        b"frequency_hz,amplitude_m,z_c_max_abs,z_c_rms\n1,0.004,NaN,\n2,x\n",
+    )
+    .expect("fixture");
+    std::fs::write(dir.join("ens.shard.json"), b"{\"model\": 1}").expect("fixture");
     std::fs::write(
         dir.join("shards/chart.shard-1-of-2.csv"),
         b"frequency_hz,amplitude_m\n1,NaN,7\n\xff\n",
@@ -635,6 +829,7 @@ fn resolve(arg: &str, input: &Path, out: &Path) -> String {
         .replace("{toml_empty}", &p("empty.toml"))
         .replace("{toml_binary}", &p("binary.toml"))
         .replace("{shards}", &p("shards"))
+        .replace("{ensemble}", &p("ens.shard.csv"))
 }
 
 /// Every regular file under `dir`, with its length.
@@ -886,99 +1081,6 @@ fn a_closed_stdout_is_a_failure_not_a_panic() {
             matches!(out.status.code(), Some(0 | 1)) && !stderr.contains("panicked"),
             "{args:?}: {} {stderr}",
             out.status
-        );
-    }
-}
-
-/// The numeric tokens of a text: maximal runs that read as a number,
-/// not part of a name (`z_t1`, `fig11`).
-fn numbers(text: &str) -> Vec<&str> {
-    let b = text.as_bytes();
-    let mut out = Vec::new();
-    let mut i = 0;
-    let name_char = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
-    while i < b.len() {
-        let start = i;
-        let prev_is_name = start > 0 && (name_char(b[start - 1]) || b[start - 1] == b'.');
-        if b[i] == b'-' {
-            i += 1;
-        }
-        let digits_from = i;
-        while i < b.len() && (b[i].is_ascii_digit() || b[i] == b'.') {
-            i += 1;
-        }
-        if i == digits_from || !b[digits_from..i].iter().any(u8::is_ascii_digit) {
-            i = start + 1;
-            continue;
-        }
-        if i < b.len() && (b[i] == b'e' || b[i] == b'E') {
-            let mut j = i + 1;
-            if j < b.len() && (b[j] == b'-' || b[j] == b'+') {
-                j += 1;
-            }
-            let exp_from = j;
-            while j < b.len() && b[j].is_ascii_digit() {
-                j += 1;
-            }
-            if j > exp_from {
-                i = j;
-            }
-        }
-        let next_is_name = i < b.len() && name_char(b[i]);
-        if !prev_is_name && !next_is_name {
-            out.push(&text[start..i]);
-        }
-        i = i.max(start + 1);
-    }
-    out
-}
-
-/// The significant digits of a decimal token, without sign, point,
-/// exponent and leading or trailing zeros.
-fn significant(token: &str) -> String {
-    let mantissa = token.split(['e', 'E']).next().unwrap_or("");
-    let digits: String = mantissa.chars().filter(char::is_ascii_digit).collect();
-    digits
-        .trim_start_matches('0')
-        .trim_end_matches('0')
-        .to_owned()
-}
-
-/// Checks that every number of `text` is in shortest round-trip form:
-/// it reads back to an `f64` whose shortest digits (Rust's `{:e}`, the
-/// shortest decimal that reads back to the same bits) are its own, and it
-/// is no longer than the shorter of the plain and exponent forms, or (JSON)
-/// it is serde_json's own form of that `f64` (the same digits, with `.0`
-/// on an integral value and plain decimals down to 1e-5).
-fn assert_shortest(what: &str, text: &str) {
-    assert_shortest_in(what, text, false);
-}
-
-/// [`assert_shortest`] for JSON text.
-fn assert_shortest_json(what: &str, text: &str) {
-    assert_shortest_in(what, text, true);
-}
-
-fn assert_shortest_in(what: &str, text: &str, json: bool) {
-    for t in numbers(text) {
-        let Ok(v) = t.parse::<f64>() else {
-            panic!("{what}: `{t}` does not read as a number");
-        };
-        let exp = format!("{v:e}");
-        let plain = format!("{v}");
-        assert_eq!(
-            significant(t),
-            significant(&exp),
-            "{what}: `{t}` is not the shortest round-trip digits of {exp}"
-        );
-        let json_form = json
-            .then(|| serde_json::to_string(&v).ok())
-            .flatten()
-            .is_some_and(|j| j == t);
-        assert!(
-            t.len() <= exp.len().min(plain.len()) || json_form,
-            "{what}: `{t}` ({} characters) is longer than `{exp}`",
-            t.len()
         );
     }
 }
