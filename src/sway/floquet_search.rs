@@ -1,7 +1,6 @@
 //! The Floquet threshold search: the largest multiplier of the periodic response, classified by the block that leaves the unit circle.
 
 use super::*;
-use model_core::number::Shortest;
 
 /// Largest multiplier moduli of the bounce and sway blocks.
 #[derive(Debug, Clone, Copy)]
@@ -289,11 +288,11 @@ where
                             Outcome::BounceUnstable,
                             Some(format!(
                                 "the forced bounce response loses stability at {} mm \
-                                 (bounce |multiplier| {}, sway {}) before the sway does: \
+                                 (bounce |multiplier| {:.6}, sway {:.6}) before the sway does: \
                                  no sway threshold below it",
                                 sig(1e3 * amplitude, 4),
-                                Shortest(above.bounce),
-                                Shortest(above.sway)
+                                above.bounce,
+                                above.sway
                             )),
                             Some([lower, upper]),
                         )
@@ -313,10 +312,8 @@ where
                 None,
                 Outcome::StableUpToMax,
                 Some(format!(
-                    "no instability up to the largest amplitude {} m \
-                     (max |multiplier| {} there); raise --amplitude-max-m",
-                    Shortest(max_amplitude),
-                    Shortest(max_modulus)
+                    "no instability up to the largest amplitude {max_amplitude} m \
+                     (max |multiplier| {max_modulus:.6} there); raise --amplitude-max-m"
                 )),
                 None,
             )
@@ -330,10 +327,8 @@ where
                 None,
                 Outcome::UnstableAtMin,
                 Some(format!(
-                    "already unstable at the smallest amplitude {} m \
-                     (max |multiplier| {}); lower --amplitude-min-m",
-                    Shortest(amplitude),
-                    Shortest(max_modulus)
+                    "already unstable at the smallest amplitude {amplitude} m \
+                     (max |multiplier| {max_modulus:.6}); lower --amplitude-min-m"
                 )),
                 None,
             )
@@ -349,9 +344,8 @@ where
                 None,
                 Outcome::ResponseEscapes,
                 Some(format!(
-                    "the forced response escapes at {} m before any loss of \
-                     stability was seen: {reason}",
-                    Shortest(amplitude)
+                    "the forced response escapes at {amplitude} m before any loss of \
+                     stability was seen: {reason}"
                 )),
                 None,
             )
