@@ -33,6 +33,7 @@
 //! for the 10-DOF; `tuned`: see `presets`), changed by
 //! `--three-dof-set` / `--ten-dof-set`.
 
+use model_core::number::Shortest;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
@@ -368,9 +369,11 @@ pub fn compare(a: &CompareArgs, output: Option<&Path>) -> Result<Value, CliError
     let window_len = a.periods as f64 * period;
     if window_len > duration {
         return Err(CliError::BadInput(format!(
-            "`--duration-s` {duration} s is shorter than the {} periods ({window_len:.3} s) of the steady window; \
+            "`--duration-s` {} s is shorter than the {} periods ({} s) of the steady window; \
              lengthen the run or lower `--periods`",
-            a.periods
+            Shortest(duration),
+            a.periods,
+            Shortest(window_len)
         )));
     }
     let window = (duration - window_len, duration);
@@ -378,8 +381,10 @@ pub fn compare(a: &CompareArgs, output: Option<&Path>) -> Result<Value, CliError
     eprintln!("{}", describe(&track));
     eprintln!(
         "initial state: theta_c={INITIAL_ROLL} (all others 0) in both models; \
-         steady window: the last {} periods, t in [{:.3}, {:.3}] s",
-        a.periods, window.0, window.1
+         steady window: the last {} periods, t in [{}, {}] s",
+        a.periods,
+        Shortest(window.0),
+        Shortest(window.1)
     );
 
     let r3 = run_model(&three, &z0, duration, dt)?;

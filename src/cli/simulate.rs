@@ -286,12 +286,12 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
                 let speed = required(one.track.speed_kmh, "--speed-kmh")?;
                 let track = profile_track(&model, path, speed, duration)?;
                 let note = format!(
-                    "track: profile `{}` ({} samples over [{} m, {} m]) at v = {:.3} m/s",
+                    "track: profile `{}` ({} samples over [{} m, {} m]) at v = {} m/s",
                     path.display(),
                     track.profile().len(),
-                    track.profile().start_m(),
-                    track.profile().end_m(),
-                    track.speed_mps()
+                    Shortest(track.profile().start_m()),
+                    Shortest(track.profile().end_m()),
+                    Shortest(track.speed_mps())
                 );
                 run_model_with(&model, a, x0, &track, Some(&note), duration, dt)?
             } else {

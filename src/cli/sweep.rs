@@ -432,6 +432,7 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    unconverged_hint(rows.len() - converged, a.max_time_s);
     Ok(())
 }
 
@@ -534,6 +535,20 @@ enum Fixed {
 
 /// The CSV of a generic sweep: `direction,frequency_hz,amplitude`, then
 /// for every DOF `<dof>_h1,<dof>_h05,<dof>_hpp`, then
+/// Says on stderr how many points stopped at `--max-time-s` before their
+/// amplitudes settled, and how to give them longer; nothing when all
+/// converged.
+fn unconverged_hint(unconverged: usize, max_time_s: f64) {
+    if unconverged > 0 {
+        eprintln!(
+            "note: {unconverged} point(s) stopped at --max-time-s {} s before their amplitudes \
+             settled (`converged` false in sweep.csv); their amplitudes are the last window's. \
+             Raise --max-time-s or loosen --rel-tol to settle them",
+            Shortest(max_time_s)
+        );
+    }
+}
+
 /// `converged,reseeded,t_end_s`.
 fn generic_sweep_csv(dofs: &[&str], rows: &[GenericSweepRow]) -> Result<String, CliError> {
     let mut header: Vec<String> = ["direction", "frequency_hz", "amplitude"]
@@ -764,5 +779,6 @@ where
             .collect::<Vec<_>>()
             .join(", ")
     );
+    unconverged_hint(rows.len() - converged, a.max_time_s);
     Ok(())
 }

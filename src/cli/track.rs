@@ -1,6 +1,7 @@
 //! The wheelset track inputs of the 10-DOF vehicle from command-line
 //! values, shared by `simulate`, `threshold` and `compare`.
 
+use model_core::number::Shortest;
 use std::path::Path;
 
 use clap::Args;
@@ -113,20 +114,21 @@ pub fn describe(track: &WheelsetTrack<4>) -> String {
     let lags: Vec<String> = track
         .phase_lags()
         .iter()
-        .map(|b| format!("{b:.4}"))
+        .map(|b| Shortest(*b).to_string())
         .collect();
     match (track.speed_mps(), track.wavelength_m()) {
         (Some(v), Some(l)) => format!(
-            "track: v = {:.3} m/s, L_r = {l:.3} m, f = {:.4} Hz, A0 = {} m, phase lags beta = [{}] rad",
-            v,
-            track.frequency_hz(),
-            track.amplitude_m(),
+            "track: v = {} m/s, L_r = {} m, f = {} Hz, A0 = {} m, phase lags beta = [{}] rad",
+            Shortest(v),
+            Shortest(l),
+            Shortest(track.frequency_hz()),
+            Shortest(track.amplitude_m()),
             lags.join(", ")
         ),
         _ => format!(
-            "track: all wheelsets in phase, f = {:.4} Hz, A0 = {} m",
-            track.frequency_hz(),
-            track.amplitude_m()
+            "track: all wheelsets in phase, f = {} Hz, A0 = {} m",
+            Shortest(track.frequency_hz()),
+            Shortest(track.amplitude_m())
         ),
     }
 }

@@ -1,6 +1,7 @@
 //! The Floquet threshold search: the largest multiplier of the periodic response, classified by the block that leaves the unit circle.
 
 use super::*;
+use model_core::number::Shortest;
 
 /// Largest multiplier moduli of the bounce and sway blocks.
 #[derive(Debug, Clone, Copy)]
@@ -288,11 +289,11 @@ where
                             Outcome::BounceUnstable,
                             Some(format!(
                                 "the forced bounce response loses stability at {} mm \
-                                 (bounce |multiplier| {:.6}, sway {:.6}) before the sway does: \
+                                 (bounce |multiplier| {}, sway {}) before the sway does: \
                                  no sway threshold below it",
                                 sig(1e3 * amplitude, 4),
-                                above.bounce,
-                                above.sway
+                                Shortest(above.bounce),
+                                Shortest(above.sway)
                             )),
                             Some([lower, upper]),
                         )
@@ -312,8 +313,10 @@ where
                 None,
                 Outcome::StableUpToMax,
                 Some(format!(
-                    "no instability up to the largest amplitude {max_amplitude} m \
-                     (max |multiplier| {max_modulus:.6} there); raise --amplitude-max-m"
+                    "no instability up to the largest amplitude {} m \
+                     (max |multiplier| {} there); raise --amplitude-max-m",
+                    Shortest(max_amplitude),
+                    Shortest(max_modulus)
                 )),
                 None,
             )
@@ -327,8 +330,10 @@ where
                 None,
                 Outcome::UnstableAtMin,
                 Some(format!(
-                    "already unstable at the smallest amplitude {amplitude} m \
-                     (max |multiplier| {max_modulus:.6}); lower --amplitude-min-m"
+                    "already unstable at the smallest amplitude {} m \
+                     (max |multiplier| {}); lower --amplitude-min-m",
+                    Shortest(amplitude),
+                    Shortest(max_modulus)
                 )),
                 None,
             )
@@ -344,8 +349,9 @@ where
                 None,
                 Outcome::ResponseEscapes,
                 Some(format!(
-                    "the forced response escapes at {amplitude} m before any loss of \
-                     stability was seen: {reason}"
+                    "the forced response escapes at {} m before any loss of \
+                     stability was seen: {reason}",
+                    Shortest(amplitude)
                 )),
                 None,
             )

@@ -1,6 +1,7 @@
 //! The numerical threshold search: growth rates of the roll envelope in long RK4 runs.
 
 use super::*;
+use model_core::number::Shortest;
 
 /// `n >= 2` equally spaced values from `lo` to `hi`, ends exact.
 pub(super) fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
@@ -243,8 +244,9 @@ where
         let why = set[k].escaped.clone().unwrap_or_default();
         (
             Some(format!(
-                "the forced response escapes at {amplitude} m before any growth of the sway \
-                 was seen: {why}"
+                "the forced response escapes at {} m before any growth of the sway \
+                 was seen: {why}",
+                Shortest(amplitude)
             )),
             details,
         )

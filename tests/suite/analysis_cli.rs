@@ -298,7 +298,8 @@ fn threshold_json_for_the_tuned_bounce_frequency() {
     let v = threshold("--amplitude-max-m 0.002 --format json");
     assert_eq!(v["threshold_amplitude_m"], Value::Null);
     assert_eq!(v["outcome"], "stable-up-to-max");
-    assert!(v["reason"].as_str().is_some_and(|r| r.contains("0.002")));
+    // The reason names the largest amplitude in shortest round-trip form.
+    assert!(v["reason"].as_str().is_some_and(|r| r.contains(" 2e-3 m ")));
     assert!(num(&v["max_multiplier_below"]) < 1.0);
 
     // The other methods share the contract (tests/sway_cli.rs checks it).

@@ -24,7 +24,12 @@ fn simulate_ten_dof_writes_the_documented_csv() {
         &argv(&format!("{SINE} --every 10")),
     ));
     assert!(err.contains("theta_c=0.0001"), "initial state: {err}");
-    assert!(err.contains("L_r = 27.778 m"), "track: {err}");
+    // 250 km/h over the 2.5 Hz input: L_r = v / f = (250 / 3.6) / 2.5 m.
+    let l_r = number_after(&err, "L_r = ");
+    assert!(
+        (l_r - 250.0 / 3.6 / 2.5).abs() <= 1e-12 * l_r,
+        "track: {err}"
+    );
     let csv = Csv::read(&out);
     let names = csv.columns();
     assert_eq!(names.len(), 21);
@@ -48,17 +53,24 @@ fn the_wavelength_and_the_in_phase_limit_are_accepted() {
         (
             "a.csv",
             "--speed-kmh 250 --wavelength-m 28.74 --amplitude-m 0.02",
-            "f = 2.4163 Hz",
+            // f = v / L_r = (250 / 3.6) / 28.74 Hz.
+            Some(250.0 / 3.6 / 28.74),
         ),
         (
             "b.csv",
             "--in-phase --frequency-hz 2.5 --amplitude-m 0.02",
-            "in phase",
+            None,
         ),
     ] {
         let out = dir.path().join(file);
         let (_, err) = run_ok(&ten_dof_args(utf8(&out), &argv(excitation)));
-        assert!(err.contains(stated), "{err}");
+        match stated {
+            Some(f) => {
+                let got = number_after(&err, "f = ");
+                assert!((got - f).abs() <= 1e-12 * f, "{err}");
+            }
+            None => assert!(err.contains("in phase"), "{err}"),
+        }
     }
 }
 
@@ -230,4 +242,17 @@ fn speed_wavelength_chart_of_the_ten_dof() {
         run_expecting(2, &args);
         assert!(!bad.exists(), "{args:?} wrote output");
     }
+}
+
+/// The number that follows `key` in `text` (up to the next space or comma).
+fn number_after(text: &str, key: &str) -> f64 {
+    let at = text
+        .find(key)
+        .unwrap_or_else(|| panic!("no `{key}` in {text}"))
+        + key.len();
+    let rest = &text[at..];
+    let end = rest.find([' ', ',']).unwrap_or(rest.len());
+    rest[..end]
+        .parse()
+        .unwrap_or_else(|e| panic!("`{}` after `{key}`: {e}", &rest[..end]))
 }

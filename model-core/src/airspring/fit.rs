@@ -1,6 +1,7 @@
 //! Least-squares quadratic fit of the stiffness against the amplitude
 //! (the paper's Fig. 4 and Eq. 7), and its readings in the paper's units.
 
+use crate::number::Shortest;
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
@@ -150,41 +151,50 @@ impl QuadraticFit {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "K(X) = {:.6e} N/m^3 X^2 + {:.6e} N/m^2 X + {:.6e} N/m   (X in m)",
-            self.c2, self.c1, self.c0
+            "K(X) = {} N/m^3 X^2 + {} N/m^2 X + {} N/m   (X in m)",
+            Shortest(self.c2),
+            Shortest(self.c1),
+            Shortest(self.c0)
         );
         let _ = writeln!(
             s,
-            "RMS residual {:.3e} N/m, R^2 = {:.6}",
-            self.rms_residual(),
-            self.r_squared()
+            "RMS residual {} N/m, R^2 = {}",
+            Shortest(self.rms_residual()),
+            Shortest(self.r_squared())
         );
         let [pa0, pkz, pa] = EQ7_PAPER;
         let _ = writeln!(
             s,
-            "Eq. 7 reading          a [MN/m/unit^2]  k_z [MN/m/unit]  a0 [MN/m]   RMS diff [N/m]"
+            "Eq. 7 reading          {:>22}  {:>22}  {:>22}  {:>22}",
+            "a [MN/m/unit^2]", "k_z [MN/m/unit]", "a0 [MN/m]", "RMS diff [N/m]"
         );
         for r in Eq7Reading::ALL {
             let [a0, kz, a] = self.in_reading(r);
             let _ = writeln!(
                 s,
-                "  X in {:<3}, K in MN/m  {:>14.6e}  {:>14.6e}  {:>10.6}  {:>12.4e}",
+                "  X in {:<3}, K in MN/m  {:>22}  {:>22}  {:>22}  {:>22}",
                 r.unit(),
-                a,
-                kz,
-                a0,
-                self.rms_difference_to_paper(r)
+                Shortest(a).to_string(),
+                Shortest(kz).to_string(),
+                Shortest(a0).to_string(),
+                Shortest(self.rms_difference_to_paper(r)).to_string()
             );
         }
         let _ = writeln!(
             s,
-            "  paper (Eq. 7)        {pa:>14.6e}  {pkz:>14.6e}  {pa0:>10.6}"
+            "  paper (Eq. 7)        {:>22}  {:>22}  {:>22}",
+            Shortest(pa).to_string(),
+            Shortest(pkz).to_string(),
+            Shortest(pa0).to_string()
         );
         let [k, beta, gamma] = self.odd_force_coefficients();
         let _ = writeln!(
             s,
             "Odd force law with this first-harmonic stiffness: \
-             F(d) = {k:.6e} N/m d + {beta:.6e} N/m^2 |d| d + {gamma:.6e} N/m^3 d^3"
+             F(d) = {} N/m d + {} N/m^2 |d| d + {} N/m^3 d^3",
+            Shortest(k),
+            Shortest(beta),
+            Shortest(gamma)
         );
         s
     }

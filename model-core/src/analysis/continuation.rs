@@ -1543,7 +1543,8 @@ impl<const NX: usize> Follow<'_, NX> {
                     let cos = sys.dot(&t, &current.tangent);
                     if cos < o.min_tangent_cosine {
                         return Err(Failure::Other(format!(
-                            "the tangent turned too far (cos {cos:.3})"
+                            "the tangent turned too far (cos {})",
+                            crate::number::Shortest(cos)
                         )));
                     }
                     Ok(Accepted {

@@ -101,7 +101,14 @@ pub fn select_mode<'m>(
             .modes
             .iter()
             .enumerate()
-            .map(|(i, m)| format!("{} `{}` ({:.6} Hz)", i + 1, m.label, m.frequency_hz))
+            .map(|(i, m)| {
+                format!(
+                    "{} `{}` ({} Hz)",
+                    i + 1,
+                    m.label,
+                    crate::number::Shortest(m.frequency_hz)
+                )
+            })
             .collect::<Vec<_>>()
             .join(", "),
     })
