@@ -1,5 +1,7 @@
 //! Compile-fail tests of `vehicle_model!`: every mistake is reported with
-//! its span and message, and nothing else; plus models that must compile.
+//! its span and message, and nothing else. The model that must compile is
+//! `tests/full_language.rs`, a plain test: a trybuild pass case would
+//! check every case in its own cargo run instead of one batch.
 
 #[test]
 fn ui() {
@@ -16,5 +18,4 @@ fn ui() {
     ] {
         t.compile_fail(format!("tests/ui/{category}/*.rs"));
     }
-    t.pass("tests/ui/pass/*.rs");
 }

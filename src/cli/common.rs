@@ -251,13 +251,27 @@ pub fn time_steps(
     let duration = positive(duration_flag, duration)?;
     let dt = positive(dt_flag, dt)?;
     let steps = (duration / dt).ceil();
-    bounded(
+    bounded_steps(
         &format!("time steps (`{duration_flag}` / `{dt_flag}`)"),
         steps,
         MAX_STEPS,
-        0.0,
     )?;
     Ok(steps)
+}
+
+/// Checks a requested number of time steps against its limit before any
+/// work starts, like [`bounded`], with an estimate of the time: at least
+/// four right-hand sides of 10 ns (the 3-DOF's) a step.
+pub fn bounded_steps(what: &str, steps: f64, limit: f64) -> Result<(), CliError> {
+    if steps <= limit {
+        return Ok(());
+    }
+    Err(CliError::BadInput(format!(
+        "{what}: {} requested (at least {} of computing at 40 ns a step), above the limit of {}",
+        Shortest(steps.ceil()),
+        human_duration(steps * 4e-8),
+        Shortest(limit)
+    )))
 }
 
 /// Checks a requested count against its limit before any work starts:
@@ -280,6 +294,33 @@ pub fn bounded(what: &str, count: f64, limit: f64, bytes_each: f64) -> Result<()
         Shortest(count.ceil()),
         Shortest(limit)
     )))
+}
+
+/// A duration in seconds as text with a readable unit (s, h, days or
+/// years), 3 significant digits: for the estimates in error messages.
+pub fn human_duration(seconds: f64) -> String {
+    const UNITS: [(f64, &str); 4] = [
+        (365.25 * 86_400.0, "years"),
+        (86_400.0, "days"),
+        (3_600.0, "h"),
+        (1.0, "s"),
+    ];
+    let (scale, unit) = UNITS
+        .iter()
+        .copied()
+        .find(|(scale, _)| seconds >= *scale)
+        .unwrap_or((1.0, "s"));
+    format!("{} {unit}", crate::format::sig(seconds / scale, 3))
+}
+
+/// A size in bytes as text in kB, MB, GB or TB (3 significant digits):
+/// for the estimates in error messages.
+pub fn human_bytes(bytes: f64) -> String {
+    const UNITS: [(f64, &str); 4] = [(1e12, "TB"), (1e9, "GB"), (1e6, "MB"), (1e3, "kB")];
+    match UNITS.iter().copied().find(|(scale, _)| bytes >= *scale) {
+        Some((scale, unit)) => format!("{} {unit}", crate::format::sig(bytes / scale, 3)),
+        None => format!("{} B", Shortest(bytes)),
+    }
 }
 
 pub fn write_trajectory<const NX: usize>(
@@ -328,7 +369,9 @@ pub fn parse_range(s: &str, flag: &str) -> Result<Vec<f64>, CliError> {
     }
     if n > MAX_RANGE_COUNT {
         return Err(bad(&format!(
-            "the count {n} is above the limit of {MAX_RANGE_COUNT} values"
+            "the count {n} is above the limit of {MAX_RANGE_COUNT} values \
+             (the values alone would take {} of memory)",
+            human_bytes(n as f64 * 8.0)
         )));
     }
     if n == 1 {

@@ -12,8 +12,8 @@ use model_core::number::Shortest;
 use model_core::{Excitation, Harmonic, IntegrationError, Model, Recurrent, WheelsetTrack};
 
 use super::common::{
-    bounded, parse_assignment, positive, ten_dof, three_dof, write_trajectory, ModelArgs,
-    ModelName, MAX_ROWS, MAX_STEPS,
+    bounded, bounded_steps, parse_assignment, positive, ten_dof, three_dof, write_trajectory,
+    ModelArgs, ModelName, MAX_ROWS, MAX_STEPS,
 };
 use super::error::CliError;
 use super::track::{describe, profile_track, sine_track, SineTrackArgs};
@@ -211,12 +211,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), CliError> {
     // Bounded before any work starts: the steps, the rows kept in memory
     // (8 bytes per state and the time, plus some 20 bytes of CSV each).
     let steps = duration / dt;
-    bounded(
-        "time steps (`--duration-s` / `--dt-s`)",
-        steps,
-        MAX_STEPS,
-        0.0,
-    )?;
+    bounded_steps("time steps (`--duration-s` / `--dt-s`)", steps, MAX_STEPS)?;
     let row_bytes = 28.0
         * (1.0
             + if a.model.model == ModelName::TenDof.name() {
@@ -394,11 +389,10 @@ fn ensemble_setup(a: &SimulateArgs, amplitude_flag: &str) -> Result<EnsembleSetu
     super::ensemble::check_size(frequencies.len(), amplitudes.len())?;
     let duration = positive("--duration-s", a.duration_s)?;
     let dt = positive("--dt-s", a.dt_s)?;
-    bounded(
+    bounded_steps(
         "time steps (`--duration-s` / `--dt-s`)",
         duration / dt,
         MAX_STEPS,
-        0.0,
     )?;
     let window = super::ensemble::check_window(a.window)?;
     let shard = a

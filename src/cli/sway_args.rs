@@ -8,7 +8,7 @@ use model_core::analysis::{
     Detuning, FloquetOptions, Projection, SwayKind, ThresholdOptions, MAX_SCAN_POINTS,
 };
 
-use super::common::{bounded, count_in, non_negative, positive, time_steps, MAX_STEPS};
+use super::common::{bounded_steps, count_in, non_negative, positive, time_steps, MAX_STEPS};
 use super::error::CliError;
 use crate::sway::{self, NumericalSettings, SwayError, ThresholdMethod, ThresholdRequest};
 
@@ -153,11 +153,10 @@ impl SwayMethodArgs {
             let f = r.frequency_hz;
             if f.is_finite() && f > 0.0 {
                 let per_period = (1.0 / (f * self.dt_s)).ceil().max(1.0);
-                bounded(
+                bounded_steps(
                     "time steps (`--duration-s` x `--frequency-hz` x steps per period)",
                     (self.duration_s * f).ceil() * per_period,
                     MAX_STEPS,
-                    0.0,
                 )?;
             }
             count_in("--refine-rounds", self.refine_rounds, 0, MAX_REFINE_ROUNDS)?;

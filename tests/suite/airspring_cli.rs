@@ -3,8 +3,8 @@
 //! form, bad input, and the `reproduce` section `airspring`.
 
 use crate::cli_support::{
-    argv, argv_with, assert_sane_file, json, num_at, read, read_json, run_expecting, run_ok,
-    run_refused, tempdir, utf8, Csv,
+    argv, argv_with, assert_sane_file, json, num_at, quick_reproduction, read, read_json,
+    run_expecting, run_ok, run_refused, tempdir, utf8, Csv,
 };
 use serde_json::Value;
 
@@ -289,19 +289,15 @@ fn bad_input_exits_2_and_writes_nothing() {
 
 #[test]
 fn the_reproduce_section_writes_sane_files_in_quick_mode() {
-    let dir = tempdir();
-    let out = dir.path().join("out");
-    let (stdout, _) = run_ok(&argv_with(
-        "reproduce --quick --only airspring --out",
-        &[utf8(&out)],
-    ));
+    let (out, stdout) = quick_reproduction();
     assert!(stdout.contains("airspring_eq7_coefficients"), "{stdout}");
 
     let summary = read_json(&out.join("summary.json"));
     let sections = summary["sections"].as_array().expect("sections");
-    assert_eq!(sections.len(), 1);
-    let s = &sections[0];
-    assert_eq!(s["name"], "airspring");
+    let s = sections
+        .iter()
+        .find(|s| s["name"] == "airspring")
+        .expect("the airspring section");
     let files: Vec<&str> = s["files"]
         .as_array()
         .expect("files")

@@ -189,6 +189,15 @@ fn bad_input_exits_2_and_writes_nothing() {
             argv("--duration-s 1e6 --dt-s 1e-6"),
             "time steps (`--duration-s` / `--dt-s`): 1e12 requested".into(),
         ),
+        // With an estimate of the time: 1e12 steps at 40 ns = 4e4 s.
+        (
+            argv("--duration-s 1e6 --dt-s 1e-6"),
+            "at least 11.1 h of computing".into(),
+        ),
+        (
+            argv("--frequency-hz 0.5:2.5:100000000000"),
+            "would take 800 GB of memory".into(),
+        ),
         (
             argv("--duration-s 1e4 --dt-s 1e-3"),
             "output rows (`--duration-s` / `--dt-s` / `--every`): 1e7 requested".into(),

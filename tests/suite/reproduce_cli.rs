@@ -2,16 +2,13 @@
 //! contents, the report equal to the JSON, reruns and refusals.
 
 use crate::cli_support::{
-    argv_with, assert_one_line, assert_sane_file, files, read, read_json, run_ok, run_refused,
-    tempdir, utf8, Csv,
+    argv_with, assert_one_line, assert_sane_file, files, quick_reproduction, read, read_json,
+    run_ok, run_refused, tempdir, utf8, Csv,
 };
 
 #[test]
 fn quick_reproduction_writes_every_promised_file() {
-    let dir = tempdir();
-    let out = dir.path().join("out");
-    let out_s = utf8(&out);
-    let (stdout, _) = run_ok(&argv_with("reproduce --quick --out", &[out_s]));
+    let (out, stdout) = quick_reproduction();
     assert!(stdout.contains("claims:"), "{stdout}");
 
     let summary = read_json(&out.join("summary.json"));
@@ -59,15 +56,31 @@ fn quick_reproduction_writes_every_promised_file() {
         head("chart/chart.csv"),
         "frequency_hz,amplitude_m,max_multiplier,growth_rate_per_s,stable"
     );
+}
 
-    // A rerun replaces the files cleanly (the directory is carbody's).
-    run_ok(&argv_with("reproduce --quick --only modes --out", &[out_s]));
-    let leftovers: Vec<_> = std::fs::read_dir(&out)
-        .expect("ls")
-        .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
-        .collect();
-    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+/// `--only` writes one section; a rerun into the same directory replaces
+/// the files cleanly (the directory is carbody's).
+#[test]
+fn only_one_section_and_a_clean_rerun() {
+    let dir = tempdir();
+    let out = dir.path().join("out");
+    let out_s = utf8(&out);
+    for _ in 0..2 {
+        run_ok(&argv_with("reproduce --quick --only modes --out", &[out_s]));
+        let summary = read_json(&out.join("summary.json"));
+        let sections = summary["sections"].as_array().expect("sections");
+        assert_eq!(sections.len(), 1);
+        assert_eq!(sections[0]["name"], "modes");
+        for f in sections[0]["files"].as_array().expect("files") {
+            assert_sane_file(&out.join(f.as_str().expect("path")));
+        }
+        let leftovers: Vec<_> = std::fs::read_dir(&out)
+            .expect("ls")
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+            .collect();
+        assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+    }
 }
 
 #[test]

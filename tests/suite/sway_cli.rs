@@ -6,10 +6,9 @@
 use std::collections::BTreeSet;
 
 use crate::cli_support::{
-    argv, argv_with, assert_one_line, assert_sane_file, files, json, keys, num, read_json, run_ok,
-    run_refused, tempdir, tuned_bounce_hz, utf8, Csv,
+    argv, argv_with, assert_one_line, assert_sane_file, files, json, keys, num, quick_reproduction,
+    read_json, run_ok, run_refused, tempdir, tuned_bounce_hz, utf8, Csv,
 };
-use carbody::reproduce::{self, Context, Status};
 use carbody::sway::{MMS_CSV_HEADER, STUDY_CSV_COLUMNS, SWEEP_CSV_HEADER};
 use serde_json::Value;
 
@@ -393,20 +392,23 @@ fn bad_inputs_exit_2_and_write_nothing() {
 
 #[test]
 fn the_quick_sway_section_writes_its_files_and_claims() {
-    let dir = tempdir();
-    let ctx = Context {
-        out: dir.path().to_path_buf(),
-        quick: true,
-        progress: false,
-    };
-    let report = match reproduce::sway::run(&ctx) {
-        Ok(r) => r,
-        Err(e) => panic!("{e}"),
-    };
-    assert_eq!(report.name, "sway");
-    assert!(report.files.len() > 60, "{} files", report.files.len());
-    for f in &report.files {
-        assert_sane_file(&dir.path().join(f));
+    let (out, _) = quick_reproduction();
+    let summary = read_json(&out.join("summary.json"));
+    let report = summary["sections"]
+        .as_array()
+        .expect("sections")
+        .iter()
+        .find(|s| s["name"] == "sway")
+        .expect("the sway section");
+    let files: Vec<&str> = report["files"]
+        .as_array()
+        .expect("files")
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
+    assert!(files.len() > 60, "{} files", files.len());
+    for f in &files {
+        assert_sane_file(&out.join(f));
     }
     for stem in [
         "fig6_relative_bounce",
@@ -420,19 +422,15 @@ fn the_quick_sway_section_writes_its_files_and_claims() {
     ] {
         for ext in ["svg", "png"] {
             let name = format!("{stem}.{ext}");
-            assert!(
-                report
-                    .files
-                    .iter()
-                    .any(|f| f.to_str() == Some(name.as_str())),
-                "{name} not written"
-            );
+            assert!(files.contains(&name.as_str()), "{name} not written");
         }
     }
-    let claim = |id: &str| match report.claims.iter().find(|c| c.id == id) {
+    let claims = report["claims"].as_array().expect("claims");
+    let claim = |id: &str| match claims.iter().find(|c| c["id"] == id) {
         Some(c) => c,
         None => panic!("claim {id} missing"),
     };
+    let text = |c: &Value, key: &str| c[key].as_str().unwrap_or_default().to_owned();
     for id in [
         "threshold_3_1_mm_mms_exact",
         "threshold_3_1_mm_mms_literal",
@@ -449,25 +447,20 @@ fn the_quick_sway_section_writes_its_files_and_claims() {
         "lower_sway_needs_small_lateral_damping",
     ] {
         let c = claim(id);
-        assert!(
-            !c.computed.is_empty() && !c.criterion.is_empty() && !c.paper.is_empty(),
-            "{c:?}"
-        );
-        assert_eq!(c.preset, "tuned");
+        for key in ["computed", "criterion", "paper"] {
+            assert!(!text(c, key).is_empty(), "{key} in {c}");
+        }
+        assert_eq!(c["preset"], "tuned");
     }
     // The thresholds are those of the CLI test above, and none is 3.1 mm.
-    assert!(claim("threshold_3_1_mm_mms_exact")
-        .computed
-        .starts_with("3.990 mm"));
-    assert!(claim("threshold_3_1_mm_floquet")
-        .computed
-        .starts_with("4.488 mm"));
+    assert!(text(claim("threshold_3_1_mm_mms_exact"), "computed").starts_with("3.990 mm"));
+    assert!(text(claim("threshold_3_1_mm_floquet"), "computed").starts_with("4.488 mm"));
     for id in ["mms_exact", "mms_literal", "floquet", "numerical"] {
         assert_eq!(
-            claim(&format!("threshold_3_1_mm_{id}")).status,
-            Status::Differs
+            claim(&format!("threshold_3_1_mm_{id}"))["status"],
+            "differs"
         );
     }
     // 4.5 mm is within 0.3 % of the tuned preset's threshold: no sway grows.
-    assert_eq!(claim("fig9_energy_transfer_4_5mm").status, Status::Differs);
+    assert_eq!(claim("fig9_energy_transfer_4_5mm")["status"], "differs");
 }

@@ -284,3 +284,31 @@ fn assert_shortest_in(what: &str, text: &str, json: bool) {
         );
     }
 }
+
+/// One `carbody reproduce --quick` run shared by the tests that check its
+/// sections (`reproduce_cli`, `airspring_cli`, `sway_cli`): the output
+/// directory and stdout. The run takes most of a minute in the test
+/// profile, so it is made once, on first use, in a directory of its own
+/// under cargo's temporary directory for tests (named by the process id;
+/// those of finished processes are removed first). No test may write
+/// into it.
+pub fn quick_reproduction() -> &'static (std::path::PathBuf, String) {
+    static RUN: std::sync::OnceLock<(std::path::PathBuf, String)> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| {
+        let parent = Path::new(env!("CARGO_TARGET_TMPDIR")).join("quick-reproduction");
+        if let Ok(entries) = std::fs::read_dir(&parent) {
+            for e in entries.flatten() {
+                let pid = e.file_name().to_string_lossy().into_owned();
+                let alive = Path::new("/proc").exists() && Path::new("/proc").join(&pid).exists();
+                if !alive && Path::new("/proc").exists() {
+                    let _ = std::fs::remove_dir_all(e.path());
+                }
+            }
+        }
+        let out = parent.join(std::process::id().to_string());
+        let _ = std::fs::remove_dir_all(&out);
+        std::fs::create_dir_all(&parent).expect("create the shared directory");
+        let (stdout, _) = run_ok(&["reproduce", "--quick", "--out", utf8(&out)]);
+        (out, stdout)
+    })
+}

@@ -1,4 +1,7 @@
 //! Every construct of the language in one model that compiles and runs.
+//!
+//! A plain integration test rather than a trybuild pass case: a pass case
+//! turns off trybuild's one-batch check of the compile-fail cases.
 
 use model_core::nalgebra::SVector;
 use model_core::{InputSample, Model};
@@ -77,7 +80,8 @@ model_macros::vehicle_model! {
     }
 }
 
-fn main() {
+#[test]
+fn every_construct_of_the_language_compiles_and_runs() {
     let model = Corners::default();
     let x = SVector::<f64, 8>::from([0.01, 0.02, -0.01, 0.003, 0.0, 0.1, 0.0, -0.2]);
     let u = InputSample::<0>::zero();
