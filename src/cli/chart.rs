@@ -7,10 +7,12 @@
 //! excitation of a known period (`case(row value, column value)`), and
 //! one Floquet analysis of the periodic response under it. Rows are
 //! independent: they are the unit of parallel work (rayon) and of
-//! sharding. Along a row the columns are analysed in order, each starting
-//! from the periodic orbit of the previous column (from the initial guess
-//! for the first, and again after an escape), so that one branch of
-//! responses is followed. Where that branch ends (a fold of the forced
+//! sharding. Along a row the columns are analysed in order, each
+//! continued from the periodic orbit and monodromy of the previous column
+//! (`model_core::analysis::floquet_from_neighbour`: quasi-Newton on plain
+//! period maps, one variational map at the end) and from the initial
+//! guess with a transient for the first column, and again after an
+//! escape, so that one branch of responses is followed. Where that branch ends (a fold of the forced
 //! response) shooting is tried once more from the initial guess after a
 //! longer transient ([`ChartOptions::retry_transient_periods`]), which
 //! finds the response a run from rest settles on: the chart then shows
@@ -56,7 +58,9 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use model_core::analysis::{floquet, AnalysisError, FloquetOptions};
+use model_core::analysis::{
+    floquet, floquet_from_neighbour, AnalysisError, FloquetOptions, Neighbour,
+};
 use model_core::nalgebra::SVector;
 use model_core::number::Shortest;
 use model_core::{Excitation, Harmonic, Model};
@@ -332,11 +336,23 @@ where
                     value: r as f64,
                     reason: "outside the grid",
                 })?;
-            let mut warm = *guess;
+            // Each cell starts from the previous cell's orbit and
+            // monodromy when it had one, else from `guess` with a transient.
+            let mut neighbour: Option<Neighbour<NX>> = None;
             let mut cells = Vec::with_capacity(grid.columns.values.len());
             for &c in &grid.columns.values {
                 let (excitation, period) = case(row_value, c);
-                let mut result = floquet(model, &excitation, period, &warm, fo);
+                let mut result = match &neighbour {
+                    Some(n) => floquet_from_neighbour(
+                        model,
+                        &excitation,
+                        period,
+                        n,
+                        fo,
+                        &fo.spectral_rk4(),
+                    ),
+                    None => floquet(model, &excitation, period, guess, fo),
+                };
                 if matches!(&result, Err(e) if e.is_escape())
                     && options.retry_transient_periods > fo.transient_periods
                 {
@@ -347,14 +363,17 @@ where
                 }
                 let cell = match result {
                     Ok(f) => {
-                        warm = f.orbit.x0;
+                        neighbour = Some(match &neighbour {
+                            Some(n) => n.then(&f),
+                            None => Neighbour::of(&f),
+                        });
                         CellValue::Periodic {
                             max_multiplier: f.max_modulus,
                             growth_rate_per_s: f.growth_rate,
                         }
                     }
                     Err(e) if e.is_escape() => {
-                        warm = *guess;
+                        neighbour = None;
                         CellValue::Escapes {
                             reason: e.to_string(),
                         }

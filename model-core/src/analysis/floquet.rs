@@ -674,6 +674,176 @@ where
     }))
 }
 
+/// The orbit start and monodromy of a converged neighbouring case (the
+/// previous cell of a chart row, the previous point of a sweep): where
+/// [`floquet_from_neighbour`] starts the analysis of a nearby case.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Neighbour<const NX: usize> {
+    /// The neighbour's orbit start [`PeriodicOrbit::x0`].
+    pub x0: SVector<f64, NX>,
+    /// The neighbour's monodromy [`PeriodicOrbit::monodromy`].
+    pub monodromy: SMatrix<f64, NX, NX>,
+    /// The orbit start of the case before the neighbour, one grid step
+    /// further away, if it was solved: the start is then extrapolated,
+    /// `2 x0 - previous_x0`.
+    pub previous_x0: Option<SVector<f64, NX>>,
+}
+
+impl<const NX: usize> Neighbour<NX> {
+    /// The start and monodromy of `analysis`, with no earlier case.
+    pub fn of(analysis: &FloquetAnalysis<NX>) -> Self {
+        Self {
+            x0: analysis.orbit.x0,
+            monodromy: analysis.orbit.monodromy,
+            previous_x0: None,
+        }
+    }
+
+    /// The neighbour after `self` along an equally spaced line of cases:
+    /// `analysis`, with `self`'s start as the one before it.
+    #[must_use]
+    pub fn then(&self, analysis: &FloquetAnalysis<NX>) -> Self {
+        Self {
+            previous_x0: Some(self.x0),
+            ..Self::of(analysis)
+        }
+    }
+
+    /// Where the iterations start: the extrapolated start when there is
+    /// an earlier case, else the neighbour's.
+    fn start(&self) -> SVector<f64, NX> {
+        match self.previous_x0 {
+            Some(p) => self.x0 * 2.0 - p,
+            None => self.x0,
+        }
+    }
+}
+
+/// Quasi-Newton iterations of [`floquet_from_neighbour`] before it falls
+/// back to [`floquet_with`].
+const MAX_QUASI_NEWTON_ITERATIONS: usize = 12;
+
+/// [`floquet_with`] for a case next to one already solved: the orbit is
+/// continued from the neighbour's instead of found anew.
+///
+/// No transient: from the neighbour's start (extrapolated linearly when
+/// the case before it is known, [`Neighbour::previous_x0`]), Broyden's
+/// quasi-Newton iterations on `G(x) = P(x) - x` reach the tolerance of
+/// [`FloquetOptions::tolerance`]. They start from the neighbour's
+/// `(M - I)^-1` and update it by rank one from each step, and each needs
+/// only a plain period map `P`, without the variational equations. One
+/// variational period map at the result then gives the monodromy and the
+/// multipliers and confirms the residual. A plain map costs a fraction
+/// of a variational one (about `1 / (NX + 1)` of its products), so a
+/// chart cell costs about one variational map instead of the transient
+/// and two or three Newton iterations.
+///
+/// The orbit is the same as [`floquet_with`]'s when the periodic
+/// response is unique near the neighbour's; where several coexist, this
+/// follows the neighbour's branch. When the iterations fail to decrease
+/// `|G|`, fail, escape, or need more than 12, the analysis falls back to
+/// [`floquet_with`] from the neighbour's start, with its transient.
+///
+/// # Errors
+/// Those of [`floquet_with`].
+pub fn floquet_from_neighbour<Mo, E, P, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    period: f64,
+    neighbour: &Neighbour<NX>,
+    options: &FloquetOptions,
+    method: &P,
+) -> Result<FloquetAnalysis<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    P: PeriodStepper<NX>,
+{
+    let cold = || floquet_with(model, excitation, period, &neighbour.x0, options, method);
+    options.validate()?;
+    check_period(period)?;
+    let start = neighbour.start();
+    if start.iter().any(|v| !v.is_finite()) || neighbour.monodromy.iter().any(|v| !v.is_finite()) {
+        return cold();
+    }
+    let stepper = method.for_period(model, excitation, period, &neighbour.x0)?;
+    stepper.validate()?;
+    let Some(inverse) =
+        to_dynamic(&(neighbour.monodromy - SMatrix::<f64, NX, NX>::identity())).try_inverse()
+    else {
+        return cold();
+    };
+    // `b` approximates `(dG/dx)^-1 = (M - I)^-1`.
+    let mut b = SMatrix::<f64, NX, NX>::from_column_slice(inverse.as_slice());
+    let residual_of = |x: &SVector<f64, NX>| -> Option<SVector<f64, NX>> {
+        let mut work = stepper.work();
+        let (mut t, mut end) = (0.0, *x);
+        stepper
+            .advance_inplace(model, excitation, &mut t, &mut end, period, &mut work)
+            .ok()
+            .map(|()| end - x)
+            .filter(|g| g.iter().all(|v| v.is_finite()))
+    };
+    let mut x = start;
+    let Some(mut g) = residual_of(&x) else {
+        return cold();
+    };
+    let mut iterations = 0;
+    while g.amax() > options.tolerance * x.amax().max(ZERO_SCALE) {
+        if iterations == MAX_QUASI_NEWTON_ITERATIONS {
+            return cold();
+        }
+        let dx = -(b * g);
+        let trial = x + dx;
+        let Some(g_trial) = residual_of(&trial) else {
+            return cold();
+        };
+        if g_trial.amax() >= g.amax() {
+            return cold();
+        }
+        // Broyden's inverse update: the new `b` maps dg to dx exactly.
+        let dg = g_trial - g;
+        let b_dg = b * dg;
+        let denominator = dx.dot(&b_dg);
+        if denominator.is_normal() {
+            b += (dx - b_dg) * (dx.transpose() * b) / denominator;
+        }
+        x = trial;
+        g = g_trial;
+        iterations += 1;
+    }
+    let (mono, steps) = match period_map(model, excitation, 0.0, period, &x, &stepper) {
+        Ok(m) => m,
+        Err(_) => return cold(),
+    };
+    let residual = (mono.x_end - x).amax();
+    let scale = x.amax().max(ZERO_SCALE);
+    if residual > options.tolerance * scale {
+        return cold();
+    }
+    let orbit = PeriodicOrbit {
+        x0: x,
+        period,
+        monodromy: mono.matrix,
+        iterations,
+        residual,
+        relative_residual: if residual == 0.0 {
+            0.0
+        } else {
+            residual / scale
+        },
+        steps_per_period: steps,
+    };
+    let multipliers = floquet_multipliers(&orbit.monodromy)?;
+    let max_modulus = multipliers.first().map_or(0.0, |m| m.modulus);
+    Ok(FloquetAnalysis {
+        orbit,
+        multipliers,
+        max_modulus,
+        growth_rate: max_modulus.ln() / period,
+    })
+}
+
 /// A Floquet multiplier, an eigenvalue of the monodromy matrix.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Multiplier {
@@ -1157,10 +1327,12 @@ impl StabilityChart {
 /// fundamental frequency `f` (Hz, period `1 / f`) and amplitude `a`.
 ///
 /// Frequencies are processed in parallel (rayon), each one's amplitudes in
-/// the given order, each analysis starting from the orbit of the previous
-/// amplitude of the same frequency (`guess` for the first, and after an
-/// escape). Results are collected by index, so the chart is the same
-/// whatever the number of threads.
+/// the given order. The first amplitude of a frequency, and any after an
+/// escape, is analysed by [`floquet_with`] from `guess`; every other one
+/// is continued from the orbit of the amplitude before it (extrapolated
+/// from the two before it when both were solved) by
+/// [`floquet_from_neighbour`]. Results are collected by index, so the
+/// chart is the same whatever the number of threads.
 ///
 /// Uses the default RK4 ([`FloquetOptions::spectral_rk4`]);
 /// [`stability_chart_with`] takes any [`PeriodStepper`].
@@ -1237,20 +1409,35 @@ where
     let rows: Vec<Result<Vec<ChartCell>, AnalysisError>> = frequencies_hz
         .par_iter()
         .map(|&f| {
-            let mut warm = *guess;
+            // Each cell is continued from the previous one's orbit
+            // (`floquet_from_neighbour`); the first, and any after an
+            // escape, starts from `guess` with a transient.
+            let mut neighbour: Option<Neighbour<NX>> = None;
             let mut row = Vec::with_capacity(amplitudes.len());
             for &a in amplitudes {
-                let outcome =
-                    match evaluate(model, &excitation(f, a), 1.0 / f, &warm, options, method)? {
-                        Evaluation::Done { max_modulus, x0 } => {
-                            warm = x0;
-                            CellOutcome::Evaluated { max_modulus }
+                let exc = excitation(f, a);
+                let result = match &neighbour {
+                    Some(n) => floquet_from_neighbour(model, &exc, 1.0 / f, n, options, method),
+                    None => floquet_with(model, &exc, 1.0 / f, guess, options, method),
+                };
+                let outcome = match result {
+                    Ok(analysis) => {
+                        neighbour = Some(match &neighbour {
+                            Some(n) => n.then(&analysis),
+                            None => Neighbour::of(&analysis),
+                        });
+                        CellOutcome::Evaluated {
+                            max_modulus: analysis.max_modulus,
                         }
-                        Evaluation::Escaped(reason) => {
-                            warm = *guess;
-                            CellOutcome::Escapes { reason }
+                    }
+                    Err(e) if e.is_escape() => {
+                        neighbour = None;
+                        CellOutcome::Escapes {
+                            reason: e.to_string(),
                         }
-                    };
+                    }
+                    Err(e) => return Err(e),
+                };
                 row.push(ChartCell {
                     frequency_hz: f,
                     amplitude: a,

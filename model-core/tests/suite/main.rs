@@ -7,5 +7,6 @@ mod airspring;
 mod continuation;
 mod integrators;
 mod mms;
+mod neighbour;
 mod recurrence;
 mod resonance;
