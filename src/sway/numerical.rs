@@ -16,8 +16,10 @@ pub(super) fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 }
 
 /// Least-squares slope of `ln a` against `t` over `pts` (`(t, a)`, every
-/// `a > 0`); `None` with fewer than 3 points.
-pub(super) fn log_slope(pts: &[(f64, f64)]) -> Option<f64> {
+/// `a > 0`); `None` with fewer than 3 points. The growth-rate fit of the
+/// numerical method; public for the crate's tests.
+#[doc(hidden)]
+pub fn log_slope(pts: &[(f64, f64)]) -> Option<f64> {
     if pts.len() < 3 || pts.iter().any(|p| !(p.1 > 0.0 && p.1.is_finite())) {
         return None;
     }
