@@ -40,11 +40,13 @@ const PAPER_THRESHOLD_M: f64 = 3.1e-3;
 /// The paper's amplitude of Figs. 7-9, m.
 const PAPER_AMPLITUDE_M: f64 = 4.5e-3;
 /// A clearly supercritical amplitude for the tuned preset, m.
-const LARGE_AMPLITUDE_M: f64 = 8e-3;
+#[doc(hidden)]
+pub const LARGE_AMPLITUDE_M: f64 = 8e-3;
 /// The initial roll of every numerical run, rad.
 const SEED_RAD: f64 = 1e-4;
 /// Largest amplitude of Figs. 6 and 8, m.
-const FIG_MAX_AMPLITUDE_M: f64 = 12e-3;
+#[doc(hidden)]
+pub const FIG_MAX_AMPLITUDE_M: f64 = 12e-3;
 /// A sway counts as excited when its roll exceeds this times the seed.
 const EXCITED_FACTOR: f64 = 10.0;
 
@@ -52,22 +54,30 @@ fn fail(e: impl std::fmt::Display) -> ReproduceError {
     ReproduceError::analysis(SECTION, e)
 }
 
-/// Grid sizes and run lengths, full or quick.
-struct Grids {
+/// Grid sizes and run lengths, full or quick. An implementation detail of
+/// the section; public (with the fields the tests read) for the crate's
+/// tests.
+#[doc(hidden)]
+#[derive(Debug)]
+pub struct Grids {
     numerical: NumericalSettings,
     numerical_range_m: (f64, f64),
     fig6_points: usize,
-    fig7_points: usize,
+    /// Number of frequencies of the sweeps of Fig. 7.
+    pub fig7_points: usize,
     fig7_half_span_hz: f64,
-    fig8_points: usize,
-    sweep: SweepSettings,
+    /// Number of amplitudes of the sweep of Fig. 8.
+    pub fig8_points: usize,
+    /// Settings of every sweep.
+    pub sweep: SweepSettings,
     fig9_duration_s: f64,
     fig9_every: usize,
     study_points: usize,
 }
 
 impl Grids {
-    fn new(quick: bool) -> Self {
+    /// The quick grids with `quick`, else the full ones.
+    pub fn new(quick: bool) -> Self {
         let sweep = SweepSettings {
             initial_roll_rad: SEED_RAD,
             ..SweepSettings::default()
@@ -116,7 +126,9 @@ impl Grids {
     }
 }
 
-fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+/// `n` (at least 2) evenly spaced values from `a` to `b`, both ends exact.
+#[doc(hidden)]
+pub fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
     let m = (n.max(2) - 1) as f64;
     (0..n.max(2))
         .map(|i| match i {
@@ -136,7 +148,8 @@ fn opt_mm(x: Option<f64>) -> String {
 }
 
 /// `tag` of an amplitude for file names: `4_5mm`, `8mm`.
-fn tag(a: f64) -> String {
+#[doc(hidden)]
+pub fn tag(a: f64) -> String {
     let hundredths = (1e5 * a).round() / 100.0;
     format!("{hundredths}mm").replace('.', "_")
 }
@@ -1502,23 +1515,4 @@ fn paper_preset_note(report: &mut SectionReport) -> Result<(), ReproduceError> {
         opt_mm(at_sway.threshold_amplitude_m)
     ));
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn tags_and_grids() {
-        assert_eq!(tag(4.5e-3), "4_5mm");
-        assert_eq!(tag(8e-3), "8mm");
-        let q = Grids::new(true);
-        let f = Grids::new(false);
-        assert!(q.fig7_points < f.fig7_points && q.sweep.max_time_s < f.sweep.max_time_s);
-        // Both grids contain the 8 mm point of Fig. 8.
-        for g in [&q, &f] {
-            let a = linspace(0.0, FIG_MAX_AMPLITUDE_M, g.fig8_points);
-            assert!(a.iter().any(|x| (x - LARGE_AMPLITUDE_M).abs() < 1e-12));
-        }
-    }
 }
