@@ -268,8 +268,9 @@ fn options(args: &SpringArgs) -> Result<StiffnessOptions, CliError> {
 }
 
 /// A value or a range `A:B:N` of positive values (log-spaced with
-/// `log`); `flag` names the option in messages.
-fn values(s: &str, flag: &str, log: bool) -> Result<Vec<f64>, CliError> {
+/// `log`); `flag` names the option in messages. Re-exported (hidden) as
+/// `cli::airspring_values` for the crate's tests.
+pub fn values(s: &str, flag: &str, log: bool) -> Result<Vec<f64>, CliError> {
     let v = if s.contains(':') {
         parse_range(s, flag)?
     } else {
@@ -550,27 +551,4 @@ fn fit(a: &FitArgs) -> Result<(), CliError> {
         }
     };
     emit(&text, a.output.as_deref())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn values_take_a_number_or_a_range() {
-        assert_eq!(values("2", "--f", false).ok(), Some(vec![2.0]));
-        assert_eq!(
-            values("1:3:3", "--f", false).ok(),
-            Some(vec![1.0, 2.0, 3.0])
-        );
-        let log = values("0.1:10:3", "--f", true).unwrap_or_default();
-        assert_eq!(log.len(), 3);
-        assert!((log[1] - 1.0).abs() < 1e-12 && log[0] == 0.1 && log[2] == 10.0);
-        for bad in ["0", "-1", "x", "0:1:3", "1:2", "inf"] {
-            assert!(
-                matches!(values(bad, "--f", false), Err(CliError::BadInput(_))),
-                "{bad}"
-            );
-        }
-    }
 }

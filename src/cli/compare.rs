@@ -154,8 +154,10 @@ pub fn bogie_input(track: &WheelsetTrack<4>, how: BogieInput) -> Harmonic {
     }
 }
 
-/// Half the peak-to-peak range of `x` over `t in [from, to]`.
-fn half_range(t: &[f64], x: &[f64], from: f64, to: f64) -> f64 {
+/// Half the peak-to-peak range of `x` over `t in [from, to]`. An
+/// implementation detail of the measures; public for the crate's tests.
+#[doc(hidden)]
+pub fn half_range(t: &[f64], x: &[f64], from: f64, to: f64) -> f64 {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for (ti, xi) in t.iter().zip(x) {
         if *ti >= from && *ti <= to {
@@ -171,8 +173,10 @@ fn half_range(t: &[f64], x: &[f64], from: f64, to: f64) -> f64 {
 }
 
 /// Amplitude and phase `(A, p)` of the fundamental `A cos(w t + p)` of
-/// `x` over `t in [from, to]`, by least squares with a constant.
-fn fundamental(t: &[f64], x: &[f64], from: f64, to: f64, omega: f64) -> Option<(f64, f64)> {
+/// `x` over `t in [from, to]`, by least squares with a constant. An
+/// implementation detail of the measures; public for the crate's tests.
+#[doc(hidden)]
+pub fn fundamental(t: &[f64], x: &[f64], from: f64, to: f64, omega: f64) -> Option<(f64, f64)> {
     let mut n = Matrix3::<f64>::zeros();
     let mut r = Vector3::<f64>::zeros();
     for (ti, xi) in t.iter().zip(x) {
@@ -189,8 +193,10 @@ fn fundamental(t: &[f64], x: &[f64], from: f64, to: f64, omega: f64) -> Option<(
     Some((a.hypot(b), (-b).atan2(a)))
 }
 
-/// `x` wrapped into `[0, 360)` degrees.
-fn wrap_deg(x: f64) -> f64 {
+/// `x` wrapped into `[0, 360)` degrees. An implementation detail of the
+/// measures; public for the crate's tests.
+#[doc(hidden)]
+pub fn wrap_deg(x: f64) -> f64 {
     let d = x.to_degrees().rem_euclid(360.0);
     if d >= 360.0 {
         0.0
@@ -747,38 +753,4 @@ fn table(r: &Value) -> String {
         ));
     }
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_fundamental_fit_recovers_amplitude_and_phase() {
-        let w = 2.0 * PI * 2.5;
-        let t: Vec<f64> = (0..4001).map(|i| f64::from(i) * 1e-3).collect();
-        let x: Vec<f64> = t.iter().map(|t| 0.3 + 0.02 * (w * t - 1.1).cos()).collect();
-        let (a, p) = fundamental(&t, &x, 0.0, 4.0, w).expect("fit");
-        assert!(
-            (a - 0.02).abs() < 1e-12 && (p + 1.1).abs() < 1e-10,
-            "{a} {p}"
-        );
-        assert!((half_range(&t, &x, 0.0, 4.0) - 0.02).abs() < 1e-6);
-        assert_eq!(wrap_deg(-0.5 * PI), 270.0);
-    }
-
-    #[test]
-    fn the_wheelset_mean_is_the_mean_of_the_two_front_inputs() {
-        let tr = WheelsetTrack::from_frequency(250.0 / 3.6, 0.02, 2.5, [0.0, 2.5, 18.0, 20.5])
-            .expect("track");
-        let z0 = bogie_input(&tr, BogieInput::WheelsetMean);
-        for i in 0..50 {
-            let t = 0.013 * f64::from(i);
-            let s = tr.sample(t);
-            let (v, r) = z0.value_rate(t);
-            assert!((v - 0.5 * (s.value[0] + s.value[1])).abs() < 1e-15);
-            assert!((r - 0.5 * (s.rate[0] + s.rate[1])).abs() < 1e-13);
-        }
-        assert_eq!(bogie_input(&tr, BogieInput::Paper).value_rate(0.0).0, 0.02);
-    }
 }

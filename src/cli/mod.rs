@@ -31,7 +31,13 @@ mod track;
 mod tune;
 
 pub use app::{App, ModelSpec};
-pub use common::{parse_range, ModelName};
+pub use common::{parse_range, ModelName, MAX_RANGE_COUNT};
+// Implementation details of the argument checks, public for the crate's
+// tests.
+#[doc(hidden)]
+pub use airspring::values as airspring_values;
+#[doc(hidden)]
+pub use common::{bounded, positive, MAX_ROWS, MAX_STEPS};
 pub use error::CliError;
 
 /// Runs the `carbody` command line (`std::env::args`) and returns the

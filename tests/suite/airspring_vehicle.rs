@@ -7,8 +7,9 @@ use carbody::airspring_vehicle::{
     air_vehicle_modes, compare, growth_check, sway_threshold, ComparisonOptions, GasModeKind,
     ReducedAirSpringVehicle,
 };
-use carbody::model_core::analysis::{floquet, FloquetOptions, Threshold};
-use carbody::model_core::{Harmonic, Model};
+use carbody::model_core::analysis::{floquet, state_space_eigenvalues, FloquetOptions, Threshold};
+use carbody::model_core::nalgebra::SVector;
+use carbody::model_core::{Harmonic, InputSample, Model};
 use carbody::models::ThreeDofAirSpring;
 use carbody::presets;
 
@@ -254,4 +255,50 @@ fn the_generic_modes_of_three_dof_air_are_its_state_matrix_modes() {
             g["label"]
         );
     }
+}
+
+#[test]
+fn the_reduction_keeps_the_dynamics_and_drops_the_conserved_masses() {
+    let full = ThreeDofAirSpring::default();
+    let red = ReducedAirSpringVehicle::new(full.clone());
+    let mut x = full.rest_state();
+    x[0] = 0.01;
+    x[2] = 0.003;
+    x[6] *= 1.001;
+    x[8] -= x[6] - full.rest_state()[6];
+    x[9] += 2.0;
+    let u = InputSample::new(SVector::from([0.004]), SVector::from([0.02]));
+    let xr = ReducedAirSpringVehicle::reduce(&x);
+    let back = red.expand(&xr);
+    assert!((back - x).amax() < 1e-15);
+    let f = full.rhs(&x, &u);
+    assert_eq!(red.rhs(&xr, &u), ReducedAirSpringVehicle::reduce(&f));
+    // The Jacobian against central differences of the reduced rhs.
+    let j = red.jacobian(&xr, &u);
+    for c in 0..12 {
+        let h = 1e-7 * xr[c].abs().max(1e-2);
+        let mut p = xr;
+        p[c] += h;
+        let mut m = xr;
+        m[c] -= h;
+        let fd = (red.rhs(&p, &u) - red.rhs(&m, &u)) / (2.0 * h);
+        let scale = fd.amax().max(j.column(c).amax()).max(1e-9);
+        for r in 0..12 {
+            assert!(
+                (j[(r, c)] - fd[r]).abs() <= 1e-5 * scale,
+                "({r}, {c}): {} vs {}",
+                j[(r, c)],
+                fd[r]
+            );
+        }
+    }
+    assert_eq!(
+        <ReducedAirSpringVehicle as Model<3, 12, 1>>::STATE_NAMES[8],
+        "air_spring.0.t_res"
+    );
+    // No zero eigenvalue is left at rest.
+    let l = state_space_eigenvalues(&red.jacobian(&red.rest_state(), &InputSample::zero()))
+        .unwrap_or_default();
+    assert_eq!(l.len(), 12);
+    assert!(l.iter().all(|l| l.norm() > 1e-3), "{l:?}");
 }
