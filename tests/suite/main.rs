@@ -1,6 +1,8 @@
 //! The integration tests of the carbody crate, in one test binary so the
 //! crate graph is linked once: each file is a module; `common` holds the
 //! hand-written equations of the paper and `cli_support` runs the binary.
+//! The library's unit tests are here too (it has no test harness of its
+//! own), grouped by source module and written against the public API.
 
 mod airspring_cli;
 mod airspring_vehicle;
