@@ -381,3 +381,86 @@ mod tests {
         assert_eq!(h.value_rate(0.0), (0.004, -0.0));
     }
 }
+
+/// An excitation's samples at the stage times of the fixed-step grid of
+/// one interval `[0, n dt]` ([`crate::integrate::Stepper::fixed_step`]),
+/// computed once: the period maps of one periodic orbit (the shooting
+/// iterations, the continuation of a chart cell) sample the same times
+/// again and again. A time of the grid (`i dt`, `i dt + dt / 2` or
+/// `i dt + dt` as the stepper computes them, compared bit for bit) gets
+/// its stored sample, any other time the excitation's own: the samples
+/// are the excitation's at every time, so integrations with the table are
+/// those without it bit for bit.
+#[derive(Debug, Clone)]
+pub struct GridSamples<'a, E, const NU: usize> {
+    inner: &'a E,
+    inverse_half_step: f64,
+    /// At index `j`: the start of step `j / 2` (even `j`, and the end of
+    /// the last step at `j = 2 n`) or its midpoint (odd `j`), with the
+    /// time as computed.
+    half_steps: Vec<(f64, InputSample<NU>)>,
+    /// The end of step `i`, `i dt + dt`, where it differs from the start
+    /// of step `i + 1`, `(i + 1) dt` (NaN where they are the same number).
+    ends: Vec<(f64, InputSample<NU>)>,
+}
+
+impl<'a, E: Excitation<NU>, const NU: usize> GridSamples<'a, E, NU> {
+    /// The samples of `excitation` on the `steps` steps of size `dt` from
+    /// time 0, `None` for a `dt` that is not finite and positive.
+    pub fn new(excitation: &'a E, dt: f64, steps: usize) -> Option<Self> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return None;
+        }
+        // As the fixed-step grid computes them: the origin plus `i dt`,
+        // then the half and the whole step from there.
+        let start = |i: usize| if i == 0 { 0.0 } else { 0.0 + i as f64 * dt };
+        let at = |t: f64| (t, excitation.sample(t));
+        let none = (f64::NAN, InputSample::zero());
+        let mut half_steps = Vec::with_capacity(2 * steps + 1);
+        let mut ends = Vec::with_capacity(steps);
+        for i in 0..steps {
+            let t = start(i);
+            half_steps.push(at(t));
+            half_steps.push(at(t + 0.5 * dt));
+            let end = t + dt;
+            ends.push(if i + 1 < steps && end == start(i + 1) {
+                none
+            } else {
+                at(end)
+            });
+        }
+        half_steps.push(at(start(steps)));
+        Some(Self {
+            inner: excitation,
+            inverse_half_step: 2.0 / dt,
+            half_steps,
+            ends,
+        })
+    }
+}
+
+impl<E: Excitation<NU>, const NU: usize> Excitation<NU> for GridSamples<'_, E, NU> {
+    #[inline]
+    fn sample(&self, t: f64) -> InputSample<NU> {
+        // The nearest half step (a negative or NaN time casts to 0, and
+        // fails the comparison below).
+        let j = (t * self.inverse_half_step + 0.5) as usize;
+        if let Some((time, sample)) = self.half_steps.get(j) {
+            if *time == t {
+                return *sample;
+            }
+        }
+        if j % 2 == 0 {
+            if let Some((time, sample)) = j.checked_sub(2).and_then(|k| self.ends.get(k / 2)) {
+                if *time == t {
+                    return *sample;
+                }
+            }
+        }
+        self.inner.sample(t)
+    }
+
+    fn recurrence(&self) -> Option<HarmonicForm<NU>> {
+        self.inner.recurrence()
+    }
+}

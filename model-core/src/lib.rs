@@ -46,8 +46,8 @@ pub mod track;
 pub use element::{ForcePartials, StatePartials, StatefulElement};
 pub use error::{IntegrationError, ParamError};
 pub use excitation::{
-    Excitation, FnExcitation, Harmonic, HarmonicExcitation, HarmonicForm, InputHarmonic,
-    PhasedHarmonic, Recurrent, Rest,
+    Excitation, FnExcitation, GridSamples, Harmonic, HarmonicExcitation, HarmonicForm,
+    InputHarmonic, PhasedHarmonic, Recurrent, Rest,
 };
 pub use model::{InputJacobian, InputSample, LinearMck, Model, ParamInfo};
 pub use nalgebra;

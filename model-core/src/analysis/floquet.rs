@@ -52,9 +52,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::{dense_eigenvalues, non_negative, to_dynamic, AnalysisError};
-use crate::excitation::Excitation;
+use crate::excitation::{Excitation, GridSamples, HarmonicForm};
 use crate::integrate::{Dopri5, Rk4, Rodas4, Stepper};
-use crate::model::Model;
+use crate::model::{InputSample, Model};
 
 /// The orbit scale below which a state counts as rest in the shooting's
 /// convergence test: `sqrt(f64::MIN_POSITIVE)`, about 1.5e-154.
@@ -646,6 +646,8 @@ where
     }
     let stepper = method.for_period(model, excitation, period, guess)?;
     stepper.validate()?;
+    let table = grid_samples(excitation, &stepper, period);
+    let excitation = &table;
     let mut first_error = None;
     let mut starts = Vec::with_capacity(2);
     if options.transient_periods > 0 {
@@ -674,6 +676,56 @@ where
     }))
 }
 
+/// The excitation tabulated on the fixed-step grid of one period of
+/// `stepper` ([`GridSamples`]: every period map of a shooting samples the
+/// same times), or passed through for an adaptive stepper or a step that
+/// does not divide the period into at most `MAX_TABLE_STEPS` steps.
+fn grid_samples<'a, E, S, const NX: usize, const NU: usize>(
+    excitation: &'a E,
+    stepper: &S,
+    period: f64,
+) -> Tabled<'a, E, NU>
+where
+    E: Excitation<NU>,
+    S: Stepper<NX>,
+{
+    /// At most this many steps are tabulated (3 samples each).
+    const MAX_TABLE_STEPS: f64 = 1e6;
+    stepper
+        .fixed_step()
+        .and_then(|dt| {
+            let n = (period / dt).round();
+            (1.0..=MAX_TABLE_STEPS)
+                .contains(&n)
+                .then(|| GridSamples::new(excitation, dt, n as usize))
+                .flatten()
+        })
+        .map_or(Tabled::Direct(excitation), Tabled::Grid)
+}
+
+/// An excitation, tabulated on a grid or not.
+enum Tabled<'a, E, const NU: usize> {
+    Direct(&'a E),
+    Grid(GridSamples<'a, E, NU>),
+}
+
+impl<E: Excitation<NU>, const NU: usize> Excitation<NU> for Tabled<'_, E, NU> {
+    #[inline]
+    fn sample(&self, t: f64) -> InputSample<NU> {
+        match self {
+            Tabled::Direct(e) => e.sample(t),
+            Tabled::Grid(g) => g.sample(t),
+        }
+    }
+
+    fn recurrence(&self) -> Option<HarmonicForm<NU>> {
+        match self {
+            Tabled::Direct(e) => e.recurrence(),
+            Tabled::Grid(g) => g.recurrence(),
+        }
+    }
+}
+
 /// The orbit start and monodromy of a converged neighbouring case (the
 /// previous cell of a chart row, the previous point of a sweep): where
 /// [`floquet_from_neighbour`] starts the analysis of a nearby case.
@@ -683,10 +735,11 @@ pub struct Neighbour<const NX: usize> {
     pub x0: SVector<f64, NX>,
     /// The neighbour's monodromy [`PeriodicOrbit::monodromy`].
     pub monodromy: SMatrix<f64, NX, NX>,
-    /// The orbit start of the case before the neighbour, one grid step
-    /// further away, if it was solved: the start is then extrapolated,
-    /// `2 x0 - previous_x0`.
-    pub previous_x0: Option<SVector<f64, NX>>,
+    /// The orbit starts of the cases before the neighbour, one and two
+    /// grid steps further away, as far as they were solved: the start is
+    /// then extrapolated, linearly (`2 x0 - x1`) from one, quadratically
+    /// (`3 x0 - 3 x1 + x2`) from both.
+    pub previous_x0: [Option<SVector<f64, NX>>; 2],
 }
 
 impl<const NX: usize> Neighbour<NX> {
@@ -695,7 +748,7 @@ impl<const NX: usize> Neighbour<NX> {
         Self {
             x0: analysis.orbit.x0,
             monodromy: analysis.orbit.monodromy,
-            previous_x0: None,
+            previous_x0: [None, None],
         }
     }
 
@@ -704,17 +757,18 @@ impl<const NX: usize> Neighbour<NX> {
     #[must_use]
     pub fn then(&self, analysis: &FloquetAnalysis<NX>) -> Self {
         Self {
-            previous_x0: Some(self.x0),
+            previous_x0: [Some(self.x0), self.previous_x0[0]],
             ..Self::of(analysis)
         }
     }
 
-    /// Where the iterations start: the extrapolated start when there is
-    /// an earlier case, else the neighbour's.
+    /// Where the iterations start: the start extrapolated from the
+    /// earlier cases, else the neighbour's.
     fn start(&self) -> SVector<f64, NX> {
         match self.previous_x0 {
-            Some(p) => self.x0 * 2.0 - p,
-            None => self.x0,
+            [Some(x1), Some(x2)] => (self.x0 - x1) * 3.0 + x2,
+            [Some(x1), None] => self.x0 * 2.0 - x1,
+            _ => self.x0,
         }
     }
 }
@@ -726,14 +780,17 @@ const MAX_QUASI_NEWTON_ITERATIONS: usize = 12;
 /// [`floquet_with`] for a case next to one already solved: the orbit is
 /// continued from the neighbour's instead of found anew.
 ///
-/// No transient: from the neighbour's start (extrapolated linearly when
-/// the case before it is known, [`Neighbour::previous_x0`]), Broyden's
+/// No transient: from the neighbour's start (extrapolated from the cases
+/// before it when they are known, [`Neighbour::previous_x0`]), Broyden's
 /// quasi-Newton iterations on `G(x) = P(x) - x` reach the tolerance of
 /// [`FloquetOptions::tolerance`]. They start from the neighbour's
 /// `(M - I)^-1` and update it by rank one from each step, and each needs
 /// only a plain period map `P`, without the variational equations. One
 /// variational period map at the result then gives the monodromy and the
-/// multipliers and confirms the residual. A plain map costs a fraction
+/// multipliers and confirms the residual; when the contraction of the
+/// iterations so far predicts that a step lands within a tenth of the
+/// tolerance, that step's map is the variational one directly (and if
+/// the prediction fails, its exact Jacobian replaces the update). A plain map costs a fraction
 /// of a variational one (about `1 / (NX + 1)` of its products), so a
 /// chart cell costs about one variational map instead of the transient
 /// and two or three Newton iterations.
@@ -768,6 +825,8 @@ where
     }
     let stepper = method.for_period(model, excitation, period, &neighbour.x0)?;
     stepper.validate()?;
+    let table = grid_samples(excitation, &stepper, period);
+    let excitation = &table;
     let Some(inverse) =
         to_dynamic(&(neighbour.monodromy - SMatrix::<f64, NX, NX>::identity())).try_inverse()
     else {
@@ -784,17 +843,55 @@ where
             .map(|()| end - x)
             .filter(|g| g.iter().all(|v| v.is_finite()))
     };
+    let tolerance = |x: &SVector<f64, NX>| options.tolerance * x.amax().max(ZERO_SCALE);
     let mut x = start;
     let Some(mut g) = residual_of(&x) else {
         return cold();
     };
     let mut iterations = 0;
-    while g.amax() > options.tolerance * x.amax().max(ZERO_SCALE) {
+    // The last contraction |G_k| / |G_k-1|, once known.
+    let mut contraction: Option<f64> = None;
+    let (mono, steps) = loop {
+        if g.amax() <= tolerance(&x) {
+            // Converged on a plain map: the variational one at `x`.
+            match period_map(model, excitation, 0.0, period, &x, &stepper) {
+                Ok((m, n)) if (m.x_end - x).amax() <= tolerance(&x) => break (m, n),
+                _ => return cold(),
+            }
+        }
         if iterations == MAX_QUASI_NEWTON_ITERATIONS {
             return cold();
         }
         let dx = -(b * g);
         let trial = x + dx;
+        iterations += 1;
+        // When the contraction so far predicts a residual below a tenth of
+        // the tolerance at `trial`, its map is the variational one
+        // directly: it ends the iterations, or gives the exact Jacobian to
+        // go on with.
+        if contraction.is_some_and(|q| g.amax() * q <= 0.1 * tolerance(&trial)) {
+            let Ok((m, n)) = period_map(model, excitation, 0.0, period, &trial, &stepper) else {
+                return cold();
+            };
+            let g_trial = m.x_end - trial;
+            if g_trial.amax() <= tolerance(&trial) {
+                x = trial;
+                break (m, n);
+            }
+            if g_trial.amax() >= g.amax() {
+                return cold();
+            }
+            let Some(fresh) =
+                to_dynamic(&(m.matrix - SMatrix::<f64, NX, NX>::identity())).try_inverse()
+            else {
+                return cold();
+            };
+            b = SMatrix::<f64, NX, NX>::from_column_slice(fresh.as_slice());
+            contraction = Some(g_trial.amax() / g.amax());
+            x = trial;
+            g = g_trial;
+            continue;
+        }
         let Some(g_trial) = residual_of(&trial) else {
             return cold();
         };
@@ -808,19 +905,12 @@ where
         if denominator.is_normal() {
             b += (dx - b_dg) * (dx.transpose() * b) / denominator;
         }
+        contraction = Some(g_trial.amax() / g.amax());
         x = trial;
         g = g_trial;
-        iterations += 1;
-    }
-    let (mono, steps) = match period_map(model, excitation, 0.0, period, &x, &stepper) {
-        Ok(m) => m,
-        Err(_) => return cold(),
     };
     let residual = (mono.x_end - x).amax();
     let scale = x.amax().max(ZERO_SCALE);
-    if residual > options.tolerance * scale {
-        return cold();
-    }
     let orbit = PeriodicOrbit {
         x0: x,
         period,

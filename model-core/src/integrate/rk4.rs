@@ -572,6 +572,10 @@ impl<const NX: usize> Stepper<NX> for Rk4 {
         work.stats
     }
 
+    fn fixed_step(&self) -> Option<f64> {
+        Some(self.dt)
+    }
+
     fn validate(&self) -> Result<(), IntegrationError> {
         finite_positive("dt", self.dt)
     }

@@ -123,6 +123,16 @@ pub trait Stepper<const NX: usize>: Sync {
     /// [`IntegrationError::InvalidSetting`] naming the first bad setting.
     fn validate(&self) -> Result<(), IntegrationError>;
 
+    /// The step size when the method steps on the fixed grid `t0 + i dt`
+    /// from the start of each `advance` (the stage times `t0 + i dt`,
+    /// `t0 + i dt + dt / 2` and `t0 + i dt + dt`, each rounded as
+    /// computed), `None` for an adaptive method (the default). Lets a
+    /// caller that integrates the same interval many times tabulate the
+    /// excitation at those times once.
+    fn fixed_step(&self) -> Option<f64> {
+        None
+    }
+
     /// Takes one accepted step of the state `x` from time `*t` (s)
     /// towards `t_limit` (s), updating both in place. Does nothing when
     /// `*t >= t_limit`.

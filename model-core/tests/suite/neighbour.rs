@@ -128,7 +128,7 @@ fn a_singular_neighbour_falls_back_to_the_analysis_from_its_start() {
     let neighbour = Neighbour {
         x0: start,
         monodromy: SMatrix::identity(),
-        previous_x0: None,
+        previous_x0: [None, None],
     };
     let fallback = ok(floquet_from_neighbour(
         &model,
@@ -191,4 +191,33 @@ fn the_chart_cells_are_those_of_the_transient_and_newton() {
             );
         }
     }
+}
+
+/// `GridSamples` returns the excitation's own sample at every time, on
+/// the grid (start, midpoint and end of each step, as a fixed-step grid
+/// computes them) and off it, bit for bit.
+#[test]
+fn grid_samples_are_the_excitations_samples() {
+    use model_core::{Excitation, GridSamples};
+    let excitation = Harmonic::from_hz(0.012, 1.0194130127711776);
+    let period = 1.0 / 1.0194130127711776;
+    let n = 257;
+    let dt = period / n as f64;
+    let table = GridSamples::new(&excitation, dt, n).expect("a table");
+    let mut times = Vec::new();
+    for i in 0..n {
+        let t = if i == 0 { 0.0 } else { 0.0 + i as f64 * dt };
+        times.extend([t, t + 0.5 * dt, t + dt]);
+    }
+    times.extend([period, -dt, 0.3 * dt, period + dt, 1e9, f64::NAN]);
+    for t in times {
+        let (a, b) = (table.sample(t), excitation.sample(t));
+        assert!(
+            a.value[0].to_bits() == b.value[0].to_bits()
+                && a.rate[0].to_bits() == b.rate[0].to_bits(),
+            "t = {t}"
+        );
+    }
+    assert!(GridSamples::new(&excitation, 0.0, n).is_none());
+    assert!(GridSamples::new(&excitation, f64::NAN, n).is_none());
 }
