@@ -65,8 +65,18 @@ fn a_frequency_sweep_has_the_documented_json() {
         assert!((ks.hypot(kl) - k).abs() < 1e-9 * k);
         assert!((kl.atan2(ks).to_degrees() - num_at(p, "loss_angle_deg")).abs() < 1e-9);
     }
-    // The model's 1 Hz, 10 mm value (556.8 kN/m at the default accuracy).
-    let k1 = num_at(&points[1], "stiffness_n_per_m");
+}
+
+/// A regression check against the program's own earlier output, not an
+/// independent number: the 1 Hz, 10 mm stiffness was 556.8 kN/m when the
+/// model was first checked (at the default accuracy) against the
+/// closed-chamber and combined-volume limits and the describing-function
+/// estimate of model-core's air-spring tests; 0.5 % guards against an
+/// unintended change of the model.
+#[test]
+fn the_1hz_10mm_stiffness_is_the_programs_earlier_556_8_kn_per_m() {
+    let v = stiffness("--frequency-hz 1 --amplitude-m 0.01");
+    let k1 = num_at(&v["points"][0], "stiffness_n_per_m");
     assert!((k1 - 556.8e3).abs() < 0.005 * 556.8e3, "{k1}");
 }
 

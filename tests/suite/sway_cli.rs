@@ -65,6 +65,52 @@ fn eq39_threshold_m(p: &Value) -> f64 {
     f_c / (w1 * w1)
 }
 
+/// The first-order multiple-scales threshold in the literal projection
+/// of Eqs. 14/15 as printed (the lever `R1 + h` in place of the exact
+/// `R1 - h`, `R1 = rho` of the exact lower-centre mode), at the
+/// excitation frequency `f_hz`, from the first-order theory of the 2:1
+/// resonance written out here: the bounce answers `F cos(w t)` with
+/// `a1 = F / (2 w1 sqrt((mu1 / 2)^2 + s1^2))` and the sway is the
+/// damped Mathieu equation `theta'' + mu2 theta' + (w2^2 + alpha3 a1 cos(w t)) theta = 0`,
+/// which grows when `(alpha3 a1 / (4 w2))^2 > (mu2 / 2)^2 + ((s1 + s2) / 2)^2`
+/// (`w / 2 - w2 = (s1 + s2) / 2`, with `s1 = w - w1`, `s2 = w1 - 2 w2`);
+/// `F = A0 w^2`. In the literal projection `w2^2` is the projected
+/// stiffness over `I = J + M R1^2`, no longer `w1^2 / 4`, so `s2` is not
+/// zero at the tuned bounce frequency.
+fn literal_threshold_m(p: &Value, f_hz: f64) -> f64 {
+    let (m, j, h, b) = (num(&p["m_c"]), num(&p["j_cx"]), num(&p["h"]), num(&p["b"]));
+    let (k_z, a, c_z) = (num(&p["k_z"]), num(&p["a"]), num(&p["c_z"]));
+    let (k_y, c_y, k, g) = (
+        num(&p["k_y"]),
+        num(&p["c_y"]),
+        num(&p["k_arb"]),
+        num(&p["g"]),
+    );
+    let w1 = (4.0 * k_z / m).sqrt();
+    let mu1 = 4.0 * c_z / m;
+    // The exact lower-centre sway radius R1, as in `eq39_threshold_m`.
+    let (k11, k12) = (4.0 * k_y, -4.0 * k_y * h);
+    let k22 = 4.0 * k_z * b * b + 4.0 * k_y * h * h - m * g * h + 2.0 * k;
+    let (qa, qb, qc) = (m * j, -(k11 * j + k22 * m), k11 * k22 - k12 * k12);
+    let disc = (qb * qb - 4.0 * qa * qc).sqrt();
+    let r1 = [(-qb - disc) / (2.0 * qa), (-qb + disc) / (2.0 * qa)]
+        .into_iter()
+        .map(|w2sq| -k12 / (k11 - w2sq * m))
+        .find(|rho| *rho > 0.0)
+        .expect("a lower-centre sway mode");
+    let lever = r1 + h;
+    let inertia = j + m * r1 * r1;
+    let w2 =
+        ((4.0 * k_z * b * b + 4.0 * k_y * lever * lever - m * g * h + 2.0 * k) / inertia).sqrt();
+    let mu2 = (4.0 * c_y * lever * lever + 4.0 * c_z * b * b) / inertia;
+    let alpha3 = 8.0 * a * b * b / inertia;
+    let w = 2.0 * std::f64::consts::PI * f_hz;
+    let (s1, s2) = (w - w1, w1 - 2.0 * w2);
+    let a1 = 4.0 * w2 / alpha3 * ((mu2 / 2.0).powi(2) + ((s1 + s2) / 2.0).powi(2)).sqrt();
+    let f_c = a1 * 2.0 * w1 * ((mu1 / 2.0).powi(2) + s1 * s1).sqrt();
+    f_c / (w * w)
+}
+
 #[test]
 fn the_three_threshold_methods_share_one_json_contract() {
     let f = tuned_bounce_hz();
@@ -143,6 +189,15 @@ fn the_three_threshold_methods_share_one_json_contract() {
     // The literal projection, as printed in Eqs. 14/15.
     let literal = with("mms", "--projection literal");
     let a_literal = num(&literal["threshold_amplitude_m"]);
+    // Against the theory evaluated here; both are the same first-order
+    // formula, so they agree to rounding (1e-9 is far below the effect of
+    // any coefficient: the lever's sign alone moves it from 4 mm to
+    // 142 mm).
+    let expected = literal_threshold_m(&json(&argv("params --preset tuned --format json")), f);
+    assert!(
+        (a_literal / expected - 1.0).abs() < 1e-9,
+        "{a_literal} vs {expected}"
+    );
     assert!((a_literal / 0.142 - 1.0).abs() < 0.01, "{a_literal}");
     assert_eq!(literal["settings"]["projection"], "literal");
 }
