@@ -79,6 +79,17 @@ where
     report(a, &b.name, &b.preset, &internal, at.as_ref())
 }
 
+/// The JSON of `resonances`.
+#[derive(Debug, serde::Serialize)]
+struct ResonancesReport<'a> {
+    model: &'a str,
+    preset: &'a str,
+    /// The internal 2:1 pairs.
+    internal: &'a ResonanceTable,
+    /// The pairs resonant at `--frequency-hz`, when given.
+    at_frequency: Option<&'a ResonanceTable>,
+}
+
 fn report(
     a: &ResonancesArgs,
     model: &str,
@@ -87,15 +98,15 @@ fn report(
     at: Option<&ResonanceTable>,
 ) -> Result<(), CliError> {
     match a.format {
-        Format::Json => {
-            let v = serde_json::json!({
-                "model": model,
-                "preset": preset,
-                "internal": internal,
-                "at_frequency": at,
-            });
-            emit(&json_text(&v)?, None)
-        }
+        Format::Json => emit(
+            &json_text(&ResonancesReport {
+                model,
+                preset,
+                internal,
+                at_frequency: at,
+            })?,
+            None,
+        ),
         Format::Text => {
             let mut s = table_text("internal 2:1 pairs (each at w = w_a)", internal);
             if let Some(t) = at {

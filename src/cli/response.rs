@@ -22,13 +22,13 @@ use clap::{Args, ValueEnum};
 use model_core::analysis::{frequency_response, FrequencyResponse};
 use model_core::number::Shortest;
 use model_core::{InputSample, Model};
-use serde_json::{json, Map, Value};
+use serde::Serialize;
 
 use super::common::{
     each, emit, json_text, non_negative, parse_range, ten_dof, three_dof, ModelArgs, ModelName,
 };
 use super::error::CliError;
-use crate::sway::{params_json, zero_input_equilibrium};
+use crate::sway::{param_values, zero_input_equilibrium, NamedValues};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ResponseFormat {
@@ -109,30 +109,71 @@ where
             Ok(s)
         }
         ResponseFormat::Json => {
-            let mut by_input = Map::new();
-            for (k, input) in M::INPUT_NAMES.iter().enumerate() {
-                let mut by_dof = Map::new();
-                for (i, dof) in M::DOF_NAMES.iter().enumerate() {
-                    by_dof.insert(
-                        (*dof).to_owned(),
-                        json!({
-                            "magnitude": r.magnitude(i, k),
-                            "phase_rad": r.phase(i, k),
-                        }),
-                    );
-                }
-                by_input.insert((*input).to_owned(), Value::Object(by_dof));
-            }
-            json_text(&json!({
-                "model": M::NAME,
-                "preset": preset,
-                "params": params_json(model)?,
-                "inputs": M::INPUT_NAMES.as_slice(),
-                "dofs": M::DOF_NAMES.as_slice(),
-                "frequency_hz": freqs,
-                "response": by_input,
-            }))
+            let response = Ordered(
+                M::INPUT_NAMES
+                    .iter()
+                    .enumerate()
+                    .map(|(k, input)| {
+                        let by_dof = M::DOF_NAMES
+                            .iter()
+                            .enumerate()
+                            .map(|(i, dof)| {
+                                let entry = ResponseEntry {
+                                    magnitude: r.magnitude(i, k),
+                                    phase_rad: r.phase(i, k),
+                                };
+                                (*dof, entry)
+                            })
+                            .collect();
+                        (*input, Ordered(by_dof))
+                    })
+                    .collect(),
+            );
+            json_text(&ResponseReport {
+                model: M::NAME,
+                preset,
+                params: param_values(model)?,
+                inputs: M::INPUT_NAMES.as_slice(),
+                dofs: M::DOF_NAMES.as_slice(),
+                frequency_hz: freqs,
+                response,
+            })
         }
+    }
+}
+
+/// The JSON of `response`.
+#[derive(Debug, Serialize)]
+struct ResponseReport<'a, T: Serialize> {
+    model: &'a str,
+    preset: &'a str,
+    params: NamedValues,
+    inputs: &'a [&'a str],
+    dofs: &'a [&'a str],
+    frequency_hz: &'a [f64],
+    /// Input name, then DOF name, then the entry.
+    response: T,
+}
+
+/// One input-to-DOF transfer: the magnitude and phase at each frequency.
+#[derive(Debug, Serialize)]
+struct ResponseEntry {
+    magnitude: Vec<f64>,
+    phase_rad: Vec<f64>,
+}
+
+/// Named values serialized as a JSON object in their order.
+#[derive(Debug)]
+struct Ordered<'a, V>(Vec<(&'a str, V)>);
+
+impl<V: Serialize> Serialize for Ordered<'_, V> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (name, value) in &self.0 {
+            map.serialize_entry(name, value)?;
+        }
+        map.end()
     }
 }
 
