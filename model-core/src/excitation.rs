@@ -405,10 +405,14 @@ pub struct GridSamples<'a, E, const NU: usize> {
 }
 
 impl<'a, E: Excitation<NU>, const NU: usize> GridSamples<'a, E, NU> {
+    /// The largest number of steps tabulated: 10^7 (three samples each).
+    pub const MAX_STEPS: usize = 10_000_000;
+
     /// The samples of `excitation` on the `steps` steps of size `dt` from
-    /// time 0, `None` for a `dt` that is not finite and positive.
+    /// time 0; `None` for a `dt` that is not finite and positive or more
+    /// than [`Self::MAX_STEPS`] steps.
     pub fn new(excitation: &'a E, dt: f64, steps: usize) -> Option<Self> {
-        if !(dt.is_finite() && dt > 0.0) {
+        if !(dt.is_finite() && dt > 0.0) || steps > Self::MAX_STEPS {
             return None;
         }
         // As the fixed-step grid computes them: the origin plus `i dt`,

@@ -220,4 +220,6 @@ fn grid_samples_are_the_excitations_samples() {
     }
     assert!(GridSamples::new(&excitation, 0.0, n).is_none());
     assert!(GridSamples::new(&excitation, f64::NAN, n).is_none());
+    let limit = GridSamples::<Harmonic, 1>::MAX_STEPS;
+    assert!(GridSamples::new(&excitation, dt, limit + 1).is_none());
 }
