@@ -966,9 +966,26 @@ fn write_both<F: Figure>(figure: &F, stem: &Path) -> Result<[PathBuf; 2], Figure
     placed.map(|()| [svg_path, png_path])
 }
 
-/// Renders the figure into a temporary `.png` beside `path` (the encoder
-/// picks the format from the extension) and returns the temporary path;
-/// on failure the temporary file is removed.
+/// The 8-bit RGB `pixels` of a `w x h` image as PNG bytes.
+fn encode_png(pixels: &[u8], w: u32, h: u32) -> Result<Vec<u8>, png::EncodingError> {
+    let mut out = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut out, w, h);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        // Each row's filter chosen by the encoder: plots are mostly flat
+        // colour, which this compresses well.
+        encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+        let mut writer = encoder.write_header()?;
+        writer.write_image_data(pixels)?;
+        writer.finish()?;
+    }
+    Ok(out)
+}
+
+/// Renders the figure into an RGB buffer, encodes it as PNG into a
+/// temporary file beside `path` and returns the temporary path; on
+/// failure the temporary file is removed.
 fn render_png<F: Figure>(figure: &F, path: &Path) -> Result<PathBuf, FigureError> {
     static COUNTER: AtomicUsize = AtomicUsize::new(0);
     ensure_font()?;
@@ -982,20 +999,17 @@ fn render_png<F: Figure>(figure: &F, path: &Path) -> Result<PathBuf, FigureError
         COUNTER.fetch_add(1, Ordering::Relaxed)
     ));
     let result = (|| {
+        let (w, h) = figure.size();
+        let mut pixels = vec![0u8; w as usize * h as usize * 3];
         {
-            // Dropping the backend after a failed draw still writes what
-            // was drawn: the file is removed below.
-            let root = BitMapBackend::new(&tmp, figure.size()).into_drawing_area();
+            let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
             figure.draw(&root)?;
         }
-        if tmp.exists() {
-            Ok(())
-        } else {
-            Err(render_error(
-                figure.title(),
-                &"the PNG encoder wrote nothing",
-            ))
-        }
+        let png = encode_png(&pixels, w, h).map_err(|e| render_error(figure.title(), &e))?;
+        std::fs::write(&tmp, png).map_err(|source| FigureError::Io {
+            path: tmp.clone(),
+            source,
+        })
     })();
     match result {
         Ok(()) => Ok(tmp),
