@@ -18,6 +18,29 @@ use serde_json::Value;
 const FAST_NUMERICAL: &str = "--amplitude-min-m 0.003 --amplitude-max-m 0.006 --scan-points 4 \
     --refine-rounds 1 --refine-points 3 --dt-s 2e-3 --duration-s 900 --fit-from-s 500";
 
+/// The lower-centre sway mode `(rho, 1)` of `M_L = diag(M, J)` and the
+/// `K_L` of the hand-written Eq. 13 (see `eq39_threshold_m`): its `w^2`
+/// from the quadratic `M J w^4 - (k11 J + k22 M) w^2 + (k11 k22 - k12^2) = 0`
+/// and its radius `rho > 0` from the first row of `(K_L - w^2 M_L) (rho, 1) = 0`.
+fn lower_centre_mode(p: &Value) -> (f64, f64) {
+    let (m, j, h, b) = (num(&p["m_c"]), num(&p["j_cx"]), num(&p["h"]), num(&p["b"]));
+    let (k_z, k_y, k, g) = (
+        num(&p["k_z"]),
+        num(&p["k_y"]),
+        num(&p["k_arb"]),
+        num(&p["g"]),
+    );
+    let (k11, k12) = (4.0 * k_y, -4.0 * k_y * h);
+    let k22 = 4.0 * k_z * b * b + 4.0 * k_y * h * h - m * g * h + 2.0 * k;
+    let (qa, qb, qc) = (m * j, -(k11 * j + k22 * m), k11 * k22 - k12 * k12);
+    let disc = (qb * qb - 4.0 * qa * qc).sqrt();
+    [(-qb - disc) / (2.0 * qa), (-qb + disc) / (2.0 * qa)]
+        .into_iter()
+        .map(|w2sq| (w2sq, -k12 / (k11 - w2sq * m)))
+        .find(|(_, rho)| *rho > 0.0)
+        .expect("a lower-centre sway mode")
+}
+
 /// The first-order multiple-scales threshold of Eq. 39 at the exact 2:1
 /// point (`sigma1 = sigma2 = 0`), from the parameters of `params` and the
 /// hand-written Eq. 13 (see `model_core::analysis::mms`): the bounce
@@ -34,30 +57,10 @@ const FAST_NUMERICAL: &str = "--amplitude-min-m 0.003 --amplitude-max-m 0.006 --
 /// `A0 = F_c / w1^2`.
 fn eq39_threshold_m(p: &Value) -> f64 {
     let (m, j, h, b) = (num(&p["m_c"]), num(&p["j_cx"]), num(&p["h"]), num(&p["b"]));
-    let (k_z, a, c_z) = (num(&p["k_z"]), num(&p["a"]), num(&p["c_z"]));
-    let (k_y, c_y, k, g) = (
-        num(&p["k_y"]),
-        num(&p["c_y"]),
-        num(&p["k_arb"]),
-        num(&p["g"]),
-    );
+    let (k_z, a, c_z, c_y) = (num(&p["k_z"]), num(&p["a"]), num(&p["c_z"]), num(&p["c_y"]));
     let w1 = (4.0 * k_z / m).sqrt();
     let mu1 = 4.0 * c_z / m;
-    let (k11, k12) = (4.0 * k_y, -4.0 * k_y * h);
-    let k22 = 4.0 * k_z * b * b + 4.0 * k_y * h * h - m * g * h + 2.0 * k;
-    // M J w^4 - (k11 J + k22 M) w^2 + (k11 k22 - k12^2) = 0.
-    let (qa, qb, qc) = (m * j, -(k11 * j + k22 * m), k11 * k22 - k12 * k12);
-    let disc = (qb * qb - 4.0 * qa * qc).sqrt();
-    let lower_centre = [(-qb - disc) / (2.0 * qa), (-qb + disc) / (2.0 * qa)]
-        .into_iter()
-        .map(|w2sq| {
-            // First row of (K_L - w^2 M_L) (rho, 1) = 0.
-            let rho = -k12 / (k11 - w2sq * m);
-            (w2sq, rho)
-        })
-        .find(|(_, rho)| *rho > 0.0)
-        .expect("a lower-centre sway mode");
-    let (w2sq, rho) = lower_centre;
+    let (w2sq, rho) = lower_centre_mode(p);
     let inertia = j + m * rho * rho;
     let mu2 = (4.0 * c_y * (rho - h).powi(2) + 4.0 * c_z * b * b) / inertia;
     let alpha3 = 8.0 * a * b * b / inertia;
@@ -89,15 +92,7 @@ fn literal_threshold_m(p: &Value, f_hz: f64) -> f64 {
     let w1 = (4.0 * k_z / m).sqrt();
     let mu1 = 4.0 * c_z / m;
     // The exact lower-centre sway radius R1, as in `eq39_threshold_m`.
-    let (k11, k12) = (4.0 * k_y, -4.0 * k_y * h);
-    let k22 = 4.0 * k_z * b * b + 4.0 * k_y * h * h - m * g * h + 2.0 * k;
-    let (qa, qb, qc) = (m * j, -(k11 * j + k22 * m), k11 * k22 - k12 * k12);
-    let disc = (qb * qb - 4.0 * qa * qc).sqrt();
-    let r1 = [(-qb - disc) / (2.0 * qa), (-qb + disc) / (2.0 * qa)]
-        .into_iter()
-        .map(|w2sq| -k12 / (k11 - w2sq * m))
-        .find(|rho| *rho > 0.0)
-        .expect("a lower-centre sway mode");
+    let (_, r1) = lower_centre_mode(p);
     let lever = r1 + h;
     let inertia = j + m * r1 * r1;
     let w2 =

@@ -924,14 +924,7 @@ where
         },
         steps_per_period: steps,
     };
-    let multipliers = floquet_multipliers(&orbit.monodromy)?;
-    let max_modulus = multipliers.first().map_or(0.0, |m| m.modulus);
-    Ok(FloquetAnalysis {
-        orbit,
-        multipliers,
-        max_modulus,
-        growth_rate: max_modulus.ln() / period,
-    })
+    FloquetAnalysis::of(orbit)
 }
 
 /// A Floquet multiplier, an eigenvalue of the monodromy matrix.
@@ -981,6 +974,22 @@ pub struct FloquetAnalysis<const NX: usize> {
 }
 
 impl<const NX: usize> FloquetAnalysis<NX> {
+    /// The multipliers of `orbit`'s monodromy, by decreasing modulus.
+    ///
+    /// # Errors
+    /// Those of [`floquet_multipliers`].
+    fn of(orbit: PeriodicOrbit<NX>) -> Result<Self, AnalysisError> {
+        let multipliers = floquet_multipliers(&orbit.monodromy)?;
+        let max_modulus = multipliers.first().map_or(0.0, |m| m.modulus);
+        let growth_rate = max_modulus.ln() / orbit.period;
+        Ok(Self {
+            orbit,
+            multipliers,
+            max_modulus,
+            growth_rate,
+        })
+    }
+
     /// True when every multiplier has modulus below 1.
     pub fn is_stable(&self) -> bool {
         self.max_modulus < 1.0
@@ -1033,14 +1042,7 @@ where
     P: PeriodStepper<NX>,
 {
     let orbit = periodic_orbit_with(model, excitation, period, guess, options, method)?;
-    let multipliers = floquet_multipliers(&orbit.monodromy)?;
-    let max_modulus = multipliers.first().map_or(0.0, |m| m.modulus);
-    Ok(FloquetAnalysis {
-        orbit,
-        multipliers,
-        max_modulus,
-        growth_rate: max_modulus.ln() / period,
-    })
+    FloquetAnalysis::of(orbit)
 }
 
 /// Settings of [`threshold_amplitude`].
