@@ -33,11 +33,13 @@ use std::path::{Path, PathBuf};
 use clap::{Args, ValueEnum};
 use model_core::analysis::continuation::{MAX_POINTS, MAX_SEGMENTS};
 use model_core::analysis::{
-    continue_bifurcation, continue_orbits, switch_at_period_doubling, BifurcationCurve,
-    BifurcationKind, Branch, ContinuationError, ContinuationOptions, Forcing, Parameter,
+    continue_bifurcation, continue_orbits, switch_at_period_doubling, Bifurcation,
+    BifurcationCurve, BifurcationKind, Branch, ContinuationError, ContinuationOptions,
+    ContinuationPoint, Forcing, Parameter, StopReason,
 };
 use model_core::{Model, PhasedHarmonic};
-use serde_json::{json, Value};
+use serde::Serialize;
+use serde_json::Value;
 
 use crate::cli::common::emit;
 use crate::cli::error::CliError;
@@ -261,7 +263,7 @@ where
         &dir.join("points.csv"),
         points_csv::<M, NQ, NX, NU>(&branches).as_bytes(),
     )?;
-    let document = continuation_json(&parameter, &branches, curve.as_ref());
+    let document = continuation_report(&parameter, &branches, curve.as_ref());
     let text = serde_json::to_string_pretty(&document)
         .map_err(|e| CliError::Failed(format!("cannot encode the JSON: {e}")))?;
     write(&dir.join("continuation.json"), text.as_bytes())?;
@@ -322,52 +324,103 @@ where
 
 /// `continuation.json` (module docs): the points and bifurcations of all
 /// branches, each tagged with its branch index, and the main branch's
-/// stop reason.
+/// stop reason. The typed document is [`continuation_report`]; this is
+/// its JSON value.
 pub fn continuation_json<const NX: usize>(
     parameter: &Parameter,
     branches: &[Branch<NX>],
     curve: Option<&BifurcationCurve>,
 ) -> Value {
-    let tag = |k: usize, v: Value| match v {
-        Value::Object(mut m) => {
-            m.insert("branch".into(), json!(k));
-            Value::Object(m)
-        }
-        other => other,
-    };
-    let mut points = Vec::new();
-    let mut bifurcations = Vec::new();
-    for (k, b) in branches.iter().enumerate() {
-        for p in &b.points {
-            points.push(tag(k, serde_json::to_value(p).unwrap_or(Value::Null)));
-        }
-        for f in &b.bifurcations {
-            bifurcations.push(tag(k, serde_json::to_value(f).unwrap_or(Value::Null)));
-        }
-    }
-    let summary: Vec<Value> = branches
-        .iter()
-        .map(|b| {
-            json!({
-                "period_multiple": b.period_multiple,
-                "from": b.from,
-                "to": b.to,
-                "forcing": b.forcing,
-                "steps_per_period": b.steps_per_period,
-                "segments": b.segments,
-                "points": b.points.len(),
-                "stop": b.stop,
+    serde_json::to_value(continuation_report(parameter, branches, curve)).unwrap_or(Value::Null)
+}
+
+/// The document of `continuation.json` (module docs), typed.
+#[derive(Debug, Serialize)]
+pub struct ContinuationReport<'a, const NX: usize> {
+    /// The continued parameter's name.
+    pub parameter: &'a str,
+    /// Every point of every branch, in branch order.
+    pub points: Vec<Tagged<'a, ContinuationPoint<NX>>>,
+    /// Every bifurcation of every branch, in branch order.
+    pub bifurcations: Vec<Tagged<'a, Bifurcation<NX>>>,
+    /// Why the main (first) branch stopped.
+    pub stop: Option<&'a StopReason>,
+    /// One summary per branch.
+    pub branches: Vec<BranchSummary<'a>>,
+    /// The two-parameter curve, when one was continued.
+    pub curve: Option<&'a BifurcationCurve>,
+}
+
+/// An item of a branch with the branch's index (its fields, then
+/// `branch`).
+#[derive(Debug, Serialize)]
+pub struct Tagged<'a, T> {
+    /// The point or bifurcation.
+    #[serde(flatten)]
+    pub item: &'a T,
+    /// The index of its branch.
+    pub branch: usize,
+}
+
+/// What `continuation.json` says of one branch besides its points.
+#[derive(Debug, Serialize)]
+pub struct BranchSummary<'a> {
+    /// The period of its orbits in forcing periods.
+    pub period_multiple: usize,
+    /// Where it started (parameter value).
+    pub from: f64,
+    /// The end of the requested range.
+    pub to: f64,
+    /// The forcing it was continued under.
+    pub forcing: &'a Forcing,
+    /// RK4 steps per forcing period.
+    pub steps_per_period: usize,
+    /// Multiple-shooting segments.
+    pub segments: usize,
+    /// Its number of points.
+    pub points: usize,
+    /// Why it stopped.
+    pub stop: &'a StopReason,
+}
+
+/// [`ContinuationReport`] of `branches`.
+pub fn continuation_report<'a, const NX: usize>(
+    parameter: &'a Parameter,
+    branches: &'a [Branch<NX>],
+    curve: Option<&'a BifurcationCurve>,
+) -> ContinuationReport<'a, NX> {
+    ContinuationReport {
+        parameter: parameter.name(),
+        points: branches
+            .iter()
+            .enumerate()
+            .flat_map(|(k, b)| b.points.iter().map(move |item| Tagged { item, branch: k }))
+            .collect(),
+        bifurcations: branches
+            .iter()
+            .enumerate()
+            .flat_map(|(k, b)| {
+                b.bifurcations
+                    .iter()
+                    .map(move |item| Tagged { item, branch: k })
             })
-        })
-        .collect();
-    json!({
-        "parameter": parameter.name(),
-        "points": points,
-        "bifurcations": bifurcations,
-        "stop": branches.first().map(|b| serde_json::to_value(&b.stop).unwrap_or(Value::Null)),
-        "branches": summary,
-        "curve": curve.map(|c| serde_json::to_value(c).unwrap_or(Value::Null)),
-    })
+            .collect(),
+        stop: branches.first().map(|b| &b.stop),
+        branches: branches
+            .iter()
+            .map(|b| BranchSummary {
+                period_multiple: b.period_multiple,
+                from: b.from,
+                to: b.to,
+                forcing: &b.forcing,
+                steps_per_period: b.steps_per_period,
+                segments: b.segments,
+                points: b.points.len(),
+                stop: &b.stop,
+            })
+            .collect(),
+        curve,
+    }
 }
 
 /// The bifurcation diagram of DOF `q`: half the peak-to-peak value
