@@ -131,7 +131,8 @@ pub fn solve_two_to_one_kz(mut model: ThreeDof) -> Result<f64, PresetError> {
     Ok((0.5 * (lo + hi)).exp())
 }
 
-/// The 3-DOF model with a named preset.
+/// The 3-DOF model with a named preset: `default` or `paper` (the
+/// declared values, Table 2) or `tuned`.
 ///
 /// # Errors
 /// [`PresetError::Unknown`] for an unknown name; [`PresetError::Tuning`]
@@ -139,7 +140,8 @@ pub fn solve_two_to_one_kz(mut model: ThreeDof) -> Result<f64, PresetError> {
 pub fn three_dof(name: &str) -> Result<ThreeDof, PresetError> {
     let mut model = ThreeDof::default();
     match name {
-        "paper" => Ok(model),
+        // The declared values are Table 2's.
+        "default" | "paper" => Ok(model),
         "tuned" => {
             model.params.a = 4.13e6;
             model.params.k_z = solve_two_to_one_kz(model)?;
@@ -147,7 +149,7 @@ pub fn three_dof(name: &str) -> Result<ThreeDof, PresetError> {
         }
         _ => Err(PresetError::Unknown {
             name: name.to_owned(),
-            valid: THREE_DOF_PRESETS.join(", "),
+            valid: format!("default, {}", THREE_DOF_PRESETS.join(", ")),
         }),
     }
 }
@@ -174,7 +176,8 @@ pub const TEN_DOF_PRESETS: [&str; 2] = ["paper", "tuned"];
 pub fn ten_dof(name: &str) -> Result<TenDof, PresetError> {
     let mut model = TenDof::default();
     match name {
-        "paper" => Ok(model),
+        // The declared values are Table 3's.
+        "default" | "paper" => Ok(model),
         "tuned" => {
             let three = three_dof("tuned")?;
             model.params.k_z = three.params.k_z;
@@ -183,7 +186,7 @@ pub fn ten_dof(name: &str) -> Result<TenDof, PresetError> {
         }
         _ => Err(PresetError::Unknown {
             name: name.to_owned(),
-            valid: TEN_DOF_PRESETS.join(", "),
+            valid: format!("default, {}", TEN_DOF_PRESETS.join(", ")),
         }),
     }
 }

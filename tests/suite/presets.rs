@@ -35,5 +35,27 @@ fn ten_dof_presets_take_the_three_dof_air_spring() {
 #[test]
 fn unknown_preset_is_an_error() {
     let e = three_dof("tunde").expect_err("unknown");
-    assert!(e.to_string().contains("paper, tuned"), "{e}");
+    assert!(e.to_string().contains("default, paper, tuned"), "{e}");
+}
+
+/// `default`, which `--help` offers for every model, is the declared
+/// values: for the paper's models, Tables 2 and 3 as printed.
+#[test]
+fn the_default_preset_is_the_declared_values() {
+    assert_eq!(
+        three_dof("default").expect("default").params,
+        carbody::models::ThreeDof::default().params
+    );
+    assert_eq!(
+        three_dof("default").expect("default").params,
+        three_dof("paper").expect("paper").params
+    );
+    assert_eq!(
+        ten_dof("default").expect("default").params,
+        carbody::models::TenDof::default().params
+    );
+    assert_eq!(
+        ten_dof("default").expect("default").params,
+        ten_dof("paper").expect("paper").params
+    );
 }
