@@ -70,7 +70,8 @@ use model_core::airspring::{
 use model_core::number::Shortest;
 use model_core::Model;
 use rayon::prelude::*;
-use serde_json::{json, Map, Value};
+use serde::Serialize;
+use serde_json::{json, to_value, Map, Value};
 
 use super::common::{count_in, emit, json_text, parse_assignment, parse_range, read_params_file};
 use super::error::CliError;
@@ -311,29 +312,54 @@ fn check_amplitudes(spring: &AirSpring, amplitudes: &[f64], flag: &str) -> Resul
     }
 }
 
-fn settings_json(o: &StiffnessOptions) -> Value {
-    json!({
-        "tolerance": o.tolerance,
-        "samples_per_period": o.samples_per_period,
-        "max_periods": o.max_periods,
-        "rtol": o.integrator.tol.rtol,
-        "atol": o.integrator.tol.atol,
-    })
+/// The `settings` object of the stiffness and fit JSON.
+#[derive(Debug, Serialize)]
+struct SettingsJson {
+    tolerance: f64,
+    samples_per_period: usize,
+    max_periods: usize,
+    rtol: f64,
+    atol: f64,
 }
 
-fn point_json(d: &DynamicStiffness) -> Value {
-    json!({
-        "frequency_hz": d.frequency_hz,
-        "amplitude_m": d.amplitude,
-        "stiffness_n_per_m": d.magnitude(),
-        "loss_angle_deg": d.loss_angle_deg(),
-        "storage_n_per_m": d.storage,
-        "loss_n_per_m": d.loss,
-        "mean_force_change_n": d.mean_force_change,
-        "quadratic_coefficient_n_per_m2": d.quadratic_coefficient(),
-        "periods": d.periods,
-        "converged": d.converged,
-    })
+fn settings_json(o: &StiffnessOptions) -> SettingsJson {
+    SettingsJson {
+        tolerance: o.tolerance,
+        samples_per_period: o.samples_per_period,
+        max_periods: o.max_periods,
+        rtol: o.integrator.tol.rtol,
+        atol: o.integrator.tol.atol,
+    }
+}
+
+/// One point of the stiffness and fit JSON (the columns of the CSV).
+#[derive(Debug, Serialize)]
+struct PointJson {
+    frequency_hz: f64,
+    amplitude_m: f64,
+    stiffness_n_per_m: f64,
+    loss_angle_deg: f64,
+    storage_n_per_m: f64,
+    loss_n_per_m: f64,
+    mean_force_change_n: f64,
+    quadratic_coefficient_n_per_m2: f64,
+    periods: usize,
+    converged: bool,
+}
+
+fn point_json(d: &DynamicStiffness) -> PointJson {
+    PointJson {
+        frequency_hz: d.frequency_hz,
+        amplitude_m: d.amplitude,
+        stiffness_n_per_m: d.magnitude(),
+        loss_angle_deg: d.loss_angle_deg(),
+        storage_n_per_m: d.storage,
+        loss_n_per_m: d.loss,
+        mean_force_change_n: d.mean_force_change,
+        quadratic_coefficient_n_per_m2: d.quadratic_coefficient(),
+        periods: d.periods,
+        converged: d.converged,
+    }
 }
 
 const CSV_HEADER: &str = "frequency_hz,amplitude_m,stiffness_n_per_m,loss_angle_deg,storage_n_per_m,loss_n_per_m,mean_force_change_n,quadratic_coefficient_n_per_m2,periods,converged";
@@ -421,8 +447,15 @@ fn stiffness(a: &StiffnessArgs) -> Result<(), CliError> {
     emit(&text, a.output.as_deref())
 }
 
-fn unit_value(value: f64, unit: &str) -> Value {
-    json!({"value": value, "unit": unit})
+/// A number with its unit in the fit JSON.
+#[derive(Debug, Serialize)]
+struct UnitValue<'a> {
+    value: f64,
+    unit: &'a str,
+}
+
+fn unit_value(value: f64, unit: &str) -> UnitValue<'_> {
+    UnitValue { value, unit }
 }
 
 /// The JSON report of a fit (see the module docs).
@@ -505,11 +538,19 @@ fn fit(a: &FitArgs) -> Result<(), CliError> {
                 head.insert("frequency_hz".into(), json!(f));
                 head.insert("params".into(), params_json(&spring)?);
                 head.insert("gas_model".into(), json!(gas_name(spring.params().gas)));
-                head.insert("settings".into(), settings_json(&opts));
+                head.insert(
+                    "settings".into(),
+                    to_value(settings_json(&opts)).unwrap_or(Value::Null),
+                );
                 head.append(m);
                 head.insert(
                     "points".into(),
-                    Value::Array(points.iter().map(point_json).collect()),
+                    Value::Array(
+                        points
+                            .iter()
+                            .map(|d| to_value(point_json(d)).unwrap_or(Value::Null))
+                            .collect(),
+                    ),
                 );
                 v = Value::Object(head);
             }
