@@ -441,6 +441,16 @@ impl<'a, E: Excitation<NU>, const NU: usize> GridSamples<'a, E, NU> {
             ends,
         })
     }
+
+    /// No table: every sample is the excitation's own.
+    pub fn direct(excitation: &'a E) -> Self {
+        Self {
+            inner: excitation,
+            inverse_half_step: 0.0,
+            half_steps: Vec::new(),
+            ends: Vec::new(),
+        }
+    }
 }
 
 impl<E: Excitation<NU>, const NU: usize> Excitation<NU> for GridSamples<'_, E, NU> {

@@ -52,9 +52,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::{dense_eigenvalues, non_negative, to_dynamic, AnalysisError};
-use crate::excitation::{Excitation, GridSamples, HarmonicForm};
+use crate::excitation::{Excitation, GridSamples};
 use crate::integrate::{Dopri5, Rk4, Rodas4, Stepper};
-use crate::model::{InputSample, Model};
+use crate::model::Model;
 
 /// The orbit scale below which a state counts as rest in the shooting's
 /// convergence test: `sqrt(f64::MIN_POSITIVE)`, about 1.5e-154.
@@ -498,6 +498,42 @@ pub struct PeriodicOrbit<const NX: usize> {
     pub steps_per_period: usize,
 }
 
+impl<const NX: usize> PeriodicOrbit<NX> {
+    /// The orbit from `x0` whose period map is `mono`, with its residual
+    /// `|x(T) - x(0)|max` and that relative to the orbit's scale.
+    fn new(
+        x0: SVector<f64, NX>,
+        period: f64,
+        mono: Monodromy<NX>,
+        iterations: usize,
+        steps_per_period: usize,
+    ) -> Self {
+        let residual = (mono.x_end - x0).amax();
+        Self {
+            x0,
+            period,
+            monodromy: mono.matrix,
+            iterations,
+            residual,
+            relative_residual: if residual == 0.0 {
+                0.0
+            } else {
+                residual / x0.amax().max(ZERO_SCALE)
+            },
+            steps_per_period,
+        }
+    }
+}
+
+/// `(M - I)^-1`, `None` when `M` has a multiplier 1 (numerically).
+fn inverse_minus_identity<const NX: usize>(
+    m: &SMatrix<f64, NX, NX>,
+) -> Option<SMatrix<f64, NX, NX>> {
+    to_dynamic(&(m - SMatrix::<f64, NX, NX>::identity()))
+        .try_inverse()
+        .map(|inv| SMatrix::<f64, NX, NX>::from_column_slice(inv.as_slice()))
+}
+
 #[allow(clippy::too_many_arguments)]
 fn shoot<Mo, E, S, const NQ: usize, const NX: usize, const NU: usize>(
     model: &Mo,
@@ -516,21 +552,8 @@ where
     let (mut mono, mut steps) = period_map(model, excitation, 0.0, period, &x, stepper)?;
     let mut residual = (mono.x_end - x).amax();
     for iteration in 0..=options.max_newton_iterations {
-        let scale = x.amax();
-        if residual <= options.tolerance * scale.max(ZERO_SCALE) {
-            return Ok(PeriodicOrbit {
-                x0: x,
-                period,
-                monodromy: mono.matrix,
-                iterations: iteration,
-                residual,
-                relative_residual: if residual == 0.0 {
-                    0.0
-                } else {
-                    residual / scale.max(ZERO_SCALE)
-                },
-                steps_per_period: steps,
-            });
+        if residual <= options.tolerance * x.amax().max(ZERO_SCALE) {
+            return Ok(PeriodicOrbit::new(x, period, mono, iteration, steps));
         }
         if iteration == options.max_newton_iterations {
             break;
@@ -678,13 +701,14 @@ where
 
 /// The excitation tabulated on the fixed-step grid of one period of
 /// `stepper` ([`GridSamples`]: every period map of a shooting samples the
-/// same times), or passed through for an adaptive stepper or a step that
-/// does not divide the period into at most `MAX_TABLE_STEPS` steps.
+/// same times), or passed through ([`GridSamples::direct`]) for an
+/// adaptive stepper or a step that does not divide the period into at
+/// most `MAX_TABLE_STEPS` steps.
 fn grid_samples<'a, E, S, const NX: usize, const NU: usize>(
     excitation: &'a E,
     stepper: &S,
     period: f64,
-) -> Tabled<'a, E, NU>
+) -> GridSamples<'a, E, NU>
 where
     E: Excitation<NU>,
     S: Stepper<NX>,
@@ -700,30 +724,7 @@ where
                 .then(|| GridSamples::new(excitation, dt, n as usize))
                 .flatten()
         })
-        .map_or(Tabled::Direct(excitation), Tabled::Grid)
-}
-
-/// An excitation, tabulated on a grid or not.
-enum Tabled<'a, E, const NU: usize> {
-    Direct(&'a E),
-    Grid(GridSamples<'a, E, NU>),
-}
-
-impl<E: Excitation<NU>, const NU: usize> Excitation<NU> for Tabled<'_, E, NU> {
-    #[inline]
-    fn sample(&self, t: f64) -> InputSample<NU> {
-        match self {
-            Tabled::Direct(e) => e.sample(t),
-            Tabled::Grid(g) => g.sample(t),
-        }
-    }
-
-    fn recurrence(&self) -> Option<HarmonicForm<NU>> {
-        match self {
-            Tabled::Direct(e) => e.recurrence(),
-            Tabled::Grid(g) => g.recurrence(),
-        }
-    }
+        .unwrap_or_else(|| GridSamples::direct(excitation))
 }
 
 /// The orbit start and monodromy of a converged neighbouring case (the
@@ -827,13 +828,10 @@ where
     stepper.validate()?;
     let table = grid_samples(excitation, &stepper, period);
     let excitation = &table;
-    let Some(inverse) =
-        to_dynamic(&(neighbour.monodromy - SMatrix::<f64, NX, NX>::identity())).try_inverse()
-    else {
+    // `b` approximates `(dG/dx)^-1 = (M - I)^-1`.
+    let Some(mut b) = inverse_minus_identity(&neighbour.monodromy) else {
         return cold();
     };
-    // `b` approximates `(dG/dx)^-1 = (M - I)^-1`.
-    let mut b = SMatrix::<f64, NX, NX>::from_column_slice(inverse.as_slice());
     let residual_of = |x: &SVector<f64, NX>| -> Option<SVector<f64, NX>> {
         let mut work = stepper.work();
         let (mut t, mut end) = (0.0, *x);
@@ -868,8 +866,9 @@ where
         // When the contraction so far predicts a residual below a tenth of
         // the tolerance at `trial`, its map is the variational one
         // directly: it ends the iterations, or gives the exact Jacobian to
-        // go on with.
-        if contraction.is_some_and(|q| g.amax() * q <= 0.1 * tolerance(&trial)) {
+        // go on with. Otherwise a plain map, and Broyden's inverse update:
+        // the new `b` maps dg to dx exactly.
+        let g_trial = if contraction.is_some_and(|q| g.amax() * q <= 0.1 * tolerance(&trial)) {
             let Ok((m, n)) = period_map(model, excitation, 0.0, period, &trial, &stepper) else {
                 return cold();
             };
@@ -878,53 +877,30 @@ where
                 x = trial;
                 break (m, n);
             }
-            if g_trial.amax() >= g.amax() {
-                return cold();
-            }
-            let Some(fresh) =
-                to_dynamic(&(m.matrix - SMatrix::<f64, NX, NX>::identity())).try_inverse()
-            else {
+            let Some(exact) = inverse_minus_identity(&m.matrix) else {
                 return cold();
             };
-            b = SMatrix::<f64, NX, NX>::from_column_slice(fresh.as_slice());
-            contraction = Some(g_trial.amax() / g.amax());
-            x = trial;
-            g = g_trial;
-            continue;
-        }
-        let Some(g_trial) = residual_of(&trial) else {
-            return cold();
+            b = exact;
+            g_trial
+        } else {
+            let Some(g_trial) = residual_of(&trial) else {
+                return cold();
+            };
+            let b_dg = b * (g_trial - g);
+            let denominator = dx.dot(&b_dg);
+            if denominator.is_normal() {
+                b += (dx - b_dg) * (dx.transpose() * b) / denominator;
+            }
+            g_trial
         };
         if g_trial.amax() >= g.amax() {
             return cold();
-        }
-        // Broyden's inverse update: the new `b` maps dg to dx exactly.
-        let dg = g_trial - g;
-        let b_dg = b * dg;
-        let denominator = dx.dot(&b_dg);
-        if denominator.is_normal() {
-            b += (dx - b_dg) * (dx.transpose() * b) / denominator;
         }
         contraction = Some(g_trial.amax() / g.amax());
         x = trial;
         g = g_trial;
     };
-    let residual = (mono.x_end - x).amax();
-    let scale = x.amax().max(ZERO_SCALE);
-    let orbit = PeriodicOrbit {
-        x0: x,
-        period,
-        monodromy: mono.matrix,
-        iterations,
-        residual,
-        relative_residual: if residual == 0.0 {
-            0.0
-        } else {
-            residual / scale
-        },
-        steps_per_period: steps,
-    };
-    FloquetAnalysis::of(orbit)
+    FloquetAnalysis::of(PeriodicOrbit::new(x, period, mono, iterations, steps))
 }
 
 /// A Floquet multiplier, an eigenvalue of the monodromy matrix.

@@ -655,22 +655,13 @@ impl<const NX: usize> Stepper<NX> for Rk4 {
         M: Model<NQ, NX, NU>,
         E: Excitation<NU>,
     {
-        check_limit(*t, t_limit)?;
-        let mut carried = EndSample::None;
-        while *t < t_limit {
-            let start = *t;
-            let (h, t_new) = self.grid_step(start, t_limit, work);
-            let (u0, u_mid, t_one, u1) = carried.samples(excitation, start, h);
+        self.advance_with(excitation, t, t_limit, work, |start, h, u0, u_mid, u1| {
             let mut y = *x;
-            rk4_stages(model, &mut y, h, &u0, &u_mid, &u1);
-            work.stats.steps += 1;
-            work.stats.rhs_evals += RHS_PER_STEP;
+            rk4_stages(model, &mut y, h, u0, u_mid, u1);
             finite_augmented(&M::STATE_NAMES, start + h, &y, None)?;
             *x = y;
-            *t = t_new;
-            carried = EndSample::At(t_one, u1);
-        }
-        Ok(())
+            Ok(())
+        })
     }
 
     /// [`Stepper::variational_step_inplace`] until `t_limit`, reusing the
@@ -689,21 +680,53 @@ impl<const NX: usize> Stepper<NX> for Rk4 {
         M: Model<NQ, NX, NU>,
         E: Excitation<NU>,
     {
+        self.advance_with(excitation, t, t_limit, work, |start, h, u1, u2, u4| {
+            let (mut y, mut p) = (*x, *phi);
+            rk4_variational_stages(model, &mut y, &mut p, h, u1, u2, u4);
+            finite_augmented(&M::STATE_NAMES, start + h, &y, Some(&p))?;
+            *x = y;
+            *phi = p;
+            Ok(())
+        })
+    }
+}
+
+impl Rk4 {
+    /// The grid stepping shared by `advance_inplace` and
+    /// `advance_variational_inplace`: from `*t` to `t_limit` on the grid,
+    /// the end sample of a step carried as the next one's first when the
+    /// times are the same number; `step(start, h, u_start, u_mid, u_end)`
+    /// takes the step itself and checks it.
+    #[inline(always)]
+    fn advance_with<E, F, const NU: usize>(
+        &self,
+        excitation: &E,
+        t: &mut f64,
+        t_limit: f64,
+        work: &mut Rk4Work,
+        mut step: F,
+    ) -> Result<(), IntegrationError>
+    where
+        E: Excitation<NU>,
+        F: FnMut(
+            f64,
+            f64,
+            &InputSample<NU>,
+            &InputSample<NU>,
+            &InputSample<NU>,
+        ) -> Result<(), IntegrationError>,
+    {
         check_limit(*t, t_limit)?;
         let mut carried = EndSample::None;
         while *t < t_limit {
             let start = *t;
             let (h, t_new) = self.grid_step(start, t_limit, work);
-            let (u1, u2, t_one, u4) = carried.samples(excitation, start, h);
-            let (mut y, mut p) = (*x, *phi);
-            rk4_variational_stages(model, &mut y, &mut p, h, &u1, &u2, &u4);
+            let (u0, u_mid, t_one, u1) = carried.samples(excitation, start, h);
             work.stats.steps += 1;
             work.stats.rhs_evals += RHS_PER_STEP;
-            finite_augmented(&M::STATE_NAMES, start + h, &y, Some(&p))?;
-            *x = y;
-            *phi = p;
+            step(start, h, &u0, &u_mid, &u1)?;
             *t = t_new;
-            carried = EndSample::At(t_one, u4);
+            carried = EndSample::At(t_one, u1);
         }
         Ok(())
     }
