@@ -302,6 +302,17 @@ impl Figure for LinePlot {
         &self.title
     }
 
+    // Written out for this type (not the trait's generic defaults), so
+    // the drawing code is compiled once, in this crate, and a user crate
+    // that writes a figure from code generic over its models only calls it.
+    fn to_svg(&self) -> Result<String, FigureError> {
+        svg_string(self)
+    }
+
+    fn write(&self, stem: &Path) -> Result<[PathBuf; 2], FigureError> {
+        write_both(self, stem)
+    }
+
     fn size(&self) -> (u32, u32) {
         self.size
     }
@@ -641,6 +652,17 @@ impl HeatMap {
 impl Figure for HeatMap {
     fn title(&self) -> &str {
         &self.title
+    }
+
+    // Written out for this type (not the trait's generic defaults), so
+    // the drawing code is compiled once, in this crate, and a user crate
+    // that writes a figure from code generic over its models only calls it.
+    fn to_svg(&self) -> Result<String, FigureError> {
+        svg_string(self)
+    }
+
+    fn write(&self, stem: &Path) -> Result<[PathBuf; 2], FigureError> {
+        write_both(self, stem)
     }
 
     fn size(&self) -> (u32, u32) {

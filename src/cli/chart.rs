@@ -64,7 +64,6 @@ use model_core::analysis::{
 use model_core::nalgebra::SVector;
 use model_core::number::Shortest;
 use model_core::{Excitation, Harmonic, Model};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::common::{
@@ -324,69 +323,60 @@ where
 {
     let fo = &options.floquet;
     let retry = fo.transient_periods(options.retry_transient_periods);
-    let results: Vec<Result<ChartRow, AnalysisError>> = rows
-        .par_iter()
-        .map(|&r| {
-            let row_value = *grid
-                .rows
-                .values
-                .get(r)
-                .ok_or(AnalysisError::InvalidSetting {
-                    name: "row",
-                    value: r as f64,
-                    reason: "outside the grid",
-                })?;
-            // Each cell starts from the previous cell's orbit and
-            // monodromy when it had one, else from `guess` with a transient.
-            let mut neighbour: Option<Neighbour<NX>> = None;
-            let mut cells = Vec::with_capacity(grid.columns.values.len());
-            for &c in &grid.columns.values {
-                let (excitation, period) = case(row_value, c);
-                let mut result = match &neighbour {
-                    Some(n) => floquet_from_neighbour(
-                        model,
-                        &excitation,
-                        period,
-                        n,
-                        fo,
-                        &fo.spectral_rk4(),
-                    ),
-                    None => floquet(model, &excitation, period, guess, fo),
-                };
-                if matches!(&result, Err(e) if e.is_escape())
-                    && options.retry_transient_periods > fo.transient_periods
-                {
-                    let again = floquet(model, &excitation, period, guess, &retry);
-                    if again.is_ok() {
-                        result = again;
+    model_core::parallel::try_map_slice(rows, |&r| {
+        let row_value = *grid
+            .rows
+            .values
+            .get(r)
+            .ok_or(AnalysisError::InvalidSetting {
+                name: "row",
+                value: r as f64,
+                reason: "outside the grid",
+            })?;
+        // Each cell starts from the previous cell's orbit and
+        // monodromy when it had one, else from `guess` with a transient.
+        let mut neighbour: Option<Neighbour<NX>> = None;
+        let mut cells = Vec::with_capacity(grid.columns.values.len());
+        for &c in &grid.columns.values {
+            let (excitation, period) = case(row_value, c);
+            let mut result = match &neighbour {
+                Some(n) => {
+                    floquet_from_neighbour(model, &excitation, period, n, fo, &fo.spectral_rk4())
+                }
+                None => floquet(model, &excitation, period, guess, fo),
+            };
+            if matches!(&result, Err(e) if e.is_escape())
+                && options.retry_transient_periods > fo.transient_periods
+            {
+                let again = floquet(model, &excitation, period, guess, &retry);
+                if again.is_ok() {
+                    result = again;
+                }
+            }
+            let cell = match result {
+                Ok(f) => {
+                    neighbour = Some(match &neighbour {
+                        Some(n) => n.then(&f),
+                        None => Neighbour::of(&f),
+                    });
+                    CellValue::Periodic {
+                        max_multiplier: f.max_modulus,
+                        growth_rate_per_s: f.growth_rate,
                     }
                 }
-                let cell = match result {
-                    Ok(f) => {
-                        neighbour = Some(match &neighbour {
-                            Some(n) => n.then(&f),
-                            None => Neighbour::of(&f),
-                        });
-                        CellValue::Periodic {
-                            max_multiplier: f.max_modulus,
-                            growth_rate_per_s: f.growth_rate,
-                        }
+                Err(e) if e.is_escape() => {
+                    neighbour = None;
+                    CellValue::Escapes {
+                        reason: e.to_string(),
                     }
-                    Err(e) if e.is_escape() => {
-                        neighbour = None;
-                        CellValue::Escapes {
-                            reason: e.to_string(),
-                        }
-                    }
-                    Err(e) => return Err(e),
-                };
-                cells.push(cell);
-                progress.inc(1);
-            }
-            Ok(ChartRow { index: r, cells })
-        })
-        .collect();
-    results.into_iter().collect()
+                }
+                Err(e) => return Err(e),
+            };
+            cells.push(cell);
+            progress.inc(1);
+        }
+        Ok(ChartRow { index: r, cells })
+    })
 }
 
 /// The CSV text of `rows` (each with all its columns), header first.
@@ -604,7 +594,7 @@ where
     let (shard, options, pool) = setup(a)?;
     let input = super::common::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
     let grid = harmonic_grid(a)?;
-    pool.install(|| input_chart(b, input, a, grid, shard, &options))
+    model_core::parallel::install(&pool, || input_chart(b, input, a, grid, shard, &options))
 }
 
 pub fn run(a: &ChartArgs) -> Result<(), CliError> {
@@ -618,7 +608,9 @@ pub fn run(a: &ChartArgs) -> Result<(), CliError> {
             }
             let grid = harmonic_grid(a)?;
             let model = three_dof(&a.model)?;
-            pool.install(|| harmonic_chart(&model, a, grid, shard, &options))
+            model_core::parallel::install(&pool, || {
+                harmonic_chart(&model, a, grid, shard, &options)
+            })
         }
         ModelName::TenDof => {
             let (Some(v), Some(l)) = (a.speed_kmh.as_deref(), a.wavelength_m.as_deref()) else {
@@ -643,7 +635,9 @@ pub fn run(a: &ChartArgs) -> Result<(), CliError> {
             })?;
             let amp = positive("--amplitude-m", amp)?;
             let model = ten_dof(&a.model)?;
-            pool.install(|| track_chart(&model, a, speeds, lengths, amp, shard, &options))
+            model_core::parallel::install(&pool, || {
+                track_chart(&model, a, speeds, lengths, amp, shard, &options)
+            })
         }
     }
 }

@@ -37,7 +37,6 @@ use model_core::integrate::Rk4;
 use model_core::nalgebra::SVector;
 use model_core::number::Shortest;
 use model_core::{Excitation, Model};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::chart::Shard;
@@ -246,24 +245,22 @@ where
     {
         progress.set_style(style.progress_chars("=> "));
     }
-    let rows: Vec<(usize, Summary, Option<String>)> = pool.install(|| {
-        runs.par_iter()
-            .map(|&r| {
-                let result = summarize(
-                    model,
-                    &excitations[r],
-                    x0,
-                    meta.duration_s,
-                    meta.dt_s,
-                    meta.window,
-                );
-                progress.inc(1);
-                match result {
-                    Ok(s) => (r, Some(s), None),
-                    Err(e) => (r, None, Some(e.to_string())),
-                }
-            })
-            .collect()
+    let rows: Vec<(usize, Summary, Option<String>)> = model_core::parallel::install(pool, || {
+        model_core::parallel::map_slice(&runs, |&r| {
+            let result = summarize(
+                model,
+                &excitations[r],
+                x0,
+                meta.duration_s,
+                meta.dt_s,
+                meta.window,
+            );
+            progress.inc(1);
+            match result {
+                Ok(s) => (r, Some(s), None),
+                Err(e) => (r, None, Some(e.to_string())),
+            }
+        })
     });
     progress.finish_and_clear();
     let failed = rows.iter().filter(|(_, _, e)| e.is_some()).count();

@@ -190,8 +190,9 @@ pub fn run(a: &StudyArgs) -> Result<(), CliError> {
         .num_threads(count_in("--threads", a.threads, 0, MAX_THREADS)?)
         .build()
         .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
-    let points =
-        pool.install(|| sway::study(&base, &name, &values, frequency, retune, &template))?;
+    let points = model_core::parallel::install(&pool, || {
+        sway::study(&base, &name, &values, frequency, retune, &template)
+    })?;
 
     let table = match a.format {
         StudyFormat::Json => {
@@ -404,8 +405,9 @@ where
         .num_threads(count_in("--threads", a.threads, 0, MAX_THREADS)?)
         .build()
         .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
-    let points = pool
-        .install(|| sway::generic_study(&b.model, input, &name, &values, frequency, &template))?;
+    let points = model_core::parallel::install(&pool, || {
+        sway::generic_study(&b.model, input, &name, &values, frequency, &template)
+    })?;
     let table = match a.format {
         StudyFormat::Json => {
             let v = GenericStudy {

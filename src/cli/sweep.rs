@@ -320,7 +320,7 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
         progress.set_style(style.progress_chars("=> "));
     }
     let tick = || progress.inc(1);
-    let rows = pool.install(|| {
+    let rows = model_core::parallel::install(&pool, || {
         sway::sweep(
             &model,
             over,
@@ -653,20 +653,19 @@ where
         .num_threads(count_in("--threads", a.threads, 0, MAX_THREADS)?)
         .build()
         .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
-    let branches = pool
-        .install(|| {
-            steady_sweep(
-                model,
-                &vs,
-                family,
-                &x0,
-                &probes,
-                &options,
-                &directions,
-                reseed.as_ref(),
-            )
-        })
-        .map_err(|e| CliError::Failed(e.to_string()))?;
+    let branches = model_core::parallel::install(&pool, || {
+        steady_sweep(
+            model,
+            &vs,
+            family,
+            &x0,
+            &probes,
+            &options,
+            &directions,
+            reseed.as_ref(),
+        )
+    })
+    .map_err(|e| CliError::Failed(e.to_string()))?;
     let mut rows = Vec::new();
     for branch in &branches {
         for p in &branch.points {

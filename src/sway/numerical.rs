@@ -135,21 +135,18 @@ where
     E: Excitation<NU>,
     F: Fn(f64) -> E + Sync,
 {
-    amplitudes
-        .par_iter()
-        .map(|&a| {
-            growth_sample(
-                drive.model,
-                &(drive.family)(a),
-                drive.period,
-                a,
-                &drive.x0,
-                drive.roll,
-                r.initial_roll_rad,
-                &r.numerical,
-            )
-        })
-        .collect()
+    model_core::parallel::try_map_slice(amplitudes, |&a| {
+        growth_sample(
+            drive.model,
+            &(drive.family)(a),
+            drive.period,
+            a,
+            &drive.x0,
+            drive.roll,
+            r.initial_roll_rad,
+            &r.numerical,
+        )
+    })
 }
 
 /// What the runs of a numerical search integrate: `model` under

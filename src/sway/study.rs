@@ -249,55 +249,52 @@ where
     let mut check = *template;
     check.frequency_hz = 1.0;
     check.validate()?;
-    Ok(values
-        .par_iter()
-        .map(|&value| {
-            let mut point = GenericStudyPoint {
-                value,
-                frequency_hz: None,
-                bounce_frequency_hz: None,
-                sway_frequency_hz: None,
-                sway_radius_m: None,
-                threshold_amplitude: None,
-                no_threshold_below: None,
-                outcome: "failed".into(),
-                reason: None,
-                orbit_residual: None,
-                orbit_relative_residual: None,
-            };
-            let result = (|| -> Result<ThresholdReport, SwayError> {
-                let mut model = base.clone();
-                model.set_param(name, value)?;
-                let sway = sway_mode(&model, template.sway);
-                if let Ok(s) = &sway {
-                    point.bounce_frequency_hz = Some(s.bounce_frequency_hz);
-                    point.sway_frequency_hz = Some(s.frequency_hz);
-                    point.sway_radius_m = Some(s.rho_m);
-                }
-                let f = match frequency {
-                    StudyFrequency::Fixed(f) => f,
-                    StudyFrequency::AtResonance => sway?.resonance_hz(),
-                };
-                point.frequency_hz = Some(f);
-                let mut request = *template;
-                request.frequency_hz = f;
-                generic_threshold(&model, input, &request)
-            })();
-            match result {
-                Ok(r) => {
-                    point.threshold_amplitude = r.threshold_amplitude_m;
-                    point.no_threshold_below = match r.outcome {
-                        Outcome::StableUpToMax => Some(template.amplitude_max_m),
-                        Outcome::BounceUnstable => r.bracket_m.map(|b| b[1]),
-                        _ => None,
-                    };
-                    point.outcome = r.outcome.name().into();
-                    (point.orbit_residual, point.orbit_relative_residual) = orbit_residuals(&r);
-                    point.reason = r.reason;
-                }
-                Err(e) => point.reason = Some(e.to_string()),
+    Ok(model_core::parallel::map_slice(values, |&value| {
+        let mut point = GenericStudyPoint {
+            value,
+            frequency_hz: None,
+            bounce_frequency_hz: None,
+            sway_frequency_hz: None,
+            sway_radius_m: None,
+            threshold_amplitude: None,
+            no_threshold_below: None,
+            outcome: "failed".into(),
+            reason: None,
+            orbit_residual: None,
+            orbit_relative_residual: None,
+        };
+        let result = (|| -> Result<ThresholdReport, SwayError> {
+            let mut model = base.clone();
+            model.set_param(name, value)?;
+            let sway = sway_mode(&model, template.sway);
+            if let Ok(s) = &sway {
+                point.bounce_frequency_hz = Some(s.bounce_frequency_hz);
+                point.sway_frequency_hz = Some(s.frequency_hz);
+                point.sway_radius_m = Some(s.rho_m);
             }
-            point
-        })
-        .collect())
+            let f = match frequency {
+                StudyFrequency::Fixed(f) => f,
+                StudyFrequency::AtResonance => sway?.resonance_hz(),
+            };
+            point.frequency_hz = Some(f);
+            let mut request = *template;
+            request.frequency_hz = f;
+            generic_threshold(&model, input, &request)
+        })();
+        match result {
+            Ok(r) => {
+                point.threshold_amplitude = r.threshold_amplitude_m;
+                point.no_threshold_below = match r.outcome {
+                    Outcome::StableUpToMax => Some(template.amplitude_max_m),
+                    Outcome::BounceUnstable => r.bracket_m.map(|b| b[1]),
+                    _ => None,
+                };
+                point.outcome = r.outcome.name().into();
+                (point.orbit_residual, point.orbit_relative_residual) = orbit_residuals(&r);
+                point.reason = r.reason;
+            }
+            Err(e) => point.reason = Some(e.to_string()),
+        }
+        point
+    }))
 }

@@ -176,9 +176,8 @@ pub fn sweep(
         .max_time(settings.max_time_s);
     let mut ascending = values.to_vec();
     ascending.sort_by(f64::total_cmp);
-    let branches: Vec<Vec<SweepRow>> = directions
-        .par_iter()
-        .map(|&direction| {
+    let branches: Vec<Vec<SweepRow>> =
+        model_core::parallel::try_map_slice(directions, |&direction| {
             let order: Vec<f64> = match direction {
                 SweepDirection::Up => ascending.clone(),
                 SweepDirection::Down => ascending.iter().rev().copied().collect(),
@@ -217,8 +216,7 @@ pub fn sweep(
                 on_point();
             }
             Ok::<_, SwayError>(rows)
-        })
-        .collect::<Result<_, _>>()?;
+        })?;
     Ok(branches.into_iter().flatten().collect())
 }
 

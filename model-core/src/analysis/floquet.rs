@@ -48,7 +48,6 @@
 //! analyses on the manifold; a guess off it is pulled back by Newton.
 
 use nalgebra::{DMatrix, SMatrix, SVector};
-use rayon::prelude::*;
 use serde::Serialize;
 
 use super::{dense_eigenvalues, non_negative, to_dynamic, AnalysisError};
@@ -1474,9 +1473,8 @@ where
             });
         }
     }
-    let rows: Vec<Result<Vec<ChartCell>, AnalysisError>> = frequencies_hz
-        .par_iter()
-        .map(|&f| {
+    let rows: Vec<Result<Vec<ChartCell>, AnalysisError>> =
+        crate::parallel::map_slice(frequencies_hz, |&f| {
             // Each cell is continued from the previous one's orbit
             // (`floquet_from_neighbour`); the first, and any after an
             // escape, starts from `guess` with a transient.
@@ -1513,8 +1511,7 @@ where
                 });
             }
             Ok(row)
-        })
-        .collect();
+        });
     let mut cells = Vec::with_capacity(frequencies_hz.len() * amplitudes.len());
     for row in rows {
         cells.extend(row?);

@@ -81,7 +81,6 @@
 //! they are the same whatever the number of threads.
 
 use nalgebra::SVector;
-use rayon::prelude::*;
 use serde::Serialize;
 
 use super::{non_negative, AnalysisError};
@@ -1045,10 +1044,9 @@ where
     Mo: Model<NQ, NX, NU>,
     E: Excitation<NU>,
 {
-    starts
-        .par_iter()
-        .map(|x0| steady_response(model, forcing, 0.0, x0, probes, options))
-        .collect()
+    crate::parallel::try_map_slice(starts, |x0| {
+        steady_response(model, forcing, 0.0, x0, probes, options)
+    })
 }
 
 /// The envelope growth of one probe over a fixed time.
@@ -1294,34 +1292,31 @@ where
     }
     let mut ascending = values.to_vec();
     ascending.sort_by(f64::total_cmp);
-    directions
-        .par_iter()
-        .map(|&direction| {
-            let order: Vec<f64> = match direction {
-                SweepDirection::Up => ascending.clone(),
-                SweepDirection::Down => ascending.iter().rev().copied().collect(),
+    crate::parallel::try_map_slice(directions, |&direction| {
+        let order: Vec<f64> = match direction {
+            SweepDirection::Up => ascending.clone(),
+            SweepDirection::Down => ascending.iter().rev().copied().collect(),
+        };
+        let mut x = *x0;
+        let mut points = Vec::with_capacity(order.len());
+        for v in order {
+            let reseeded = reseed.is_some_and(|r| r.apply(&mut x));
+            let forcing = family(v);
+            let response = steady_response(model, &forcing, 0.0, &x, probes, options)?;
+            x = match &response.status {
+                Convergence::NotConverged {
+                    reason: NotConverged::Escaped { .. },
+                } => *x0,
+                _ => response.x_end,
             };
-            let mut x = *x0;
-            let mut points = Vec::with_capacity(order.len());
-            for v in order {
-                let reseeded = reseed.is_some_and(|r| r.apply(&mut x));
-                let forcing = family(v);
-                let response = steady_response(model, &forcing, 0.0, &x, probes, options)?;
-                x = match &response.status {
-                    Convergence::NotConverged {
-                        reason: NotConverged::Escaped { .. },
-                    } => *x0,
-                    _ => response.x_end,
-                };
-                points.push(SweepPoint {
-                    value: v,
-                    reseeded,
-                    response,
-                });
-            }
-            Ok(SweepBranch { direction, points })
-        })
-        .collect()
+            points.push(SweepPoint {
+                value: v,
+                reseeded,
+                response,
+            });
+        }
+        Ok(SweepBranch { direction, points })
+    })
 }
 
 #[cfg(test)]
