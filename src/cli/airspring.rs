@@ -71,7 +71,7 @@ use model_core::number::Shortest;
 use model_core::Model;
 use rayon::prelude::*;
 use serde::Serialize;
-use serde_json::{json, to_value, Map, Value};
+use serde_json::Value;
 
 use super::common::{count_in, emit, json_text, parse_assignment, parse_range, read_params_file};
 use super::error::CliError;
@@ -409,6 +409,37 @@ fn grid(
     Ok(out)
 }
 
+/// The `limits_n_per_m` object of the stiffness JSON: the stiffness of
+/// the main chamber closed and of the combined volume, each adiabatic and
+/// isothermal.
+#[derive(Debug, Serialize)]
+struct LimitsJson {
+    closed_chamber_adiabatic: f64,
+    closed_chamber_isothermal: f64,
+    combined_volume_adiabatic: f64,
+    combined_volume_isothermal: f64,
+}
+
+fn limits_json(p: &AirSpringParams) -> LimitsJson {
+    LimitsJson {
+        closed_chamber_adiabatic: p.closed_chamber_stiffness(p.heat_capacity_ratio),
+        closed_chamber_isothermal: p.closed_chamber_stiffness(1.0),
+        combined_volume_adiabatic: p.combined_volume_stiffness(p.heat_capacity_ratio),
+        combined_volume_isothermal: p.combined_volume_stiffness(1.0),
+    }
+}
+
+/// The JSON of `airspring stiffness` (see the module docs).
+#[derive(Debug, Serialize)]
+struct StiffnessJson {
+    command: &'static str,
+    params: Value,
+    gas_model: &'static str,
+    settings: SettingsJson,
+    limits_n_per_m: LimitsJson,
+    points: Vec<PointJson>,
+}
+
 fn stiffness(a: &StiffnessArgs) -> Result<(), CliError> {
     let spring = spring(&a.spring)?;
     let opts = options(&a.spring)?;
@@ -418,22 +449,14 @@ fn stiffness(a: &StiffnessArgs) -> Result<(), CliError> {
     let points = grid(&spring, &freqs, &amps, &opts)?;
     warn_unconverged(&points);
     let text = match a.format {
-        StiffnessFormat::Json => {
-            let p = spring.params();
-            json_text(&json!({
-                "command": "airspring stiffness",
-                "params": params_json(&spring)?,
-                "gas_model": gas_name(p.gas),
-                "settings": settings_json(&opts),
-                "limits_n_per_m": {
-                    "closed_chamber_adiabatic": p.closed_chamber_stiffness(p.heat_capacity_ratio),
-                    "closed_chamber_isothermal": p.closed_chamber_stiffness(1.0),
-                    "combined_volume_adiabatic": p.combined_volume_stiffness(p.heat_capacity_ratio),
-                    "combined_volume_isothermal": p.combined_volume_stiffness(1.0),
-                },
-                "points": points.iter().map(point_json).collect::<Vec<_>>(),
-            }))?
-        }
+        StiffnessFormat::Json => json_text(&StiffnessJson {
+            command: "airspring stiffness",
+            params: params_json(&spring)?,
+            gas_model: gas_name(spring.params().gas),
+            settings: settings_json(&opts),
+            limits_n_per_m: limits_json(spring.params()),
+            points: points.iter().map(point_json).collect(),
+        })?,
         StiffnessFormat::Csv => {
             let mut s = String::from(CSV_HEADER);
             s.push('\n');
@@ -458,52 +481,125 @@ fn unit_value(value: f64, unit: &str) -> UnitValue<'_> {
     UnitValue { value, unit }
 }
 
-/// The JSON report of a fit (see the module docs).
-fn fit_json(fit: &QuadraticFit) -> Value {
+/// The three coefficients of Eq. 7, `a0 + k_z x + a x^2`.
+#[derive(Debug, Serialize)]
+struct Eq7Json<T> {
+    a0: T,
+    k_z: T,
+    a: T,
+}
+
+/// The fit in one unit reading of Eq. 7 (an entry of `readings`).
+#[derive(Debug, Serialize)]
+struct ReadingJson {
+    x_unit: &'static str,
+    k_unit: &'static str,
+    a0: f64,
+    k_z: f64,
+    a: f64,
+    rms_difference_to_paper_n_per_m: f64,
+}
+
+/// The `closest_reading` object of the fit JSON.
+#[derive(Debug, Serialize)]
+struct ClosestReadingJson {
+    x_unit: &'static str,
+    rms_difference_to_paper_n_per_m: f64,
+    relative_to_a0: f64,
+}
+
+/// The `odd_force_law` object of the fit JSON: `F = k d + beta |d| d +
+/// gamma d^3`.
+#[derive(Debug, Serialize)]
+struct OddForceLawJson {
+    k_n_per_m: f64,
+    beta_n_per_m2: f64,
+    gamma_n_per_m3: f64,
+}
+
+/// The JSON of `airspring fit` (see the module docs).
+#[derive(Debug, Serialize)]
+struct FitJson<'a> {
+    command: &'static str,
+    frequency_hz: f64,
+    params: Value,
+    gas_model: &'static str,
+    settings: SettingsJson,
+    si: Eq7Json<UnitValue<'static>>,
+    eq7_cm: Eq7Json<UnitValue<'static>>,
+    paper_eq7: Eq7Json<f64>,
+    readings: Vec<ReadingJson>,
+    closest_reading: ClosestReadingJson,
+    residuals_n_per_m: &'a [f64],
+    rms_residual_n_per_m: f64,
+    r_squared: f64,
+    odd_force_law: OddForceLawJson,
+    points: Vec<PointJson>,
+}
+
+/// The JSON report of a fit at `frequency_hz` of `points` (see the module
+/// docs).
+fn fit_json<'a>(
+    spring: &AirSpring,
+    opts: &StiffnessOptions,
+    frequency_hz: f64,
+    fit: &'a QuadraticFit,
+    points: &[DynamicStiffness],
+) -> Result<FitJson<'a>, CliError> {
     let [pa0, pkz, pa] = EQ7_PAPER;
-    let readings: Vec<Value> = Eq7Reading::ALL
+    let readings = Eq7Reading::ALL
         .iter()
         .map(|&r| {
-            let [a0, kz, a] = fit.in_reading(r);
-            json!({
-                "x_unit": r.unit(),
-                "k_unit": "MN/m",
-                "a0": a0,
-                "k_z": kz,
-                "a": a,
-                "rms_difference_to_paper_n_per_m": fit.rms_difference_to_paper(r),
-            })
+            let [a0, k_z, a] = fit.in_reading(r);
+            ReadingJson {
+                x_unit: r.unit(),
+                k_unit: "MN/m",
+                a0,
+                k_z,
+                a,
+                rms_difference_to_paper_n_per_m: fit.rms_difference_to_paper(r),
+            }
         })
         .collect();
     let (best, diff) = fit.closest_reading();
     let [a0, kz, a] = fit.in_reading(Eq7Reading::Centimetres);
     let [k, beta, gamma] = fit.odd_force_coefficients();
-    json!({
-        "si": {
-            "a0": unit_value(fit.c0, "N/m"),
-            "k_z": unit_value(fit.c1, "N/m^2"),
-            "a": unit_value(fit.c2, "N/m^3"),
+    Ok(FitJson {
+        command: "airspring fit",
+        frequency_hz,
+        params: params_json(spring)?,
+        gas_model: gas_name(spring.params().gas),
+        settings: settings_json(opts),
+        si: Eq7Json {
+            a0: unit_value(fit.c0, "N/m"),
+            k_z: unit_value(fit.c1, "N/m^2"),
+            a: unit_value(fit.c2, "N/m^3"),
         },
-        "eq7_cm": {
-            "a0": unit_value(a0, "MN/m"),
-            "k_z": unit_value(kz, "MN/m/cm"),
-            "a": unit_value(a, "MN/m/cm^2"),
+        eq7_cm: Eq7Json {
+            a0: unit_value(a0, "MN/m"),
+            k_z: unit_value(kz, "MN/m/cm"),
+            a: unit_value(a, "MN/m/cm^2"),
         },
-        "paper_eq7": {"a0": pa0, "k_z": pkz, "a": pa},
-        "readings": readings,
-        "closest_reading": {
-            "x_unit": best.unit(),
-            "rms_difference_to_paper_n_per_m": diff,
-            "relative_to_a0": diff / fit.c0,
+        paper_eq7: Eq7Json {
+            a0: pa0,
+            k_z: pkz,
+            a: pa,
         },
-        "residuals_n_per_m": fit.residuals,
-        "rms_residual_n_per_m": fit.rms_residual(),
-        "r_squared": fit.r_squared(),
-        "odd_force_law": {
-            "k_n_per_m": k,
-            "beta_n_per_m2": beta,
-            "gamma_n_per_m3": gamma,
+        readings,
+        closest_reading: ClosestReadingJson {
+            x_unit: best.unit(),
+            rms_difference_to_paper_n_per_m: diff,
+            relative_to_a0: diff / fit.c0,
         },
+        residuals_n_per_m: &fit.residuals,
+        rms_residual_n_per_m: fit.rms_residual(),
+        r_squared: fit.r_squared(),
+        odd_force_law: OddForceLawJson {
+            k_n_per_m: k,
+            beta_n_per_m2: beta,
+            gamma_n_per_m3: gamma,
+        },
+        points: points.iter().map(point_json).collect(),
     })
 }
 
@@ -530,32 +626,7 @@ fn fit(a: &FitArgs) -> Result<(), CliError> {
     let k: Vec<f64> = points.iter().map(DynamicStiffness::magnitude).collect();
     let fit = fit_quadratic(&amps, &k)?;
     let text = match a.format {
-        FitFormat::Json => {
-            let mut v = fit_json(&fit);
-            if let Value::Object(m) = &mut v {
-                let mut head = Map::new();
-                head.insert("command".into(), json!("airspring fit"));
-                head.insert("frequency_hz".into(), json!(f));
-                head.insert("params".into(), params_json(&spring)?);
-                head.insert("gas_model".into(), json!(gas_name(spring.params().gas)));
-                head.insert(
-                    "settings".into(),
-                    to_value(settings_json(&opts)).unwrap_or(Value::Null),
-                );
-                head.append(m);
-                head.insert(
-                    "points".into(),
-                    Value::Array(
-                        points
-                            .iter()
-                            .map(|d| to_value(point_json(d)).unwrap_or(Value::Null))
-                            .collect(),
-                    ),
-                );
-                v = Value::Object(head);
-            }
-            json_text(&v)?
-        }
+        FitFormat::Json => json_text(&fit_json(&spring, &opts, f, &fit, &points)?)?,
         FitFormat::Csv => {
             let mut s = String::from(CSV_HEADER);
             s.push_str(",fitted_n_per_m,residual_n_per_m\n");

@@ -41,10 +41,12 @@ use clap::{Args, ValueEnum};
 use model_core::integrate::{Rk4, Trajectory};
 use model_core::nalgebra::{Matrix3, SVector, Vector3};
 use model_core::{Excitation, Harmonic, Model, WheelsetTrack};
-use serde_json::{json, Value};
+use serde::Serialize;
+use serde_json::Value;
 
 use super::common::{
-    bounded, emit, positive, ten_dof, three_dof, time_steps, ModelArgs, ModelName, MAX_ROWS,
+    bounded, emit, json_text, positive, ten_dof, three_dof, time_steps, ModelArgs, ModelName,
+    MAX_ROWS,
 };
 use super::error::CliError;
 use super::track::{describe, sine_track, PAPER_WAVELENGTH_M};
@@ -205,7 +207,10 @@ pub fn wrap_deg(x: f64) -> f64 {
     }
 }
 
-/// The steady amplitude, its trend, and the time history of a column.
+/// The steady amplitude and its trend of a column: an
+/// `{"amplitude", "trend"}` object of the report, the trend `null` where
+/// it is not measured.
+#[derive(Debug, Clone, Copy, Serialize)]
 struct Measured {
     amplitude: f64,
     trend: Option<f64>,
@@ -243,10 +248,22 @@ where
     Ok(Rk4::new(dt).integrate(model, exc, 0.0, x0, duration)?)
 }
 
+/// The modal summary of a model in the report: car body bounce and sway
+/// frequencies, `null` where the model has no such mode.
+#[derive(Debug, Serialize)]
+struct ModesJson {
+    car_body_bounce_hz: Option<f64>,
+    lower_centre_sway_hz: Option<f64>,
+    upper_centre_sway_hz: Option<f64>,
+    bounce_over_lower_sway: Option<f64>,
+    twice_lower_sway_hz: Option<f64>,
+    twice_upper_sway_hz: Option<f64>,
+}
+
 /// The modal summary of a model: car body bounce and sway frequencies.
 fn modes_json<M, const NQ: usize, const NX: usize, const NU: usize>(
     model: &M,
-) -> Result<Value, CliError>
+) -> Result<ModesJson, CliError>
 where
     M: Model<NQ, NX, NU>,
 {
@@ -262,18 +279,96 @@ where
         .map(|m| m.frequency_hz)
         .next();
     let (bounce, lower) = car_body_bounce_and_lower_sway_hz(&modal).unzip();
-    Ok(json!({
-        "car_body_bounce_hz": bounce,
-        "lower_centre_sway_hz": lower,
-        "upper_centre_sway_hz": upper,
-        "bounce_over_lower_sway": bounce.zip(lower).map(|(b, s)| b / s),
-        "twice_lower_sway_hz": lower.map(|s| 2.0 * s),
-        "twice_upper_sway_hz": upper.map(|s| 2.0 * s),
-    }))
+    Ok(ModesJson {
+        car_body_bounce_hz: bounce,
+        lower_centre_sway_hz: lower,
+        upper_centre_sway_hz: upper,
+        bounce_over_lower_sway: bounce.zip(lower).map(|(b, s)| b / s),
+        twice_lower_sway_hz: lower.map(|s| 2.0 * s),
+        twice_upper_sway_hz: upper.map(|s| 2.0 * s),
+    })
 }
 
-fn amp_json(m: &Measured) -> Value {
-    json!({ "amplitude": m.amplitude, "trend": m.trend })
+/// The `excitation` object of the report: the track, and the 3-DOF's
+/// input derived from it.
+#[derive(Debug, Serialize)]
+struct ExcitationJson {
+    speed_kmh: f64,
+    speed_mps: Option<f64>,
+    frequency_hz: f64,
+    amplitude_m: f64,
+    wavelength_m: f64,
+    paper_wavelength_m: f64,
+    wavelength_note: &'static str,
+    in_phase: bool,
+    wheelset_distances_m: [f64; 4],
+    phase_lags_rad: [f64; 4],
+    bogie_input: &'static str,
+    three_dof_input_amplitude_m: f64,
+}
+
+/// The `run` object of the report: the integration and the steady window.
+#[derive(Debug, Serialize)]
+struct RunJson {
+    integrator: &'static str,
+    dt_s: f64,
+    duration_s: f64,
+    initial_state: &'static str,
+    steady_window_periods: usize,
+    steady_window_s: [f64; 2],
+    amplitude: &'static str,
+    trend: &'static str,
+}
+
+/// The `three_dof` object of the report.
+#[derive(Debug, Serialize)]
+struct ThreeDofJson {
+    modes: ModesJson,
+    car_body_bounce_m: Measured,
+    car_body_lateral_m: Measured,
+    car_body_roll_rad: Measured,
+    bogie_bounce_m: f64,
+    mean_air_spring_deflection_m: Measured,
+    bogie_phase_difference_deg: f64,
+}
+
+/// The `ten_dof` object of the report.
+#[derive(Debug, Serialize)]
+struct TenDofJson {
+    modes: ModesJson,
+    car_body_bounce_m: Measured,
+    car_body_lateral_m: Measured,
+    car_body_roll_rad: Measured,
+    car_body_pitch_rad: Measured,
+    bogie_1_bounce_m: Measured,
+    bogie_2_bounce_m: Measured,
+    mean_air_spring_deflection_m: Measured,
+    bogie_1_fundamental_m: f64,
+    bogie_2_fundamental_m: f64,
+    bogie_2_lag_behind_bogie_1_deg: f64,
+    track_lag_of_wheelset_3_deg: f64,
+}
+
+/// The `ten_over_three` object of the report: 10-DOF over 3-DOF steady
+/// amplitudes, `null` where the 3-DOF's is zero.
+#[derive(Debug, Serialize)]
+struct TenOverThreeJson {
+    car_body_bounce: Option<f64>,
+    car_body_lateral: Option<f64>,
+    car_body_roll: Option<f64>,
+    mean_air_spring_deflection: Option<f64>,
+}
+
+/// The report of `compare` (`compare.json`, and stdout with `--format
+/// json`).
+#[derive(Debug, Serialize)]
+struct ReportJson<'a> {
+    excitation: ExcitationJson,
+    run: RunJson,
+    preset: &'a str,
+    three_dof: ThreeDofJson,
+    ten_dof: TenDofJson,
+    ten_over_three: TenOverThreeJson,
 }
 
 impl CompareArgs {
@@ -316,7 +411,7 @@ impl CompareArgs {
 pub fn run(a: &CompareArgs) -> Result<(), CliError> {
     let report = compare(a, a.output.as_deref())?;
     let text = match a.format {
-        CompareFormat::Json => json_string(&report)?,
+        CompareFormat::Json => json_text(&report)?,
         CompareFormat::Text => table(&report),
     };
     emit(&text, None)
@@ -436,70 +531,71 @@ pub fn compare(a: &CompareArgs, output: Option<&Path>) -> Result<Value, CliError
         let d = three_amp[k].amplitude;
         (d > 0.0).then(|| ten_amp[k].amplitude / d)
     };
-    let report = json!({
-        "excitation": {
-            "speed_kmh": a.speed_kmh,
-            "speed_mps": sine.speed_mps(),
-            "frequency_hz": track.frequency_hz(),
-            "amplitude_m": track.amplitude_m(),
-            "wavelength_m": wavelength,
-            "paper_wavelength_m": PAPER_WAVELENGTH_M,
-            "wavelength_note": "L_r = v / f; the paper prints 28.74 m for 250 km/h and 2.5 Hz",
-            "in_phase": a.in_phase,
-            "wheelset_distances_m": sine.distances_m(),
-            "phase_lags_rad": beta,
-            "bogie_input": match a.bogie_input {
+    let report = ReportJson {
+        excitation: ExcitationJson {
+            speed_kmh: a.speed_kmh,
+            speed_mps: sine.speed_mps(),
+            frequency_hz: track.frequency_hz(),
+            amplitude_m: track.amplitude_m(),
+            wavelength_m: wavelength,
+            paper_wavelength_m: PAPER_WAVELENGTH_M,
+            wavelength_note: "L_r = v / f; the paper prints 28.74 m for 250 km/h and 2.5 Hz",
+            in_phase: a.in_phase,
+            wheelset_distances_m: sine.distances_m(),
+            phase_lags_rad: beta,
+            bogie_input: match a.bogie_input {
                 BogieInput::Paper => "paper: z0 = A0 cos(w t)",
                 BogieInput::WheelsetMean => "wheelset-mean: z0 = (z_t1 + z_t2) / 2",
             },
-            "three_dof_input_amplitude_m": z0.amplitude,
+            three_dof_input_amplitude_m: z0.amplitude,
         },
-        "run": {
-            "integrator": "rk4",
-            "dt_s": dt,
-            "duration_s": duration,
-            "initial_state": "theta_c = 1e-4 rad, all others 0, in both models",
-            "steady_window_periods": a.periods,
-            "steady_window_s": [window.0, window.1],
-            "amplitude": "half the peak-to-peak range over the steady window",
-            "trend": "amplitude over the steady window / over the same number of periods before it",
+        run: RunJson {
+            integrator: "rk4",
+            dt_s: dt,
+            duration_s: duration,
+            initial_state: "theta_c = 1e-4 rad, all others 0, in both models",
+            steady_window_periods: a.periods,
+            steady_window_s: [window.0, window.1],
+            amplitude: "half the peak-to-peak range over the steady window",
+            trend: "amplitude over the steady window / over the same number of periods before it",
         },
-        "preset": a.preset,
-        "three_dof": {
-            "modes": modes_json(&three)?,
-            "car_body_bounce_m": amp_json(&three_amp[0]),
-            "car_body_lateral_m": amp_json(&three_amp[1]),
-            "car_body_roll_rad": amp_json(&three_amp[2]),
-            "bogie_bounce_m": z0.amplitude,
-            "mean_air_spring_deflection_m": amp_json(&mod3),
-            "bogie_phase_difference_deg": 0.0,
+        preset: &a.preset,
+        three_dof: ThreeDofJson {
+            modes: modes_json(&three)?,
+            car_body_bounce_m: three_amp[0],
+            car_body_lateral_m: three_amp[1],
+            car_body_roll_rad: three_amp[2],
+            bogie_bounce_m: z0.amplitude,
+            mean_air_spring_deflection_m: mod3,
+            bogie_phase_difference_deg: 0.0,
         },
-        "ten_dof": {
-            "modes": modes_json(&ten)?,
-            "car_body_bounce_m": amp_json(&ten_amp[0]),
-            "car_body_lateral_m": amp_json(&ten_amp[1]),
-            "car_body_roll_rad": amp_json(&ten_amp[2]),
-            "car_body_pitch_rad": amp_json(&ten_amp[3]),
-            "bogie_1_bounce_m": amp_json(&ten_amp[4]),
-            "bogie_2_bounce_m": amp_json(&ten_amp[5]),
-            "mean_air_spring_deflection_m": amp_json(&mod10),
-            "bogie_1_fundamental_m": a1,
-            "bogie_2_fundamental_m": a2,
-            "bogie_2_lag_behind_bogie_1_deg": lag_deg,
-            "track_lag_of_wheelset_3_deg": wrap_deg(beta[2]),
+        ten_dof: TenDofJson {
+            modes: modes_json(&ten)?,
+            car_body_bounce_m: ten_amp[0],
+            car_body_lateral_m: ten_amp[1],
+            car_body_roll_rad: ten_amp[2],
+            car_body_pitch_rad: ten_amp[3],
+            bogie_1_bounce_m: ten_amp[4],
+            bogie_2_bounce_m: ten_amp[5],
+            mean_air_spring_deflection_m: mod10,
+            bogie_1_fundamental_m: a1,
+            bogie_2_fundamental_m: a2,
+            bogie_2_lag_behind_bogie_1_deg: lag_deg,
+            track_lag_of_wheelset_3_deg: wrap_deg(beta[2]),
         },
-        "ten_over_three": {
-            "car_body_bounce": ratio(0),
-            "car_body_lateral": ratio(1),
-            "car_body_roll": ratio(2),
-            "mean_air_spring_deflection": (mod3.amplitude > 0.0).then(|| mod10.amplitude / mod3.amplitude),
+        ten_over_three: TenOverThreeJson {
+            car_body_bounce: ratio(0),
+            car_body_lateral: ratio(1),
+            car_body_roll: ratio(2),
+            mean_air_spring_deflection: (mod3.amplitude > 0.0)
+                .then(|| mod10.amplitude / mod3.amplitude),
         },
-    });
+    };
 
     if let Some(dir) = output {
         std::fs::create_dir_all(dir)
             .map_err(|e| CliError::Failed(format!("cannot create `{}`: {e}", dir.display())))?;
-        write_text(&dir.join("compare.json"), &json_string(&report)?)?;
+        write_text(&dir.join("compare.json"), &json_text(&report)?)?;
         write_csv(&r3, a.every, &dir.join("three_dof.csv"))?;
         write_csv(&r10, a.every, &dir.join("ten_dof.csv"))?;
         let panels = Fig11 {
@@ -517,14 +613,7 @@ pub fn compare(a: &CompareArgs, output: Option<&Path>) -> Result<Value, CliError
         };
         write_fig11(dir, &panels)?;
     }
-    Ok(report)
-}
-
-fn json_string(v: &Value) -> Result<String, CliError> {
-    let mut s = serde_json::to_string_pretty(v)
-        .map_err(|e| CliError::Failed(format!("cannot format JSON: {e}")))?;
-    s.push('\n');
-    Ok(s)
+    serde_json::to_value(&report).map_err(|e| CliError::Failed(format!("cannot format JSON: {e}")))
 }
 
 fn write_text(path: &Path, text: &str) -> Result<(), CliError> {
