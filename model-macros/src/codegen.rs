@@ -150,6 +150,8 @@ struct Emitter<'a> {
     bound: HashSet<Id>,
     /// Whether each node depends on parameters alone.
     param: Vec<bool>,
+    /// Each node's latency estimate (see [`latency_depths`]).
+    depth: Vec<u32>,
 }
 
 impl Emitter<'_> {
@@ -162,6 +164,15 @@ impl Emitter<'_> {
         self.expr(id)
     }
 
+    /// The terms of a sum or the factors of a product in the order they
+    /// are written: shallowest first (stable), so that the deepest,
+    /// which is ready last, enters the left-to-right chain last.
+    fn by_depth(&self, ids: &[Id]) -> Vec<Id> {
+        let mut v = ids.to_vec();
+        v.sort_by_key(|i| self.depth[i.0 as usize]);
+        v
+    }
+
     fn expr(&self, id: Id) -> TokenStream {
         match self.a.node(id) {
             Node::Const(b) => number(f64::from_bits(*b)),
@@ -171,7 +182,7 @@ impl Emitter<'_> {
             }
             Node::Add(ts) => {
                 let mut out = TokenStream::new();
-                for (k, t) in ts.iter().enumerate() {
+                for (k, t) in self.by_depth(ts).iter().enumerate() {
                     let (neg, body) = self.signed_term(*t);
                     match (k, neg) {
                         (0, false) => out.extend(body),
@@ -233,7 +244,7 @@ impl Emitter<'_> {
         let mut coef = 1.0;
         let mut num = Vec::new();
         let mut den = Vec::new();
-        for &f in fs {
+        for &f in &self.by_depth(fs) {
             match self.a.node(f) {
                 Node::Const(b) => coef *= f64::from_bits(*b),
                 Node::Pow(b, e)
@@ -282,6 +293,56 @@ fn join_mul(parts: Vec<TokenStream>) -> TokenStream {
         out.extend(p);
     }
     quote!((#out))
+}
+
+/// Latency of each node in floating-point operations on the path from
+/// the state and inputs, as the emitted code evaluates it: a node of
+/// parameters alone costs nothing (it is hoisted out of an integrator's
+/// loop), a sum or product is a left-to-right chain over its operands in
+/// order of depth (each link one operation after the later of its
+/// operands), a division or a function several. Floating-point addition
+/// and multiplication are not associative, so the compiler keeps the
+/// written order: writing the deepest operand last shortens the chain
+/// that one right-hand side evaluation waits on, and an RK4 step waits
+/// on four in sequence.
+fn latency_depths(a: &Arena, param: &[bool]) -> Vec<u32> {
+    const DIV: u32 = 4;
+    const FUNC: u32 = 8;
+    let mut depth: Vec<u32> = Vec::with_capacity(a.len());
+    for i in 0..a.len() {
+        let n = Id(i as u32);
+        let d = if param[i] {
+            0
+        } else {
+            let chain = |ids: &[Id], depth: &[u32]| {
+                let mut ds: Vec<u32> = ids.iter().map(|c| depth[c.0 as usize]).collect();
+                ds.sort_unstable();
+                let mut it = ds.into_iter();
+                let first = it.next().unwrap_or(0);
+                it.fold(first, |acc, d| acc.max(d) + 1)
+            };
+            match a.node(n) {
+                Node::Const(_) | Node::Var(_) => 0,
+                Node::Add(ts) | Node::Mul(ts) => chain(ts, &depth),
+                Node::Pow(b, e) => {
+                    let b = depth[b.0 as usize];
+                    let k = e.unsigned_abs();
+                    let mul = match k {
+                        0 | 1 => 0,
+                        2 => 1,
+                        3 => 2,
+                        _ => FUNC,
+                    };
+                    b + mul + if *e < 0 { DIV } else { 0 }
+                }
+                Node::PowF(b, e) => depth[b.0 as usize].max(depth[e.0 as usize]) + FUNC,
+                Node::Func(Func::Abs | Func::Signum, x) => depth[x.0 as usize] + 1,
+                Node::Func(_, x) => depth[x.0 as usize] + FUNC,
+            }
+        };
+        depth.push(d);
+    }
+    depth
 }
 
 /// The nodes reachable from `roots`, each after its children and a
@@ -370,11 +431,14 @@ fn block(a: &Arena, names: &Names<'_>, outputs: &[Id]) -> (TokenStream, Vec<Toke
     for v in vars {
         loads.extend(names.load(v));
     }
+    let param = param_flags(a);
+    let depth = latency_depths(a, &param);
     let em = Emitter {
         a,
         names,
         bound,
-        param: param_flags(a),
+        param,
+        depth,
     };
     let mut lets = TokenStream::new();
     let mut done = HashSet::new();
