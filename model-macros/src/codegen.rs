@@ -309,9 +309,9 @@ fn latency_depths(a: &Arena, param: &[bool]) -> Vec<u32> {
     const DIV: u32 = 4;
     const FUNC: u32 = 8;
     let mut depth: Vec<u32> = Vec::with_capacity(a.len());
-    for i in 0..a.len() {
+    for (i, &parameter_only) in param.iter().enumerate().take(a.len()) {
         let n = Id(i as u32);
-        let d = if param[i] {
+        let d = if parameter_only {
             0
         } else {
             let chain = |ids: &[Id], depth: &[u32]| {
