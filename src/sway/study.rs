@@ -129,21 +129,50 @@ pub(super) fn study_point(
         request.frequency_hz = f;
         threshold(&model, &request)
     })();
-    match result {
-        Ok(r) => {
-            point.threshold_amplitude_m = r.threshold_amplitude_m;
-            point.no_threshold_below_m = match r.outcome {
-                Outcome::StableUpToMax => Some(template.amplitude_max_m),
-                Outcome::BounceUnstable => r.bracket_m.map(|b| b[1]),
-                _ => None,
-            };
-            point.outcome = r.outcome.name().into();
-            (point.orbit_residual, point.orbit_relative_residual) = orbit_residuals(&r);
-            point.reason = r.reason;
-        }
-        Err(e) => point.reason = Some(e.to_string()),
-    }
+    let o = PointOutcome::of(result, template);
+    point.threshold_amplitude_m = o.threshold;
+    point.no_threshold_below_m = o.no_threshold_below;
+    point.outcome = o.outcome;
+    point.reason = o.reason;
+    (point.orbit_residual, point.orbit_relative_residual) = o.residuals;
     point
+}
+
+/// What a study point records of its threshold run: the threshold, the
+/// amplitude below which there is none (stable up to the maximum, or
+/// bounce-unstable first), the outcome's name, the reason and the orbit
+/// residuals; a run that failed records `failed` and its error.
+struct PointOutcome {
+    threshold: Option<f64>,
+    no_threshold_below: Option<f64>,
+    outcome: String,
+    reason: Option<String>,
+    residuals: (Option<f64>, Option<f64>),
+}
+
+impl PointOutcome {
+    fn of(result: Result<ThresholdReport, SwayError>, template: &ThresholdRequest) -> Self {
+        match result {
+            Ok(r) => Self {
+                threshold: r.threshold_amplitude_m,
+                no_threshold_below: match r.outcome {
+                    Outcome::StableUpToMax => Some(template.amplitude_max_m),
+                    Outcome::BounceUnstable => r.bracket_m.map(|b| b[1]),
+                    _ => None,
+                },
+                outcome: r.outcome.name().into(),
+                residuals: orbit_residuals(&r),
+                reason: r.reason,
+            },
+            Err(e) => Self {
+                threshold: None,
+                no_threshold_below: None,
+                outcome: "failed".into(),
+                reason: Some(e.to_string()),
+                residuals: (None, None),
+            },
+        }
+    }
 }
 
 /// The orbit residuals of a Floquet threshold (`None` for the other
@@ -281,20 +310,12 @@ where
             request.frequency_hz = f;
             generic_threshold(&model, input, &request)
         })();
-        match result {
-            Ok(r) => {
-                point.threshold_amplitude = r.threshold_amplitude_m;
-                point.no_threshold_below = match r.outcome {
-                    Outcome::StableUpToMax => Some(template.amplitude_max_m),
-                    Outcome::BounceUnstable => r.bracket_m.map(|b| b[1]),
-                    _ => None,
-                };
-                point.outcome = r.outcome.name().into();
-                (point.orbit_residual, point.orbit_relative_residual) = orbit_residuals(&r);
-                point.reason = r.reason;
-            }
-            Err(e) => point.reason = Some(e.to_string()),
-        }
+        let o = PointOutcome::of(result, template);
+        point.threshold_amplitude = o.threshold;
+        point.no_threshold_below = o.no_threshold_below;
+        point.outcome = o.outcome;
+        point.reason = o.reason;
+        (point.orbit_residual, point.orbit_relative_residual) = o.residuals;
         point
     }))
 }
