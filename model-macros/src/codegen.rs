@@ -1119,3 +1119,35 @@ pub fn fallback(
         None => errors,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Depths counted by hand: `s = x y` is one product after the state;
+    /// `s (s + x)` waits on the sum (2), then multiplies (3); the sum
+    /// `y + p x + s (s + x)`, written shallowest first, has `y + p x`
+    /// ready at 2 and adds the deepest term last, at 4. Nodes of
+    /// parameters alone (`p q`, `1 / (p q)`) cost nothing.
+    #[test]
+    fn latency_depths_follow_the_written_chains() {
+        let mut a = Arena::new();
+        let x = a.var(Var::Q(0));
+        let y = a.var(Var::Qd(0));
+        let p = a.var(Var::P(0));
+        let q = a.var(Var::P(1));
+        let s = a.mul(&[x, y]);
+        let sx = a.add(&[s, x]);
+        let t = a.mul(&[s, sx]);
+        let px = a.mul(&[p, x]);
+        let sum = a.add(&[t, px, y]);
+        let pq = a.mul(&[p, q]);
+        let inv = a.pow(pq, -1);
+        let param = param_flags(&a);
+        let d = latency_depths(&a, &param);
+        let at = |i: Id| d[i.0 as usize];
+        assert_eq!((at(x), at(p), at(pq), at(inv)), (0, 0, 0, 0));
+        assert_eq!((at(s), at(sx), at(t), at(px)), (1, 2, 3, 1));
+        assert_eq!(at(sum), 4);
+    }
+}
