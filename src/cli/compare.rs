@@ -207,13 +207,19 @@ pub fn wrap_deg(x: f64) -> f64 {
     }
 }
 
-/// The steady amplitude and its trend of a column: an
-/// `{"amplitude", "trend"}` object of the report, the trend `null` where
-/// it is not measured.
-#[derive(Debug, Clone, Copy, Serialize)]
-struct Measured {
-    amplitude: f64,
-    trend: Option<f64>,
+/// The steady amplitude and its trend of one response of a model: an
+/// `{"amplitude", "trend"}` object of the report.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[non_exhaustive]
+pub struct Measured {
+    /// Half the peak-to-peak range over the steady window, in the unit
+    /// of the response (m or rad, as the field holding it says).
+    pub amplitude: f64,
+    /// The amplitude over the steady window divided by the same over as
+    /// many periods just before it (dimensionless; above 1: growing);
+    /// `None` (`null`) where the run is too short for the earlier window
+    /// or the earlier amplitude is below 1e-15 (rounding noise).
+    pub trend: Option<f64>,
 }
 
 fn measure(t: &[f64], x: &[f64], window: (f64, f64), before: Option<(f64, f64)>) -> Measured {
@@ -248,22 +254,33 @@ where
     Ok(Rk4::new(dt).integrate(model, exc, 0.0, x0, duration)?)
 }
 
-/// The modal summary of a model in the report: car body bounce and sway
-/// frequencies, `null` where the model has no such mode.
-#[derive(Debug, Serialize)]
-struct ModesJson {
-    car_body_bounce_hz: Option<f64>,
-    lower_centre_sway_hz: Option<f64>,
-    upper_centre_sway_hz: Option<f64>,
-    bounce_over_lower_sway: Option<f64>,
-    twice_lower_sway_hz: Option<f64>,
-    twice_upper_sway_hz: Option<f64>,
+/// The modal summary of a model in the report (the `modes` object):
+/// car body bounce and sway frequencies at rest, `None` (`null`) where
+/// the model has no such mode.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
+pub struct CompareModes {
+    /// Frequency of the car body bounce mode (Hz).
+    pub car_body_bounce_hz: Option<f64>,
+    /// Frequency of the lower-centre sway mode (Hz).
+    pub lower_centre_sway_hz: Option<f64>,
+    /// Frequency of the upper-centre sway mode (Hz).
+    pub upper_centre_sway_hz: Option<f64>,
+    /// Car body bounce frequency over lower-centre sway frequency
+    /// (dimensionless; near 2: the 2:1 parametric resonance).
+    pub bounce_over_lower_sway: Option<f64>,
+    /// Twice the lower-centre sway frequency (Hz), the centre of its
+    /// principal parametric resonance.
+    pub twice_lower_sway_hz: Option<f64>,
+    /// Twice the upper-centre sway frequency (Hz), the centre of its
+    /// principal parametric resonance.
+    pub twice_upper_sway_hz: Option<f64>,
 }
 
 /// The modal summary of a model: car body bounce and sway frequencies.
-fn modes_json<M, const NQ: usize, const NX: usize, const NU: usize>(
+fn modes<M, const NQ: usize, const NX: usize, const NU: usize>(
     model: &M,
-) -> Result<ModesJson, CliError>
+) -> Result<CompareModes, CliError>
 where
     M: Model<NQ, NX, NU>,
 {
@@ -279,7 +296,7 @@ where
         .map(|m| m.frequency_hz)
         .next();
     let (bounce, lower) = car_body_bounce_and_lower_sway_hz(&modal).unzip();
-    Ok(ModesJson {
+    Ok(CompareModes {
         car_body_bounce_hz: bounce,
         lower_centre_sway_hz: lower,
         upper_centre_sway_hz: upper,
@@ -291,84 +308,151 @@ where
 
 /// The `excitation` object of the report: the track, and the 3-DOF's
 /// input derived from it.
-#[derive(Debug, Serialize)]
-struct ExcitationJson {
-    speed_kmh: f64,
-    speed_mps: Option<f64>,
-    frequency_hz: f64,
-    amplitude_m: f64,
-    wavelength_m: f64,
-    paper_wavelength_m: f64,
-    wavelength_note: &'static str,
-    in_phase: bool,
-    wheelset_distances_m: [f64; 4],
-    phase_lags_rad: [f64; 4],
-    bogie_input: &'static str,
-    three_dof_input_amplitude_m: f64,
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
+pub struct CompareExcitation {
+    /// Vehicle speed v (km/h), as given.
+    pub speed_kmh: f64,
+    /// Vehicle speed v (m/s).
+    pub speed_mps: Option<f64>,
+    /// Excitation frequency f (Hz).
+    pub frequency_hz: f64,
+    /// Track amplitude A0 (m).
+    pub amplitude_m: f64,
+    /// Track wavelength L_r = v / f (m) of the sinusoidal track, also
+    /// with `in_phase`.
+    pub wavelength_m: f64,
+    /// The wavelength the paper prints for 250 km/h and 2.5 Hz (m).
+    pub paper_wavelength_m: f64,
+    /// How the wavelength relates to the paper's (text).
+    pub wavelength_note: String,
+    /// Whether both models ran on the in-phase limit (no wheelset lags).
+    pub in_phase: bool,
+    /// Distances of the four wheelsets from the first (m).
+    pub wheelset_distances_m: [f64; 4],
+    /// Phase lags beta_k of the four wheelsets behind the first (rad)
+    /// (all 0 with `in_phase`).
+    pub phase_lags_rad: [f64; 4],
+    /// How the 3-DOF's bogie frame bounce z0 is derived from the track
+    /// (text: the `--bogie-input` value and its formula).
+    pub bogie_input: String,
+    /// Amplitude of the 3-DOF's bogie frame bounce input z0 (m).
+    pub three_dof_input_amplitude_m: f64,
 }
 
 /// The `run` object of the report: the integration and the steady window.
-#[derive(Debug, Serialize)]
-struct RunJson {
-    integrator: &'static str,
-    dt_s: f64,
-    duration_s: f64,
-    initial_state: &'static str,
-    steady_window_periods: usize,
-    steady_window_s: [f64; 2],
-    amplitude: &'static str,
-    trend: &'static str,
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
+pub struct CompareRun {
+    /// The integrator (`rk4`).
+    pub integrator: String,
+    /// Time step (s).
+    pub dt_s: f64,
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// The initial state of both models (text).
+    pub initial_state: String,
+    /// Number of excitation periods in the steady window.
+    pub steady_window_periods: usize,
+    /// Start and end of the steady window (s).
+    pub steady_window_s: [f64; 2],
+    /// How the amplitudes are measured (text).
+    pub amplitude: String,
+    /// How the trends are measured (text).
+    pub trend: String,
 }
 
-/// The `three_dof` object of the report.
-#[derive(Debug, Serialize)]
-struct ThreeDofJson {
-    modes: ModesJson,
-    car_body_bounce_m: Measured,
-    car_body_lateral_m: Measured,
-    car_body_roll_rad: Measured,
-    bogie_bounce_m: f64,
-    mean_air_spring_deflection_m: Measured,
-    bogie_phase_difference_deg: f64,
+/// The `three_dof` object of the report: the 3-DOF's modes and steady
+/// response.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
+pub struct ThreeDofSummary {
+    /// Modes at rest.
+    pub modes: CompareModes,
+    /// Car body bounce z_c (m).
+    pub car_body_bounce_m: Measured,
+    /// Car body lateral displacement y_c (m).
+    pub car_body_lateral_m: Measured,
+    /// Car body roll theta_c (rad).
+    pub car_body_roll_rad: Measured,
+    /// Amplitude of the bogie frame bounce, the input z0 (m).
+    pub bogie_bounce_m: f64,
+    /// Mean air spring deflection z_c - z0 (m), which modulates the roll
+    /// stiffness.
+    pub mean_air_spring_deflection_m: Measured,
+    /// Phase difference between the bogies (deg): 0, the model has one
+    /// input.
+    pub bogie_phase_difference_deg: f64,
 }
 
-/// The `ten_dof` object of the report.
-#[derive(Debug, Serialize)]
-struct TenDofJson {
-    modes: ModesJson,
-    car_body_bounce_m: Measured,
-    car_body_lateral_m: Measured,
-    car_body_roll_rad: Measured,
-    car_body_pitch_rad: Measured,
-    bogie_1_bounce_m: Measured,
-    bogie_2_bounce_m: Measured,
-    mean_air_spring_deflection_m: Measured,
-    bogie_1_fundamental_m: f64,
-    bogie_2_fundamental_m: f64,
-    bogie_2_lag_behind_bogie_1_deg: f64,
-    track_lag_of_wheelset_3_deg: f64,
+/// The `ten_dof` object of the report: the 10-DOF's modes and steady
+/// response.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
+pub struct TenDofSummary {
+    /// Modes at rest.
+    pub modes: CompareModes,
+    /// Car body bounce z_c (m).
+    pub car_body_bounce_m: Measured,
+    /// Car body lateral displacement y_c (m).
+    pub car_body_lateral_m: Measured,
+    /// Car body roll theta_c (rad).
+    pub car_body_roll_rad: Measured,
+    /// Car body pitch phi_c (rad).
+    pub car_body_pitch_rad: Measured,
+    /// Bounce of bogie frame 1 z_b1 (m).
+    pub bogie_1_bounce_m: Measured,
+    /// Bounce of bogie frame 2 z_b2 (m).
+    pub bogie_2_bounce_m: Measured,
+    /// Mean air spring deflection z_c - (z_b1 + z_b2) / 2 (m), which
+    /// modulates the roll stiffness.
+    pub mean_air_spring_deflection_m: Measured,
+    /// Amplitude of the fundamental of z_b1 at the excitation frequency
+    /// over the steady window (m).
+    pub bogie_1_fundamental_m: f64,
+    /// Amplitude of the fundamental of z_b2 at the excitation frequency
+    /// over the steady window (m).
+    pub bogie_2_fundamental_m: f64,
+    /// Phase lag of the fundamental of z_b2 behind that of z_b1 (deg),
+    /// in [0, 360).
+    pub bogie_2_lag_behind_bogie_1_deg: f64,
+    /// Phase lag of the track under wheelset 3 behind wheelset 1 (deg),
+    /// in [0, 360).
+    pub track_lag_of_wheelset_3_deg: f64,
 }
 
 /// The `ten_over_three` object of the report: 10-DOF over 3-DOF steady
-/// amplitudes, `null` where the 3-DOF's is zero.
-#[derive(Debug, Serialize)]
-struct TenOverThreeJson {
-    car_body_bounce: Option<f64>,
-    car_body_lateral: Option<f64>,
-    car_body_roll: Option<f64>,
-    mean_air_spring_deflection: Option<f64>,
+/// amplitudes (dimensionless), `None` (`null`) where the 3-DOF's is zero.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
+pub struct TenOverThree {
+    /// Ratio of the car body bounce amplitudes.
+    pub car_body_bounce: Option<f64>,
+    /// Ratio of the car body lateral amplitudes.
+    pub car_body_lateral: Option<f64>,
+    /// Ratio of the car body roll amplitudes.
+    pub car_body_roll: Option<f64>,
+    /// Ratio of the mean air spring deflection amplitudes.
+    pub mean_air_spring_deflection: Option<f64>,
 }
 
 /// The report of `compare` (`compare.json`, and stdout with `--format
-/// json`).
-#[derive(Debug, Serialize)]
-struct ReportJson<'a> {
-    excitation: ExcitationJson,
-    run: RunJson,
-    preset: &'a str,
-    three_dof: ThreeDofJson,
-    ten_dof: TenDofJson,
-    ten_over_three: TenOverThreeJson,
+/// json`); the JSON keys are the field names, in this order.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
+pub struct CompareReport {
+    /// The track excitation and the 3-DOF's input.
+    pub excitation: CompareExcitation,
+    /// The integration and the steady window.
+    pub run: CompareRun,
+    /// The parameter preset of both models (`paper` or `tuned`).
+    pub preset: String,
+    /// The 3-DOF's modes and steady response.
+    pub three_dof: ThreeDofSummary,
+    /// The 10-DOF's modes and steady response.
+    pub ten_dof: TenDofSummary,
+    /// 10-DOF over 3-DOF steady amplitudes.
+    pub ten_over_three: TenOverThree,
 }
 
 impl CompareArgs {
@@ -409,7 +493,7 @@ impl CompareArgs {
 /// # Errors
 /// [`CliError`] for bad settings or a failed run.
 pub fn run(a: &CompareArgs) -> Result<(), CliError> {
-    let report = compare(a, a.output.as_deref())?;
+    let report = compare_report(a, a.output.as_deref())?;
     let text = match a.format {
         CompareFormat::Json => json_text(&report)?,
         CompareFormat::Text => table(&report),
@@ -418,12 +502,24 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
 }
 
 /// Runs both models under the same excitation, writes the files into
-/// `output` when given, and returns the report (the JSON of
+/// `output` when given, and returns the report as JSON (that of
 /// `--format json`).
 ///
 /// # Errors
 /// [`CliError`] for bad settings or a failed run.
+#[deprecated(note = "use compare_report: the typed report")]
 pub fn compare(a: &CompareArgs, output: Option<&Path>) -> Result<Value, CliError> {
+    let report = compare_report(a, output)?;
+    serde_json::to_value(&report).map_err(|e| CliError::Failed(format!("cannot format JSON: {e}")))
+}
+
+/// Runs both models under the same excitation, writes the files into
+/// `output` when given, and returns the report (whose JSON is that of
+/// `--format json` and `compare.json`).
+///
+/// # Errors
+/// [`CliError`] for bad settings or a failed run.
+pub fn compare_report(a: &CompareArgs, output: Option<&Path>) -> Result<CompareReport, CliError> {
     let duration = positive("--duration-s", a.duration_s)?;
     let dt = positive("--dt-s", a.dt_s)?;
     let steps = time_steps("--duration-s", duration, "--dt-s", dt)?;
@@ -531,37 +627,39 @@ pub fn compare(a: &CompareArgs, output: Option<&Path>) -> Result<Value, CliError
         let d = three_amp[k].amplitude;
         (d > 0.0).then(|| ten_amp[k].amplitude / d)
     };
-    let report = ReportJson {
-        excitation: ExcitationJson {
+    let report = CompareReport {
+        excitation: CompareExcitation {
             speed_kmh: a.speed_kmh,
             speed_mps: sine.speed_mps(),
             frequency_hz: track.frequency_hz(),
             amplitude_m: track.amplitude_m(),
             wavelength_m: wavelength,
             paper_wavelength_m: PAPER_WAVELENGTH_M,
-            wavelength_note: "L_r = v / f; the paper prints 28.74 m for 250 km/h and 2.5 Hz",
+            wavelength_note: "L_r = v / f; the paper prints 28.74 m for 250 km/h and 2.5 Hz".into(),
             in_phase: a.in_phase,
             wheelset_distances_m: sine.distances_m(),
             phase_lags_rad: beta,
             bogie_input: match a.bogie_input {
                 BogieInput::Paper => "paper: z0 = A0 cos(w t)",
                 BogieInput::WheelsetMean => "wheelset-mean: z0 = (z_t1 + z_t2) / 2",
-            },
+            }
+            .into(),
             three_dof_input_amplitude_m: z0.amplitude,
         },
-        run: RunJson {
-            integrator: "rk4",
+        run: CompareRun {
+            integrator: "rk4".into(),
             dt_s: dt,
             duration_s: duration,
-            initial_state: "theta_c = 1e-4 rad, all others 0, in both models",
+            initial_state: "theta_c = 1e-4 rad, all others 0, in both models".into(),
             steady_window_periods: a.periods,
             steady_window_s: [window.0, window.1],
-            amplitude: "half the peak-to-peak range over the steady window",
-            trend: "amplitude over the steady window / over the same number of periods before it",
+            amplitude: "half the peak-to-peak range over the steady window".into(),
+            trend: "amplitude over the steady window / over the same number of periods before it"
+                .into(),
         },
-        preset: &a.preset,
-        three_dof: ThreeDofJson {
-            modes: modes_json(&three)?,
+        preset: a.preset.clone(),
+        three_dof: ThreeDofSummary {
+            modes: modes(&three)?,
             car_body_bounce_m: three_amp[0],
             car_body_lateral_m: three_amp[1],
             car_body_roll_rad: three_amp[2],
@@ -569,8 +667,8 @@ pub fn compare(a: &CompareArgs, output: Option<&Path>) -> Result<Value, CliError
             mean_air_spring_deflection_m: mod3,
             bogie_phase_difference_deg: 0.0,
         },
-        ten_dof: TenDofJson {
-            modes: modes_json(&ten)?,
+        ten_dof: TenDofSummary {
+            modes: modes(&ten)?,
             car_body_bounce_m: ten_amp[0],
             car_body_lateral_m: ten_amp[1],
             car_body_roll_rad: ten_amp[2],
@@ -583,7 +681,7 @@ pub fn compare(a: &CompareArgs, output: Option<&Path>) -> Result<Value, CliError
             bogie_2_lag_behind_bogie_1_deg: lag_deg,
             track_lag_of_wheelset_3_deg: wrap_deg(beta[2]),
         },
-        ten_over_three: TenOverThreeJson {
+        ten_over_three: TenOverThree {
             car_body_bounce: ratio(0),
             car_body_lateral: ratio(1),
             car_body_roll: ratio(2),
@@ -613,7 +711,7 @@ pub fn compare(a: &CompareArgs, output: Option<&Path>) -> Result<Value, CliError
         };
         write_fig11(dir, &panels)?;
     }
-    serde_json::to_value(&report).map_err(|e| CliError::Failed(format!("cannot format JSON: {e}")))
+    Ok(report)
 }
 
 fn write_text(path: &Path, text: &str) -> Result<(), CliError> {
@@ -706,98 +804,102 @@ fn write_fig11(dir: &Path, f: &Fig11<'_>) -> Result<(), CliError> {
     Ok(())
 }
 
+/// A number of the report as the table prints it: scaled, with
+/// `digits` decimals (or in exponent form where those would show only
+/// zeros), `-` for `None` and for non-finite values (which the JSON
+/// writes as `null`).
+fn cell(x: Option<f64>, scale: f64, digits: usize) -> String {
+    x.filter(|x| x.is_finite())
+        .map(|x| {
+            let y = x * scale;
+            // Decayed amplitudes would print as 0.0000.
+            if y != 0.0 && y.abs() < 10f64.powi(-(digits as i32)) {
+                format!("{y:.2e}")
+            } else {
+                format!("{:.*}", digits, y)
+            }
+        })
+        .unwrap_or_else(|| "-".to_owned())
+}
+
 /// The report as a table.
-fn table(r: &Value) -> String {
-    let f = |v: &Value, scale: f64, digits: usize| -> String {
-        v.as_f64()
-            .map(|x| {
-                let y = x * scale;
-                // Decayed amplitudes would print as 0.0000.
-                if y != 0.0 && y.abs() < 10f64.powi(-(digits as i32)) {
-                    format!("{y:.2e}")
-                } else {
-                    format!("{:.*}", digits, y)
-                }
-            })
-            .unwrap_or_else(|| "-".to_owned())
-    };
-    let e = &r["excitation"];
-    let (s3, s10) = (&r["three_dof"], &r["ten_dof"]);
+fn table(r: &CompareReport) -> String {
+    let f = |x: f64, scale: f64, digits: usize| cell(Some(x), scale, digits);
+    let e = &r.excitation;
+    let (s3, s10) = (&r.three_dof, &r.ten_dof);
     let mut out = String::new();
-    let lags: Vec<String> = e["phase_lags_rad"]
-        .as_array()
-        .map(|a| a.iter().map(|b| f(b, 1.0, 4)).collect())
-        .unwrap_or_default();
+    let lags: Vec<String> = e.phase_lags_rad.iter().map(|b| f(*b, 1.0, 4)).collect();
     out.push_str(&format!(
         "3-DOF vs 10-DOF at {} km/h ({} m/s), f = {} Hz, A0 = {} mm, preset `{}`\n",
-        f(&e["speed_kmh"], 1.0, 1),
-        f(&e["speed_mps"], 1.0, 3),
-        f(&e["frequency_hz"], 1.0, 4),
-        f(&e["amplitude_m"], 1e3, 2),
-        r["preset"].as_str().unwrap_or("")
+        f(e.speed_kmh, 1.0, 1),
+        cell(e.speed_mps, 1.0, 3),
+        f(e.frequency_hz, 1.0, 4),
+        f(e.amplitude_m, 1e3, 2),
+        r.preset
     ));
     out.push_str(&format!(
         "wavelength L_r = v / f = {} m (the paper prints {} m); phase lags beta = [{}] rad\n",
-        f(&e["wavelength_m"], 1.0, 3),
-        f(&e["paper_wavelength_m"], 1.0, 2),
+        f(e.wavelength_m, 1.0, 3),
+        f(e.paper_wavelength_m, 1.0, 2),
         lags.join(", ")
     ));
-    if e["in_phase"].as_bool() == Some(true) {
+    if e.in_phase {
         out.push_str("both models driven IN PHASE (no wheelset lags) at this frequency\n");
     }
     out.push_str(&format!(
         "3-DOF bogie input: {} (amplitude {} mm)\n",
-        e["bogie_input"].as_str().unwrap_or(""),
-        f(&e["three_dof_input_amplitude_m"], 1e3, 3)
+        e.bogie_input,
+        f(e.three_dof_input_amplitude_m, 1e3, 3)
     ));
-    let run = &r["run"];
+    let run = &r.run;
     out.push_str(&format!(
         "initial roll theta_c = 1e-4 rad in both; amplitudes: half peak-to-peak over the last {} periods \
          (t in [{}, {}] s); trend: / the {} periods before\n\n",
-        run["steady_window_periods"],
-        f(&run["steady_window_s"][0], 1.0, 3),
-        f(&run["steady_window_s"][1], 1.0, 3),
-        run["steady_window_periods"],
+        run.steady_window_periods,
+        f(run.steady_window_s[0], 1.0, 3),
+        f(run.steady_window_s[1], 1.0, 3),
+        run.steady_window_periods,
     ));
     out.push_str(&format!(
         "{:<30} {:>12} {:>8} {:>12} {:>8} {:>9}\n",
         "", "3-DOF", "trend", "10-DOF", "trend", "10/3"
     ));
-    let rows: [(&str, &str, f64, &str); 4] = [
+    let ratios = &r.ten_over_three;
+    let rows: [(&str, Measured, Measured, Option<f64>); 4] = [
         (
             "car body bounce z_c [mm]",
-            "car_body_bounce_m",
-            1e3,
-            "car_body_bounce",
+            s3.car_body_bounce_m,
+            s10.car_body_bounce_m,
+            ratios.car_body_bounce,
         ),
         (
             "car body lateral y_c [mm]",
-            "car_body_lateral_m",
-            1e3,
-            "car_body_lateral",
+            s3.car_body_lateral_m,
+            s10.car_body_lateral_m,
+            ratios.car_body_lateral,
         ),
         (
             "car body roll theta_c [mrad]",
-            "car_body_roll_rad",
-            1e3,
-            "car_body_roll",
+            s3.car_body_roll_rad,
+            s10.car_body_roll_rad,
+            ratios.car_body_roll,
         ),
         (
             "mean air spring deflection [mm]",
-            "mean_air_spring_deflection_m",
-            1e3,
-            "mean_air_spring_deflection",
+            s3.mean_air_spring_deflection_m,
+            s10.mean_air_spring_deflection_m,
+            ratios.mean_air_spring_deflection,
         ),
     ];
-    for (label, key, scale, rkey) in rows {
+    for (label, m3, m10, ratio) in rows {
         out.push_str(&format!(
             "{:<30} {:>12} {:>8} {:>12} {:>8} {:>9}\n",
             label,
-            f(&s3[key]["amplitude"], scale, 4),
-            f(&s3[key]["trend"], 1.0, 3),
-            f(&s10[key]["amplitude"], scale, 4),
-            f(&s10[key]["trend"], 1.0, 3),
-            f(&r["ten_over_three"][rkey], 1.0, 3),
+            f(m3.amplitude, 1e3, 4),
+            cell(m3.trend, 1.0, 3),
+            f(m10.amplitude, 1e3, 4),
+            cell(m10.trend, 1.0, 3),
+            cell(ratio, 1.0, 3),
         ));
     }
     out.push_str(&format!(
@@ -805,20 +907,20 @@ fn table(r: &Value) -> String {
         "car body pitch phi_c [mrad]",
         "-",
         "",
-        f(&s10["car_body_pitch_rad"]["amplitude"], 1e3, 4),
-        f(&s10["car_body_pitch_rad"]["trend"], 1.0, 3),
+        f(s10.car_body_pitch_rad.amplitude, 1e3, 4),
+        cell(s10.car_body_pitch_rad.trend, 1.0, 3),
     ));
-    for (label, key) in [
-        ("bogie 1 bounce [mm]", "bogie_1_bounce_m"),
-        ("bogie 2 bounce [mm]", "bogie_2_bounce_m"),
+    for (label, m10) in [
+        ("bogie 1 bounce [mm]", s10.bogie_1_bounce_m),
+        ("bogie 2 bounce [mm]", s10.bogie_2_bounce_m),
     ] {
         out.push_str(&format!(
             "{:<30} {:>12} {:>8} {:>12} {:>8}\n",
             label,
-            f(&s3["bogie_bounce_m"], 1e3, 4),
+            f(s3.bogie_bounce_m, 1e3, 4),
             "input",
-            f(&s10[key]["amplitude"], 1e3, 4),
-            f(&s10[key]["trend"], 1.0, 3),
+            f(m10.amplitude, 1e3, 4),
+            cell(m10.trend, 1.0, 3),
         ));
     }
     out.push_str(&format!(
@@ -826,19 +928,18 @@ fn table(r: &Value) -> String {
         "bogie 2 lag behind 1 [deg]",
         "0",
         "",
-        f(&s10["bogie_2_lag_behind_bogie_1_deg"], 1.0, 1),
-        f(&s10["track_lag_of_wheelset_3_deg"], 1.0, 1),
+        f(s10.bogie_2_lag_behind_bogie_1_deg, 1.0, 1),
+        f(s10.track_lag_of_wheelset_3_deg, 1.0, 1),
     ));
-    for (name, s) in [("3-DOF", s3), ("10-DOF", s10)] {
-        let md = &s["modes"];
+    for (name, md) in [("3-DOF", &s3.modes), ("10-DOF", &s10.modes)] {
         out.push_str(&format!(
             "{name:<7} modes: car body bounce {} Hz, lower-centre sway {} Hz (x2 = {}), upper-centre sway {} Hz (x2 = {}); bounce / lower sway = {}\n",
-            f(&md["car_body_bounce_hz"], 1.0, 4),
-            f(&md["lower_centre_sway_hz"], 1.0, 4),
-            f(&md["twice_lower_sway_hz"], 1.0, 4),
-            f(&md["upper_centre_sway_hz"], 1.0, 4),
-            f(&md["twice_upper_sway_hz"], 1.0, 4),
-            f(&md["bounce_over_lower_sway"], 1.0, 4),
+            cell(md.car_body_bounce_hz, 1.0, 4),
+            cell(md.lower_centre_sway_hz, 1.0, 4),
+            cell(md.twice_lower_sway_hz, 1.0, 4),
+            cell(md.upper_centre_sway_hz, 1.0, 4),
+            cell(md.twice_upper_sway_hz, 1.0, 4),
+            cell(md.bounce_over_lower_sway, 1.0, 4),
         ));
     }
     out

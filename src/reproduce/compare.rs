@@ -1,10 +1,8 @@
 //! Sec. 5 and Fig. 11: the 3-DOF against the 10-DOF under the same track
 //! excitation, 250 km/h, 2.5 Hz, 20 mm.
 
-use serde_json::Value;
-
 use super::{sig, Claim, Context, ReproduceError, SectionReport, Status};
-use crate::cli::compare::{compare, CompareArgs};
+use crate::cli::compare::{compare_report, CompareArgs, CompareReport, Measured};
 
 const SECTION: &str = "compare";
 
@@ -19,21 +17,16 @@ struct Case {
     wavelength_m: Option<f64>,
 }
 
-fn get(v: &Value, path: &[&str]) -> Option<f64> {
-    let mut cur = v;
-    for p in path {
-        cur = cur.get(*p)?;
-    }
-    cur.as_f64()
+/// A number of the report for the claims: NaN where it is missing or not
+/// finite (where the report's JSON has `null`).
+fn value(x: Option<f64>) -> f64 {
+    x.filter(|x| x.is_finite()).unwrap_or(f64::NAN)
 }
 
 /// Lateral amplitude (m) and its trend (amplitude over the last window /
 /// over the window before) of a model's report.
-fn lateral(v: &Value, model: &str) -> (f64, f64) {
-    (
-        get(v, &[model, "car_body_lateral_m", "amplitude"]).unwrap_or(f64::NAN),
-        get(v, &[model, "car_body_lateral_m", "trend"]).unwrap_or(f64::NAN),
-    )
+fn lateral(m: &Measured) -> (f64, f64) {
+    (value(Some(m.amplitude)), value(m.trend))
 }
 
 fn excited(trend: f64) -> bool {
@@ -68,7 +61,7 @@ pub fn run(ctx: &Context) -> Result<SectionReport, ReproduceError> {
             wavelength_m: Some(PAPER_WAVELENGTH_M),
         },
     ];
-    let mut reports = Vec::new();
+    let mut reports: Vec<CompareReport> = Vec::new();
     for c in &cases {
         ctx.say(&format!("[reproduce] compare: {} ...", c.dir));
         let args = CompareArgs::new(
@@ -80,7 +73,8 @@ pub fn run(ctx: &Context) -> Result<SectionReport, ReproduceError> {
             c.preset,
         );
         let dir = ctx.out.join(c.dir);
-        let r = compare(&args, Some(&dir)).map_err(|e| ReproduceError::analysis(SECTION, e))?;
+        let r =
+            compare_report(&args, Some(&dir)).map_err(|e| ReproduceError::analysis(SECTION, e))?;
         let mut names: Vec<String> = std::fs::read_dir(&dir)
             .map_err(|source| ReproduceError::Io {
                 path: dir.clone(),
@@ -97,7 +91,7 @@ pub fn run(ctx: &Context) -> Result<SectionReport, ReproduceError> {
         reports.push(r);
     }
 
-    let wavelength = get(&reports[0], &["excitation", "wavelength_m"]).unwrap_or(f64::NAN);
+    let wavelength = value(Some(reports[0].excitation.wavelength_m));
     report.claims.push(Claim {
         id: "wavelength_28_74_m".into(),
         claim: "track wavelength at 250 km/h and 2.5 Hz".into(),
@@ -116,10 +110,10 @@ pub fn run(ctx: &Context) -> Result<SectionReport, ReproduceError> {
 
     for (k, c) in cases.iter().enumerate() {
         let r = &reports[k];
-        let (l3, tr3) = lateral(r, "three_dof");
-        let (l10, tr10) = lateral(r, "ten_dof");
+        let (l3, tr3) = lateral(&r.three_dof.car_body_lateral_m);
+        let (l10, tr10) = lateral(&r.ten_dof.car_body_lateral_m);
         let ok = excited(tr3) && !excited(tr10);
-        let freq = get(r, &["excitation", "frequency_hz"]).unwrap_or(f64::NAN);
+        let freq = value(Some(r.excitation.frequency_hz));
         report.claims.push(Claim {
             id: format!("fig11_lateral_{}", c.dir),
             claim: "3-DOF car body lateral motion excited, 10-DOF lateral motion attenuated (Fig. 11)".into(),
@@ -141,10 +135,9 @@ pub fn run(ctx: &Context) -> Result<SectionReport, ReproduceError> {
             },
             preset: c.preset.into(),
         });
-        let ratio = get(r, &["ten_over_three", "car_body_bounce"]).unwrap_or(f64::NAN);
-        let lag = get(r, &["ten_dof", "bogie_2_lag_behind_bogie_1_deg"]).unwrap_or(f64::NAN);
-        let mod_ratio =
-            get(r, &["ten_over_three", "mean_air_spring_deflection"]).unwrap_or(f64::NAN);
+        let ratio = value(r.ten_over_three.car_body_bounce);
+        let lag = value(Some(r.ten_dof.bogie_2_lag_behind_bogie_1_deg));
+        let mod_ratio = value(r.ten_over_three.mean_air_spring_deflection);
         report.claims.push(Claim {
             id: format!("bounce_attenuation_{}", c.dir),
             claim: "the bogies' phase difference weakens the car body bounce (Sec. 5, Conclusion 3)".into(),

@@ -1,10 +1,15 @@
 //! The measures of `carbody compare` (`carbody::cli::compare`): the
 //! least-squares fit of the fundamental, half the peak-to-peak range, the
-//! wrapped phase, and the wheelset mean as the bogie input.
+//! wrapped phase, and the wheelset mean as the bogie input; the typed
+//! report against its JSON.
 
 use std::f64::consts::PI;
 
-use carbody::cli::compare::{bogie_input, fundamental, half_range, wrap_deg, BogieInput};
+#[allow(deprecated)]
+use carbody::cli::compare::compare;
+use carbody::cli::compare::{
+    bogie_input, compare_report, fundamental, half_range, wrap_deg, BogieInput, CompareArgs,
+};
 use carbody::model_core::{Excitation, WheelsetTrack};
 
 #[test]
@@ -34,4 +39,42 @@ fn the_wheelset_mean_is_the_mean_of_the_two_front_inputs() {
         assert!((r - 0.5 * (s.rate[0] + s.rate[1])).abs() < 1e-13);
     }
     assert_eq!(bogie_input(&tr, BogieInput::Paper).value_rate(0.0).0, 0.02);
+}
+
+#[test]
+fn the_typed_compare_report_is_the_json_report() {
+    let args = CompareArgs::new(250.0, Some(2.5), None, 0.02, 8.0, "paper");
+    let report = compare_report(&args, None).expect("report");
+    #[allow(deprecated)]
+    let value = compare(&args, None).expect("json report");
+    assert_eq!(serde_json::to_value(&report).expect("to_value"), value);
+    let keys: Vec<&str> = value
+        .as_object()
+        .expect("object")
+        .keys()
+        .map(String::as_str)
+        .collect();
+    assert_eq!(
+        keys,
+        [
+            "excitation",
+            "run",
+            "preset",
+            "three_dof",
+            "ten_dof",
+            "ten_over_three"
+        ]
+    );
+    assert_eq!(report.preset, "paper");
+    assert_eq!(report.excitation.frequency_hz, 2.5);
+    assert_eq!(report.run.steady_window_periods, 10);
+    assert_eq!(report.run.steady_window_s, [4.0, 8.0]);
+    let (z3, z10) = (
+        report.three_dof.car_body_bounce_m.amplitude,
+        report.ten_dof.car_body_bounce_m.amplitude,
+    );
+    assert!(z3 > 0.0 && z10 > 0.0, "{z3} {z10}");
+    assert_eq!(report.ten_over_three.car_body_bounce, Some(z10 / z3));
+    assert!(report.three_dof.car_body_lateral_m.trend.is_some());
+    assert!(report.ten_dof.modes.car_body_bounce_hz.is_some());
 }
