@@ -58,9 +58,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use model_core::analysis::{
-    floquet, floquet_from_neighbour, AnalysisError, FloquetOptions, Neighbour,
-};
+use model_core::analysis::{floquet_grid_rows, AnalysisError, FloquetOptions, GridOutcome};
 use model_core::nalgebra::SVector;
 use model_core::number::Shortest;
 use model_core::{Excitation, Harmonic, Model};
@@ -300,12 +298,17 @@ impl ChartOptions {
 /// The Floquet analyses of the grid rows `rows` (in the given order):
 /// `case(row value, column value)` gives a cell's excitation and its
 /// period (s). See the module docs for the warm starts and determinism.
-/// `progress` advances by one per cell.
+/// `progress` advances by one per cell. The analyses are those of
+/// [`floquet_grid_rows`] with the default RK4
+/// ([`FloquetOptions::spectral_rk4`]) and, when
+/// [`ChartOptions::retry_transient_periods`] is above the options'
+/// [`FloquetOptions::transient_periods`], a retry with that transient.
 ///
 /// # Errors
-/// The errors of [`floquet()`] that do not mean an escaping response (of
-/// the first failing row in `rows` order);
-/// [`AnalysisError::InvalidSetting`] for a row index outside the grid.
+/// Those of [`floquet_grid_rows`]: the errors of the Floquet analyses
+/// that do not mean an escaping response (of the first failing row in
+/// `rows` order); [`AnalysisError::InvalidSetting`] for a row index
+/// outside the grid or more than `MAX_CHART_CELLS` cells to compute.
 #[allow(clippy::too_many_arguments)]
 pub fn compute_rows<Mo, E, F, const NQ: usize, const NX: usize, const NU: usize>(
     model: &Mo,
@@ -323,60 +326,39 @@ where
 {
     let fo = &options.floquet;
     let retry = fo.transient_periods(options.retry_transient_periods);
-    model_core::parallel::try_map_slice(rows, |&r| {
-        let row_value = *grid
-            .rows
-            .values
-            .get(r)
-            .ok_or(AnalysisError::InvalidSetting {
-                name: "row",
-                value: r as f64,
-                reason: "outside the grid",
-            })?;
-        // Each cell starts from the previous cell's orbit and
-        // monodromy when it had one, else from `guess` with a transient.
-        let mut neighbour: Option<Neighbour<NX>> = None;
-        let mut cells = Vec::with_capacity(grid.columns.values.len());
-        for &c in &grid.columns.values {
-            let (excitation, period) = case(row_value, c);
-            let mut result = match &neighbour {
-                Some(n) => {
-                    floquet_from_neighbour(model, &excitation, period, n, fo, &fo.spectral_rk4())
-                }
-                None => floquet(model, &excitation, period, guess, fo),
-            };
-            if matches!(&result, Err(e) if e.is_escape())
-                && options.retry_transient_periods > fo.transient_periods
-            {
-                let again = floquet(model, &excitation, period, guess, &retry);
-                if again.is_ok() {
-                    result = again;
-                }
-            }
-            let cell = match result {
-                Ok(f) => {
-                    neighbour = Some(match &neighbour {
-                        Some(n) => n.then(&f),
-                        None => Neighbour::of(&f),
-                    });
-                    CellValue::Periodic {
-                        max_multiplier: f.max_modulus,
-                        growth_rate_per_s: f.growth_rate,
-                    }
-                }
-                Err(e) if e.is_escape() => {
-                    neighbour = None;
-                    CellValue::Escapes {
-                        reason: e.to_string(),
-                    }
-                }
-                Err(e) => return Err(e),
-            };
-            cells.push(cell);
-            progress.inc(1);
-        }
-        Ok(ChartRow { index: r, cells })
-    })
+    let retry = (options.retry_transient_periods > fo.transient_periods).then_some(&retry);
+    let computed = floquet_grid_rows(
+        model,
+        &grid.rows.values,
+        &grid.columns.values,
+        rows,
+        case,
+        guess,
+        fo,
+        &fo.spectral_rk4(),
+        retry,
+        &|| progress.inc(1),
+    )?;
+    Ok(rows
+        .iter()
+        .zip(computed)
+        .map(|(&index, cells)| ChartRow {
+            index,
+            cells: cells
+                .into_iter()
+                .map(|cell| match cell {
+                    GridOutcome::Periodic {
+                        max_modulus,
+                        growth_rate,
+                    } => CellValue::Periodic {
+                        max_multiplier: max_modulus,
+                        growth_rate_per_s: growth_rate,
+                    },
+                    GridOutcome::Escapes { reason } => CellValue::Escapes { reason },
+                })
+                .collect(),
+        })
+        .collect())
 }
 
 /// The CSV text of `rows` (each with all its columns), header first.

@@ -1473,53 +1473,192 @@ where
             });
         }
     }
-    let rows: Vec<Result<Vec<ChartCell>, AnalysisError>> =
-        crate::parallel::map_slice(frequencies_hz, |&f| {
-            // Each cell is continued from the previous one's orbit
-            // (`floquet_from_neighbour`); the first, and any after an
-            // escape, starts from `guess` with a transient.
-            let mut neighbour: Option<Neighbour<NX>> = None;
-            let mut row = Vec::with_capacity(amplitudes.len());
-            for &a in amplitudes {
-                let exc = excitation(f, a);
-                let result = match &neighbour {
-                    Some(n) => floquet_from_neighbour(model, &exc, 1.0 / f, n, options, method),
-                    None => floquet_with(model, &exc, 1.0 / f, guess, options, method),
-                };
-                let outcome = match result {
-                    Ok(analysis) => {
-                        neighbour = Some(match &neighbour {
-                            Some(n) => n.then(&analysis),
-                            None => Neighbour::of(&analysis),
-                        });
-                        CellOutcome::Evaluated {
-                            max_modulus: analysis.max_modulus,
-                        }
-                    }
-                    Err(e) if e.is_escape() => {
-                        neighbour = None;
-                        CellOutcome::Escapes {
-                            reason: e.to_string(),
-                        }
-                    }
-                    Err(e) => return Err(e),
-                };
-                row.push(ChartCell {
+    let rows = floquet_grid_rows(
+        model,
+        frequencies_hz,
+        amplitudes,
+        &(0..frequencies_hz.len()).collect::<Vec<_>>(),
+        |f, a| (excitation(f, a), 1.0 / f),
+        guess,
+        options,
+        method,
+        None,
+        &|| {},
+    )?;
+    let cells = frequencies_hz
+        .iter()
+        .zip(rows)
+        .flat_map(|(&f, row)| {
+            amplitudes
+                .iter()
+                .zip(row)
+                .map(move |(&a, outcome)| ChartCell {
                     frequency_hz: f,
                     amplitude: a,
-                    outcome,
-                });
-            }
-            Ok(row)
-        });
-    let mut cells = Vec::with_capacity(frequencies_hz.len() * amplitudes.len());
-    for row in rows {
-        cells.extend(row?);
-    }
+                    outcome: match outcome {
+                        GridOutcome::Periodic { max_modulus, .. } => {
+                            CellOutcome::Evaluated { max_modulus }
+                        }
+                        GridOutcome::Escapes { reason } => CellOutcome::Escapes { reason },
+                    },
+                })
+        })
+        .collect();
     Ok(StabilityChart {
         frequencies_hz: frequencies_hz.to_vec(),
         amplitudes: amplitudes.to_vec(),
         cells,
+    })
+}
+
+/// What a [`floquet_grid_rows`] analysis found at one cell.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum GridOutcome {
+    /// A periodic response was found.
+    Periodic {
+        /// Largest Floquet multiplier modulus (dimensionless; stable
+        /// below 1).
+        max_modulus: f64,
+        /// `ln(max_modulus) / T` (1/s), `T` the cell's period (s): the
+        /// growth rate of the least stable perturbation.
+        growth_rate: f64,
+    },
+    /// The forced response escaped (an error for which
+    /// [`AnalysisError::is_escape`] holds).
+    Escapes {
+        /// The failure, as text.
+        reason: String,
+    },
+}
+
+impl GridOutcome {
+    /// The largest multiplier modulus (dimensionless), when a periodic
+    /// response was found.
+    pub fn max_modulus(&self) -> Option<f64> {
+        match self {
+            Self::Periodic { max_modulus, .. } => Some(*max_modulus),
+            Self::Escapes { .. } => None,
+        }
+    }
+
+    /// The growth rate `ln(max_modulus) / T` (1/s), when a periodic
+    /// response was found.
+    pub fn growth_rate(&self) -> Option<f64> {
+        match self {
+            Self::Periodic { growth_rate, .. } => Some(*growth_rate),
+            Self::Escapes { .. } => None,
+        }
+    }
+}
+
+/// The Floquet analyses of the rows `rows` (indices into `row_values`, in
+/// the given order) of a `row_values x column_values` grid:
+/// `case(row value, column value)` gives a cell's excitation and its
+/// period (s). The values are in whatever units `case` takes.
+///
+/// Rows are processed in parallel (rayon, [`crate::parallel`]), each
+/// one's columns in the given order. The first column of a row, and any
+/// after an escape, is analysed by [`floquet_with`] from `guess`; every
+/// other one is continued from the orbit of the column before it
+/// (extrapolated from the two before it when both were solved) by
+/// [`floquet_from_neighbour`]. When a cell escapes and `retry` is given,
+/// [`floquet_with`] is run again from `guess` with the options `retry`
+/// (e.g. a longer transient, [`FloquetOptions::transient_periods`]) and
+/// the same `method`; its result replaces the escape when it succeeds.
+/// `progress` is called once per cell, from the worker threads, after
+/// the cell is done.
+///
+/// Returns, for each entry of `rows` in order, its cells in column
+/// order. A row's result does not depend on which other rows are
+/// computed nor on the number of threads.
+///
+/// # Errors
+/// [`AnalysisError::InvalidSetting`] for a row index outside
+/// `row_values` or more than [`MAX_CHART_CELLS`] evaluated cells
+/// (`rows.len() x column_values.len()`), before any analysis runs; the
+/// errors of [`floquet_with`] and [`floquet_from_neighbour`] that do not
+/// mean an escaping response (e.g. a period that is not finite and
+/// positive), that of the first failing row in `rows` order reported.
+#[allow(clippy::too_many_arguments)]
+pub fn floquet_grid_rows<Mo, E, F, P, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    row_values: &[f64],
+    column_values: &[f64],
+    rows: &[usize],
+    case: F,
+    guess: &SVector<f64, NX>,
+    options: &FloquetOptions,
+    method: &P,
+    retry: Option<&FloquetOptions>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<Vec<GridOutcome>>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64, f64) -> (E, f64) + Sync,
+    P: PeriodStepper<NX>,
+{
+    match rows.len().checked_mul(column_values.len()) {
+        Some(cells) if cells <= MAX_CHART_CELLS => {}
+        _ => {
+            return Err(AnalysisError::InvalidSetting {
+                name: "columns",
+                value: column_values.len() as f64,
+                reason: "rows x columns above MAX_CHART_CELLS = 1e7 cells",
+            })
+        }
+    }
+    if let Some(&r) = rows.iter().find(|&&r| r >= row_values.len()) {
+        return Err(AnalysisError::InvalidSetting {
+            name: "row",
+            value: r as f64,
+            reason: "outside the grid",
+        });
+    }
+    crate::parallel::try_map_slice(rows, |&r| {
+        let row_value = row_values[r];
+        // Each cell is continued from the previous one's orbit
+        // (`floquet_from_neighbour`); the first, and any after an
+        // escape, starts from `guess` with a transient.
+        let mut neighbour: Option<Neighbour<NX>> = None;
+        let mut cells = Vec::with_capacity(column_values.len());
+        for &c in column_values {
+            let (excitation, period) = case(row_value, c);
+            let mut result = match &neighbour {
+                Some(n) => floquet_from_neighbour(model, &excitation, period, n, options, method),
+                None => floquet_with(model, &excitation, period, guess, options, method),
+            };
+            if let (Some(retry), Err(e)) = (retry, &result) {
+                if e.is_escape() {
+                    let again = floquet_with(model, &excitation, period, guess, retry, method);
+                    if again.is_ok() {
+                        result = again;
+                    }
+                }
+            }
+            let cell = match result {
+                Ok(analysis) => {
+                    neighbour = Some(match &neighbour {
+                        Some(n) => n.then(&analysis),
+                        None => Neighbour::of(&analysis),
+                    });
+                    GridOutcome::Periodic {
+                        max_modulus: analysis.max_modulus,
+                        growth_rate: analysis.growth_rate,
+                    }
+                }
+                Err(e) if e.is_escape() => {
+                    neighbour = None;
+                    GridOutcome::Escapes {
+                        reason: e.to_string(),
+                    }
+                }
+                Err(e) => return Err(e),
+            };
+            cells.push(cell);
+            progress();
+        }
+        Ok(cells)
     })
 }
 
@@ -1959,6 +2098,69 @@ mod tests {
             }
         }
         assert!(one.cell(3, 0).is_none() && one.cell(0, 4).is_none());
+    }
+
+    #[test]
+    fn grid_rows_match_the_chart_on_a_subset_of_rows() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        let model = Mathieu {
+            w0: 2.0 * PI,
+            zeta: 0.005,
+        };
+        let freqs = [1.9, 2.0, 2.1];
+        let amps = [0.01, 0.05, 0.15, 0.3];
+        let options = FloquetOptions::default().steps_per_period(128);
+        let exc = |f: f64, a: f64| modulation(a, 2.0 * PI * f);
+        let chart = ok(stability_chart(
+            &model,
+            &freqs,
+            &amps,
+            exc,
+            &SVector::zeros(),
+            &options,
+        ));
+        let ticks = AtomicUsize::new(0);
+        let rows = ok(floquet_grid_rows(
+            &model,
+            &freqs,
+            &amps,
+            &[2, 0],
+            |f, a| (exc(f, a), 1.0 / f),
+            &SVector::zeros(),
+            &options,
+            &options.spectral_rk4(),
+            Some(&options.transient_periods(10)),
+            &|| {
+                ticks.fetch_add(1, Ordering::Relaxed);
+            },
+        ));
+        assert_eq!(ticks.load(Ordering::Relaxed), 8);
+        assert_eq!(rows.len(), 2);
+        for (row, i) in rows.iter().zip([2, 0]) {
+            assert_eq!(row.len(), amps.len());
+            for (j, cell) in row.iter().enumerate() {
+                let chart_cell = chart.cell(i, j).and_then(ChartCell::max_modulus);
+                assert_eq!(cell.max_modulus(), chart_cell);
+                let rate = cell.max_modulus().map(|m| m.ln() / (1.0 / freqs[i]));
+                assert_eq!(cell.growth_rate(), rate);
+            }
+        }
+        let outside = floquet_grid_rows(
+            &model,
+            &freqs,
+            &amps,
+            &[3],
+            |f, a| (exc(f, a), 1.0 / f),
+            &SVector::zeros(),
+            &options,
+            &options.spectral_rk4(),
+            None,
+            &|| {},
+        );
+        assert!(matches!(
+            outside,
+            Err(AnalysisError::InvalidSetting { name: "row", .. })
+        ));
     }
 
     /// Largest distance between two lists of multipliers (both sorted by

@@ -62,11 +62,12 @@ pub use continuation::{
     ContinuationPoint, CurvePoint, Detect, Forcing, Parameter, StateMeasure, StopReason,
 };
 pub use floquet::{
-    floquet, floquet_from_neighbour, floquet_multipliers, floquet_with, monodromy, monodromy_with,
-    periodic_orbit, periodic_orbit_with, stability_chart, stability_chart_with,
-    threshold_amplitude, threshold_amplitude_with, CellOutcome, ChartCell, FloquetAnalysis,
-    FloquetOptions, Monodromy, Multiplier, Neighbour, PeriodStepper, PeriodicOrbit, SpectralRk4,
-    StabilityChart, Threshold, ThresholdOptions, MAX_CHART_CELLS, MAX_SCAN_POINTS,
+    floquet, floquet_from_neighbour, floquet_grid_rows, floquet_multipliers, floquet_with,
+    monodromy, monodromy_with, periodic_orbit, periodic_orbit_with, stability_chart,
+    stability_chart_with, threshold_amplitude, threshold_amplitude_with, CellOutcome, ChartCell,
+    FloquetAnalysis, FloquetOptions, GridOutcome, Monodromy, Multiplier, Neighbour, PeriodStepper,
+    PeriodicOrbit, SpectralRk4, StabilityChart, Threshold, ThresholdOptions, MAX_CHART_CELLS,
+    MAX_SCAN_POINTS,
 };
 pub use linear::{
     linearize, second_order, state_space, static_equilibrium, Equilibrium, EquilibriumOptions,
