@@ -108,6 +108,12 @@ pub trait Figure {
 
     /// The figure as an SVG document.
     ///
+    /// The default (and [`Figure::write`]'s) is generic over `Self`: a
+    /// crate calling it instantiates all of the drawing code again. The
+    /// figures of this crate implement both with non-generic bodies that
+    /// call the same defaults' helpers, so the drawing is compiled here
+    /// once and code generic over a user's models only calls it.
+    ///
     /// # Errors
     /// Those of [`Figure::draw`], and [`FigureError::Font`].
     fn to_svg(&self) -> Result<String, FigureError>
@@ -302,9 +308,7 @@ impl Figure for LinePlot {
         &self.title
     }
 
-    // Written out for this type (not the trait's generic defaults), so
-    // the drawing code is compiled once, in this crate, and a user crate
-    // that writes a figure from code generic over its models only calls it.
+    // Non-generic, see the trait's docs.
     fn to_svg(&self) -> Result<String, FigureError> {
         svg_string(self)
     }
@@ -654,9 +658,7 @@ impl Figure for HeatMap {
         &self.title
     }
 
-    // Written out for this type (not the trait's generic defaults), so
-    // the drawing code is compiled once, in this crate, and a user crate
-    // that writes a figure from code generic over its models only calls it.
+    // Non-generic, see the trait's docs.
     fn to_svg(&self) -> Result<String, FigureError> {
         svg_string(self)
     }

@@ -71,11 +71,10 @@ use model_core::number::Shortest;
 use model_core::Model;
 use rayon::prelude::*;
 use serde::Serialize;
-use serde_json::Value;
 
 use super::common::{count_in, emit, json_text, parse_assignment, parse_range, read_params_file};
 use super::error::CliError;
-use crate::sway::params_json;
+use crate::sway::{param_values, NamedValues};
 
 impl From<AirSpringError> for CliError {
     fn from(e: AirSpringError) -> Self {
@@ -433,7 +432,7 @@ fn limits_json(p: &AirSpringParams) -> LimitsJson {
 #[derive(Debug, Serialize)]
 struct StiffnessJson {
     command: &'static str,
-    params: Value,
+    params: NamedValues,
     gas_model: &'static str,
     settings: SettingsJson,
     limits_n_per_m: LimitsJson,
@@ -451,7 +450,7 @@ fn stiffness(a: &StiffnessArgs) -> Result<(), CliError> {
     let text = match a.format {
         StiffnessFormat::Json => json_text(&StiffnessJson {
             command: "airspring stiffness",
-            params: params_json(&spring)?,
+            params: param_values(&spring)?,
             gas_model: gas_name(spring.params().gas),
             settings: settings_json(&opts),
             limits_n_per_m: limits_json(spring.params()),
@@ -522,7 +521,7 @@ struct OddForceLawJson {
 struct FitJson<'a> {
     command: &'static str,
     frequency_hz: f64,
-    params: Value,
+    params: NamedValues,
     gas_model: &'static str,
     settings: SettingsJson,
     si: Eq7Json<UnitValue<'static>>,
@@ -567,7 +566,7 @@ fn fit_json<'a>(
     Ok(FitJson {
         command: "airspring fit",
         frequency_hz,
-        params: params_json(spring)?,
+        params: param_values(spring)?,
         gas_model: gas_name(spring.params().gas),
         settings: settings_json(opts),
         si: Eq7Json {

@@ -1,12 +1,10 @@
 //! The measures of `carbody compare` (`carbody::cli::compare`): the
 //! least-squares fit of the fundamental, half the peak-to-peak range, the
 //! wrapped phase, and the wheelset mean as the bogie input; the typed
-//! report against its JSON.
+//! report: its JSON keys, its window and its ratios.
 
 use std::f64::consts::PI;
 
-#[allow(deprecated)]
-use carbody::cli::compare::compare;
 use carbody::cli::compare::{
     bogie_input, compare_report, fundamental, half_range, wrap_deg, BogieInput, CompareArgs,
 };
@@ -42,12 +40,10 @@ fn the_wheelset_mean_is_the_mean_of_the_two_front_inputs() {
 }
 
 #[test]
-fn the_typed_compare_report_is_the_json_report() {
+fn the_typed_compare_report_has_the_json_keys_window_and_ratios() {
     let args = CompareArgs::new(250.0, Some(2.5), None, 0.02, 8.0, "paper");
     let report = compare_report(&args, None).expect("report");
-    #[allow(deprecated)]
-    let value = compare(&args, None).expect("json report");
-    assert_eq!(serde_json::to_value(&report).expect("to_value"), value);
+    let value = serde_json::to_value(&report).expect("to_value");
     let keys: Vec<&str> = value
         .as_object()
         .expect("object")

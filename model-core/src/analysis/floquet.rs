@@ -1454,16 +1454,12 @@ where
     F: Fn(f64, f64) -> E + Sync,
     P: PeriodStepper<NX>,
 {
-    match frequencies_hz.len().checked_mul(amplitudes.len()) {
-        Some(cells) if cells <= MAX_CHART_CELLS => {}
-        _ => {
-            return Err(AnalysisError::InvalidSetting {
-                name: "amplitudes",
-                value: amplitudes.len() as f64,
-                reason: "frequencies x amplitudes above MAX_CHART_CELLS = 1e7 cells",
-            })
-        }
-    }
+    check_cell_count(
+        frequencies_hz.len(),
+        amplitudes.len(),
+        "amplitudes",
+        "frequencies x amplitudes above MAX_CHART_CELLS = 1e7 cells",
+    )?;
     for &f in frequencies_hz {
         if !(f.is_finite() && f > 0.0) {
             return Err(AnalysisError::InvalidSetting {
@@ -1509,6 +1505,25 @@ where
         amplitudes: amplitudes.to_vec(),
         cells,
     })
+}
+
+/// Refuses a grid of `rows x columns` cells above [`MAX_CHART_CELLS`]
+/// (or whose count overflows) as the setting `name`, its value the
+/// number of columns.
+fn check_cell_count(
+    rows: usize,
+    columns: usize,
+    name: &'static str,
+    reason: &'static str,
+) -> Result<(), AnalysisError> {
+    match rows.checked_mul(columns) {
+        Some(cells) if cells <= MAX_CHART_CELLS => Ok(()),
+        _ => Err(AnalysisError::InvalidSetting {
+            name,
+            value: columns as f64,
+            reason,
+        }),
+    }
 }
 
 /// What a [`floquet_grid_rows`] analysis found at one cell.
@@ -1598,16 +1613,12 @@ where
     F: Fn(f64, f64) -> (E, f64) + Sync,
     P: PeriodStepper<NX>,
 {
-    match rows.len().checked_mul(column_values.len()) {
-        Some(cells) if cells <= MAX_CHART_CELLS => {}
-        _ => {
-            return Err(AnalysisError::InvalidSetting {
-                name: "columns",
-                value: column_values.len() as f64,
-                reason: "rows x columns above MAX_CHART_CELLS = 1e7 cells",
-            })
-        }
-    }
+    check_cell_count(
+        rows.len(),
+        column_values.len(),
+        "columns",
+        "rows x columns above MAX_CHART_CELLS = 1e7 cells",
+    )?;
     if let Some(&r) = rows.iter().find(|&&r| r >= row_values.len()) {
         return Err(AnalysisError::InvalidSetting {
             name: "row",
