@@ -49,7 +49,7 @@ pub struct MmsRow {
 /// [`sweep`]).
 ///
 /// # Errors
-/// Those of [`sway_mode`], [`MmsCoefficients::new`] and
+/// Those of [`sway_mode`], [`CarBodyParams::mms_coefficients`] and
 /// [`mms_steady_states`] (invalid frequencies or amplitudes).
 pub fn mms_curve(
     model: &ThreeDof,

@@ -12,7 +12,8 @@
 //! # Threshold methods ([`threshold`])
 //! - [`ThresholdMethod::Mms`]: the first-order multiple-scales threshold
 //!   of `model_core::analysis::mms` (Eq. 39 generalized to any detuning),
-//!   from the model's parameters ([`car_body_params`]) and the sway radius
+//!   from the model's parameters ([`CarBodyParams`], with the projection of
+//!   Eq. 13 on the sway mode) and the sway radius
 //!   of its modal analysis ([`sway_mode`]). The exact one-mode projection
 //!   by default, the paper's printed Eqs. 14/15 with
 //!   [`Projection::Literal`]; the consistent detuning `sigma1 + sigma2` by
@@ -65,10 +66,12 @@
 //! the perturbation stands for the imperfections that are always present.
 //!
 //! # Layout
-//! One module per concern, re-exported here: `error` (errors, setting
-//! checks, names of the analysis enums), `mode` (the car body's
-//! multiple-scales parameters, the sway mode from the roles, seeded and
-//! equilibrium states), `threshold` (the request, methods, outcomes and
+//! One module per concern, re-exported here: `car_body` (the car body's
+//! parameters, its closed-form sway modes and its projections on one sway
+//! mode, exact and as Eqs. 14/15 print them, giving Eq. 16's
+//! coefficients), `error` (errors, setting checks, names of the analysis
+//! enums), `mode` (the coefficients of a [`ThreeDof`], the sway mode from
+//! the roles, seeded and equilibrium states), `threshold` (the request, methods, outcomes and
 //! report; the multiple-scales method), `floquet_search` and `numerical`
 //! (the two generic searches), `json` (the threshold outputs), `sweep`,
 //! `mms_curve`, `history`, `study` and `figures`.
@@ -77,9 +80,9 @@ use std::f64::consts::PI;
 
 use model_core::analysis::{
     floquet, mms_steady_states, mms_threshold, modal_analysis, modal_quadratics,
-    static_equilibrium, steady_response, threshold_amplitude, AnalysisError, CarBodyParams,
-    CoupledExistence, Detuning, EquilibriumOptions, InputPattern, LabelRule, MmsCoefficients,
-    MmsSteadyState, ModalOptions, Motion, ParametricResonance, PeriodicForcing, Probe, Projection,
+    static_equilibrium, steady_response, threshold_amplitude, AnalysisError, CoupledExistence,
+    Detuning, EquilibriumOptions, InputPattern, LabelRule, MmsCoefficients, MmsSteadyState,
+    ModalOptions, Motion, PairEquations, ParametricResonance, PeriodicForcing, Probe, Projection,
     RailwayNames, ResonanceOptions, ResonancePair, SteadyOptions, SwayKind, SwayShape,
     SweepDirection, Threshold, ThresholdOptions,
 };
@@ -103,6 +106,7 @@ const THETA_C: usize = ThreeDof::THETA_C;
 const Y_C_DOT: usize = ThreeDof::Y_C_DOT;
 const THETA_C_DOT: usize = ThreeDof::THETA_C_DOT;
 
+mod car_body;
 mod error;
 mod figures;
 mod floquet_search;
@@ -114,6 +118,7 @@ mod numerical;
 mod study;
 mod sweep;
 mod threshold;
+pub use self::car_body::*;
 pub use self::error::*;
 pub use self::figures::*;
 pub(crate) use self::floquet_search::*;

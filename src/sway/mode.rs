@@ -1,11 +1,17 @@
-//! The parameters of the multiple-scales analysis, the sway mode of a model, and the seeded and equilibrium states the runs start from.
+//! The coefficients of the multiple-scales analysis of a [`ThreeDof`], the sway mode of a model, and the seeded and equilibrium states the runs start from.
 
 use super::*;
 
 /// The parameters of the multiple-scales analysis of a [`ThreeDof`]: the
-/// same quantities, the same SI units (Eq. 13).
-pub fn car_body_params(p: &ThreeDofParams) -> CarBodyParams {
-    CarBodyParams {
+/// same quantities, the same SI units (Eq. 13), as model-core's
+/// deprecated car body.
+#[deprecated(
+    since = "0.1.0",
+    note = "use `CarBodyParams::from(&params)` (`carbody::sway::CarBodyParams`) instead"
+)]
+#[allow(deprecated)]
+pub fn car_body_params(p: &ThreeDofParams) -> model_core::analysis::CarBodyParams {
+    model_core::analysis::CarBodyParams {
         m_c: p.m_c,
         j_cx: p.j_cx,
         h: p.h,
@@ -35,7 +41,7 @@ pub struct SwayMode {
 }
 
 impl SwayMode {
-    /// The shape for [`MmsCoefficients::new`].
+    /// The shape for [`CarBodyParams::mms_coefficients`].
     pub fn shape(&self) -> SwayShape {
         SwayShape {
             kind: self.kind,
@@ -122,21 +128,18 @@ where
     M::ROLES
 }
 
-/// The coefficients of Eq. 16 for `model` and its sway mode `sway`.
+/// The coefficients of Eq. 16 for `model` and its sway mode `sway`
+/// ([`CarBodyParams::mms_coefficients`]).
 ///
 /// # Errors
-/// Those of [`MmsCoefficients::new`] (e.g. a projected sway stiffness
-/// that is not positive under the literal projection).
+/// Those of [`CarBodyParams::mms_coefficients`] (e.g. a projected sway
+/// stiffness that is not positive under the literal projection).
 pub fn mms_coefficients(
     model: &ThreeDof,
     sway: &SwayMode,
     projection: Projection,
 ) -> Result<MmsCoefficients, SwayError> {
-    Ok(MmsCoefficients::new(
-        &car_body_params(&model.params),
-        sway.shape(),
-        projection,
-    )?)
+    Ok(CarBodyParams::from(&model.params).mms_coefficients(sway.shape(), projection)?)
 }
 
 /// The rest state with a sway of roll `roll` (rad) along the mode shape:

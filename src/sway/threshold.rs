@@ -426,7 +426,7 @@ pub struct ThresholdReport {
 ///
 /// # Errors
 /// [`SwayError::InvalidSetting`] for invalid settings; the errors of the
-/// modal analysis, [`MmsCoefficients::new`] and the Floquet analysis that
+/// modal analysis, [`CarBodyParams::mms_coefficients`] and the Floquet analysis that
 /// do not mean an escaping response.
 pub fn threshold(
     model: &ThreeDof,

@@ -5,12 +5,13 @@
 use carbody::model_core::analysis::{
     mms_threshold, modal_quadratics, stiffness_gradient_from_jacobian, AnalysisError, Detuning,
     InputPattern, MmsCoefficients, ModalOptions, ModalQuadratics, ParametricResonance, Projection,
-    ResonanceOptions, ResonancePair, ResonanceTable, SwayShape,
+    ResonanceOptions, ResonancePair, ResonanceTable, SwayKind, SwayShape,
 };
 use carbody::model_core::nalgebra::SVector;
 use carbody::model_core::{InputSample, Model};
 use carbody::models::{TenDof, ThreeDof};
 use carbody::presets;
+use carbody::sway::CarBodyParams;
 
 use crate::common::ten_dof as hand;
 
@@ -176,14 +177,10 @@ fn three_dof_tuned_ranks_bounce_and_lower_sway_first() {
         let top = &t.pairs[0];
         assert_eq!((top.driver.index, top.parametric.index), (bounce, lower));
     }
-    let p = model.params;
-    let params = carbody::sway::car_body_params(&p);
+    let params = CarBodyParams::from(&model.params);
     let phi = &mq.modes[lower].mass_normalized_shape;
-    let c = ok(MmsCoefficients::new(
-        &params,
-        ok(SwayShape::from_rho(phi[1] / phi[2])),
-        Projection::Exact,
-    ));
+    let c =
+        ok(params.mms_coefficients(ok(SwayShape::from_rho(phi[1] / phi[2])), Projection::Exact));
     let mms = ok(mms_threshold(&c, w1, Detuning::Consistent)).map_or(f64::NAN, |t| t.a0);
     let found = at.pairs[0].threshold.unwrap_or(f64::NAN);
     println!(
@@ -192,6 +189,73 @@ fn three_dof_tuned_ranks_bounce_and_lower_sway_first() {
         mms * 1e3
     );
     assert!((found - mms).abs() <= 1e-8 * mms, "{found} vs {mms}");
+}
+
+/// Eq. 16's coefficients from the mass-normalized modes of the generated
+/// 3-DOF (`MmsCoefficients::from_modal_pair`) against the car body's
+/// exact projection with the closed-form sway radius, for Table 2 and the
+/// tuned preset and both sways: every coefficient, and the threshold in
+/// base amplitude at the bounce frequency and off it, agree to 1e-12
+/// relative (the modal route rounds differently: an eigensolver instead
+/// of the closed-form roots).
+#[test]
+fn three_dof_modal_route_is_the_exact_projection() {
+    for preset in ["paper", "tuned"] {
+        let model = three_dof(preset);
+        let mq = at_rest(&model);
+        let params = CarBodyParams::from(&model.params);
+        let bounce = mode_index(&mq, "bounce");
+        for (label, kind) in [
+            ("lower-centre sway", SwayKind::LowerCentre),
+            ("upper-centre sway", SwayKind::UpperCentre),
+        ] {
+            let sway = mode_index(&mq, label);
+            let modal = ok(MmsCoefficients::from_modal_pair(
+                &mq,
+                bounce,
+                sway,
+                &ThreeDof::ROLES,
+            ));
+            let exact = ok(params.mms_coefficients(ok(params.sway_shape(kind)), Projection::Exact));
+            let pairs = [
+                ("rho", modal.sway.rho_m, exact.sway.rho_m),
+                ("modal inertia", modal.modal_inertia, exact.modal_inertia),
+                ("mu1", modal.mu1, exact.mu1),
+                ("omega1^2", modal.omega1_sq, exact.omega1_sq),
+                ("alpha1", modal.alpha1, exact.alpha1),
+                ("alpha2", modal.alpha2, exact.alpha2),
+                ("mu2", modal.mu2, exact.mu2),
+                ("omega2^2", modal.omega2_sq, exact.omega2_sq),
+                ("alpha3", modal.alpha3, exact.alpha3),
+            ];
+            let mut worst = 0.0f64;
+            for (name, m, e) in pairs {
+                let rel = (m - e).abs() / e.abs();
+                worst = worst.max(rel);
+                assert!(
+                    rel <= 1e-12,
+                    "{preset} {label} {name}: {m:e} vs {e:e} ({rel:.2e})"
+                );
+            }
+            assert_eq!(modal.sway.kind, kind);
+            assert!(modal.lever_m.is_nan());
+            let w1 = exact.omega1();
+            for factor in [0.97, 1.0, 1.03] {
+                let w = factor * w1;
+                let t = |c: &MmsCoefficients| {
+                    ok(mms_threshold(c, w, Detuning::Consistent)).map_or(f64::NAN, |t| t.a0)
+                };
+                let (a, b) = (t(&modal), t(&exact));
+                let rel = (a - b).abs() / b;
+                worst = worst.max(rel);
+                assert!(
+                    rel <= 1e-12,
+                    "{preset} {label} w/w1 = {factor}: {a:e} vs {b:e}"
+                );
+            }
+            println!("{preset}, {label}: largest relative difference {worst:.2e}");
+        }
+    }
 }
 
 #[test]

@@ -10,7 +10,7 @@ use carbody::model_core::Model;
 use carbody::models::ThreeDof;
 use carbody::presets;
 use carbody::sway::{
-    car_body_params, log_slope, mms_coefficients, study, sway_mode, threshold, Outcome,
+    log_slope, mms_coefficients, study, sway_mode, threshold, CarBodyParams, Outcome,
     StudyFrequency, SwayError, ThresholdDetails, ThresholdMethod, ThresholdRequest,
 };
 
@@ -41,7 +41,7 @@ fn state_indices_are_the_models() {
 #[test]
 fn the_modal_sway_mode_is_the_closed_form_one() {
     let m = tuned();
-    let p = car_body_params(&m.params);
+    let p = CarBodyParams::from(&m.params);
     for kind in [SwayKind::LowerCentre, SwayKind::UpperCentre] {
         let modal = ok(sway_mode(&m, kind));
         let closed = match p.sway_shape(kind) {

@@ -1,73 +1,83 @@
-//! The method of multiple scales for the 2:1 bounce-sway resonance of a
-//! 3-DOF car body (paper Eqs. 13-39), in physical units. The method is
-//! that of Nayfeh & Mook, *Nonlinear Oscillations*, Wiley 1979, Ch. 6
-//! (two-degree-of-freedom systems with quadratic nonlinearities and a 2:1
-//! internal resonance, the higher mode excited).
+//! The method of multiple scales for a 2:1 resonance between a forced
+//! driver mode and a parametrically excited sway mode (paper Eqs. 16-39),
+//! in physical units. The method is that of Nayfeh & Mook, *Nonlinear
+//! Oscillations*, Wiley 1979, Ch. 6 (two-degree-of-freedom systems with
+//! quadratic nonlinearities and a 2:1 internal resonance, the higher mode
+//! excited).
 //!
-//! # The model (Eq. 13)
-//! With the relative bounce `z = z_c - z0` and the bogie frame bounce
-//! `z0 = A0 cos(w t)`, Eq. 13 reads
+//! Everything here starts from the coefficients of Eq. 16
+//! ([`MmsCoefficients`]) and knows no vehicle. They come from the two
+//! projected equations of a mode pair ([`PairEquations`],
+//! [`MmsCoefficients::from_pair`]) or from the mass-normalized modes of
+//! any model ([`MmsCoefficients::from_modal_pair`], below). The paper's
+//! 3-DOF car body (Eq. 13), its closed-form sway modes and its two
+//! projections on one sway mode (the exact one, [`Projection::Exact`],
+//! and the printed Eqs. 14/15, [`Projection::Literal`]) live with the
+//! paper's models, in the facade (`carbody::sway::CarBodyParams`); the
+//! deprecated [`CarBodyParams`] and [`MmsCoefficients::new`] here compute
+//! the same numbers.
 //!
-//! ```text
-//! M z'' + 4 c_z z' + 4 k_z z + 4 a z^2 + 4 a b^2 theta^2 = -M z0'' = M A0 w^2 cos(w t)
-//! M y'' + 4 c_y (y' - h theta') + 4 k_y (y - h theta) = 0
-//! J theta'' + (4 c_z b^2 + 4 c_y h^2) theta' + (4 k_z b^2 + 4 k_y h^2 - M g h + 2K) theta
-//!           + 8 a b^2 z theta - 4 k_y h y - 4 c_y h y' = 0
-//! ```
-//!
-//! (`M = M_c`, `J = J_cx`, `K` the anti-roll bar stiffness `k_arb`). The
-//! lateral-roll block `q = (y, theta)` is `M_L q'' + C_L q' + K_L q + N = 0`
-//! with `M_L = diag(M, J)`,
-//!
-//! ```text
-//! K_L = [ 4 k_y       -4 k_y h                              ]
-//!       [ -4 k_y h    4 k_z b^2 + 4 k_y h^2 - M g h + 2K    ]
-//! C_L = [ 4 c_y       -4 c_y h                              ]
-//!       [ -4 c_y h    4 c_z b^2 + 4 c_y h^2                 ]
-//! N   = (0, 8 a b^2 z theta)
-//! ```
-//!
-//! # The exact one-mode projection ([`Projection::Exact`])
-//! Let `phi = (rho, 1)` be an undamped mode of `(K_L, M_L)`: `y = rho theta`,
-//! `rho` the sway radius of [`super::modal_analysis`] (`rho > 0` lower-centre,
-//! `rho < 0` upper-centre sway). Put `q = phi theta` and project the two
-//! lateral-roll equations on `phi` (premultiply by `phi^T`; by the
-//! `M_L`- and `K_L`-orthogonality of the two modes this is the exact
-//! equation of the modal coordinate when the other mode is not excited):
-//!
-//! ```text
-//! phi^T M_L phi = M rho^2 + J
-//! phi^T K_L phi = 4 k_y rho^2 - 8 k_y h rho + 4 k_y h^2 + 4 k_z b^2 - M g h + 2K
-//!               = 4 k_y (rho - h)^2 + 4 k_z b^2 - M g h + 2K
-//! phi^T C_L phi = 4 c_y (rho - h)^2 + 4 c_z b^2
-//! phi^T N       = 8 a b^2 z theta
-//! ```
-//!
-//! so the lever of the lateral suspension is `(rho - h)`, the distance
-//! from the centre of rotation `eta = -rho` to the suspension `eta = -h`,
-//! and the modal inertia `J + M rho^2`. Because `phi` is an eigenvector,
-//! `w2^2 = phi^T K_L phi / phi^T M_L phi` is its eigenvalue exactly. What
-//! the projection leaves out: the damping coupling `phi^T C_L psi` to the
-//! other sway mode `psi`, and its parametric forcing `8 a b^2 z psi_theta`
-//! (not resonant unless `w` is near `w_phi + w_psi` or `2 w_psi`).
-//!
-//! The paper's Eqs. 14 and 15 print the levers `(R1 + h)` for the
-//! lower-centre sway (`rho = R1`) and `(R2 - h)` for the upper-centre sway
-//! (`rho = -R2`); the exact levers are `(R1 - h)` and `(R2 + h)`: the
-//! signs are swapped. [`Projection::Literal`] uses the printed forms for
-//! comparison. (Eq. 16's coefficient list, written with `(R2 - h)` for
-//! the lower-centre sway "as an example", coincides with the exact
-//! projection when `R2` is read as `R1`.)
-//!
-//! # Eq. 16 and the scalings
+//! # Eq. 16
 //!
 //! ```text
 //! z'' + mu1 z' + w1^2 z + alpha1 z^2 + alpha2 theta^2 = F cos(w t)
 //! theta'' + mu2 theta' + w2^2 theta + alpha3 theta z = 0
-//! mu1 = 4 c_z / M,  w1^2 = 4 k_z / M,  alpha1 = 4 a / M,  alpha2 = 4 a b^2 / M,  F = A0 w^2
-//! mu2 = phi^T C_L phi / I,  w2^2 = phi^T K_L phi / I,  alpha3 = 8 a b^2 / I,  I = J + M rho^2
 //! ```
 //!
+//! `z` is the driver coordinate (for the car body the relative bounce
+//! `z = z_c - z0`, m) and `theta` the sway coordinate (the roll, rad).
+//! `F = A0 w^2` is the inertial forcing of a base moving as
+//! `A0 cos(w t)` under a driver measured from it, so the thresholds are
+//! base amplitudes `A0` (m). For the car body's exact projection
+//! (`M = M_c`, `J = J_cx`, `rho` the sway radius, `I = J + M rho^2`)
+//!
+//! ```text
+//! mu1 = 4 c_z / M,  w1^2 = 4 k_z / M,  alpha1 = 4 a / M,  alpha2 = 4 a b^2 / M
+//! mu2 = (4 c_y (rho - h)^2 + 4 c_z b^2) / I,  alpha3 = 8 a b^2 / I
+//! w2^2 = (4 k_y (rho - h)^2 + 4 k_z b^2 - M g h + 2 k_arb) / I
+//! ```
+//!
+//! # The exact projection from the modes
+//! [`super::resonance`] writes any model about a rest point in its
+//! mass-normalized modal coordinates `eta_r` (`phi_r^T M phi_r = 1`;
+//! `eta` in sqrt(kg) m for a translation, sqrt(kg m^2) rad for a
+//! rotation):
+//!
+//! ```text
+//! eta_a'' + mu_a eta_a' + w_a^2 eta_a + A1 eta_a^2 + A2 eta_b^2 = f_a
+//! eta_b'' + mu_b eta_b' + w_b^2 eta_b + A3 eta_a eta_b = 0
+//! A1 = Gamma_aaa / 2,  A2 = Gamma_abb / 2,  A3 = (Gamma_bab + Gamma_bba) / 2
+//! ```
+//!
+//! ([`super::PairCoefficients`], the non-resonant terms left out). Eq. 16's
+//! coordinates are the DOFs of the driver's bounce and of the sway's roll,
+//! `z = s_a eta_a` and `theta = s_b eta_b` with `s_a = phi_a,z` (m per
+//! sqrt(kg) m) and `s_b = phi_b,theta` (rad per sqrt(kg m^2) rad). Put
+//! them in and multiply the driver's row by `s_a`, the sway's by `s_b`:
+//!
+//! ```text
+//! mu1 = mu_a,  w1^2 = w_a^2,  alpha1 = A1 / s_a,  alpha2 = A2 s_a / s_b^2
+//! mu2 = mu_b,  w2^2 = w_b^2,  alpha3 = A3 / s_a,  modal inertia 1 / s_b^2
+//! rho = phi_b,y / phi_b,theta
+//! ```
+//!
+//! Each coefficient is even in the signs of `phi_a` and `phi_b`. The sway
+//! mode scaled to a unit roll, `psi = phi_b / s_b`, has the modal mass
+//! `psi^T M psi = 1 / s_b^2`: for the car body `psi = (rho, 1)` in
+//! `(y, theta)` and `1 / s_b^2 = J + M rho^2`, the exact projection's
+//! modal inertia; its `mu_b = psi^T C psi / psi^T M psi` and
+//! `w_b^2 = psi^T K psi / psi^T M psi` are the exact projection's `mu2`
+//! and `w2^2`. With the car body's only second derivatives
+//! `H_zzz = 8 a`, `H_z theta theta = 8 a b^2` and `phi_a = e_z / sqrt(M)`
+//! (`s_a = 1 / sqrt(M)`), `A2 = 4 a b^2 s_a s_b^2` and
+//! `A3 = 8 a b^2 s_a s_b^2`, so `alpha2 = 4 a b^2 / M` and
+//! `alpha3 = 8 a b^2 / I`: the same coefficients, so the same thresholds
+//! in base amplitude. The quadratics of a model in absolute coordinates
+//! (`z_c`, with the air spring seeing `z_c - z0`) are those of the
+//! relative ones: the second derivatives in `z_c` at fixed `z0` are
+//! those in `z`.
+//!
+//! # The scalings
 //! The paper scales `F = eps^2 f`, `mu = eps mu_s` (Eq. 19),
 //! `w = w1 + eps s1`, `w1 = 2 w2 + eps s2` (Eq. 31) and expands
 //! `z = eps z11 + ...`, `theta = eps theta21 + ...` with `T1 = eps t`.
@@ -172,7 +182,8 @@ use nalgebra::{DMatrix, Matrix4, Vector4};
 use serde::Serialize;
 
 use super::modes::{Sway, SwayKind};
-use super::{dense_eigenvalues, AnalysisError};
+use super::{dense_eigenvalues, AnalysisError, ModalQuadratics};
+use crate::Roles;
 
 /// The small parameter of the paper (Eq. 19). The results do not depend
 /// on it (see the module docs).
@@ -181,6 +192,18 @@ pub const PAPER_EPS: f64 = 0.1;
 /// Physical parameters of a 3-DOF car body on its secondary suspension
 /// (Eq. 13), SI units. Four air springs, four lateral elements, the
 /// anti-roll bar acting as `2 k_arb`.
+///
+/// Deprecated: model-core knows no vehicle. The car body and its
+/// projections (exact and the paper's Eqs. 14/15) live in the facade,
+/// `carbody::sway::CarBodyParams`; a model-free route to the coefficients
+/// is [`MmsCoefficients::from_pair`] (the two projected equations) or
+/// [`MmsCoefficients::from_modal_pair`] (the modes of any model).
+#[deprecated(
+    since = "0.1.0",
+    note = "model-core holds no car-body parameters: use `carbody::sway::CarBodyParams` \
+            (its `sway_shape` and `mms_coefficients`), or the model-free \
+            `MmsCoefficients::from_pair` / `MmsCoefficients::from_modal_pair`"
+)]
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CarBodyParams {
     /// Car body mass `M_c` (kg).
@@ -207,6 +230,7 @@ pub struct CarBodyParams {
     pub g: f64,
 }
 
+#[allow(deprecated)]
 impl CarBodyParams {
     /// Checks that every parameter is finite, `m_c`, `j_cx`, `k_z` are
     /// positive and `c_z`, `c_y`, `k_y` are not negative.
@@ -352,6 +376,26 @@ impl SwayShape {
     }
 }
 
+impl SwayShape {
+    /// Checks that `rho_m` is finite, non-zero and has the sign of `kind`
+    /// (lower-centre: `rho > 0`, upper-centre: `rho < 0`).
+    ///
+    /// # Errors
+    /// [`AnalysisError::InvalidSetting`] naming `rho`.
+    pub fn check(&self) -> Result<(), AnalysisError> {
+        let checked = Self::from_rho(self.rho_m)?;
+        if checked.kind != self.kind {
+            return Err(AnalysisError::InvalidSetting {
+                name: "rho",
+                value: self.rho_m,
+                reason: "the sign of the sway radius does not match the sway kind \
+                         (lower-centre: rho > 0, upper-centre: rho < 0)",
+            });
+        }
+        Ok(())
+    }
+}
+
 impl From<&Sway> for SwayShape {
     fn from(s: &Sway) -> Self {
         Self {
@@ -361,12 +405,15 @@ impl From<&Sway> for SwayShape {
     }
 }
 
-/// How Eq. 13 is reduced to the one-mode Eq. 16.
+/// How the equations of motion were reduced to the one-mode Eq. 16 (a
+/// description the coefficients carry; the car body's two readings are
+/// in the facade, `carbody::sway::CarBodyParams::mms_coefficients`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 #[non_exhaustive]
 pub enum Projection {
-    /// The exact projection on the sway mode: lever `(rho - h)`, modal
-    /// inertia `J_cx + M_c rho^2` (module docs).
+    /// The exact projection on the sway mode (for the car body: lever
+    /// `(rho - h)`, modal inertia `J_cx + M_c rho^2`); that of
+    /// [`MmsCoefficients::from_modal_pair`] (module docs).
     #[default]
     Exact,
     /// The paper's Eqs. 14/15 as printed: lever `(R1 + h)` for the
@@ -386,6 +433,45 @@ pub enum Detuning {
     Literal,
 }
 
+/// The two equations of a mode pair projected on the coordinates of
+/// Eq. 16, before their modal masses are divided out: the driver
+/// coordinate `z` (the bounce, m) and the sway coordinate `theta` (rad),
+///
+/// ```text
+/// m_a z''     + c_a z'     + k_a z     + n_aa z^2 + n_ab theta^2 = m_a F cos(w t)
+/// m_b theta'' + c_b theta' + k_b theta + n_ba z theta            = 0
+/// ```
+///
+/// Each row in its own force units (N and N m for a car body: `m_a` in
+/// kg, `m_b` in kg m^2). The forcing `F = A0 w^2` is the inertial force
+/// per unit mass of a base moving as `A0 cos(w t)` under a driver
+/// coordinate measured from it (Eq. 13's `z = z_c - z0`), so that the
+/// thresholds of [`mms_threshold`] are base amplitudes `A0` (m).
+/// [`MmsCoefficients::from_pair`] divides each row by its mass.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PairEquations {
+    /// `m_a`, the driver's modal mass in `z`.
+    pub driver_mass: f64,
+    /// `c_a`, the driver's modal damping.
+    pub driver_damping: f64,
+    /// `k_a`, the driver's modal stiffness.
+    pub driver_stiffness: f64,
+    /// `n_aa`, the coefficient of `z^2` in the driver's row.
+    pub driver_quadratic: f64,
+    /// `n_ab`, the coefficient of `theta^2` in the driver's row.
+    pub driver_sway_quadratic: f64,
+    /// `m_b`, the sway's modal inertia in `theta` (the mode scaled to a
+    /// unit roll: `J_cx + M_c rho^2` for a car body).
+    pub sway_mass: f64,
+    /// `c_b`, the sway's modal damping.
+    pub sway_damping: f64,
+    /// `k_b`, the sway's modal stiffness.
+    pub sway_stiffness: f64,
+    /// `n_ba`, the coefficient of `z theta` in the sway's row: the
+    /// parametric modulation of the sway by the driver.
+    pub sway_coupling: f64,
+}
+
 /// The coefficients of Eq. 16, physical units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MmsCoefficients {
@@ -393,8 +479,9 @@ pub struct MmsCoefficients {
     pub projection: Projection,
     /// The sway mode projected on.
     pub sway: SwayShape,
-    /// Lever of the lateral suspension in the projection (m): `rho - h`
-    /// (exact), `R1 + h` or `R2 - h` (literal).
+    /// Lever of the lateral suspension in the projection (m): for the car
+    /// body `rho - h` (exact), `R1 + h` or `R2 - h` (literal); NaN from
+    /// [`MmsCoefficients::from_modal_pair`].
     pub lever_m: f64,
     /// Modal roll inertia `J_cx + M_c rho^2` (kg m^2).
     pub modal_inertia: f64,
@@ -416,28 +503,191 @@ pub struct MmsCoefficients {
 }
 
 impl MmsCoefficients {
+    /// The coefficients of Eq. 16 from the two projected equations of a
+    /// mode pair ([`PairEquations`]): each row divided by its mass,
+    ///
+    /// ```text
+    /// mu1 = c_a / m_a,  w1^2 = k_a / m_a,  alpha1 = n_aa / m_a,  alpha2 = n_ab / m_a
+    /// mu2 = c_b / m_b,  w2^2 = k_b / m_b,  alpha3 = n_ba / m_b,  modal inertia m_b
+    /// ```
+    ///
+    /// `sway` is the mode projected on, `projection` how the equations were
+    /// obtained and `lever_m` the lever of the lateral suspension in that
+    /// projection (m); neither enters the theory, they describe it.
+    ///
+    /// # Errors
+    /// [`AnalysisError::InvalidSetting`] for a value that is not finite, a
+    /// mass or stiffness that is not positive, a negative damping, or a
+    /// sway radius that is zero, not finite or of the wrong sign for its
+    /// kind.
+    pub fn from_pair(
+        equations: &PairEquations,
+        sway: SwayShape,
+        projection: Projection,
+        lever_m: f64,
+    ) -> Result<Self, AnalysisError> {
+        let e = equations;
+        let all = [
+            ("driver_mass", e.driver_mass),
+            ("driver_damping", e.driver_damping),
+            ("driver_stiffness", e.driver_stiffness),
+            ("driver_quadratic", e.driver_quadratic),
+            ("driver_sway_quadratic", e.driver_sway_quadratic),
+            ("sway_mass", e.sway_mass),
+            ("sway_damping", e.sway_damping),
+            ("sway_stiffness", e.sway_stiffness),
+            ("sway_coupling", e.sway_coupling),
+        ];
+        for (name, value) in all {
+            if !value.is_finite() {
+                return Err(AnalysisError::InvalidSetting {
+                    name,
+                    value,
+                    reason: "must be finite",
+                });
+            }
+        }
+        for (name, value) in [
+            ("driver_mass", e.driver_mass),
+            ("driver_stiffness", e.driver_stiffness),
+            ("sway_mass", e.sway_mass),
+            ("sway_stiffness", e.sway_stiffness),
+        ] {
+            if value <= 0.0 {
+                return Err(AnalysisError::InvalidSetting {
+                    name,
+                    value,
+                    reason: "must be positive",
+                });
+            }
+        }
+        for (name, value) in [
+            ("driver_damping", e.driver_damping),
+            ("sway_damping", e.sway_damping),
+        ] {
+            if value < 0.0 {
+                return Err(AnalysisError::InvalidSetting {
+                    name,
+                    value,
+                    reason: "must not be negative",
+                });
+            }
+        }
+        sway.check()?;
+        Ok(Self {
+            projection,
+            sway,
+            lever_m,
+            modal_inertia: e.sway_mass,
+            mu1: e.driver_damping / e.driver_mass,
+            omega1_sq: e.driver_stiffness / e.driver_mass,
+            alpha1: e.driver_quadratic / e.driver_mass,
+            alpha2: e.driver_sway_quadratic / e.driver_mass,
+            mu2: e.sway_damping / e.sway_mass,
+            omega2_sq: e.sway_stiffness / e.sway_mass,
+            alpha3: e.sway_coupling / e.sway_mass,
+        })
+    }
+
+    /// The coefficients of Eq. 16 of the mode pair (driver `driver`,
+    /// sway `sway`, indices into [`ModalQuadratics::modes`]) of any model:
+    /// the exact one-mode projection of the module docs, from the
+    /// mass-normalized modes (module docs, "The exact projection from the
+    /// modes"). `roles` names the DOFs of Eq. 16's `z` (bounce) and
+    /// `theta` (roll), and the lateral one of the sway radius.
+    ///
+    /// The result's `projection` is [`Projection::Exact`]; its `lever_m`
+    /// is NaN (the lever belongs to a car body's suspension layout, which
+    /// the modes do not give).
+    ///
+    /// # Errors
+    /// [`AnalysisError::InvalidSetting`] for a mode index out of range,
+    /// roles without bounce, lateral and roll, a driver without bounce or
+    /// a sway without roll, and the errors of [`Self::from_pair`]'s checks
+    /// (a mode that does not oscillate, a sway radius of zero).
+    pub fn from_modal_pair<const NQ: usize, const NX: usize, const NU: usize>(
+        quadratics: &ModalQuadratics<NQ, NX, NU>,
+        driver: usize,
+        sway: usize,
+        roles: &Roles,
+    ) -> Result<Self, AnalysisError> {
+        let k = quadratics.pair_coefficients(driver, sway)?;
+        let (Some(iz), Some((iy, it))) = (roles.bounce, roles.sway_pair()) else {
+            return Err(AnalysisError::InvalidSetting {
+                name: "roles",
+                value: f64::NAN,
+                reason: "the projection needs the bounce, lateral and roll roles",
+            });
+        };
+        let (a, b) = (&quadratics.modes[driver], &quadratics.modes[sway]);
+        let component = |m: &super::ResonanceMode, i: usize| {
+            m.mass_normalized_shape.get(i).copied().unwrap_or(f64::NAN)
+        };
+        let s_a = component(a, iz);
+        let s_b = component(b, it);
+        if !(s_a.is_finite() && s_a != 0.0) {
+            return Err(AnalysisError::InvalidSetting {
+                name: "driver",
+                value: s_a,
+                reason: "the driver mode has no bounce component",
+            });
+        }
+        if !(s_b.is_finite() && s_b != 0.0) {
+            return Err(AnalysisError::InvalidSetting {
+                name: "sway",
+                value: s_b,
+                reason: "the sway mode has no roll component",
+            });
+        }
+        let shape = SwayShape::from_rho(component(b, iy) / s_b)?;
+        // z = s_a eta_a, theta = s_b eta_b (module docs).
+        let c = Self {
+            projection: Projection::Exact,
+            sway: shape,
+            lever_m: f64::NAN,
+            modal_inertia: 1.0 / (s_b * s_b),
+            mu1: a.modal_damping,
+            omega1_sq: a.omega * a.omega,
+            alpha1: k.alpha1 / s_a,
+            alpha2: k.alpha2 * s_a / (s_b * s_b),
+            mu2: b.modal_damping,
+            omega2_sq: b.omega * b.omega,
+            alpha3: k.alpha3 / s_a,
+        };
+        for (name, value) in [("omega1_sq", c.omega1_sq), ("omega2_sq", c.omega2_sq)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(AnalysisError::InvalidSetting {
+                    name,
+                    value,
+                    reason: "the mode does not oscillate",
+                });
+            }
+        }
+        Ok(c)
+    }
+
     /// The coefficients of Eq. 16 for `params` and the sway mode `sway`
-    /// (module docs for the two projections).
+    /// (module docs for the two projections): the car body's
+    /// [`PairEquations`] through [`Self::from_pair`].
     ///
     /// # Errors
     /// [`AnalysisError::InvalidSetting`] for invalid parameters, a sway
     /// radius that is zero, not finite or of the wrong sign for its kind,
     /// or a projected sway stiffness that is not positive.
+    #[deprecated(
+        since = "0.1.0",
+        note = "model-core holds no car-body parameters: use \
+                `carbody::sway::CarBodyParams::mms_coefficients`, or the model-free \
+                `MmsCoefficients::from_pair` / `MmsCoefficients::from_modal_pair`"
+    )]
+    #[allow(deprecated)]
     pub fn new(
         params: &CarBodyParams,
         sway: SwayShape,
         projection: Projection,
     ) -> Result<Self, AnalysisError> {
         params.validate()?;
-        let checked = SwayShape::from_rho(sway.rho_m)?;
-        if checked.kind != sway.kind {
-            return Err(AnalysisError::InvalidSetting {
-                name: "rho",
-                value: sway.rho_m,
-                reason: "the sign of the sway radius does not match the sway kind \
-                         (lower-centre: rho > 0, upper-centre: rho < 0)",
-            });
-        }
+        sway.check()?;
         let p = params;
         let rho = sway.rho_m;
         let (lever, radius) = match projection {
@@ -461,20 +711,18 @@ impl MmsCoefficients {
                 reason: "the projected sway stiffness is not positive",
             });
         }
-        let damping = 4.0 * p.c_z * b2 + 4.0 * p.c_y * lever * lever;
-        Ok(Self {
-            projection,
-            sway,
-            lever_m: lever,
-            modal_inertia: inertia,
-            mu1: 4.0 * p.c_z / p.m_c,
-            omega1_sq: 4.0 * p.k_z / p.m_c,
-            alpha1: 4.0 * p.a / p.m_c,
-            alpha2: 4.0 * p.a * b2 / p.m_c,
-            mu2: damping / inertia,
-            omega2_sq: stiffness / inertia,
-            alpha3: 8.0 * p.a * b2 / inertia,
-        })
+        let equations = PairEquations {
+            driver_mass: p.m_c,
+            driver_damping: 4.0 * p.c_z,
+            driver_stiffness: 4.0 * p.k_z,
+            driver_quadratic: 4.0 * p.a,
+            driver_sway_quadratic: 4.0 * p.a * b2,
+            sway_mass: inertia,
+            sway_damping: 4.0 * p.c_z * b2 + 4.0 * p.c_y * lever * lever,
+            sway_stiffness: stiffness,
+            sway_coupling: 8.0 * p.a * b2,
+        };
+        Self::from_pair(&equations, sway, projection, lever)
     }
 
     /// Bounce natural frequency `w1` (rad/s).
@@ -1080,9 +1328,109 @@ mod tests {
         }
     }
 
-    /// Table 2 with `a = 4.13e6 N/m^2` and a `k_z` near the 2:1 tuning.
-    fn params() -> CarBodyParams {
-        CarBodyParams {
+    /// A hand-written car body of Eq. 13: Table 2 with
+    /// `a = 4.13e6 N/m^2`, `k_z` given (5.74e5 N/m is near the 2:1 tuning).
+    /// Its lower-centre sway mode in closed form and Eq. 16 of the exact
+    /// projection on it (lever `rho - h`, modal inertia `J + M rho^2`).
+    fn body(k_z: f64, a: f64) -> (PairEquations, SwayShape, f64) {
+        let (m, j, h, b, c_z, k_y, c_y, k_arb, g) = (
+            56_000.0, 110_000.0, 0.6, 1.0, 10e3, 0.15e6, 200.0, 2e6, 9.81,
+        );
+        let kyy = 4.0 * k_y;
+        let kyt = -4.0 * k_y * h;
+        let ktt = 4.0 * k_z * b * b + 4.0 * k_y * h * h - m * g * h + 2.0 * k_arb;
+        let (tr, det) = (kyy * j + ktt * m, kyy * ktt - kyt * kyt);
+        let hi = (tr + (tr * tr - 4.0 * m * j * det).sqrt()) / (2.0 * m * j);
+        let lo = det / (m * j * hi);
+        let rho = [lo, hi]
+            .map(|w2| -kyt / (kyy - m * w2))
+            .into_iter()
+            .find(|r| *r > 0.0)
+            .unwrap_or(f64::NAN);
+        let lever = rho - h;
+        let eq = PairEquations {
+            driver_mass: m,
+            driver_damping: 4.0 * c_z,
+            driver_stiffness: 4.0 * k_z,
+            driver_quadratic: 4.0 * a,
+            driver_sway_quadratic: 4.0 * a * b * b,
+            sway_mass: j + m * rho * rho,
+            sway_damping: 4.0 * c_y * lever * lever + 4.0 * c_z * b * b,
+            sway_stiffness: 4.0 * k_y * lever * lever + 4.0 * k_z * b * b - m * g * h + 2.0 * k_arb,
+            sway_coupling: 8.0 * a * b * b,
+        };
+        (eq, ok(SwayShape::from_rho(rho)), lever)
+    }
+
+    fn lower_with(k_z: f64, a: f64) -> MmsCoefficients {
+        let (eq, shape, lever) = body(k_z, a);
+        ok(MmsCoefficients::from_pair(
+            &eq,
+            shape,
+            Projection::Exact,
+            lever,
+        ))
+    }
+
+    fn lower() -> MmsCoefficients {
+        lower_with(5.74e5, 4.13e6)
+    }
+
+    #[test]
+    fn from_pair_divides_each_row_by_its_mass() {
+        let (eq, shape, lever) = body(5.74e5, 4.13e6);
+        let c = lower();
+        assert_eq!(c.mu1, eq.driver_damping / eq.driver_mass);
+        assert_eq!(c.omega1_sq, eq.driver_stiffness / eq.driver_mass);
+        assert_eq!(c.alpha1, eq.driver_quadratic / eq.driver_mass);
+        assert_eq!(c.alpha2, eq.driver_sway_quadratic / eq.driver_mass);
+        assert_eq!(c.mu2, eq.sway_damping / eq.sway_mass);
+        assert_eq!(c.omega2_sq, eq.sway_stiffness / eq.sway_mass);
+        assert_eq!(c.alpha3, eq.sway_coupling / eq.sway_mass);
+        assert_eq!(c.modal_inertia, eq.sway_mass);
+        assert_eq!((c.sway, c.lever_m), (shape, lever));
+        // The exact projection's frequency is the eigenvalue of the
+        // lateral-roll block: det(K_L - w^2 M_L) = 0.
+        let (m, j, h, k_y) = (56_000.0, 110_000.0, 0.6, 0.15e6);
+        let ktt = 4.0 * 5.74e5 + 4.0 * k_y * h * h - m * 9.81 * h + 4e6;
+        let (kyy, kyt) = (4.0 * k_y, -4.0 * k_y * h);
+        let w2 = c.omega2_sq;
+        let det = (kyy - m * w2) * (ktt - j * w2) - kyt * kyt;
+        assert!(det.abs() < 1e-9 * kyy * ktt, "{det}");
+        // Bad equations and a sway radius of the wrong sign are errors.
+        for bad in [
+            PairEquations {
+                driver_mass: 0.0,
+                ..eq
+            },
+            PairEquations {
+                sway_stiffness: -1.0,
+                ..eq
+            },
+            PairEquations {
+                sway_damping: -1.0,
+                ..eq
+            },
+            PairEquations {
+                sway_coupling: f64::NAN,
+                ..eq
+            },
+        ] {
+            assert!(MmsCoefficients::from_pair(&bad, shape, Projection::Exact, lever).is_err());
+        }
+        let wrong = SwayShape {
+            kind: SwayKind::UpperCentre,
+            rho_m: shape.rho_m,
+        };
+        assert!(MmsCoefficients::from_pair(&eq, wrong, Projection::Exact, lever).is_err());
+    }
+
+    /// The deprecated car-body constructor keeps working: its coefficients
+    /// are the hand-written projection's, bit for bit.
+    #[test]
+    #[allow(deprecated)]
+    fn the_deprecated_car_body_constructor_still_works() {
+        let p = CarBodyParams {
             m_c: 56_000.0,
             j_cx: 110_000.0,
             h: 0.6,
@@ -1094,52 +1442,27 @@ mod tests {
             c_y: 200.0,
             k_arb: 2e6,
             g: 9.81,
-        }
-    }
-
-    fn lower(p: &CarBodyParams, projection: Projection) -> MmsCoefficients {
-        let shape = ok(p.sway_shape(SwayKind::LowerCentre));
-        ok(MmsCoefficients::new(p, shape, projection))
-    }
-
-    #[test]
-    fn exact_projection_frequency_is_the_eigenvalue() {
-        let p = params();
-        for kind in [SwayKind::LowerCentre, SwayKind::UpperCentre] {
-            let shape = ok(p.sway_shape(kind));
-            let c = ok(MmsCoefficients::new(&p, shape, Projection::Exact));
-            // det(K_L - w^2 M_L) = 0 at w2^2.
-            let w2 = c.omega2_sq;
-            let kyy = 4.0 * p.k_y;
-            let kyt = -4.0 * p.k_y * p.h;
-            let ktt = p.roll_stiffness();
-            let det = (kyy - p.m_c * w2) * (ktt - p.j_cx * w2) - kyt * kyt;
-            assert!(det.abs() < 1e-9 * kyy * ktt, "{kind:?}: {det}");
-        }
-    }
-
-    #[test]
-    fn literal_levers_are_the_printed_ones() {
-        let p = params();
-        let lo = ok(p.sway_shape(SwayKind::LowerCentre));
-        let up = ok(p.sway_shape(SwayKind::UpperCentre));
-        let c = ok(MmsCoefficients::new(&p, lo, Projection::Literal));
-        assert_eq!(c.lever_m, lo.rho_m + p.h);
-        let c = ok(MmsCoefficients::new(&p, up, Projection::Literal));
-        assert_eq!(c.lever_m, -up.rho_m - p.h);
-        let e = ok(MmsCoefficients::new(&p, up, Projection::Exact));
-        assert_eq!(e.lever_m, up.rho_m - p.h);
-        // Wrong sign for the kind is rejected.
-        let bad = SwayShape {
-            kind: SwayKind::LowerCentre,
-            rho_m: -1.0,
         };
-        assert!(MmsCoefficients::new(&p, bad, Projection::Exact).is_err());
+        let shape = ok(p.sway_shape(SwayKind::LowerCentre));
+        let c = ok(MmsCoefficients::new(&p, shape, Projection::Exact));
+        let reference = lower();
+        assert!((shape.rho_m - reference.sway.rho_m).abs() <= 1e-12 * shape.rho_m);
+        let again = ok(MmsCoefficients::new(&p, reference.sway, Projection::Exact));
+        assert_eq!(again, reference);
+        assert!((c.omega2_sq - reference.omega2_sq).abs() <= 1e-12 * c.omega2_sq);
+        let literal = ok(MmsCoefficients::new(&p, shape, Projection::Literal));
+        assert_eq!(literal.lever_m, shape.rho_m + p.h);
+        let mut bad = p;
+        bad.m_c = 0.0;
+        assert!(bad.sway_shape(SwayKind::LowerCentre).is_err());
+        bad = p;
+        bad.h = 0.0;
+        assert!(bad.sway_shape(SwayKind::LowerCentre).is_err());
     }
 
     #[test]
     fn jacobian_matches_finite_differences() {
-        let c = lower(&params(), Projection::Exact);
+        let c = lower();
         let flow = SlowFlow::new(&c, 1.02 * c.omega1(), 0.3, Detuning::Consistent);
         let s = Vector4::new(0.01, -0.02, 0.03, 0.015);
         let j = flow.jacobian(&s);
@@ -1163,7 +1486,7 @@ mod tests {
 
     #[test]
     fn closed_form_fixed_points_zero_the_slow_flow() {
-        let c = lower(&params(), Projection::Exact);
+        let c = lower();
         for (dw, a0) in [(0.0, 0.008), (0.25, 0.006), (-0.3, 0.012), (0.1, 0.002)] {
             for detuning in [Detuning::Consistent, Detuning::Literal] {
                 let omega = c.omega1() + dw;
@@ -1180,7 +1503,7 @@ mod tests {
 
     #[test]
     fn eps_cancels() {
-        let c = lower(&params(), Projection::Exact);
+        let c = lower();
         let omega = c.omega1() + 0.2;
         let s = c.detuning_sum(omega, Detuning::Consistent);
         let sigma1 = omega - c.omega1();
@@ -1205,7 +1528,7 @@ mod tests {
     /// existence conditions against numerical solutions.
     #[test]
     fn existence_conditions_match_newton_fixed_points() {
-        let c = lower(&params(), Projection::Exact);
+        let c = lower();
         // Every regime: below and above a supercritical onset (sigma1 = 0,
         // P1 > 0), and below the fold, between fold and threshold (three
         // solutions) and above a subcritical onset (sigma1 S large, P1 < 0).
@@ -1292,7 +1615,7 @@ mod tests {
 
     #[test]
     fn single_mode_loses_stability_at_the_threshold() {
-        let c = lower(&params(), Projection::Exact);
+        let c = lower();
         for dw in [0.0, 0.2, -0.2] {
             let omega = c.omega1() + dw;
             let Some(t) = ok(mms_threshold(&c, omega, Detuning::Consistent)) else {
@@ -1343,12 +1666,12 @@ mod tests {
             }
         }
         // Eq. 39 at sigma1 = sigma2 = 0: F = 2 w1 w2 mu1 mu2 / alpha3.
-        let mut p = params();
-        let mut c = lower(&p, Projection::Exact);
+        let mut k_z = 5.74e5;
+        let mut c = lower();
         // Tune k_z to 2:1 by a few fixed-point steps on w1 = 2 w2.
         for _ in 0..60 {
-            p.k_z *= (2.0 * c.omega2() / c.omega1()).powi(2);
-            c = lower(&p, Projection::Exact);
+            k_z *= (2.0 * c.omega2() / c.omega1()).powi(2);
+            c = lower_with(k_z, 4.13e6);
         }
         assert!(c.internal_detuning().abs() < 1e-9);
         let t = ok(mms_threshold(&c, c.omega1(), Detuning::Consistent));
@@ -1362,7 +1685,7 @@ mod tests {
     /// a subcritical onset), and the curves are those of single points.
     #[test]
     fn response_curves_follow_the_threshold() {
-        let c = lower(&params(), Projection::Exact);
+        let c = lower();
         let a0 = 0.008;
         let omegas: Vec<f64> = (0..=60)
             .map(|k| c.omega1() * (0.97 + 0.001 * k as f64))
@@ -1415,9 +1738,7 @@ mod tests {
 
     #[test]
     fn no_coupling_without_the_quadratic_term() {
-        let mut p = params();
-        p.a = 0.0;
-        let c = lower(&p, Projection::Exact);
+        let c = lower_with(5.74e5, 0.0);
         assert_eq!(
             ok(mms_threshold(&c, c.omega1(), Detuning::Consistent)),
             None
@@ -1434,15 +1755,9 @@ mod tests {
 
     #[test]
     fn invalid_input_is_an_error() {
-        let c = lower(&params(), Projection::Exact);
+        let c = lower();
         assert!(mms_steady_states(&c, -1.0, 0.01, Detuning::Consistent).is_err());
         assert!(mms_steady_states(&c, 6.0, f64::NAN, Detuning::Consistent).is_err());
-        let mut p = params();
-        p.m_c = 0.0;
-        assert!(p.sway_shape(SwayKind::LowerCentre).is_err());
-        p = params();
-        p.h = 0.0;
-        assert!(p.sway_shape(SwayKind::LowerCentre).is_err());
         assert!(SwayShape::from_rho(0.0).is_err());
     }
 }

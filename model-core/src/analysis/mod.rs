@@ -73,9 +73,11 @@ pub use linear::{
     linearize, second_order, state_space, static_equilibrium, Equilibrium, EquilibriumOptions,
     Linearization, StateSpace,
 };
+#[allow(deprecated)]
+pub use mms::CarBodyParams;
 pub use mms::{
     mms_amplitude_response, mms_frequency_response, mms_steady_states, mms_threshold,
-    CarBodyParams, CoupledExistence, Detuning, MmsCoefficients, MmsSteadyState, MmsSteadyStates,
+    CoupledExistence, Detuning, MmsCoefficients, MmsSteadyState, MmsSteadyStates, PairEquations,
     Projection, SlowFlow, SlowFlowStability, SwayBranch, SwayFold, SwayShape, SwayThreshold,
 };
 pub use modes::{

@@ -19,20 +19,20 @@ use std::f64::consts::PI;
 
 use model_core::analysis::{
     envelope_growth, floquet, mms_steady_states, mms_threshold, modal_analysis, steady_response,
-    steady_sweep, threshold_amplitude, CarBodyParams, CoupledExistence, Detuning, FloquetOptions,
-    MmsCoefficients, MmsSteadyState, ModalOptions, PeriodicForcing, Probe, Projection, Reseed,
-    SlowFlowStability, SteadyOptions, SteadyResponse, SwayBranch, SwayKind, SwayShape,
-    SweepDirection, SweepPoint, Threshold, ThresholdOptions,
+    steady_sweep, threshold_amplitude, CoupledExistence, Detuning, FloquetOptions, MmsCoefficients,
+    MmsSteadyState, ModalOptions, PeriodicForcing, Probe, Projection, Reseed, SlowFlowStability,
+    SteadyOptions, SteadyResponse, SwayBranch, SwayKind, SwayShape, SweepDirection, SweepPoint,
+    Threshold, ThresholdOptions,
 };
 use model_core::nalgebra::SVector;
 use model_core::{Harmonic, InputSample, Model};
 use rayon::prelude::*;
 
-use crate::common::{ok, table2, tune_kz, Eq13};
+use crate::common::{ok, table2, tune_kz, CarBody, Eq13};
 
-fn coefficients(p: &CarBodyParams, kind: SwayKind, projection: Projection) -> MmsCoefficients {
+fn coefficients(p: &CarBody, kind: SwayKind, projection: Projection) -> MmsCoefficients {
     let shape = ok(p.sway_shape(kind));
-    ok(MmsCoefficients::new(p, shape, projection))
+    ok(p.coefficients(shape, projection))
 }
 
 fn forcing(a0: f64, omega: f64) -> PeriodicForcing<Harmonic> {
@@ -109,7 +109,7 @@ fn second_order(c: &MmsCoefficients, omega: f64, a1: f64, a2: f64) -> SecondOrde
     }
 }
 
-fn tuned() -> CarBodyParams {
+fn tuned() -> CarBody {
     tune_kz(table2(), SwayKind::LowerCentre)
 }
 
@@ -137,16 +137,8 @@ fn exact_projection_frequency_is_the_modal_frequency() {
             let Some(sway) = mode.sway.as_ref() else {
                 panic!("no sway radius");
             };
-            let exact = ok(MmsCoefficients::new(
-                &p,
-                SwayShape::from(sway),
-                Projection::Exact,
-            ));
-            let literal = ok(MmsCoefficients::new(
-                &p,
-                SwayShape::from(sway),
-                Projection::Literal,
-            ));
+            let exact = ok(p.coefficients(SwayShape::from(sway), Projection::Exact));
+            let literal = ok(p.coefficients(SwayShape::from(sway), Projection::Literal));
             let f_modal = mode.frequency_hz;
             let f_exact = exact.omega2() / (2.0 * PI);
             let f_literal = literal.omega2() / (2.0 * PI);
@@ -464,7 +456,7 @@ fn mms_threshold_agrees_with_floquet() {
 /// `alpha1 a1 / w1^2` stays near 0.03), excited 0.1 rad/s above the
 /// bounce frequency, where `2 sigma1 S > mu1 mu2` (`P1 < 0`). On the
 /// coupled branch `alpha2 a2^2 / (w1^2 a1) ~ 4 sigma1 / w1 = 0.02`.
-fn subcritical() -> (CarBodyParams, MmsCoefficients, f64) {
+fn subcritical() -> (CarBody, MmsCoefficients, f64) {
     let mut p = table2();
     p.b = 0.5;
     p.c_z = 1.25e3;

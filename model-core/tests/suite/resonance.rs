@@ -5,21 +5,21 @@
 //! quadratic terms.
 
 use model_core::analysis::{
-    mms_threshold, modal_quadratics, stiffness_gradient_from_jacobian, CarBodyParams, Detuning,
-    InputPattern, MmsCoefficients, ModalOptions, ModalQuadratics, NoThreshold, Projection,
-    ResonanceOptions, ResonancePair, SwayKind, SwayShape,
+    mms_threshold, modal_quadratics, stiffness_gradient_from_jacobian, Detuning, InputPattern,
+    MmsCoefficients, ModalOptions, ModalQuadratics, NoThreshold, Projection, ResonanceOptions,
+    ResonancePair, SwayKind, SwayShape,
 };
 use model_core::nalgebra::{SMatrix, SVector};
-use model_core::{InputSample, Model};
+use model_core::{InputSample, Model, Roles};
 
-use crate::common::{ok, table2, tune_kz, Eq13};
+use crate::common::{ok, table2, tune_kz, CarBody, Eq13};
 
 /// The Table 2 car body tuned to 2:1 on its lower-centre sway.
-fn tuned() -> CarBodyParams {
+fn tuned() -> CarBody {
     tune_kz(table2(), SwayKind::LowerCentre)
 }
 
-fn quadratics(p: CarBodyParams) -> ModalQuadratics<3, 6, 1> {
+fn quadratics(p: CarBody) -> ModalQuadratics<3, 6, 1> {
     ok(modal_quadratics(
         &Eq13 { p },
         &SVector::zeros(),
@@ -42,10 +42,10 @@ fn mode(mq: &ModalQuadratics<3, 6, 1>, text: &str) -> usize {
 
 /// The Eq. 16 coefficients of the exact projection on the sway mode `b`
 /// of the finder's modes.
-fn exact_projection(mq: &ModalQuadratics<3, 6, 1>, p: &CarBodyParams, b: usize) -> MmsCoefficients {
+fn exact_projection(mq: &ModalQuadratics<3, 6, 1>, p: &CarBody, b: usize) -> MmsCoefficients {
     let phi = &mq.modes[b].mass_normalized_shape;
     let shape = ok(SwayShape::from_rho(phi[1] / phi[2]));
-    ok(MmsCoefficients::new(p, shape, Projection::Exact))
+    ok(p.coefficients(shape, Projection::Exact))
 }
 
 fn print_pair(p: &ResonancePair) {
@@ -258,6 +258,65 @@ fn tuned_bounce_and_lower_sway_rank_first_with_the_mms_threshold() {
     let expected = f_c * w1.hypot(c.mu1) / w1;
     println!("F_c = {f_c:.6} m/s^2, suspension forcing at the threshold {suspension:.6} m/s^2");
     assert!((suspension - expected).abs() <= 1e-9 * expected);
+}
+
+/// `MmsCoefficients::from_modal_pair` (Eq. 16 from the mass-normalized
+/// modes, scaled to the bounce and roll DOFs) against the hand-written
+/// exact projection with the closed-form sway radius: Table 2 and the
+/// tuned car body, both sways, every coefficient and the threshold in base
+/// amplitude to 1e-12 relative.
+#[test]
+fn the_modal_route_is_the_exact_projection() {
+    let roles = Roles {
+        bounce: Some(0),
+        lateral: Some(1),
+        roll: Some(2),
+        ..Roles::NONE
+    };
+    for (name, p) in [("table 2", table2()), ("tuned", tuned())] {
+        let mq = quadratics(p);
+        let bounce = mode(&mq, "bounce");
+        for (label, kind) in [
+            ("lower-centre sway", SwayKind::LowerCentre),
+            ("upper-centre sway", SwayKind::UpperCentre),
+        ] {
+            let b = mode(&mq, label);
+            let modal = ok(MmsCoefficients::from_modal_pair(&mq, bounce, b, &roles));
+            let exact = ok(p.coefficients(ok(p.sway_shape(kind)), Projection::Exact));
+            let w1 = exact.omega1();
+            let threshold = |c: &MmsCoefficients, w: f64| {
+                ok(mms_threshold(c, w, Detuning::Consistent)).map_or(f64::NAN, |t| t.a0)
+            };
+            let mut worst = 0.0f64;
+            for (what, m, e) in [
+                ("rho", modal.sway.rho_m, exact.sway.rho_m),
+                ("inertia", modal.modal_inertia, exact.modal_inertia),
+                ("mu1", modal.mu1, exact.mu1),
+                ("w1^2", modal.omega1_sq, exact.omega1_sq),
+                ("alpha1", modal.alpha1, exact.alpha1),
+                ("alpha2", modal.alpha2, exact.alpha2),
+                ("mu2", modal.mu2, exact.mu2),
+                ("w2^2", modal.omega2_sq, exact.omega2_sq),
+                ("alpha3", modal.alpha3, exact.alpha3),
+                ("A0 at w1", threshold(&modal, w1), threshold(&exact, w1)),
+                (
+                    "A0 at 1.02 w1",
+                    threshold(&modal, 1.02 * w1),
+                    threshold(&exact, 1.02 * w1),
+                ),
+            ] {
+                let rel = (m - e).abs() / e.abs();
+                worst = worst.max(rel);
+                assert!(rel <= 1e-12, "{name}, {label}, {what}: {m:e} vs {e:e}");
+            }
+            assert_eq!(modal.sway.kind, kind);
+            println!("{name}, {label}: largest relative difference {worst:.2e}");
+        }
+    }
+    // Without the roles of Eq. 16's coordinates there is no projection.
+    let mq = quadratics(tuned());
+    let r = MmsCoefficients::from_modal_pair(&mq, 0, 1, &Roles::NONE);
+    assert!(r.is_err());
 }
 
 /// Off the bounce frequency the two first-order forms differ by the

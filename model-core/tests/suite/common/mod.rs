@@ -1,11 +1,97 @@
 //! The 3-DOF car body of Eq. 13 written by hand, shared by the
 //! multiple-scales and resonance-finder tests as their independent
-//! reference, with the Table 2 parameter set and a 2x2 modal helper.
+//! reference: its parameters ([`CarBody`]), its equations ([`Eq13`]), its
+//! closed-form sway modes and its projections on one sway mode (the exact
+//! one and the paper's printed Eqs. 14/15), with the Table 2 parameter
+//! set.
 #![allow(dead_code)]
 
-use model_core::analysis::{AnalysisError, CarBodyParams, SwayKind};
+use model_core::analysis::{
+    AnalysisError, MmsCoefficients, PairEquations, Projection, SwayKind, SwayShape,
+};
 use model_core::nalgebra::{SMatrix, SVector};
 use model_core::{InputJacobian, InputSample, LinearMck, Model, ParamError, ParamInfo};
+
+// ---------------------------------------------------------------------------
+// The car body's parameters and its projections, written by hand
+// ---------------------------------------------------------------------------
+
+/// Physical parameters of the 3-DOF car body of Eq. 13, SI units: four air
+/// springs, four lateral elements, the anti-roll bar acting as `2 k_arb`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CarBody {
+    /// Car body mass `M_c` (kg).
+    pub m_c: f64,
+    /// Roll moment of inertia `J_cx` (kg m^2).
+    pub j_cx: f64,
+    /// Height of the centre of gravity above the secondary suspension (m).
+    pub h: f64,
+    /// Half lateral span of the secondary suspension (m).
+    pub b: f64,
+    /// Linear vertical stiffness of one air spring (N/m).
+    pub k_z: f64,
+    /// Quadratic coefficient of one air spring's force (N/m^2).
+    pub a: f64,
+    /// Vertical damping of one secondary damper (N s/m).
+    pub c_z: f64,
+    /// Lateral stiffness of one air spring (N/m).
+    pub k_y: f64,
+    /// Lateral damping of one lateral element (N s/m).
+    pub c_y: f64,
+    /// Anti-roll bar stiffness (N m/rad).
+    pub k_arb: f64,
+    /// Gravitational acceleration (m/s^2).
+    pub g: f64,
+}
+
+impl CarBody {
+    /// The sway mode of `kind` of the lateral-roll block in closed form
+    /// ([`lateral_roll_modes`]).
+    pub fn sway_shape(&self, kind: SwayKind) -> Result<SwayShape, AnalysisError> {
+        let rho = lateral_roll_modes(self)
+            .into_iter()
+            .map(|m| m.1)
+            .find(|r| match kind {
+                SwayKind::LowerCentre => *r > 0.0,
+                SwayKind::UpperCentre => *r < 0.0,
+            })
+            .unwrap_or(f64::NAN);
+        SwayShape::from_rho(rho)
+    }
+
+    /// Eq. 16 of the projection of Eq. 13 on the sway mode `sway`: with
+    /// `phi = (rho, 1)` the exact lever is `rho - h` and the modal inertia
+    /// `J + M rho^2`; the paper's Eqs. 14/15 print the levers `R1 + h`
+    /// (lower-centre, `rho = R1`) and `R2 - h` (upper-centre, `rho = -R2`)
+    /// with the inertia `J + M R^2`.
+    pub fn coefficients(
+        &self,
+        sway: SwayShape,
+        projection: Projection,
+    ) -> Result<MmsCoefficients, AnalysisError> {
+        let p = self;
+        let rho = sway.rho_m;
+        let (lever, radius) = match (projection, sway.kind) {
+            (Projection::Literal, SwayKind::LowerCentre) => (rho.abs() + p.h, rho.abs()),
+            (Projection::Literal, _) => (rho.abs() - p.h, rho.abs()),
+            _ => (rho - p.h, rho),
+        };
+        let b2 = p.b * p.b;
+        let equations = PairEquations {
+            driver_mass: p.m_c,
+            driver_damping: 4.0 * p.c_z,
+            driver_stiffness: 4.0 * p.k_z,
+            driver_quadratic: 4.0 * p.a,
+            driver_sway_quadratic: 4.0 * p.a * b2,
+            sway_mass: p.j_cx + p.m_c * radius * radius,
+            sway_damping: 4.0 * p.c_z * b2 + 4.0 * p.c_y * lever * lever,
+            sway_stiffness: 4.0 * p.k_z * b2 + 4.0 * p.k_y * lever * lever - p.m_c * p.g * p.h
+                + 2.0 * p.k_arb,
+            sway_coupling: 8.0 * p.a * b2,
+        };
+        MmsCoefficients::from_pair(&equations, sway, projection, lever)
+    }
+}
 
 // ---------------------------------------------------------------------------
 // Eq. 13, written by hand
@@ -15,7 +101,7 @@ use model_core::{InputJacobian, InputSample, LinearMck, Model, ParamError, Param
 /// `z_c, y_c, theta_c`, input the bogie frame bounce `z0`.
 #[derive(Debug, Clone)]
 pub struct Eq13 {
-    pub p: CarBodyParams,
+    pub p: CarBody,
 }
 
 const NAMES: [&str; 11] = [
@@ -85,7 +171,7 @@ impl Eq13 {
 }
 
 impl Model<3, 6, 1> for Eq13 {
-    type Params = CarBodyParams;
+    type Params = CarBody;
     const NAME: &'static str = "Eq13";
     const DOF_NAMES: [&'static str; 3] = ["z_c", "y_c", "theta_c"];
     const STATE_NAMES: [&'static str; 6] =
@@ -93,10 +179,10 @@ impl Model<3, 6, 1> for Eq13 {
     const INPUT_NAMES: [&'static str; 1] = ["z0"];
     const PARAMS: &'static [ParamInfo] = &[];
 
-    fn params(&self) -> &CarBodyParams {
+    fn params(&self) -> &CarBody {
         &self.p
     }
-    fn params_mut(&mut self) -> &mut CarBodyParams {
+    fn params_mut(&mut self) -> &mut CarBody {
         &mut self.p
     }
     fn param(&self, name: &str) -> Result<f64, ParamError> {
@@ -207,8 +293,8 @@ impl Model<3, 6, 1> for Eq13 {
 // ---------------------------------------------------------------------------
 
 /// Table 2 with `c_y = 0.2 kN s/m`, `a = 4.13e6 N/m^2` and `k_z` to be tuned.
-pub fn table2() -> CarBodyParams {
-    CarBodyParams {
+pub fn table2() -> CarBody {
+    CarBody {
         m_c: 56_000.0,
         j_cx: 110_000.0,
         h: 0.6,
@@ -225,7 +311,7 @@ pub fn table2() -> CarBodyParams {
 
 /// The undamped lateral-roll modes of Eq. 13 in closed form:
 /// `(w^2, rho)` from `det(K_L - w^2 M_L) = 0`, `rho = 4 k_y h / (4 k_y - M_c w^2)`.
-pub fn lateral_roll_modes(p: &CarBodyParams) -> [(f64, f64); 2] {
+pub fn lateral_roll_modes(p: &CarBody) -> [(f64, f64); 2] {
     let kyy = 4.0 * p.k_y;
     let kyt = -4.0 * p.k_y * p.h;
     let ktt = 4.0 * p.k_z * p.b * p.b + 4.0 * p.k_y * p.h * p.h - p.m_c * p.g * p.h + 2.0 * p.k_arb;
@@ -249,8 +335,8 @@ pub fn ok<T>(r: Result<T, AnalysisError>) -> T {
 /// `k_z` such that the bounce `w1^2 = 4 k_z / M_c` equals `4 w_sway^2` of
 /// the sway mode of `kind` of the 2x2 lateral-roll block: bisection on
 /// `ln k_z` over [1e3, 1e9] N/m of `w1 - 2 w_sway`.
-pub fn tune_kz(mut p: CarBodyParams, kind: SwayKind) -> CarBodyParams {
-    let residual = |p: &CarBodyParams| {
+pub fn tune_kz(mut p: CarBody, kind: SwayKind) -> CarBody {
+    let residual = |p: &CarBody| {
         let sway = lateral_roll_modes(p)
             .into_iter()
             .find(|m| match kind {
