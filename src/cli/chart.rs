@@ -72,7 +72,7 @@ use super::error::CliError;
 use super::sway_args::MAX_STEPS_PER_PERIOD;
 use crate::figures::{Figure, HeatMap};
 use crate::output::write_atomic;
-use crate::sway::{params_json, rolled_equilibrium};
+use crate::sway::{param_values, rolled_equilibrium, NamedValues};
 use crate::track_sway::{SineTrack, TrackPitch};
 use model_core::analysis::continuation::MAX_TRANSIENT_PERIODS;
 
@@ -243,7 +243,10 @@ pub struct ChartMeta {
     pub model: String,
     /// Preset name.
     pub preset: String,
-    /// Resolved parameters, name -> SI value.
+    /// Resolved parameters, name -> SI value, a JSON object of numbers in
+    /// declaration order; read them typed with [`ChartMeta::param_values`].
+    /// This field becomes [`NamedValues`] at the next format version
+    /// (`carbody-chart-2`).
     pub params: serde_json::Value,
     /// The excitation of a cell, in words.
     pub excitation: String,
@@ -255,6 +258,17 @@ pub struct ChartMeta {
     pub floquet: FloquetMeta,
     /// The shard, or `None` for the whole chart.
     pub shard: Option<Shard>,
+}
+
+impl ChartMeta {
+    /// The resolved parameters, typed: name -> SI value in their order.
+    ///
+    /// # Errors
+    /// When `params` is not a JSON object of numbers (the error names the
+    /// offending entry).
+    pub fn param_values(&self) -> Result<NamedValues, serde_json::Error> {
+        NamedValues::deserialize(&self.params)
+    }
 }
 
 /// Settings of a chart's analyses.
@@ -660,7 +674,7 @@ fn track_chart(
         format: FORMAT.into(),
         model: "TenDof".into(),
         preset: a.model.preset.clone(),
-        params: params_json(model)?,
+        params: param_values(model)?.to_json_value(),
         excitation: format!(
             "z_tk = {amplitude_m} sin(2 pi v t / L - beta_k), beta_k = 2 pi d_k / L, d = {distances:?} m; v from the rows [km/h], L from the columns [m], period L / v"
         ),
@@ -747,7 +761,7 @@ where
         format: FORMAT.into(),
         model: M::NAME.into(),
         preset: request.preset.clone(),
-        params: params_json(model)?,
+        params: param_values(model)?.to_json_value(),
         excitation: format!(
             "{input} = A cos(2 pi f t), period 1 / f; f from the rows, A from the columns"
         ),
@@ -782,7 +796,7 @@ where
         format: FORMAT.into(),
         model: M::NAME.into(),
         preset: b.preset.clone(),
-        params: params_json(model)?,
+        params: param_values(model)?.to_json_value(),
         excitation: format!(
             "{name} = A cos(2 pi f t), other inputs at rest, period 1 / f; f from the rows, A from the columns"
         ),

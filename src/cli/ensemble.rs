@@ -43,6 +43,7 @@ use super::chart::Shard;
 use super::common::{json_text, MAX_RANGE_COUNT};
 use super::error::CliError;
 use crate::output::write_atomic;
+use crate::sway::NamedValues;
 
 /// Version tag of the ensemble metadata format.
 pub const FORMAT: &str = "carbody-ensemble-1";
@@ -59,7 +60,10 @@ pub struct EnsembleMeta {
     pub model: String,
     /// Preset name.
     pub preset: String,
-    /// Resolved parameters, name to SI value.
+    /// Resolved parameters, name to SI value, a JSON object of numbers in
+    /// declaration order; read them typed with
+    /// [`EnsembleMeta::param_values`]. This field becomes
+    /// [`NamedValues`] at the next format version (`carbody-ensemble-2`).
     pub params: serde_json::Value,
     /// The excitation, in words.
     pub excitation: String,
@@ -84,6 +88,15 @@ pub struct EnsembleMeta {
 }
 
 impl EnsembleMeta {
+    /// The resolved parameters, typed: name -> SI value in their order.
+    ///
+    /// # Errors
+    /// When `params` is not a JSON object of numbers (the error names the
+    /// offending entry).
+    pub fn param_values(&self) -> Result<NamedValues, serde_json::Error> {
+        NamedValues::deserialize(&self.params)
+    }
+
     /// Number of runs of the whole grid.
     pub fn runs(&self) -> usize {
         self.frequencies_hz.len() * self.amplitudes.len()
@@ -376,6 +389,12 @@ pub fn merge(files: &[std::path::PathBuf], dir: &Path) -> Result<(), CliError> {
                 file.with_extension("json").display()
             ))
         })?;
+        if let Err(e) = meta.param_values() {
+            return Err(bad(format!(
+                "malformed ensemble metadata `{}`: params: {e}",
+                file.with_extension("json").display()
+            )));
+        }
         let shard = meta.shard.ok_or_else(|| {
             bad(format!(
                 "`{}` is a whole ensemble, not a shard",

@@ -99,6 +99,12 @@ fn read_meta(csv: &Path) -> Result<ChartMeta, CliError> {
             meta.format
         )));
     }
+    if let Err(e) = meta.param_values() {
+        return Err(bad(format!(
+            "malformed chart metadata `{}`: params: {e}",
+            json.display()
+        )));
+    }
     Ok(meta)
 }
 
@@ -201,6 +207,8 @@ pub fn run(a: &MergeArgs) -> Result<(), CliError> {
         if unsharded(&meta) != unsharded(&reference) {
             let what = if meta.grid != reference.grid {
                 "grids"
+            } else if meta.param_values().ok() != reference.param_values().ok() {
+                "parameters"
             } else {
                 "models, parameters or settings"
             };

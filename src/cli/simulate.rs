@@ -441,7 +441,9 @@ impl EnsembleSetup {
             format: super::ensemble::FORMAT.into(),
             model: names.0.into(),
             preset: names.1.into(),
-            params: crate::sway::params_json(model).map_err(|e| CliError::Failed(e.to_string()))?,
+            params: crate::sway::param_values(model)
+                .map_err(|e| CliError::Failed(e.to_string()))?
+                .to_json_value(),
             excitation,
             amplitude_column: amplitude_column.into(),
             frequencies_hz: self.frequencies,

@@ -6,7 +6,8 @@ use serde::ser::SerializeMap;
 use super::*;
 
 /// Values by name, serialized as a JSON object in their order (the
-/// resolved parameters of a model, a mode shape by DOF).
+/// resolved parameters of a model, a mode shape by DOF), and read back
+/// from one: a JSON object whose values are numbers, in its order.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct NamedValues(pub Vec<(String, f64)>);
 
@@ -25,6 +26,70 @@ impl NamedValues {
     /// The value of `name`.
     pub fn get(&self, name: &str) -> Option<f64> {
         self.0.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+    }
+
+    /// The values as a JSON object, name -> value in their order (the
+    /// untyped `params` of the chart and ensemble metadata).
+    pub fn to_json_value(&self) -> Value {
+        to_json_value(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for NamedValues {
+    /// A JSON object of numbers, in its order. A value that is not a
+    /// number and a name given twice are errors that name it.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_map(NamedValuesVisitor)
+    }
+}
+
+struct NamedValuesVisitor;
+
+impl<'de> serde::de::Visitor<'de> for NamedValuesVisitor {
+    type Value = NamedValues;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("an object of numbers by name")
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<NamedValues, A::Error> {
+        use serde::de::Error as _;
+        let mut out: Vec<(String, f64)> = Vec::with_capacity(map.size_hint().unwrap_or(0));
+        while let Some(name) = map.next_key::<String>()? {
+            let value = map
+                .next_value::<Number>()
+                .map_err(|e| A::Error::custom(format!("`{name}`: {e}")))?;
+            if out.iter().any(|(n, _)| *n == name) {
+                return Err(A::Error::custom(format!("`{name}` given twice")));
+            }
+            out.push((name, value.0));
+        }
+        Ok(NamedValues(out))
+    }
+}
+
+/// One value of [`NamedValues`]: any JSON number.
+struct Number(f64);
+
+impl<'de> serde::Deserialize<'de> for Number {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Number;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number")
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<Number, E> {
+                Ok(Number(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<Number, E> {
+                Ok(Number(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<Number, E> {
+                Ok(Number(v as f64))
+            }
+        }
+        d.deserialize_f64(V)
     }
 }
 
@@ -131,13 +196,18 @@ where
 ///
 /// # Errors
 /// [`SwayError::Param`] (not expected: the names are the model's own).
+#[deprecated(
+    since = "0.1.0",
+    note = "use the typed `param_values(model)` (and `NamedValues::to_json_value` where a \
+            JSON value is needed)"
+)]
 pub fn params_json<M, const NQ: usize, const NX: usize, const NU: usize>(
     model: &M,
 ) -> Result<Value, SwayError>
 where
     M: Model<NQ, NX, NU>,
 {
-    Ok(to_json_value(&param_values(model)?))
+    Ok(param_values(model)?.to_json_value())
 }
 
 /// The `settings` object of the threshold JSON: every key present for
@@ -505,5 +575,58 @@ impl ThresholdOutput {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use serde::Deserialize;
+
+    use super::*;
+
+    #[test]
+    fn named_values_round_trip_through_json_in_order() {
+        let values = NamedValues(vec![
+            ("m_c".to_owned(), 56_000.0),
+            ("a".to_owned(), 4.13e6),
+            ("h".to_owned(), 0.6),
+            ("k_arb".to_owned(), -1.5e-300),
+            ("c_y".to_owned(), 0.1 + 0.2),
+        ]);
+        let text = match serde_json::to_string(&values) {
+            Ok(t) => t,
+            Err(e) => panic!("{e}"),
+        };
+        assert!(
+            text.starts_with(r#"{"m_c":56000.0,"a":4130000.0,"h":0.6,"#),
+            "{text}"
+        );
+        let back: NamedValues = match serde_json::from_str(&text) {
+            Ok(v) => v,
+            Err(e) => panic!("{e}"),
+        };
+        assert_eq!(back, values);
+        // Through a JSON value, as the chart metadata holds them; integers
+        // are numbers too.
+        let value = values.to_json_value();
+        assert_eq!(NamedValues::deserialize(&value).ok(), Some(values));
+        let ints: Result<NamedValues, _> = serde_json::from_str(r#"{"n": 3, "m": -2}"#);
+        assert_eq!(ints.ok(), Some(NamedValues::zip(&["n", "m"], &[3.0, -2.0])));
+    }
+
+    #[test]
+    fn named_values_reject_what_is_not_a_number() {
+        let err = |text: &str| match serde_json::from_str::<NamedValues>(text) {
+            Ok(v) => panic!("{text} read as {v:?}"),
+            Err(e) => e.to_string(),
+        };
+        let e = err(r#"{"m_c": 56000.0, "h": "tall"}"#);
+        assert!(e.contains("`h`") && e.contains("expected a number"), "{e}");
+        let e = err(r#"{"h": null}"#);
+        assert!(e.contains("`h`") && e.contains("expected a number"), "{e}");
+        let e = err(r#"{"h": 1.0, "h": 2.0}"#);
+        assert!(e.contains("`h` given twice"), "{e}");
+        let e = err("[1.0, 2.0]");
+        assert!(e.contains("an object of numbers by name"), "{e}");
     }
 }

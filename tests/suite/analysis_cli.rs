@@ -440,6 +440,25 @@ fn chart_shards_merge_into_the_unsharded_chart() {
     std::fs::write(&path, lines.join("\n") + "\n").expect("write");
     run_refused(&["merge", "--output", b, utf8(&tampered)], "appears twice");
     assert!(files(&bad).is_empty());
+    // Metadata whose parameters are not numbers, or other numbers, are
+    // refused, naming the parameters.
+    let retouched = tmp.path().join("retouched");
+    std::fs::create_dir_all(&retouched).expect("mkdir");
+    for f in files(&shards) {
+        std::fs::copy(shards.join(&f), retouched.join(&f)).expect("copy");
+    }
+    let json = retouched.join("chart.shard-2-of-2.json");
+    let original = read(&json);
+    for (value, want) in [
+        (serde_json::json!("tall"), "params: `h`: invalid type"),
+        (serde_json::json!(0.7), "the parameters of"),
+    ] {
+        let mut meta: serde_json::Value = serde_json::from_str(&original).expect("json");
+        meta["params"]["h"] = value;
+        std::fs::write(&json, serde_json::to_string(&meta).expect("text")).expect("write");
+        run_refused(&["merge", "--output", b, utf8(&retouched)], want);
+        assert!(files(&bad).is_empty());
+    }
 }
 
 #[test]

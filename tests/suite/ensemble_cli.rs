@@ -259,6 +259,13 @@ fn threads_and_shards_give_the_same_ensemble() {
     assert!(e.contains("in no shard"), "{e}");
     let e = refused(&["merge", "--output", s(&merged), s(&s1), s(&s1)]);
     assert!(e.contains("twice"), "{e}");
+    // Metadata whose parameters are not numbers are refused, naming them.
+    let json = s2.with_extension("json");
+    let mut meta: serde_json::Value = serde_json::from_str(&read(&json)).expect("json");
+    meta["params"]["m_c"] = serde_json::json!([1.0]);
+    std::fs::write(&json, serde_json::to_string(&meta).expect("text")).expect("write");
+    let e = refused(&["merge", "--output", s(&merged), s(&s1), s(&s2)]);
+    assert!(e.contains("params: `m_c`"), "{e}");
 }
 
 /// Bad input is refused with exit code 2 before any work.
