@@ -39,6 +39,7 @@ pub mod excitation;
 pub mod integrate;
 pub mod model;
 pub mod number;
+pub mod order;
 pub mod parallel;
 pub mod registry;
 pub mod roles;

@@ -129,7 +129,7 @@ where
             share: share[i] / top,
         })
         .collect();
-    out.sort_by(|a, b| b.share.total_cmp(&a.share));
+    model_core::order::sort_by(&mut out, |a, b| b.share.total_cmp(&a.share));
     out
 }
 

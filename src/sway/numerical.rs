@@ -223,7 +223,9 @@ where
                   bracket,
                   mut details: NumericalDetails,
                   mut all: Vec<GrowthSample>| {
-        all.sort_by(|a: &GrowthSample, b: &GrowthSample| a.amplitude_m.total_cmp(&b.amplitude_m));
+        model_core::order::sort_by(&mut all, |a: &GrowthSample, b: &GrowthSample| {
+            a.amplitude_m.total_cmp(&b.amplitude_m)
+        });
         details.samples = all;
         ThresholdReport {
             method: ThresholdMethod::Numerical,

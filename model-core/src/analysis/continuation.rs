@@ -1705,7 +1705,7 @@ impl<const NX: usize> Follow<'_, NX> {
                 }
             }
         }
-        out.sort_by(|x, y| x.sigma.total_cmp(&y.sigma));
+        crate::order::sort_by(&mut out, |x, y| x.sigma.total_cmp(&y.sigma));
         out
     }
 

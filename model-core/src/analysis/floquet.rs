@@ -930,7 +930,9 @@ pub fn floquet_multipliers<const NX: usize>(
             modulus: l.norm(),
         })
         .collect();
-    m.sort_by(|a, b| b.modulus.total_cmp(&a.modulus).then(b.im.total_cmp(&a.im)));
+    crate::order::sort_by(&mut m, |a, b| {
+        b.modulus.total_cmp(&a.modulus).then(b.im.total_cmp(&a.im))
+    });
     Ok(m)
 }
 

@@ -383,7 +383,7 @@ pub fn undamped_modes<const NQ: usize>(
     } else {
         general_modes(&m, &k)?
     };
-    modes.sort_by(|a, b| {
+    crate::order::sort_by(&mut modes, |a, b| {
         a.omega_squared
             .total_cmp(&b.omega_squared)
             .then(a.omega_squared_imag.total_cmp(&b.omega_squared_imag))
@@ -488,7 +488,7 @@ pub fn state_space_eigenvalues<const NX: usize>(
     A: &SMatrix<f64, NX, NX>,
 ) -> Result<Vec<Complex<f64>>, AnalysisError> {
     let mut l = dense_eigenvalues(&to_dynamic(A), "state matrix")?;
-    l.sort_by(|a, b| {
+    crate::order::sort_by(&mut l, |a, b| {
         a.norm()
             .total_cmp(&b.norm())
             .then(b.im.total_cmp(&a.im))
@@ -709,7 +709,7 @@ pub fn modal_analysis_of<const NQ: usize, const NX: usize>(
         }
     }
     // MACs within 1e-6 count as equal; the closer modulus wins.
-    pairs.sort_by(|p, q| {
+    crate::order::sort_by(&mut pairs, |p, q| {
         let (mp, mq) = ((p.2 * 1e6).round(), (q.2 * 1e6).round());
         mq.total_cmp(&mp).then(p.3.total_cmp(&q.3))
     });

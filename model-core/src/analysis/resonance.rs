@@ -968,13 +968,13 @@ impl<const NQ: usize, const NX: usize, const NU: usize> ModalQuadratics<NQ, NX, 
         mut pairs: Vec<ResonancePair>,
         mut parametric: Vec<ParametricResonance>,
     ) -> ResonanceTable {
-        pairs.sort_by(|p, q| {
+        crate::order::sort_by(&mut pairs, |p, q| {
             by_rank(
                 rank(p.threshold, p.detuning_sum),
                 rank(q.threshold, q.detuning_sum),
             )
         });
-        parametric.sort_by(|p, q| {
+        crate::order::sort_by(&mut parametric, |p, q| {
             by_rank(
                 rank(p.threshold, p.detuning_sum),
                 rank(q.threshold, q.detuning_sum),
