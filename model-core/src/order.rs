@@ -44,7 +44,7 @@ mod tests {
         let keys = [3, 1, 4, 1, 5, 9, 2, 6, 5, 3, 5, 8, 9, 7, 9, 3, 2, 3, 8, 4];
         let items: Vec<(i32, usize)> = keys.iter().enumerate().map(|(i, k)| (*k, i)).collect();
         let mut expected = items.clone();
-        expected.sort_by(|a, b| a.0.cmp(&b.0));
+        expected.sort_by_key(|a| a.0);
         let mut ours = items.clone();
         sort_by(&mut ours, |a, b| a.0.cmp(&b.0));
         assert_eq!(ours, expected);
