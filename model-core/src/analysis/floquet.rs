@@ -40,6 +40,31 @@
 //! near `(h |lambda|)^4 / 120` per step. The default 256 steps per period
 //! resolve the excitation itself to about `1e-8` per period.
 //!
+//! # Linear invariants
+//! A model whose flow conserves linear combinations `w^T x` of its state
+//! (the gas mass of an air spring that bag and reservoir exchange through
+//! the orifice) has `w^T X(T) = w^T` for every monodromy: a multiplier 1
+//! per invariant, a singular Newton matrix `X(T) - I`, and a largest
+//! modulus that never falls below 1. The invariants are detected at the
+//! guess ([`LinearInvariants::detect`]; none for most models, and then
+//! nothing below applies and every number is as without it). With `W`
+//! their orthonormal basis and `Q` one of the invariant subspace
+//! `{w^T dx = 0}`, the shooting solves the projected Newton system
+//!
+//! ```text
+//! dx = Q y + W z,   z = W^T (x_guess - x),   (Q^T X(T) Q - I) y = -Q^T G - Q^T X(T) W z
+//! ```
+//!
+//! (the rows of `(X(T) - I) dx = -G` along `W` are `0 = 0`; they are
+//! replaced by the constraints `W^T x = W^T x_guess`), so the orbit is
+//! found on the level set of the guess, which the transient conserves
+//! too (a Runge-Kutta or Rosenbrock step conserves linear invariants up
+//! to rounding). `X(T)` maps the invariant subspace into itself; the
+//! multipliers that decide stability are the eigenvalues of `Q^T X(T) Q`
+//! ([`FloquetAnalysis::multipliers`]), the others (those of `W^T X(T) W`,
+//! 1 to rounding) are reported apart
+//! ([`FloquetAnalysis::trivial_multipliers`]).
+//!
 //! # Invariant manifolds
 //! Nothing here special-cases the car body: when `theta = y = 0` is
 //! invariant (the sway DOFs are excited only parametrically), a guess on
@@ -50,6 +75,7 @@
 use nalgebra::{DMatrix, SMatrix, SVector};
 use serde::Serialize;
 
+use super::invariants::LinearInvariants;
 use super::{dense_eigenvalues, non_negative, to_dynamic, AnalysisError};
 use crate::excitation::{Excitation, GridSamples};
 use crate::integrate::{Dopri5, Rk4, Rodas4, Stepper};
@@ -533,6 +559,39 @@ fn inverse_minus_identity<const NX: usize>(
         .map(|inv| SMatrix::<f64, NX, NX>::from_column_slice(inv.as_slice()))
 }
 
+/// The Newton step of the shooting on the level set `W^T x = level` of
+/// the invariants `W` (orthonormal columns, `Q` an orthonormal basis of
+/// the invariant subspace): `dx = Q y + W z` with `z = level - W^T x` and
+///
+/// ```text
+/// (Q^T M Q - I) y = -Q^T G - Q^T M W z
+/// ```
+///
+/// the rows of `(M - I) dx = -G` on the invariant subspace; the rows along
+/// `W` read `0 = 0` (`W^T (M - I) = 0` and `W^T G = 0` up to rounding)
+/// and are replaced by the constraints. `None` when `Q^T M Q - I` is
+/// singular (a nontrivial multiplier 1) or the step is not finite.
+fn projected_step<const NX: usize>(
+    m: &SMatrix<f64, NX, NX>,
+    g: &SVector<f64, NX>,
+    x: &SVector<f64, NX>,
+    level: &[f64],
+    w: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+) -> Option<SVector<f64, NX>> {
+    let m = to_dynamic(m);
+    let x = DMatrix::from_column_slice(NX, 1, x.as_slice());
+    let g = DMatrix::from_column_slice(NX, 1, g.as_slice());
+    let z = DMatrix::from_column_slice(level.len(), 1, level) - w.transpose() * &x;
+    let reduced = q.transpose() * &m * q - DMatrix::<f64>::identity(q.ncols(), q.ncols());
+    let rhs = -(q.transpose() * &g) - q.transpose() * (&m * (w * &z));
+    let y = reduced.lu().solve(&rhs)?;
+    let dx = q * y + w * z;
+    dx.iter()
+        .all(|v| v.is_finite())
+        .then(|| SVector::<f64, NX>::from_column_slice(dx.as_slice()))
+}
+
 #[allow(clippy::too_many_arguments)]
 fn shoot<Mo, E, S, const NQ: usize, const NX: usize, const NU: usize>(
     model: &Mo,
@@ -541,12 +600,16 @@ fn shoot<Mo, E, S, const NQ: usize, const NX: usize, const NU: usize>(
     start: &SVector<f64, NX>,
     stepper: &S,
     options: &FloquetOptions,
+    invariants: &LinearInvariants<NX>,
 ) -> Result<PeriodicOrbit<NX>, AnalysisError>
 where
     Mo: Model<NQ, NX, NU>,
     E: Excitation<NU>,
     S: Stepper<NX>,
 {
+    let level = invariants.values(start);
+    let projection =
+        (!invariants.is_empty()).then(|| (invariants.matrix(), invariants.complement()));
     let mut x = *start;
     let (mut mono, mut steps) = period_map(model, excitation, 0.0, period, &x, stepper)?;
     let mut residual = (mono.x_end - x).amax();
@@ -558,13 +621,18 @@ where
             break;
         }
         let g = mono.x_end - x;
-        let newton = to_dynamic(&(mono.matrix - SMatrix::<f64, NX, NX>::identity()));
-        let step = newton
-            .lu()
-            .solve(&DMatrix::from_column_slice(NX, 1, (-g).as_slice()))
-            .filter(|s| s.iter().all(|v| v.is_finite()))
-            .ok_or(AnalysisError::SingularMatrix { context: SHOOTING })?;
-        let step = SVector::<f64, NX>::from_column_slice(step.as_slice());
+        let step = match &projection {
+            None => {
+                let newton = to_dynamic(&(mono.matrix - SMatrix::<f64, NX, NX>::identity()));
+                newton
+                    .lu()
+                    .solve(&DMatrix::from_column_slice(NX, 1, (-g).as_slice()))
+                    .filter(|s| s.iter().all(|v| v.is_finite()))
+                    .map(|s| SVector::<f64, NX>::from_column_slice(s.as_slice()))
+            }
+            Some((w, q)) => projected_step(&mono.matrix, &g, &x, &level, w, q),
+        }
+        .ok_or(AnalysisError::SingularMatrix { context: SHOOTING })?;
         // Halve the step until |G| decreases; a trial that diverges counts
         // as no decrease.
         let mut alpha = 1.0;
@@ -659,6 +727,25 @@ where
     E: Excitation<NU>,
     P: PeriodStepper<NX>,
 {
+    Ok(orbit_on_invariants(model, excitation, period, guess, options, method)?.0)
+}
+
+/// [`periodic_orbit_with`], with the linear invariants detected at
+/// `guess` ([`LinearInvariants::detect`], inputs at `t = 0`) on whose
+/// level set the orbit was found.
+fn orbit_on_invariants<Mo, E, P, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    period: f64,
+    guess: &SVector<f64, NX>,
+    options: &FloquetOptions,
+    method: &P,
+) -> Result<(PeriodicOrbit<NX>, LinearInvariants<NX>), AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    P: PeriodStepper<NX>,
+{
     options.validate()?;
     check_period(period)?;
     if guess.iter().any(|v| !v.is_finite()) {
@@ -666,6 +753,7 @@ where
             context: "periodic orbit guess",
         });
     }
+    let invariants = LinearInvariants::detect(model, guess, &excitation.sample(0.0));
     let stepper = method.for_period(model, excitation, period, guess)?;
     stepper.validate()?;
     let table = grid_samples(excitation, &stepper, period);
@@ -682,9 +770,19 @@ where
         }
     }
     starts.push(*guess);
+    // Both starts lie on the level set of `guess`: the transient conserves
+    // the invariants.
     for start in &starts {
-        match shoot(model, excitation, period, start, &stepper, options) {
-            Ok(orbit) => return Ok(orbit),
+        match shoot(
+            model,
+            excitation,
+            period,
+            start,
+            &stepper,
+            options,
+            &invariants,
+        ) {
+            Ok(orbit) => return Ok((orbit, invariants)),
             Err(e) if e.is_escape() => {
                 first_error.get_or_insert(e);
             }
@@ -823,9 +921,36 @@ where
     if start.iter().any(|v| !v.is_finite()) || neighbour.monodromy.iter().any(|v| !v.is_finite()) {
         return cold();
     }
+    let invariants = LinearInvariants::detect(model, &neighbour.x0, &excitation.sample(0.0));
     let stepper = method.for_period(model, excitation, period, &neighbour.x0)?;
     stepper.validate()?;
     let table = grid_samples(excitation, &stepper, period);
+    if !invariants.is_empty() {
+        // `M - I` is singular along the invariants, and so is every
+        // quasi-Newton inverse built from it: the projected Newton of the
+        // shooting instead, from the extrapolated start put back on the
+        // neighbour's level set, without a transient.
+        let mut start = start;
+        for (w, c) in invariants
+            .vectors()
+            .iter()
+            .zip(invariants.values(&neighbour.x0))
+        {
+            start += w * (c - w.dot(&start));
+        }
+        return match shoot(
+            model,
+            &table,
+            period,
+            &start,
+            &stepper,
+            options,
+            &invariants,
+        ) {
+            Ok(orbit) => FloquetAnalysis::of(orbit, invariants),
+            Err(_) => cold(),
+        };
+    }
     let excitation = &table;
     // `b` approximates `(dG/dx)^-1 = (M - I)^-1`.
     let Some(mut b) = inverse_minus_identity(&neighbour.monodromy) else {
@@ -899,7 +1024,10 @@ where
         x = trial;
         g = g_trial;
     };
-    FloquetAnalysis::of(PeriodicOrbit::new(x, period, mono, iterations, steps))
+    FloquetAnalysis::of(
+        PeriodicOrbit::new(x, period, mono, iterations, steps),
+        LinearInvariants::none(),
+    )
 }
 
 /// A Floquet multiplier, an eigenvalue of the monodromy matrix.
@@ -935,26 +1063,52 @@ pub fn floquet_multipliers<const NX: usize>(
 }
 
 /// A periodic orbit with its Floquet multipliers.
+///
+/// For a model with linear invariants ([`LinearInvariants`]), the orbit
+/// lies on the level set of the guess, [`Self::multipliers`] are those of
+/// the monodromy restricted to the invariant subspace
+/// ([`LinearInvariants::split_multipliers`]), which decide stability, and
+/// the multipliers of the invariants themselves (1, one per invariant)
+/// are apart in [`Self::trivial_multipliers`]. For a model without, the
+/// two extra fields are empty and left out of the serialized form.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FloquetAnalysis<const NX: usize> {
     /// The periodic steady state.
     pub orbit: PeriodicOrbit<NX>,
-    /// Floquet multipliers by decreasing modulus.
+    /// Floquet multipliers by decreasing modulus: all eigenvalues of the
+    /// monodromy, or for a model with linear invariants those of its
+    /// restriction to the invariant subspace.
     pub multipliers: Vec<Multiplier>,
-    /// The largest modulus: the orbit is asymptotically stable below 1.
+    /// The largest modulus of [`Self::multipliers`]: the orbit is
+    /// asymptotically stable below 1 (on its invariant level set).
     pub max_modulus: f64,
     /// `ln(max_modulus) / T` (1/s): the growth rate of the least stable
     /// perturbation.
     pub growth_rate: f64,
+    /// The multipliers along the model's linear invariants, 1 each to the
+    /// rounding of the integration, by decreasing modulus; empty without
+    /// invariants. They do not enter [`Self::max_modulus`]: a change of a
+    /// conserved quantity neither grows nor decays, it selects another
+    /// orbit.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub trivial_multipliers: Vec<Multiplier>,
+    /// The linear invariants found at the guess; empty without.
+    #[serde(skip_serializing_if = "LinearInvariants::is_empty")]
+    pub invariants: LinearInvariants<NX>,
 }
 
 impl<const NX: usize> FloquetAnalysis<NX> {
-    /// The multipliers of `orbit`'s monodromy, by decreasing modulus.
+    /// The multipliers of `orbit`'s monodromy on the invariant subspace
+    /// of `invariants` (all of them without invariants), by decreasing
+    /// modulus.
     ///
     /// # Errors
     /// Those of [`floquet_multipliers`].
-    fn of(orbit: PeriodicOrbit<NX>) -> Result<Self, AnalysisError> {
-        let multipliers = floquet_multipliers(&orbit.monodromy)?;
+    fn of(
+        orbit: PeriodicOrbit<NX>,
+        invariants: LinearInvariants<NX>,
+    ) -> Result<Self, AnalysisError> {
+        let (multipliers, trivial_multipliers) = invariants.split_multipliers(&orbit.monodromy)?;
         let max_modulus = multipliers.first().map_or(0.0, |m| m.modulus);
         let growth_rate = max_modulus.ln() / orbit.period;
         Ok(Self {
@@ -962,6 +1116,8 @@ impl<const NX: usize> FloquetAnalysis<NX> {
             multipliers,
             max_modulus,
             growth_rate,
+            trivial_multipliers,
+            invariants,
         })
     }
 
@@ -1016,8 +1172,9 @@ where
     E: Excitation<NU>,
     P: PeriodStepper<NX>,
 {
-    let orbit = periodic_orbit_with(model, excitation, period, guess, options, method)?;
-    FloquetAnalysis::of(orbit)
+    let (orbit, invariants) =
+        orbit_on_invariants(model, excitation, period, guess, options, method)?;
+    FloquetAnalysis::of(orbit, invariants)
 }
 
 /// Settings of [`threshold_amplitude`].

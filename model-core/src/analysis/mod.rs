@@ -12,6 +12,11 @@
 //!   multipliers), the excitation amplitude at which a periodic response
 //!   loses stability, and stability charts over a frequency x amplitude
 //!   grid.
+//! - [`invariants`](mod@invariants): a model's linear first integrals
+//!   (`w^T f = 0` for every state and input, e.g. the gas mass of an air
+//!   spring exchanged between bag and reservoir), detected from the left
+//!   null space of the state Jacobian, which the Floquet analysis shoots
+//!   on and judges stability without.
 //! - [`continuation`](mod@continuation): periodic orbits of the forced
 //!   system followed by pseudo-arclength continuation in the excitation
 //!   frequency, amplitude or a model parameter (single and multiple
@@ -45,6 +50,7 @@ use crate::error::IntegrationError;
 
 pub mod continuation;
 pub mod floquet;
+pub mod invariants;
 pub mod linear;
 pub mod mms;
 pub mod modes;
@@ -69,6 +75,7 @@ pub use floquet::{
     PeriodicOrbit, SpectralRk4, StabilityChart, Threshold, ThresholdOptions, MAX_CHART_CELLS,
     MAX_SCAN_POINTS,
 };
+pub use invariants::{LinearInvariants, INVARIANT_TOLERANCE};
 pub use linear::{
     linearize, second_order, state_space, static_equilibrium, Equilibrium, EquilibriumOptions,
     Linearization, StateSpace,

@@ -6,6 +6,7 @@ mod common;
 mod airspring;
 mod continuation;
 mod integrators;
+mod invariants;
 mod mms;
 mod neighbour;
 mod recurrence;

@@ -3,6 +3,8 @@
 //! reference, with the Table 2 parameter set and a 2x2 modal helper.
 #![allow(dead_code)]
 
+pub mod hill;
+
 use model_core::analysis::{AnalysisError, CarBodyParams, SwayKind};
 use model_core::nalgebra::{SMatrix, SVector};
 use model_core::{InputJacobian, InputSample, LinearMck, Model, ParamError, ParamInfo};
