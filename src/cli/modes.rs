@@ -23,6 +23,13 @@
 //! `two_to_one.ratio` is the car body bounce frequency over the
 //! lower-centre sway frequency (2 for the autoparametric resonance the
 //! paper studies).
+//!
+//! `frequency_hz` is the undamped natural frequency: of `(M, K)` for a
+//! model whose state is the DOFs and their rates, and `|lambda| / 2 pi`
+//! of the mode's state eigenvalue for a model with internal states (the
+//! gas states of `three-dof-air`), whose `(M, K)` holds them frozen; such
+//! a model's modes also carry that frozen value as `frozen_frequency_hz`
+//! (the key is absent for the others).
 
 use clap::{Args, ValueEnum};
 use model_core::analysis::{modal_analysis, ModalAnalysis, ModalOptions, Mode, SwayKind};
@@ -116,6 +123,8 @@ struct LinearizedAbout {
 #[derive(Debug, Serialize)]
 struct ModeJson {
     frequency_hz: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    frozen_frequency_hz: Option<f64>,
     damped_frequency_hz: f64,
     damping_ratio: f64,
     eigenvalue_per_s: [f64; 2],
@@ -172,6 +181,7 @@ where
         .iter()
         .map(|m| ModeJson {
             frequency_hz: m.frequency_hz,
+            frozen_frequency_hz: m.frozen_frequency_hz,
             damped_frequency_hz: m.damped_frequency_hz,
             damping_ratio: m.damping_ratio,
             eigenvalue_per_s: m.eigenvalue,

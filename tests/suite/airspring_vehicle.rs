@@ -7,7 +7,10 @@ use carbody::airspring_vehicle::{
     air_vehicle_modes, compare, growth_check, sway_threshold, ComparisonOptions, GasModeKind,
     ReducedAirSpringVehicle,
 };
-use carbody::model_core::analysis::{floquet, state_space_eigenvalues, FloquetOptions, Threshold};
+use carbody::model_core::analysis::{
+    floquet, state_space_eigenvalues, threshold_amplitude, FloquetOptions, Threshold,
+    ThresholdOptions,
+};
 use carbody::model_core::nalgebra::SVector;
 use carbody::model_core::{Harmonic, InputSample, Model};
 use carbody::models::ThreeDofAirSpring;
@@ -214,9 +217,11 @@ fn the_default_static_load_is_a_quarter_of_the_car_body_weight() {
 /// their gas and mechanical parts: the damped frequency `Im lambda / 2 pi`
 /// and the damping ratio `-Re lambda / |lambda|`. Both solve the same
 /// 14 x 14 eigenproblem, so 1e-9 relative covers the rounding of the two
-/// paths. (The generic `frequency_hz` is the undamped frequency of the
-/// frozen-gas `(M, K)`, which for this model is not `|lambda| / 2 pi`:
-/// the gas states' stiffness is not in `K`.)
+/// paths. The generic `frequency_hz` of this model with internal states
+/// is the undamped frequency `|lambda| / 2 pi` of the same eigenvalue
+/// (the frozen-gas `(M, K)` frequency, which leaves the gas states'
+/// stiffness out, is kept apart as `frozen_frequency_hz`, equal to the
+/// reference's frozen modes), and the 2:1 check uses it.
 #[test]
 fn the_generic_modes_of_three_dof_air_are_its_state_matrix_modes() {
     let generic = crate::cli_support::json(&[
@@ -254,7 +259,50 @@ fn the_generic_modes_of_three_dof_air_are_its_state_matrix_modes() {
             m.label,
             g["label"]
         );
+        let f = g["frequency_hz"].as_f64().expect("frequency");
+        let [re, im] = m.eigenvalue;
+        let undamped = re.hypot(im) / (2.0 * std::f64::consts::PI);
+        assert!(
+            close(f, undamped),
+            "{}: {f} vs |lambda| / 2 pi {undamped}",
+            m.label
+        );
+        assert!(close(f, m.frequency_hz));
+        let frozen = g["frozen_frequency_hz"].as_f64().expect("frozen frequency");
+        let expected = reference
+            .frozen
+            .iter()
+            .find(|z| z.label == m.label)
+            .map(|z| z.frequency_hz)
+            .expect("a frozen mode of that label");
+        assert!(
+            close(frozen, expected),
+            "{}: {frozen} vs {expected}",
+            m.label
+        );
     }
+    let frequencies: Vec<f64> = modes
+        .iter()
+        .map(|g| g["frequency_hz"].as_f64().expect("f"))
+        .collect();
+    assert!(
+        frequencies.windows(2).all(|w| w[0] <= w[1]),
+        "{frequencies:?}"
+    );
+    let two = &generic["two_to_one"];
+    let bounce = reference.mode("bounce").expect("bounce").frequency_hz;
+    let sway = reference
+        .mode("lower-centre sway")
+        .expect("sway")
+        .frequency_hz;
+    assert!(
+        close(two["bounce_hz"].as_f64().expect("bounce"), bounce),
+        "{two}"
+    );
+    assert!(
+        close(two["ratio"].as_f64().expect("ratio"), bounce / sway),
+        "{two}"
+    );
 }
 
 #[test]
@@ -301,4 +349,76 @@ fn the_reduction_keeps_the_dynamics_and_drops_the_conserved_masses() {
         .unwrap_or_default();
     assert_eq!(l.len(), 12);
     assert!(l.iter().all(|l| l.norm() > 1e-3), "{l:?}");
+}
+
+/// The 14-state model's Floquet analysis, which finds its two conserved
+/// gas masses as linear invariants, against that of
+/// [`ReducedAirSpringVehicle`], where the reservoir masses are eliminated
+/// by hand (12 states, no invariant): the same periodic orbit, the same
+/// 12 multipliers (the two exactly 1 of the conserved masses reported
+/// apart) and the same sway threshold. Both integrate the same discrete
+/// RK4 map (a linear elimination commutes with the Runge-Kutta stages),
+/// so the agreement is to the rounding and the shooting tolerance.
+#[test]
+fn the_floquet_analysis_of_three_dof_air_is_that_of_its_reduction() {
+    let full = ThreeDofAirSpring::default();
+    let reduced = ReducedAirSpringVehicle::new(full.clone());
+    let frequency_hz = 1.0202;
+    let period = 1.0 / frequency_hz;
+    let mut guess = full.rest_state();
+    guess[2] += 1e-4;
+    let options = FloquetOptions::default();
+    let excitation = Harmonic::from_hz(0.03, frequency_hz);
+    let a = ok(floquet(&full, &excitation, period, &guess, &options));
+    let b = ok(floquet(
+        &reduced,
+        &excitation,
+        period,
+        &ReducedAirSpringVehicle::reduce(&guess),
+        &options,
+    ));
+    assert_eq!(a.orbit.steps_per_period, b.orbit.steps_per_period);
+    assert_eq!(a.invariants.len(), 2);
+    assert!(b.invariants.is_empty());
+    let orbit = reduced.expand(&b.orbit.x0);
+    assert!(
+        (a.orbit.x0 - orbit).amax() <= 1e-9 * orbit.amax(),
+        "{:?}",
+        a.orbit.x0 - orbit
+    );
+    assert_eq!(a.multipliers.len(), 12);
+    for (p, q) in a.multipliers.iter().zip(&b.multipliers) {
+        assert!((p.modulus - q.modulus).abs() < 1e-9, "{p:?} vs {q:?}");
+    }
+    assert!((a.max_modulus - b.max_modulus).abs() < 1e-12 + 1e-9);
+    assert!(a.is_stable(), "{}", a.max_modulus);
+    for t in &a.trivial_multipliers {
+        assert!((t.re - 1.0).abs() < 1e-10 && t.im.abs() < 1e-10, "{t:?}");
+    }
+
+    let options = ThresholdOptions::default();
+    let family = |amplitude: f64| Harmonic::from_hz(amplitude, frequency_hz);
+    let found = |t: Threshold| match t {
+        Threshold::Found { amplitude, .. } => amplitude,
+        other => panic!("{other:?}"),
+    };
+    let t_full = found(ok(threshold_amplitude(
+        &full, family, period, &guess, 0.0, 0.049, &options,
+    )));
+    let t_reduced = found(ok(threshold_amplitude(
+        &reduced,
+        family,
+        period,
+        &ReducedAirSpringVehicle::reduce(&guess),
+        0.0,
+        0.049,
+        &options,
+    )));
+    println!(
+        "three-dof-air at {frequency_hz} Hz: threshold {t_full} m (14 states), {t_reduced} m (12)"
+    );
+    assert!(
+        (t_full - t_reduced).abs() <= 1e-9 * t_reduced,
+        "{t_full} vs {t_reduced}"
+    );
 }

@@ -30,6 +30,20 @@
 //!   of at least [`ModalOptions::coupling`]: for the Table 2 car body the
 //!   upper-centre sway is 98 % roll, yet a coupled lateral-roll mode.
 //!
+//! # Models with internal states
+//! A model whose state holds more than `[q, q']` (`NX > 2 NQ`: the gas
+//! masses and temperatures of thermodynamic air springs) has a `K` that
+//! holds the internal states frozen: the `(M, K)` frequency is that of
+//! a spring whose gas neither flows nor exchanges heat, not a natural
+//! frequency of the model (for the 3-DOF on air springs the bounce is
+//! 1.054 Hz frozen, 0.605 Hz from the state matrix). For such a model
+//! [`Mode::frequency_hz`] is the undamped frequency `|lambda| / 2 pi` of
+//! the matched state eigenvalue, the modes are ordered by it, and the
+//! frozen value is kept as [`Mode::frozen_frequency_hz`]. Shapes, labels,
+//! sway radii and the matching stay those of `(M, K)`. For a model
+//! without internal states nothing changes: `frequency_hz` is
+//! `sqrt(w^2) / 2 pi` and `frozen_frequency_hz` is absent.
+//!
 //! # Sway radius
 //! For a lateral-roll mode of a body (by default the car body pair
 //! `y_c`, `theta_c`), `rho = y / theta` of the undamped shape. With the
@@ -527,9 +541,18 @@ pub struct Sway {
 /// eigenvalue of the state matrix.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Mode {
-    /// Undamped natural frequency (Hz).
+    /// Undamped natural frequency (Hz): `sqrt(w^2) / 2 pi` of `(M, K)`
+    /// for a model whose state is `[q, q']`; for a model with internal
+    /// states (`NX > 2 NQ`), `|lambda| / 2 pi` of the matched state
+    /// eigenvalue (see the module docs, "Models with internal states").
     pub frequency_hz: f64,
-    /// Undamped eigenvalue `w^2` (rad^2/s^2), real part.
+    /// For a model with internal states only: the undamped frequency of
+    /// the frozen-state `(M, K)` (Hz), which holds the internal states
+    /// fixed and is not a natural frequency of the model. Left out of
+    /// the serialized form otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frozen_frequency_hz: Option<f64>,
+    /// Undamped eigenvalue `w^2` (rad^2/s^2) of `(M, K)`, real part.
     pub omega_squared: f64,
     /// Imaginary part of `w^2` (non-symmetric `K` only).
     pub omega_squared_imag: f64,
@@ -569,7 +592,7 @@ pub struct ModalAnalysis {
     pub model: Option<String>,
     /// DOF names, in the order of the shape components.
     pub dof_names: Vec<String>,
-    /// Modes by increasing undamped frequency.
+    /// Modes by increasing undamped frequency ([`Mode::frequency_hz`]).
     pub modes: Vec<Mode>,
     /// State eigenvalues (`[re, im]`, one of each conjugate pair) matched
     /// to no undamped mode: internal states, and the second real root of
@@ -755,8 +778,20 @@ pub fn modal_analysis_of<const NQ: usize, const NX: usize>(
                 options.participation,
             )
         });
+        // With internal states, `K` holds them frozen (an air spring's
+        // gas at constant mass and temperature): the natural frequency is
+        // that of the state-space eigenvalue.
+        let (frequency_hz, frozen_frequency_hz) = if NX > 2 * NQ {
+            (
+                modulus / (2.0 * std::f64::consts::PI),
+                Some(mode.frequency_hz),
+            )
+        } else {
+            (mode.frequency_hz, None)
+        };
         modes.push(Mode {
-            frequency_hz: mode.frequency_hz,
+            frequency_hz,
+            frozen_frequency_hz,
             omega_squared: mode.omega_squared,
             omega_squared_imag: mode.omega_squared_imag,
             damped_frequency_hz: lambda.im.abs() / (2.0 * std::f64::consts::PI),
@@ -775,6 +810,11 @@ pub fn modal_analysis_of<const NQ: usize, const NX: usize>(
             label,
             sway,
         });
+    }
+    if NX > 2 * NQ {
+        // By increasing frequency, as for a model without internal states
+        // (a stable sort: equal frequencies keep the `(M, K)` order).
+        modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
     }
     let unmatched_eigenvalues = candidates
         .iter()

@@ -339,8 +339,9 @@ pub struct ResonanceMode {
     pub dominant_dof: String,
     /// Undamped natural frequency (Hz).
     pub frequency_hz: f64,
-    /// Undamped natural circular frequency `w_r` (rad/s); 0 for a mode
-    /// with `w_r^2 <= 0`, which takes part in no pair.
+    /// Undamped natural circular frequency `w_r = 2 pi frequency_hz`
+    /// (rad/s); 0 for a mode with `w_r^2 <= 0` of a model without
+    /// internal states, which takes part in no pair.
     pub omega: f64,
     /// Modal damping `mu_r = phi_r^T C phi_r` (1/s).
     pub modal_damping: f64,
@@ -547,7 +548,11 @@ where
     for (r, mode) in modal.modes.iter().enumerate() {
         let phi = SVector::<f64, NQ>::from_iterator(mode.mass_normalized_shape.iter().copied());
         shapes.set_column(r, &phi);
-        let omega = if mode.omega_squared > 0.0 {
+        // The mode's natural frequency: `(M, K)`'s, or the state matrix's
+        // for a model with internal states (see `Mode::frequency_hz`).
+        let omega = if NX > 2 * NQ {
+            2.0 * std::f64::consts::PI * mode.frequency_hz
+        } else if mode.omega_squared > 0.0 {
             mode.omega_squared.sqrt()
         } else {
             0.0

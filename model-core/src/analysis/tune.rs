@@ -174,10 +174,13 @@ fn log_ratio<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU>,
 {
+    // From the rest state: zero for a model without internal states, the
+    // gas at its rest mass and temperature for an air spring (from zero
+    // gas mass the pressures divide by zero).
     let eq = static_equilibrium(
         model,
         &SVector::zeros(),
-        &SVector::zeros(),
+        &model.rest_state(),
         &EquilibriumOptions::default(),
     )?;
     let modal = modal_analysis(model, &eq.x, &InputSample::zero(), &ModalOptions::default())?;
