@@ -1,6 +1,7 @@
 //! The Floquet threshold search: the largest multiplier of the periodic response, classified by the block that leaves the unit circle.
 
 use super::*;
+use model_core::analysis::LinearInvariants;
 use model_core::number::Shortest;
 
 /// Largest multiplier moduli of the bounce and sway blocks.
@@ -8,6 +9,40 @@ use model_core::number::Shortest;
 pub(super) struct BlockModuli {
     bounce: f64,
     sway: f64,
+    /// True when one of the coupling blocks vanishes (at most `1e-8` of
+    /// the largest entry), so that the multipliers are those of the two
+    /// blocks. Not so for a model whose internal states couple to both
+    /// (the gas states of air springs on either side, whose difference
+    /// drives the roll): its blocks tell nothing apart.
+    decoupled: bool,
+}
+
+/// The invariants of `invariants` that lie on the states `idx` (to
+/// `1e-9` of their norm), restricted to them: the orthonormal basis of
+/// the complement within those states, `|idx| x k`, or `None` when no
+/// invariant lies there.
+fn block_complement<const NX: usize>(
+    invariants: &LinearInvariants<NX>,
+    idx: &[usize],
+) -> Option<DMatrix<f64>> {
+    let inside: Vec<Vec<f64>> = invariants
+        .vectors()
+        .iter()
+        .map(|w| idx.iter().map(|&i| w[i]).collect::<Vec<f64>>())
+        .filter(|w| w.iter().map(|v| v * v).sum::<f64>() >= 1.0 - 1e-9)
+        .collect();
+    if inside.is_empty() {
+        return None;
+    }
+    let w = DMatrix::from_fn(idx.len(), inside.len(), |i, j| inside[j][i]);
+    let projector = DMatrix::<f64>::identity(idx.len(), idx.len()) - &w * w.transpose();
+    let eigen = model_core::nalgebra::SymmetricEigen::new(projector);
+    let keep: Vec<usize> = (0..idx.len())
+        .filter(|&i| eigen.eigenvalues[i] > 0.5)
+        .collect();
+    Some(DMatrix::from_fn(idx.len(), keep.len(), |i, j| {
+        eigen.eigenvectors[(i, keep[j])]
+    }))
 }
 
 /// True for the states of the sway block of a model: its lateral, roll
@@ -41,6 +76,7 @@ where
 /// `theta_c`) and vanish.
 pub(super) fn block_moduli<M, const NQ: usize, const NX: usize, const NU: usize>(
     m: &SMatrix<f64, NX, NX>,
+    invariants: &LinearInvariants<NX>,
 ) -> BlockModuli
 where
     M: Model<NQ, NX, NU>,
@@ -51,16 +87,34 @@ where
         if idx.is_empty() {
             return 0.0;
         }
-        let block = DMatrix::from_fn(idx.len(), idx.len(), |i, j| m[(idx[i], idx[j])]);
+        let mut block = DMatrix::from_fn(idx.len(), idx.len(), |i, j| m[(idx[i], idx[j])]);
+        // The block on its part of the invariant subspace: the trivial
+        // multipliers of the model's linear invariants left out.
+        if let Some(q) = block_complement(invariants, &idx) {
+            block = q.transpose() * block * q;
+        }
         block
             .complex_eigenvalues()
             .iter()
             .map(|c| c.norm())
             .fold(0.0f64, f64::max)
     };
+    let coupling = |rows: bool| {
+        let mut c = 0.0f64;
+        for i in 0..NX {
+            for j in 0..NX {
+                if sway[i] == rows && sway[j] != rows {
+                    c = c.max(m[(i, j)].abs());
+                }
+            }
+        }
+        c
+    };
+    let scale = m.amax();
     BlockModuli {
         bounce: largest(false),
         sway: largest(true),
+        decoupled: coupling(true).min(coupling(false)) <= 1e-8 * scale,
     }
 }
 
@@ -72,13 +126,20 @@ where
 /// gas states, are left out).
 pub(super) fn critical_dofs<M, const NQ: usize, const NX: usize, const NU: usize>(
     m: &SMatrix<f64, NX, NX>,
+    invariants: &LinearInvariants<NX>,
 ) -> Vec<CriticalDof>
 where
     M: Model<NQ, NX, NU>,
 {
     use model_core::nalgebra::Complex;
-    let dense = DMatrix::from_fn(NX, NX, |i, j| m[(i, j)]);
-    let eig = dense.complex_eigenvalues();
+    // The largest multiplier of the invariant subspace (the trivial ones
+    // of linear invariants are no instability); its eigenvector is then
+    // found in the full state.
+    let eig = if invariants.is_empty() {
+        DMatrix::from_fn(NX, NX, |i, j| m[(i, j)]).complex_eigenvalues()
+    } else {
+        invariants.restrict(m).complex_eigenvalues()
+    };
     let Some(lambda) = eig
         .iter()
         .copied()
@@ -145,6 +206,7 @@ pub(super) type Classified<const NX: usize> = (
     BlockModuli,
     SMatrix<f64, NX, NX>,
     OrbitResidual,
+    LinearInvariants<NX>,
 );
 
 #[allow(clippy::too_many_arguments)]
@@ -174,10 +236,11 @@ where
         return Ok(None);
     };
     Ok(Some((
-        block_moduli::<M, NQ, NX, NU>(&lo.orbit.monodromy),
-        block_moduli::<M, NQ, NX, NU>(&hi.orbit.monodromy),
+        block_moduli::<M, NQ, NX, NU>(&lo.orbit.monodromy, &lo.invariants),
+        block_moduli::<M, NQ, NX, NU>(&hi.orbit.monodromy, &hi.invariants),
         hi.orbit.monodromy,
         OrbitResidual::of(&hi.orbit),
+        hi.invariants,
     )))
 }
 
@@ -262,7 +325,10 @@ where
                 match floquet(model, &family(upper), period, &guess, &o.floquet) {
                     Ok(fl) => {
                         d.evaluations = Some(evaluations + 1);
-                        d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&fl.orbit.monodromy));
+                        d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(
+                            &fl.orbit.monodromy,
+                            &fl.invariants,
+                        ));
                         d.orbit_residual = Some(fl.orbit.residual);
                         d.orbit_relative_residual = Some(fl.orbit.relative_residual);
                     }
@@ -272,11 +338,22 @@ where
                 None
             };
             match classified {
-                Some((below, above, monodromy, residual)) => {
+                // Blocks that do not separate classify nothing: the loss
+                // of stability as found, with its critical DOFs.
+                Some((below, above, monodromy, residual, invariants))
+                    if !(below.decoupled && above.decoupled) =>
+                {
                     d.evaluations = Some(evaluations + 2);
                     d.orbit_residual = Some(residual.absolute);
                     d.orbit_relative_residual = Some(residual.relative);
-                    d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&monodromy));
+                    d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&monodromy, &invariants));
+                    (Some(amplitude), Outcome::Found, None, Some([lower, upper]))
+                }
+                Some((below, above, monodromy, residual, invariants)) => {
+                    d.evaluations = Some(evaluations + 2);
+                    d.orbit_residual = Some(residual.absolute);
+                    d.orbit_relative_residual = Some(residual.relative);
+                    d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&monodromy, &invariants));
                     d.sway_multipliers = Some([below.sway, above.sway]);
                     d.bounce_multipliers = Some([below.bounce, above.bounce]);
                     if above.sway > 1.0 || above.sway >= above.bounce {
