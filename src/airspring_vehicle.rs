@@ -58,10 +58,13 @@
 //!
 //! Conserved gas masses give two Floquet multipliers exactly 1, which
 //! make the shooting's Newton matrix `X(T) - I` singular and the
-//! stability test ambiguous, so the Floquet analysis runs on
+//! stability test ambiguous. The Floquet analysis here runs on
 //! [`ReducedAirSpringVehicle`], the same model with each reservoir's
-//! gas mass eliminated (12 states). The RK4 cross-checks run the full
-//! 14-state model.
+//! gas mass eliminated (12 states); the generic analyses of the full
+//! model find the two masses as linear invariants
+//! (`model_core::analysis::LinearInvariants`) and shoot on their level
+//! set, with the same orbits, multipliers and thresholds (a test
+//! compares the two). The RK4 cross-checks run the full 14-state model.
 //!
 //! The air spring's sway frequency rises with the bounce amplitude (its
 //! stiffness does), so the parametric tongue of the air-spring model
