@@ -6,6 +6,8 @@
 //! set.
 #![allow(dead_code)]
 
+pub mod hill;
+
 use model_core::analysis::{
     AnalysisError, MmsCoefficients, PairEquations, Projection, SwayKind, SwayShape,
 };
