@@ -1050,7 +1050,16 @@ pub struct Multiplier {
 pub fn floquet_multipliers<const NX: usize>(
     monodromy: &SMatrix<f64, NX, NX>,
 ) -> Result<Vec<Multiplier>, AnalysisError> {
-    let mut m: Vec<Multiplier> = dense_eigenvalues(&to_dynamic(monodromy), "monodromy matrix")?
+    Ok(by_modulus(dense_eigenvalues(
+        &to_dynamic(monodromy),
+        "monodromy matrix",
+    )?))
+}
+
+/// The multipliers of the eigenvalues `l`, by decreasing modulus (then
+/// decreasing imaginary part).
+fn by_modulus(l: Vec<nalgebra::Complex<f64>>) -> Vec<Multiplier> {
+    let mut m: Vec<Multiplier> = l
         .into_iter()
         .map(|l| Multiplier {
             re: l.re,
@@ -1058,10 +1067,39 @@ pub fn floquet_multipliers<const NX: usize>(
             modulus: l.norm(),
         })
         .collect();
-    crate::order::sort_by(&mut m, |a, b| {
-        b.modulus.total_cmp(&a.modulus).then(b.im.total_cmp(&a.im))
-    });
-    Ok(m)
+    m.sort_by(|a, b| b.modulus.total_cmp(&a.modulus).then(b.im.total_cmp(&a.im)));
+    m
+}
+
+impl<const NX: usize> LinearInvariants<NX> {
+    /// The multipliers of a monodromy matrix `m`, split: those of its
+    /// restriction to the invariant subspace ([`Self::restrict`]), then
+    /// the trivial ones, the eigenvalues of `W^T M W` (1 for an exact
+    /// invariant, to the rounding of the integration), each by decreasing
+    /// modulus. Without invariants, all of them and none.
+    ///
+    /// In the basis `[Q W]`, `M` is block upper triangular
+    /// (`W^T M Q = W^T Q = 0`), so the two sets together are its
+    /// eigenvalues.
+    ///
+    /// # Errors
+    /// [`AnalysisError::NonFinite`] for a NaN or infinite entry,
+    /// [`AnalysisError::EigenNotConverged`] when the QR iteration fails.
+    pub fn split_multipliers(
+        &self,
+        m: &SMatrix<f64, NX, NX>,
+    ) -> Result<(Vec<Multiplier>, Vec<Multiplier>), AnalysisError> {
+        if self.is_empty() {
+            return Ok((floquet_multipliers(m)?, Vec::new()));
+        }
+        let w = self.matrix();
+        let nontrivial = by_modulus(dense_eigenvalues(&self.restrict(m), "monodromy matrix")?);
+        let trivial = by_modulus(dense_eigenvalues(
+            &(w.transpose() * to_dynamic(m) * &w),
+            "monodromy matrix",
+        )?);
+        Ok((nontrivial, trivial))
+    }
 }
 
 /// A periodic orbit with its Floquet multipliers.

@@ -41,8 +41,7 @@
 use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen, SVD};
 use serde::Serialize;
 
-use super::{dense_eigenvalues, to_dynamic, AnalysisError};
-use crate::analysis::floquet::Multiplier;
+use super::to_dynamic;
 use crate::model::{InputSample, Model};
 
 /// The relative tolerance of [`LinearInvariants::detect`]: a singular value
@@ -163,49 +162,6 @@ impl<const NX: usize> LinearInvariants<NX> {
         let q = self.complement();
         q.transpose() * to_dynamic(m) * q
     }
-
-    /// The multipliers of a monodromy matrix `m`, split: those of its
-    /// restriction to the invariant subspace ([`Self::restrict`]), then
-    /// the trivial ones, the eigenvalues of `W^T M W` (1 for an exact
-    /// invariant, to the rounding of the integration), each by decreasing
-    /// modulus. Without invariants, all of them and none.
-    ///
-    /// In the basis `[Q W]`, `M` is block upper triangular
-    /// (`W^T M Q = W^T Q = 0`), so the two sets together are its
-    /// eigenvalues.
-    ///
-    /// # Errors
-    /// [`AnalysisError::NonFinite`] for a NaN or infinite entry,
-    /// [`AnalysisError::EigenNotConverged`] when the QR iteration fails.
-    pub fn split_multipliers(
-        &self,
-        m: &SMatrix<f64, NX, NX>,
-    ) -> Result<(Vec<Multiplier>, Vec<Multiplier>), AnalysisError> {
-        if self.is_empty() {
-            return Ok((super::floquet::floquet_multipliers(m)?, Vec::new()));
-        }
-        let w = self.matrix();
-        let nontrivial = sorted(dense_eigenvalues(&self.restrict(m), "monodromy matrix")?);
-        let trivial = sorted(dense_eigenvalues(
-            &(w.transpose() * to_dynamic(m) * &w),
-            "monodromy matrix",
-        )?);
-        Ok((nontrivial, trivial))
-    }
-}
-
-/// The multipliers of eigenvalues `l`, by decreasing modulus.
-fn sorted(l: Vec<nalgebra::Complex<f64>>) -> Vec<Multiplier> {
-    let mut m: Vec<Multiplier> = l
-        .into_iter()
-        .map(|l| Multiplier {
-            re: l.re,
-            im: l.im,
-            modulus: l.norm(),
-        })
-        .collect();
-    m.sort_by(|a, b| b.modulus.total_cmp(&a.modulus).then(b.im.total_cmp(&a.im)));
-    m
 }
 
 /// `w` with its largest-magnitude component positive.
