@@ -118,6 +118,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::floquet::{floquet_multipliers, monodromy, steps_per_period, Multiplier, SpectralRk4};
+use super::invariants::LinearInvariants;
 use super::{dense_eigenvalues, null_vector, to_dynamic, AnalysisError};
 use crate::error::{IntegrationError, ParamError};
 use crate::excitation::Excitation;
@@ -609,8 +610,16 @@ pub struct ContinuationPoint<const NX: usize> {
     pub period_s: f64,
     /// The state at `t = 0`.
     pub state: Vec<f64>,
-    /// Floquet multipliers by decreasing modulus.
+    /// Floquet multipliers by decreasing modulus (for a model with linear
+    /// invariants, those of the monodromy restricted to the invariant
+    /// subspace).
     pub multipliers: Vec<Multiplier>,
+    /// The multipliers along the model's linear invariants (1 each, to
+    /// rounding), apart from [`Self::multipliers`] as in
+    /// [`crate::analysis::FloquetAnalysis::trivial_multipliers`]; empty
+    /// (and not serialized) for a model without invariants.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub trivial_multipliers: Vec<Multiplier>,
     /// The largest modulus.
     pub max_modulus: f64,
     /// True when every multiplier is inside the unit circle.
@@ -675,8 +684,15 @@ pub struct Bifurcation<const NX: usize> {
     pub amplitude: f64,
     /// The state at `t = 0`.
     pub state: Vec<f64>,
-    /// Floquet multipliers by decreasing modulus.
+    /// Floquet multipliers by decreasing modulus (restricted, as in
+    /// [`ContinuationPoint::multipliers`]).
     pub multipliers: Vec<Multiplier>,
+    /// The multipliers along the model's linear invariants (1 each, to
+    /// rounding), apart from [`Self::multipliers`] as in
+    /// [`crate::analysis::FloquetAnalysis::trivial_multipliers`]; empty
+    /// (and not serialized) for a model without invariants.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub trivial_multipliers: Vec<Multiplier>,
     /// The multiplier on the unit circle (for a Neimark-Sacker point, the
     /// one with positive imaginary part).
     pub critical: Multiplier,
@@ -742,8 +758,15 @@ pub struct CurvePoint {
     pub amplitude: f64,
     /// The state at `t = 0`.
     pub state: Vec<f64>,
-    /// Floquet multipliers by decreasing modulus.
+    /// Floquet multipliers by decreasing modulus (restricted, as in
+    /// [`ContinuationPoint::multipliers`]).
     pub multipliers: Vec<Multiplier>,
+    /// The multipliers along the model's linear invariants (1 each, to
+    /// rounding), apart from [`Self::multipliers`] as in
+    /// [`crate::analysis::FloquetAnalysis::trivial_multipliers`]; empty
+    /// (and not serialized) for a model without invariants.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub trivial_multipliers: Vec<Multiplier>,
     /// The critical multiplier (+1 or -1).
     pub critical: Multiplier,
 }
@@ -810,22 +833,28 @@ struct Eval<const NX: usize> {
     segments: Vec<SMatrix<f64, NX, NX>>,
     /// The monodromy matrix.
     monodromy: SMatrix<f64, NX, NX>,
+    /// `|G|max` of the shooting system (with the level defects on a
+    /// branch with linear invariants).
+    defect: f64,
 }
 
-/// The bordering vectors of the test function `g`.
+/// The bordering vectors of the test function `g`, of the dimension of
+/// the monodromy the test sees (the restricted one on a branch with
+/// linear invariants, module docs).
 #[derive(Debug, Clone)]
-struct Border<const NX: usize> {
+struct Border {
     shift: f64,
-    b: SVector<f64, NX>,
-    c: SVector<f64, NX>,
+    b: DVector<f64>,
+    c: DVector<f64>,
 }
 
-impl<const NX: usize> Border<NX> {
+impl Border {
     /// `b`, `c` from the singular vectors of `M + shift I` of its smallest
     /// singular value.
-    fn at(monodromy: &SMatrix<f64, NX, NX>, shift: f64) -> Result<Self, Failure> {
-        let a = to_dynamic(&(monodromy + SMatrix::<f64, NX, NX>::identity() * shift));
-        let svd = nalgebra::SVD::try_new(a, true, true, f64::EPSILON, 1000 * NX * NX + 1000)
+    fn at(monodromy: &DMatrix<f64>, shift: f64) -> Result<Self, Failure> {
+        let d = monodromy.nrows();
+        let a = monodromy + DMatrix::<f64>::identity(d, d) * shift;
+        let svd = nalgebra::SVD::try_new(a, true, true, f64::EPSILON, 1000 * d * d + 1000)
             .ok_or_else(|| Failure::Other("singular value iteration did not converge".into()))?;
         let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
             return Err(Failure::Other("no singular vectors".into()));
@@ -838,34 +867,92 @@ impl<const NX: usize> Border<NX> {
         }
         Ok(Self {
             shift,
-            b: SVector::from_fn(|i, _| u[(i, k)]),
-            c: SVector::from_fn(|i, _| v_t[(k, i)]),
+            b: DVector::from_fn(d, |i, _| u[(i, k)]),
+            c: DVector::from_fn(d, |i, _| v_t[(k, i)]),
         })
     }
 
     /// `g` of the bordered system at `monodromy`.
-    fn g(&self, monodromy: &SMatrix<f64, NX, NX>) -> Result<f64, Failure> {
-        let mut a = DMatrix::<f64>::zeros(NX + 1, NX + 1);
-        for i in 0..NX {
-            for j in 0..NX {
+    fn g(&self, monodromy: &DMatrix<f64>) -> Result<f64, Failure> {
+        let d = monodromy.nrows();
+        let mut a = DMatrix::<f64>::zeros(d + 1, d + 1);
+        for i in 0..d {
+            for j in 0..d {
                 a[(i, j)] = monodromy[(i, j)];
             }
             a[(i, i)] += self.shift;
-            a[(i, NX)] = self.b[i];
-            a[(NX, i)] = self.c[i];
+            a[(i, d)] = self.b[i];
+            a[(d, i)] = self.c[i];
         }
-        let mut rhs = DVector::<f64>::zeros(NX + 1);
-        rhs[NX] = 1.0;
+        let mut rhs = DVector::<f64>::zeros(d + 1);
+        rhs[d] = 1.0;
         a.lu()
             .solve(&rhs)
             .filter(|s| s.iter().all(|v| v.is_finite()))
-            .map(|s| s[NX])
+            .map(|s| s[d])
             .ok_or_else(|| Failure::Other("singular bordered system".into()))
     }
 }
 
+/// The linear invariants of a branch and their levels (module docs,
+/// "Linear invariants"): `W` (`NX x r`), `Q` (`NX x (NX - r)`) and
+/// `c = W^T x_0` of the first orbit. Empty for a model without.
+#[derive(Debug, Clone)]
+struct Levels<const NX: usize> {
+    invariants: LinearInvariants<NX>,
+    w: DMatrix<f64>,
+    q: DMatrix<f64>,
+    values: Vec<f64>,
+}
+
+impl<const NX: usize> Levels<NX> {
+    fn none() -> Self {
+        Self {
+            invariants: LinearInvariants::none(),
+            w: DMatrix::zeros(NX, 0),
+            q: DMatrix::identity(NX, NX),
+            values: Vec::new(),
+        }
+    }
+
+    /// The invariants `invariants` on the level set through `x`.
+    fn through(invariants: LinearInvariants<NX>, x: &SVector<f64, NX>) -> Self {
+        if invariants.is_empty() {
+            return Self::none();
+        }
+        Self {
+            w: invariants.matrix(),
+            q: invariants.complement(),
+            values: invariants.values(x),
+            invariants,
+        }
+    }
+
+    /// The invariants of `model` detected at `x` with the inputs of
+    /// `excitation` at `t = 0` ([`LinearInvariants::detect`]), on the level
+    /// set through `x`.
+    fn detect<Mo, E, const NQ: usize, const NU: usize>(
+        model: &Mo,
+        excitation: &E,
+        x: &SVector<f64, NX>,
+    ) -> Self
+    where
+        Mo: Model<NQ, NX, NU>,
+        E: Excitation<NU>,
+    {
+        Self::through(
+            LinearInvariants::detect(model, x, &excitation.sample(0.0)),
+            x,
+        )
+    }
+
+    fn is_empty(&self) -> bool {
+        self.invariants.is_empty()
+    }
+}
+
 /// The shooting problem of one branch or curve.
-struct System<'a, Mo, F> {
+struct System<'a, Mo, F, const NX: usize> {
     model: &'a Mo,
     family: &'a F,
     forcing: Forcing,
@@ -876,10 +963,12 @@ struct System<'a, Mo, F> {
     steps: usize,
     /// Weights of the inner product, per unknown.
     weights: DVector<f64>,
+    /// The linear invariants and their levels (none for most models).
+    levels: Levels<NX>,
 }
 
 impl<'a, Mo, F, E, const NQ: usize, const NX: usize, const NU: usize> SystemOf<NQ, NX, NU>
-    for System<'a, Mo, F>
+    for System<'a, Mo, F, NX>
 where
     Mo: Model<NQ, NX, NU> + Clone,
     E: Excitation<NU>,
@@ -934,6 +1023,10 @@ where
     fn multiple(&self) -> usize {
         self.multiple
     }
+
+    fn levels(&self) -> &Levels<NX> {
+        &self.levels
+    }
 }
 
 /// The operations of a shooting system, generic over the model sizes (a
@@ -947,6 +1040,52 @@ trait SystemOf<const NQ: usize, const NX: usize, const NU: usize> {
     fn n(&self) -> usize;
     fn weights(&self) -> &DVector<f64>;
     fn params(&self) -> &[Parameter];
+    fn levels(&self) -> &Levels<NX>;
+
+    /// The monodromy the stability and the test functions see: `M`
+    /// itself, or `Q^T M Q` on a branch with linear invariants.
+    fn effective(&self, m: &SMatrix<f64, NX, NX>) -> DMatrix<f64> {
+        let levels = self.levels();
+        if levels.is_empty() {
+            to_dynamic(m)
+        } else {
+            levels.q.transpose() * to_dynamic(m) * &levels.q
+        }
+    }
+
+    /// The multipliers of `m`: all of them, or on a branch with linear
+    /// invariants those of `Q^T M Q`, then the trivial ones apart
+    /// ([`LinearInvariants::split_multipliers`]).
+    fn split(
+        &self,
+        m: &SMatrix<f64, NX, NX>,
+    ) -> Result<(Vec<Multiplier>, Vec<Multiplier>), Failure> {
+        let levels = self.levels();
+        if levels.is_empty() {
+            Ok((multipliers_of(m)?, Vec::new()))
+        } else {
+            levels
+                .invariants
+                .split_multipliers(m)
+                .map_err(|e| Failure::Other(e.to_string()))
+        }
+    }
+
+    /// The test functions of `m` (of `Q^T M Q` on a branch with linear
+    /// invariants, whose trivial multipliers 1 would make `det(M - I)`
+    /// and the bialternate product vanish everywhere).
+    fn tests(&self, m: &SMatrix<f64, NX, NX>) -> Result<[f64; 3], Failure> {
+        if self.levels().is_empty() {
+            test_functions(m)
+        } else {
+            restricted_test_functions(&self.effective(m))
+        }
+    }
+
+    /// The nontrivial multipliers of `m` ([`Self::split`]).
+    fn multipliers(&self, m: &SMatrix<f64, NX, NX>) -> Result<Vec<Multiplier>, Failure> {
+        Ok(self.split(m)?.0)
+    }
 
     fn nodes(&self, y: &DVector<f64>) -> Vec<SVector<f64, NX>> {
         (0..self.n() / NX)
@@ -1022,12 +1161,38 @@ trait SystemOf<const NQ: usize, const NX: usize, const NU: usize> {
                 jacobian[(r, n + j)] = column[r];
             }
         }
+        let mut defect = residual.amax();
+        let levels = self.levels();
+        if !levels.is_empty() {
+            // `sum_i W^T G_i = W^T x_0 - W^T x_0 = 0` whatever the nodes:
+            // the last segment's rows along `W` are replaced by the
+            // levels `W^T x_0 = c`, its other rows rotated onto `Q`.
+            let r = levels.values.len();
+            let last = (m - 1) * NX;
+            let g_last = residual.rows(last, NX).clone_owned();
+            let j_last = jacobian.rows(last, NX).clone_owned();
+            let qt = levels.q.transpose();
+            residual.rows_mut(last, NX - r).copy_from(&(&qt * g_last));
+            jacobian.rows_mut(last, NX - r).copy_from(&(&qt * j_last));
+            for (j, c) in levels.values.iter().enumerate() {
+                let row = last + NX - r + j;
+                let w = levels.w.column(j);
+                let level = w.dot(&nodes[0]) - c;
+                residual[row] = level;
+                defect = defect.max(level.abs());
+                jacobian.row_mut(row).fill(0.0);
+                for i in 0..NX {
+                    jacobian[(row, i)] = w[i];
+                }
+            }
+        }
         let monodromy = product(&segments);
         Ok(Eval {
             residual,
             jacobian,
             segments,
             monodromy,
+            defect,
         })
     }
 
@@ -1061,17 +1226,13 @@ trait SystemOf<const NQ: usize, const NX: usize, const NU: usize> {
     }
 
     /// [`Self::evaluate`] with the row of the test function `g` appended.
-    fn evaluate_bordered(
-        &self,
-        y: &DVector<f64>,
-        border: &Border<NX>,
-    ) -> Result<Eval<NX>, Failure> {
+    fn evaluate_bordered(&self, y: &DVector<f64>, border: &Border) -> Result<Eval<NX>, Failure> {
         let base = self.evaluate(y)?;
         let n = self.n();
         let k = self.params().len();
         let nodes = self.nodes(y);
         let p: Vec<f64> = (0..k).map(|j| y[n + j]).collect();
-        let g0 = border.g(&base.monodromy)?;
+        let g0 = border.g(&self.effective(&base.monodromy))?;
         let mut row = DVector::<f64>::zeros(n + k);
         {
             let (model, exc, period, _) = self.instance(&p)?;
@@ -1086,7 +1247,7 @@ trait SystemOf<const NQ: usize, const NX: usize, const NU: usize> {
                         let (_, phi) = self.segment_matrix(&model, &exc, period, i, &xp)?;
                         let mut segs = base.segments.clone();
                         segs[i] = phi;
-                        g[s] = border.g(&product(&segs))?;
+                        g[s] = border.g(&self.effective(&product(&segs)))?;
                     }
                     row[i * NX + c] = (g[0] - g[1]) / (2.0 * h);
                 }
@@ -1105,7 +1266,7 @@ trait SystemOf<const NQ: usize, const NX: usize, const NU: usize> {
                     .enumerate()
                     .map(|(i, x)| self.segment_matrix(&model, &exc, period, i, x).map(|s| s.1))
                     .collect::<Result<Vec<_>, _>>()?;
-                g[s] = border.g(&product(&segs))?;
+                g[s] = border.g(&self.effective(&product(&segs)))?;
             }
             row[n + j] = (g[0] - g[1]) / (2.0 * h);
         }
@@ -1120,6 +1281,7 @@ trait SystemOf<const NQ: usize, const NX: usize, const NU: usize> {
             jacobian,
             segments: base.segments,
             monodromy: base.monodromy,
+            defect: base.defect,
         })
     }
 
@@ -1129,7 +1291,7 @@ trait SystemOf<const NQ: usize, const NX: usize, const NU: usize> {
         &self,
         anchor: &DVector<f64>,
         row: &DVector<f64>,
-        border: Option<&Border<NX>>,
+        border: Option<&Border>,
         options: &ContinuationOptions,
     ) -> Result<(DVector<f64>, Eval<NX>, usize), Failure> {
         let n = self.n();
@@ -1148,7 +1310,7 @@ trait SystemOf<const NQ: usize, const NX: usize, const NU: usize> {
                     options.max_state
                 )));
             }
-            let g_norm = ev.residual.rows(0, n).amax();
+            let g_norm = ev.defect;
             let test_ok = border.is_none() || ev.residual[n].abs() <= options.test_tolerance;
             let constraint = row.dot(&(&y - anchor));
             let constraint_ok = constraint.abs() <= 1e-12 * (1.0 + row.amax() * y.amax());
@@ -1412,6 +1574,22 @@ fn test_functions<const NX: usize>(m: &SMatrix<f64, NX, NX>) -> Result<[f64; 3],
     Ok([fold, pd, ns.re])
 }
 
+/// [`test_functions`] of a restricted monodromy `Q^T M Q`.
+fn restricted_test_functions(m: &DMatrix<f64>) -> Result<[f64; 3], Failure> {
+    let d = m.nrows();
+    let id = DMatrix::<f64>::identity(d, d);
+    let fold = (m - &id).determinant();
+    let pd = (m + &id).determinant();
+    let mu = dense_eigenvalues(m, "monodromy matrix").map_err(|e| Failure::Other(e.to_string()))?;
+    let mut ns = Complex::new(1.0, 0.0);
+    for i in 0..mu.len() {
+        for j in i + 1..mu.len() {
+            ns *= mu[i] * mu[j] - 1.0;
+        }
+    }
+    Ok([fold, pd, ns.re])
+}
+
 const KINDS: [BifurcationKind; 3] = [
     BifurcationKind::Fold,
     BifurcationKind::PeriodDoubling,
@@ -1487,7 +1665,7 @@ impl<const NX: usize> Follow<'_, NX> {
         let o = self.options;
         let n = sys.n();
         let mut border = match self.border_shift {
-            Some(shift) => match Border::at(&start.monodromy, shift) {
+            Some(shift) => match Border::at(&sys.effective(&start.monodromy), shift) {
                 Ok(b) => Some(b),
                 Err(f) => {
                     return Followed {
@@ -1660,7 +1838,7 @@ impl<const NX: usize> Follow<'_, NX> {
                 found.extend(located);
             }
             if let Some(b) = border.as_mut() {
-                if let Ok(nb) = Border::at(&next.monodromy, b.shift) {
+                if let Ok(nb) = Border::at(&sys.effective(&next.monodromy), b.shift) {
                     *b = nb;
                 }
             }
@@ -1684,7 +1862,7 @@ impl<const NX: usize> Follow<'_, NX> {
     where
         S: SystemOf<NQ, NX, NU>,
     {
-        let (Ok(ta), Ok(tb)) = (test_functions(&a.monodromy), test_functions(&b.monodromy)) else {
+        let (Ok(ta), Ok(tb)) = (sys.tests(&a.monodromy), sys.tests(&b.monodromy)) else {
             return Vec::new();
         };
         let mut out = Vec::new();
@@ -1696,7 +1874,7 @@ impl<const NX: usize> Follow<'_, NX> {
                 continue;
             }
             if let Some(l) = self.locate(sys, a, b, k, ta[k], tb[k], after) {
-                let keep = match multipliers_of(&l.monodromy) {
+                let keep = match sys.multipliers(&l.monodromy) {
                     Ok(m) => critical(*kind, &m).is_some(),
                     Err(_) => false,
                 };
@@ -1761,8 +1939,7 @@ impl<const NX: usize> Follow<'_, NX> {
     where
         S: SystemOf<NQ, NX, NU>,
     {
-        let test =
-            |_: &DVector<f64>, m: &SMatrix<f64, NX, NX>| test_functions(m).ok().map(|t| t[k]);
+        let test = |_: &DVector<f64>, m: &SMatrix<f64, NX, NX>| sys.tests(m).ok().map(|t| t[k]);
         self.locate_by(sys, a, b, KINDS[k], fa, fb, after, &test)
     }
 
@@ -1983,7 +2160,7 @@ where
     let p = [a.y[n]];
     let (_, _, period, forcing) = sys.instance(&p)?;
     let nodes = sys.nodes(&a.y);
-    let multipliers = multipliers_of(&a.monodromy)?;
+    let (multipliers, trivial_multipliers) = sys.split(&a.monodromy)?;
     let max_modulus = max_modulus(&multipliers);
     let residual = shooting_residual(sys, &p, period, &nodes)?;
     let scale = nodes[0].amax().max(1.491_668_146_240_041_3e-154);
@@ -1995,6 +2172,7 @@ where
         state: nodes[0].iter().copied().collect(),
         measures: sys.measures(&p, &nodes[0])?,
         multipliers,
+        trivial_multipliers,
         max_modulus,
         stable: max_modulus < 1.0,
         arclength: a.arclength,
@@ -2042,7 +2220,7 @@ where
     let n = sys.n();
     let (_, _, _, forcing) = sys.instance(&[l.y[n]])?;
     let nodes = sys.nodes(&l.y);
-    let multipliers = multipliers_of(&l.monodromy)?;
+    let (multipliers, trivial_multipliers) = sys.split(&l.monodromy)?;
     let critical = critical(l.kind, &multipliers)
         .ok_or_else(|| Failure::Other("no critical multiplier".into()))?;
     Ok(Bifurcation {
@@ -2053,6 +2231,7 @@ where
         state: nodes[0].iter().copied().collect(),
         measures: sys.measures(&[l.y[n]], &nodes[0])?,
         multipliers,
+        trivial_multipliers,
         critical,
         after_point: l.after,
         located: l.located,
@@ -2150,6 +2329,7 @@ where
         segments: options.segments,
         steps: 1,
         weights: weights(n, 1.0, &[parameter_scale]),
+        levels: Levels::none(),
     };
     let start_error = |reason: String| ContinuationError::StartNotConverged {
         parameter: parameter.name().to_owned(),
@@ -2186,6 +2366,9 @@ where
     let mut first_error = None;
     let mut start = None;
     for x in &starts {
+        // The shooting keeps the levels of its start (which the transient
+        // conserved).
+        sys.levels = Levels::detect(&m0, &e0, x);
         let attempt = chain(&sys, &[from], x).and_then(|nodes| {
             let anchor = stack(&nodes, &[from]);
             sys.correct(&anchor, &row, None, options)
@@ -2214,6 +2397,11 @@ where
         }
     });
     sys.weights = weights(n, state_scale, &[parameter_scale]);
+    // The branch's invariants: detected once, at the first orbit's state.
+    if !sys.levels.is_empty() {
+        let x0 = SVector::<f64, NX>::from_fn(|r, _| y0[r]);
+        sys.levels = Levels::detect(&m0, &e0, &x0);
+    }
     let mut tangent = sys
         .null_tangent(&ev0)
         .map_err(|f| start_error(f.text().into()))?;
@@ -2257,25 +2445,44 @@ where
 
 /// The one-parameter system of `branch` with the period multiple
 /// `multiple`.
-fn branch_system<'a, Mo, F, const NX: usize>(
+///
+/// The linear invariants are detected again at the state of the branch's
+/// first orbit, as [`continue_orbits`] did, on its level set.
+fn branch_system<'a, Mo, E, F, const NQ: usize, const NX: usize, const NU: usize>(
     model: &'a Mo,
     family: &'a F,
     branch: &Branch<NX>,
     multiple: usize,
     params: Vec<Parameter>,
     scales: &[f64],
-) -> System<'a, Mo, F> {
+) -> System<'a, Mo, F, NX>
+where
+    Mo: Model<NQ, NX, NU> + Clone,
+    E: Excitation<NU>,
+    F: Fn(f64, f64) -> E,
+{
     let n = branch.segments * NX;
-    System {
+    let mut sys = System {
         model,
         family,
         forcing: branch.forcing,
-        params,
+        params: vec![branch.parameter.clone()],
         multiple,
         segments: branch.segments,
         steps: branch.steps_per_period,
         weights: weights(n, branch.state_scale, scales),
+        levels: Levels::none(),
+    };
+    if let Some(first) = branch.points.first() {
+        if let (Some(x0), Ok((m, e, _, _))) = (
+            first.nodes.first(),
+            SystemOf::<NQ, NX, NU>::instance(&sys, &[first.parameter]),
+        ) {
+            sys.levels = Levels::detect(&m, &e, x0);
+        }
     }
+    sys.params = params;
+    sys
 }
 
 /// A real unit vector spanning the null space of `M + I` (the
@@ -2621,7 +2828,8 @@ where
     let m_bif = SystemOf::<NQ, NX, NU>::evaluate(&sys, &anchor)
         .map_err(|f| start_error(f.text().into()))?
         .monodromy;
-    let border = Border::at(&m_bif, shift).map_err(|f| start_error(f.text().into()))?;
+    let border = Border::at(&SystemOf::<NQ, NX, NU>::effective(&sys, &m_bif), shift)
+        .map_err(|f| start_error(f.text().into()))?;
     let mut row = DVector::<f64>::zeros(n + 2);
     row[n + 1] = 1.0;
     let (y0, ev0, it0) = sys
@@ -2650,7 +2858,7 @@ where
     let curve_point = |a: &Accepted<NX>| -> Result<CurvePoint, Failure> {
         let q = [a.y[n], a.y[n + 1]];
         let (_, _, _, forcing) = sys.instance(&q)?;
-        let multipliers = multipliers_of(&a.monodromy)?;
+        let (multipliers, trivial_multipliers) = sys.split(&a.monodromy)?;
         let critical = critical(kind, &multipliers)
             .ok_or_else(|| Failure::Other("no critical multiplier".into()))?;
         Ok(CurvePoint {
@@ -2660,6 +2868,7 @@ where
             amplitude: forcing.amplitude,
             state: (0..NX).map(|r| a.y[r]).collect(),
             multipliers,
+            trivial_multipliers,
             critical,
         })
     };

@@ -22,6 +22,12 @@
 //! the level of the guess), the same nontrivial multipliers plus
 //! `exp(-2 k T)`, one trivial multiplier 1, and the same threshold.
 //!
+//! The continuation of the periodic responses in the amplitude must
+//! find the period doubling of the plain oscillator (Hill's determinant)
+//! with the same nontrivial multipliers at every point, the invariant's
+//! multiplier 1 apart, and no fold (the trivial multiplier is not a
+//! bifurcation).
+//!
 //! Two models with a singular Jacobian at rest but no invariant check
 //! that the detection is not fooled.
 
@@ -29,8 +35,9 @@ use std::f64::consts::PI;
 
 use crate::common::hill::hill_boundary;
 use model_core::analysis::{
-    floquet, stability_chart, threshold_amplitude, FloquetAnalysis, FloquetOptions,
-    LinearInvariants, Threshold, ThresholdOptions,
+    continue_orbits, floquet, stability_chart, threshold_amplitude, BifurcationKind,
+    ContinuationOptions, FloquetAnalysis, FloquetOptions, Forcing, LinearInvariants, Parameter,
+    StopReason, Threshold, ThresholdOptions,
 };
 use model_core::nalgebra::{SMatrix, SVector};
 use model_core::{Harmonic, InputJacobian, InputSample, LinearMck, Model, ParamError, ParamInfo};
@@ -488,4 +495,109 @@ fn a_stability_chart_of_the_exchange_is_the_oscillators() {
         unstable += usize::from(e > 1.0);
     }
     assert!(unstable > 0 && unstable < plain.cells.len());
+}
+
+/// Continuation in the amplitude at the centre of the tongue, by single
+/// and by double shooting: the period doubling of the exchange is the
+/// oscillator's, at Hill's boundary (`1e-6` relative, the tolerance of
+/// the continuation tests: the RK4 error of the multipliers is about
+/// `1e-9`), with no fold or Neimark-Sacker point; at every point the
+/// level `s1 + s2` of the guess is kept, the nontrivial multipliers are
+/// the oscillator's (its Floquet analysis at the point's amplitude) plus
+/// `exp(-2 k T)`, and the trivial one is 1.
+#[test]
+fn continuation_finds_the_oscillators_period_doubling() {
+    let f = 2.0 * F0;
+    let omega = 2.0 * PI * f;
+    let period = 1.0 / f;
+    let family = |f: f64, eps: f64| Harmonic::from_hz(eps, f);
+    let hill = hill_boundary(oscillator().w0, oscillator().zeta, omega, 0.4);
+    let plain = ok(continue_orbits(
+        &oscillator(),
+        family,
+        Forcing::new(f, 0.0),
+        &Parameter::Amplitude,
+        0.0,
+        0.2,
+        &oscillator_guess(),
+        &ContinuationOptions::default(),
+    ));
+    let plain_pd: Vec<_> = plain.of_kind(BifurcationKind::PeriodDoubling).collect();
+    assert_eq!(plain_pd.len(), 1, "{:?}", plain.bifurcations);
+    assert!((plain_pd[0].parameter - hill).abs() < 1e-6 * hill);
+    let decay = (-2.0 * exchange().k * period).exp();
+    let floquet_options = FloquetOptions::default();
+    for segments in [1, 2] {
+        let options = ContinuationOptions::default().segments(segments);
+        let started = std::time::Instant::now();
+        let branch = ok(continue_orbits(
+            &exchange(),
+            family,
+            Forcing::new(f, 0.0),
+            &Parameter::Amplitude,
+            0.0,
+            0.2,
+            &exchange_guess(),
+            &options,
+        ));
+        let elapsed = started.elapsed();
+        assert!(
+            matches!(&branch.stop, StopReason::RangeLeft { bound, .. } if *bound == 0.2),
+            "{:?}",
+            branch.stop
+        );
+        let kinds: Vec<_> = branch.bifurcations.iter().map(|b| b.kind).collect();
+        assert_eq!(kinds, [BifurcationKind::PeriodDoubling], "{kinds:?}");
+        let pd = &branch.bifurcations[0];
+        println!(
+            "exchange, {segments} segment(s): period doubling at eps {:.12}, oscillator {:.12}, \
+             hill {hill:.12}; {} points, {elapsed:?}",
+            pd.parameter,
+            plain_pd[0].parameter,
+            branch.points.len()
+        );
+        assert!(pd.located);
+        assert!(
+            (pd.parameter - hill).abs() < 1e-6 * hill,
+            "{} vs {hill}",
+            pd.parameter
+        );
+        assert!((pd.parameter - plain_pd[0].parameter).abs() < 1e-9 * hill);
+        assert!((pd.critical.re + 1.0).abs() < 1e-6, "{:?}", pd.critical);
+        assert_eq!(pd.trivial_multipliers.len(), 1);
+        assert!(branch.points.len() >= 5);
+        for p in &branch.points {
+            for x in &p.nodes {
+                assert!((x[2] + x[3] - 3.0).abs() < 1e-12, "{x:?}");
+            }
+            assert_eq!(p.multipliers.len(), 3);
+            assert_eq!(p.trivial_multipliers.len(), 1);
+            let t = p.trivial_multipliers[0];
+            assert!((t.re - 1.0).abs() < 1e-12 && t.im.abs() < 1e-12, "{t:?}");
+            let excitation = Harmonic::from_hz(p.amplitude, f);
+            let reference: FloquetAnalysis<2> = ok(floquet(
+                &oscillator(),
+                &excitation,
+                period,
+                &oscillator_guess(),
+                &floquet_options,
+            ));
+            let mut expected: Vec<(f64, f64)> =
+                reference.multipliers.iter().map(|m| (m.re, m.im)).collect();
+            expected.push((decay, 0.0));
+            for (re, im) in expected {
+                assert!(
+                    p.multipliers
+                        .iter()
+                        .any(|m| (m.re - re).abs() < 1e-9 && (m.im - im).abs() < 1e-9),
+                    "eps {}: {re} {im} not in {:?}",
+                    p.amplitude,
+                    p.multipliers
+                );
+            }
+            assert!((p.max_modulus - reference.max_modulus).abs() < 1e-9);
+            assert!((p.state[0] - reference.orbit.x0[0]).abs() < 1e-10);
+            assert_eq!(p.stable, reference.max_modulus < 1.0);
+        }
+    }
 }
