@@ -8,7 +8,8 @@ use carbody::airspring_vehicle::{
     ReducedAirSpringVehicle,
 };
 use carbody::model_core::analysis::{
-    floquet, state_space_eigenvalues, threshold_amplitude, FloquetOptions, Threshold,
+    continue_orbits, floquet, state_space_eigenvalues, threshold_amplitude, BifurcationKind,
+    ContinuationOptions, FloquetOptions, Forcing, Parameter, StopReason, Threshold,
     ThresholdOptions,
 };
 use carbody::model_core::nalgebra::SVector;
@@ -420,5 +421,117 @@ fn the_floquet_analysis_of_three_dof_air_is_that_of_its_reduction() {
     assert!(
         (t_full - t_reduced).abs() <= 1e-9 * t_reduced,
         "{t_full} vs {t_reduced}"
+    );
+}
+
+/// Continuation in the amplitude at 1.0202 Hz across the sway threshold:
+/// the shooting keeps the two gas masses on their levels, the multipliers
+/// are those of the invariant subspace (the two of the masses, 1, apart),
+/// no fold shows, and the period doubling is where the Floquet analysis
+/// of the same discrete map has the multiplier -1 (to `1e-8`), within
+/// `0.5 %` of the Floquet threshold found by bisection. That tolerance is
+/// the model's, not the location's: the largest multiplier modulus is
+/// not monotonic in the amplitude near the threshold (steps of a few
+/// `1e-4` between amplitudes `2e-5` m apart, at 256 to 1024 RK4 steps per
+/// period, from the kink of the orifice-flow regularisation), so
+/// `|mu| = 1` is crossed several times within about 0.1 mm; the
+/// continuation locates one crossing, the bisection another.
+#[test]
+fn continuation_of_three_dof_air_finds_the_floquet_threshold() {
+    let full = ThreeDofAirSpring::default();
+    let frequency_hz = 1.0202;
+    let period = 1.0 / frequency_hz;
+    let mut guess = full.rest_state();
+    guess[2] += 1e-4;
+    let family = |f: f64, a: f64| Harmonic::from_hz(a, f);
+    let started = std::time::Instant::now();
+    let branch = ok(continue_orbits(
+        &full,
+        family,
+        Forcing::new(frequency_hz, 0.03),
+        &Parameter::Amplitude,
+        0.03,
+        0.06,
+        &guess,
+        &ContinuationOptions::default(),
+    ));
+    let elapsed = started.elapsed();
+    assert!(
+        matches!(&branch.stop, StopReason::RangeLeft { bound, .. } if *bound == 0.06),
+        "{:?}",
+        branch.stop
+    );
+    assert_eq!(
+        branch.of_kind(BifurcationKind::Fold).count(),
+        0,
+        "{:?}",
+        branch.bifurcations
+    );
+    // Each spring's gas mass, bag plus reservoir.
+    let names = <ThreeDofAirSpring as Model<3, 14, 1>>::STATE_NAMES;
+    let masses: Vec<usize> = (0..14)
+        .filter(|&i| names[i].ends_with(".m_main") || names[i].ends_with(".m_res"))
+        .collect();
+    assert_eq!(masses.len(), 4, "{names:?}");
+    let levels = |x: &[f64]| [x[masses[0]] + x[masses[1]], x[masses[2]] + x[masses[3]]];
+    let start = levels(guess.as_slice());
+    for p in &branch.points {
+        assert_eq!(p.multipliers.len(), 12);
+        assert_eq!(p.trivial_multipliers.len(), 2);
+        for t in &p.trivial_multipliers {
+            assert!((t.re - 1.0).abs() < 1e-10 && t.im.abs() < 1e-10, "{t:?}");
+        }
+        let l = levels(&p.state);
+        for k in 0..2 {
+            assert!(
+                (l[k] - start[k]).abs() < 1e-12 * start[k],
+                "{l:?} vs {start:?}"
+            );
+        }
+    }
+    let pd = branch
+        .of_kind(BifurcationKind::PeriodDoubling)
+        .next()
+        .expect("a period doubling");
+    assert!(pd.located);
+    assert!((pd.critical.re + 1.0).abs() < 1e-6, "{:?}", pd.critical);
+    let there = ok(floquet(
+        &full,
+        &Harmonic::from_hz(pd.parameter, frequency_hz),
+        period,
+        &guess,
+        &FloquetOptions::default(),
+    ));
+    assert!(
+        (there.max_modulus - 1.0).abs() < 1e-8,
+        "{:?}",
+        there.multipliers[0]
+    );
+    assert!((there.orbit.x0 - SVector::<f64, 14>::from_column_slice(&pd.state)).amax() < 1e-6);
+    let threshold = match ok(threshold_amplitude(
+        &full,
+        |amplitude: f64| Harmonic::from_hz(amplitude, frequency_hz),
+        period,
+        &guess,
+        0.0,
+        0.049,
+        &ThresholdOptions::default(),
+    )) {
+        Threshold::Found { amplitude, .. } => amplitude,
+        other => panic!("{other:?}"),
+    };
+    println!(
+        "three-dof-air at {frequency_hz} Hz: period doubling at {:.6} mm (multiplier {:.12}, \
+         floquet there {:.12}), floquet threshold {:.6} mm; {} points, {elapsed:?}",
+        1e3 * pd.parameter,
+        pd.critical.re,
+        there.multipliers[0].re,
+        1e3 * threshold,
+        branch.points.len()
+    );
+    assert!(
+        (pd.parameter - threshold).abs() < 5e-3 * threshold,
+        "{} vs {threshold}",
+        pd.parameter
     );
 }
