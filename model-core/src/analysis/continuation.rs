@@ -77,6 +77,33 @@
 //! within one step cancel and are missed: bound the step
 //! ([`ContinuationOptions::max_step`]) to resolve close bifurcations.
 //!
+//! # Linear invariants
+//! A model whose flow conserves linear combinations `w^T x` of its state
+//! (the gas mass of an air spring, [`LinearInvariants`]) has
+//! `W^T G_i = W^T x_i - W^T x_(i+1)` for every segment, so
+//! `sum_i W^T G_i = 0` whatever the nodes and the parameter: `r` rows of
+//! the shooting Jacobian are dependent and the bordered corrector is
+//! singular. The invariants are detected once per branch, at the start of
+//! the first shooting (the state after the transient, which conserved
+//! them) and again at the first orbit's state, whose levels
+//! `c = W^T x_0` the branch keeps. In the last segment's block the rows
+//! are rotated onto `[Q W]` (`Q` an orthonormal basis of the invariant
+//! subspace, as in [`super::floquet`]): its `Q^T G_(m-1)` rows stay, its
+//! `W^T G_(m-1)` rows, which follow from the others, are replaced by the
+//! constraints `W^T x_0 = c`. With one segment this is the projected
+//! Newton step of the Floquet shooting. The tangent then has no component
+//! that changes the levels (`W^T dx_0 = 0`), nor has the predictor, and
+//! every point lies on the level set of the first. `M` maps the invariant
+//! subspace into itself: the multipliers of a point are those of
+//! `Q^T M Q` (the trivial ones, of `W^T M W`, 1 to rounding, apart, as in
+//! [`crate::analysis::FloquetAnalysis`]), and the test functions, the
+//! bordering of a two-parameter curve and the stability are those of
+//! `Q^T M Q`: on `M` itself `det(M - I)` and the bialternate product
+//! vanish at every point. A corrector has converged when the true
+//! `|G|max` and the level defects meet the tolerance. For a model
+//! without invariants nothing of this applies and every number is as
+//! without it.
+//!
 //! # Branch switching at a period doubling
 //! At a period doubling `M w = -w`. On the doubled period the orbit has the
 //! multiplier `+1` along `w` and the period-`2 q T` branch crosses it
