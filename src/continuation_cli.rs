@@ -10,7 +10,9 @@
 //! the period-doubled branch from every period doubling; with
 //! `--two-param NAME2`, the first period doubling (or, without one, the
 //! first fold) is continued in the two parameters, `NAME2` over
-//! `--two-param-from` to `--two-param-to`.
+//! `--two-param-from` to `--two-param-to`. `--segments` sets the
+//! shooting segments, `--steps-per-period` the minimum RK4 steps per
+//! excitation period (256 by default, as `threshold`'s).
 //!
 //! Written to `--output DIR`, each file atomically:
 //! - `points.csv`: one row per point of every branch ([`POINTS_CSV_COLUMNS`],
@@ -31,7 +33,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use model_core::analysis::continuation::{MAX_POINTS, MAX_SEGMENTS};
+use model_core::analysis::continuation::{MAX_POINTS, MAX_SEGMENTS, MAX_STEPS_PER_PERIOD};
 use model_core::analysis::{
     continue_bifurcation, continue_orbits, switch_at_period_doubling, Bifurcation,
     BifurcationCurve, BifurcationKind, Branch, ContinuationError, ContinuationOptions,
@@ -94,6 +96,10 @@ pub struct ContinueArgs {
     /// Shooting segments (1: single shooting; at most 64).
     #[arg(long, default_value_t = 1)]
     pub segments: usize,
+    /// Minimum RK4 steps per excitation period (at most 1 000 000; more
+    /// when the Jacobian at the rest state needs them, as in `threshold`).
+    #[arg(long = "steps-per-period", default_value_t = 256)]
+    pub steps_per_period: usize,
     /// Output directory.
     #[arg(long)]
     pub output: PathBuf,
@@ -186,6 +192,12 @@ where
             args.segments
         )));
     }
+    if args.steps_per_period == 0 || args.steps_per_period > MAX_STEPS_PER_PERIOD {
+        return Err(CliError::BadInput(format!(
+            "--steps-per-period {} must be from 1 to {MAX_STEPS_PER_PERIOD}",
+            args.steps_per_period
+        )));
+    }
     let parameter = Parameter::parse(&args.param);
     let forcing = forcing_of(args, &parameter)?;
     let family = move |f: f64, a: f64| {
@@ -199,7 +211,8 @@ where
     };
     let options = ContinuationOptions::default()
         .max_points(args.max_points)
-        .segments(args.segments);
+        .segments(args.segments)
+        .steps_per_period(args.steps_per_period);
     let main = continue_orbits(
         model,
         family,

@@ -428,7 +428,8 @@ fn the_floquet_analysis_of_three_dof_air_is_that_of_its_reduction() {
 /// the shooting keeps the two gas masses on their levels, the multipliers
 /// are those of the invariant subspace (the two of the masses, 1, apart),
 /// no fold shows, and the period doubling is where the Floquet analysis
-/// of the same discrete map has the multiplier -1 (to `1e-8`), within
+/// of the same discrete map has the multiplier -1 (to `1e-8`), at 256
+/// and at 512 RK4 steps per period,, within
 /// `0.5 %` of the Floquet threshold found by bisection. That tolerance is
 /// the model's, not the location's: the largest multiplier modulus is
 /// not monotonic in the amplitude near the threshold (steps of a few
@@ -444,16 +445,29 @@ fn continuation_of_three_dof_air_finds_the_floquet_threshold() {
     let mut guess = full.rest_state();
     guess[2] += 1e-4;
     let family = |f: f64, a: f64| Harmonic::from_hz(a, f);
+    for steps in [256, 512] {
+        check_continuation_of_three_dof_air(&full, family, frequency_hz, &guess, steps);
+    }
+}
+
+fn check_continuation_of_three_dof_air(
+    full: &ThreeDofAirSpring,
+    family: impl Fn(f64, f64) -> Harmonic + Copy,
+    frequency_hz: f64,
+    guess: &SVector<f64, 14>,
+    steps: usize,
+) {
+    let period = 1.0 / frequency_hz;
     let started = std::time::Instant::now();
     let branch = ok(continue_orbits(
-        &full,
+        full,
         family,
         Forcing::new(frequency_hz, 0.03),
         &Parameter::Amplitude,
         0.03,
         0.06,
-        &guess,
-        &ContinuationOptions::default(),
+        guess,
+        &ContinuationOptions::default().steps_per_period(steps),
     ));
     let elapsed = started.elapsed();
     assert!(
@@ -495,12 +509,13 @@ fn continuation_of_three_dof_air_finds_the_floquet_threshold() {
         .expect("a period doubling");
     assert!(pd.located);
     assert!((pd.critical.re + 1.0).abs() < 1e-6, "{:?}", pd.critical);
+    let floquet_options = FloquetOptions::default().steps_per_period(steps);
     let there = ok(floquet(
-        &full,
+        full,
         &Harmonic::from_hz(pd.parameter, frequency_hz),
         period,
-        &guess,
-        &FloquetOptions::default(),
+        guess,
+        &floquet_options,
     ));
     assert!(
         (there.max_modulus - 1.0).abs() < 1e-8,
@@ -509,19 +524,19 @@ fn continuation_of_three_dof_air_finds_the_floquet_threshold() {
     );
     assert!((there.orbit.x0 - SVector::<f64, 14>::from_column_slice(&pd.state)).amax() < 1e-6);
     let threshold = match ok(threshold_amplitude(
-        &full,
+        full,
         |amplitude: f64| Harmonic::from_hz(amplitude, frequency_hz),
         period,
-        &guess,
+        guess,
         0.0,
         0.049,
-        &ThresholdOptions::default(),
+        &ThresholdOptions::default().floquet(floquet_options),
     )) {
         Threshold::Found { amplitude, .. } => amplitude,
         other => panic!("{other:?}"),
     };
     println!(
-        "three-dof-air at {frequency_hz} Hz: period doubling at {:.6} mm (multiplier {:.12}, \
+        "three-dof-air at {frequency_hz} Hz, {steps} steps per period: period doubling at {:.6} mm (multiplier {:.12}, \
          floquet there {:.12}), floquet threshold {:.6} mm; {} points, {elapsed:?}",
         1e3 * pd.parameter,
         pd.critical.re,
