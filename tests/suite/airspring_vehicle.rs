@@ -441,7 +441,6 @@ fn the_floquet_analysis_of_three_dof_air_is_that_of_its_reduction() {
 fn continuation_of_three_dof_air_finds_the_floquet_threshold() {
     let full = ThreeDofAirSpring::default();
     let frequency_hz = 1.0202;
-    let period = 1.0 / frequency_hz;
     let mut guess = full.rest_state();
     guess[2] += 1e-4;
     let family = |f: f64, a: f64| Harmonic::from_hz(a, f);
