@@ -26,7 +26,8 @@
 //! find the period doubling of the plain oscillator (Hill's determinant)
 //! with the same nontrivial multipliers at every point, the invariant's
 //! multiplier 1 apart, and no fold (the trivial multiplier is not a
-//! bifurcation).
+//! bifurcation); continued in two parameters, the period doubling must
+//! follow Hill's boundary.
 //!
 //! Two models with a singular Jacobian at rest but no invariant check
 //! that the detection is not fooled.
@@ -35,9 +36,9 @@ use std::f64::consts::PI;
 
 use crate::common::hill::hill_boundary;
 use model_core::analysis::{
-    continue_orbits, floquet, stability_chart, threshold_amplitude, BifurcationKind,
-    ContinuationOptions, FloquetAnalysis, FloquetOptions, Forcing, LinearInvariants, Parameter,
-    StopReason, Threshold, ThresholdOptions,
+    continue_bifurcation, continue_orbits, floquet, stability_chart, threshold_amplitude,
+    BifurcationKind, ContinuationOptions, FloquetAnalysis, FloquetOptions, Forcing,
+    LinearInvariants, Parameter, StopReason, Threshold, ThresholdOptions,
 };
 use model_core::nalgebra::{SMatrix, SVector};
 use model_core::{Harmonic, InputJacobian, InputSample, LinearMck, Model, ParamError, ParamInfo};
@@ -599,5 +600,56 @@ fn continuation_finds_the_oscillators_period_doubling() {
             assert!((p.state[0] - reference.orbit.x0[0]).abs() < 1e-10);
             assert_eq!(p.stable, reference.max_modulus < 1.0);
         }
+        if segments == 1 {
+            two_parameter_tongue(&branch);
+        }
     }
+}
+
+/// The tongue boundary of the exchange from the two-parameter
+/// continuation of its period doubling in the frequency: Hill's boundary
+/// of the plain oscillator at every point, to the `1e-6` of the
+/// continuation tests.
+fn two_parameter_tongue(branch: &model_core::analysis::Branch<4>) {
+    let family = |f: f64, eps: f64| Harmonic::from_hz(eps, f);
+    let pd = &branch.bifurcations[0];
+    let curve = ok(continue_bifurcation(
+        &exchange(),
+        family,
+        branch,
+        pd,
+        &Parameter::Frequency,
+        1.9,
+        2.1,
+        &ContinuationOptions::default(),
+    ));
+    assert!(curve.points.len() >= 10, "{:?}", curve.stops);
+    let mut worst = 0.0f64;
+    for p in &curve.points {
+        let hill = hill_boundary(
+            oscillator().w0,
+            oscillator().zeta,
+            2.0 * PI * p.second,
+            0.25,
+        );
+        let e = (p.first - hill) / hill;
+        worst = worst.max(e.abs());
+        assert!(
+            e.abs() < 1e-6,
+            "f = {}: eps {} vs hill {hill}",
+            p.second,
+            p.first
+        );
+        assert!((p.critical.re + 1.0).abs() < 1e-6, "{:?}", p.critical);
+        assert_eq!(p.trivial_multipliers.len(), 1);
+        assert!((p.state[2] + p.state[3] - 3.0).abs() < 1e-12);
+    }
+    println!(
+        "exchange tongue: {} points from {:.4} to {:.4} Hz, largest relative difference to \
+         hill {worst:.2e}; stops {:?}",
+        curve.points.len(),
+        curve.points[0].second,
+        curve.points[curve.points.len() - 1].second,
+        curve.stops
+    );
 }
