@@ -110,6 +110,27 @@ pub struct CarBodyParams {
     pub g: f64,
 }
 
+impl CarBodyParams {
+    /// The same parameters as model-core's deprecated car body, for the
+    /// deprecated paths that still return it.
+    #[allow(deprecated)]
+    pub(crate) fn deprecated_form(&self) -> model_core::analysis::CarBodyParams {
+        model_core::analysis::CarBodyParams {
+            m_c: self.m_c,
+            j_cx: self.j_cx,
+            h: self.h,
+            b: self.b,
+            k_z: self.k_z,
+            a: self.a,
+            c_z: self.c_z,
+            k_y: self.k_y,
+            c_y: self.c_y,
+            k_arb: self.k_arb,
+            g: self.g,
+        }
+    }
+}
+
 impl From<&ThreeDofParams> for CarBodyParams {
     fn from(p: &ThreeDofParams) -> Self {
         Self {
@@ -136,46 +157,23 @@ impl CarBodyParams {
     /// [`AnalysisError::InvalidSetting`] naming the first offending
     /// parameter.
     pub fn validate(&self) -> Result<(), AnalysisError> {
-        let all = [
-            ("m_c", self.m_c),
-            ("j_cx", self.j_cx),
-            ("h", self.h),
-            ("b", self.b),
-            ("k_z", self.k_z),
-            ("a", self.a),
-            ("c_z", self.c_z),
-            ("k_y", self.k_y),
-            ("c_y", self.c_y),
-            ("k_arb", self.k_arb),
-            ("g", self.g),
-        ];
-        for (name, value) in all {
-            if !value.is_finite() {
-                return Err(AnalysisError::InvalidSetting {
-                    name,
-                    value,
-                    reason: "must be finite",
-                });
-            }
-        }
-        for (name, value) in [("m_c", self.m_c), ("j_cx", self.j_cx), ("k_z", self.k_z)] {
-            if value <= 0.0 {
-                return Err(AnalysisError::InvalidSetting {
-                    name,
-                    value,
-                    reason: "must be positive",
-                });
-            }
-        }
-        for (name, value) in [("c_z", self.c_z), ("k_y", self.k_y), ("c_y", self.c_y)] {
-            if value < 0.0 {
-                return Err(AnalysisError::InvalidSetting {
-                    name,
-                    value,
-                    reason: "must not be negative",
-                });
-            }
-        }
+        model_core::analysis::check_values(
+            &[
+                ("m_c", self.m_c),
+                ("j_cx", self.j_cx),
+                ("h", self.h),
+                ("b", self.b),
+                ("k_z", self.k_z),
+                ("a", self.a),
+                ("c_z", self.c_z),
+                ("k_y", self.k_y),
+                ("c_y", self.c_y),
+                ("k_arb", self.k_arb),
+                ("g", self.g),
+            ],
+            &[("m_c", self.m_c), ("j_cx", self.j_cx), ("k_z", self.k_z)],
+            &[("c_z", self.c_z), ("k_y", self.k_y), ("c_y", self.c_y)],
+        )?;
         Ok(())
     }
 
@@ -389,19 +387,7 @@ mod tests {
         weak.k_arb = -5e5;
         cases.push(weak);
         for p in cases {
-            let old = model_core::analysis::CarBodyParams {
-                m_c: p.m_c,
-                j_cx: p.j_cx,
-                h: p.h,
-                b: p.b,
-                k_z: p.k_z,
-                a: p.a,
-                c_z: p.c_z,
-                k_y: p.k_y,
-                c_y: p.c_y,
-                k_arb: p.k_arb,
-                g: p.g,
-            };
+            let old = p.deprecated_form();
             for kind in [SwayKind::LowerCentre, SwayKind::UpperCentre] {
                 assert_eq!(p.sway_shape(kind), old.sway_shape(kind));
                 let Ok(shape) = p.sway_shape(kind) else {

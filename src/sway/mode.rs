@@ -11,19 +11,7 @@ use super::*;
 )]
 #[allow(deprecated)]
 pub fn car_body_params(p: &ThreeDofParams) -> model_core::analysis::CarBodyParams {
-    model_core::analysis::CarBodyParams {
-        m_c: p.m_c,
-        j_cx: p.j_cx,
-        h: p.h,
-        b: p.b,
-        k_z: p.k_z,
-        a: p.a,
-        c_z: p.c_z,
-        k_y: p.k_y,
-        c_y: p.c_y,
-        k_arb: p.k_arb,
-        g: p.g,
-    }
+    CarBodyParams::from(p).deprecated_form()
 }
 
 /// A sway mode of a linearized model about its rest state, with the car

@@ -239,46 +239,23 @@ impl CarBodyParams {
     /// [`AnalysisError::InvalidSetting`] naming the first offending
     /// parameter.
     pub fn validate(&self) -> Result<(), AnalysisError> {
-        let all = [
-            ("m_c", self.m_c),
-            ("j_cx", self.j_cx),
-            ("h", self.h),
-            ("b", self.b),
-            ("k_z", self.k_z),
-            ("a", self.a),
-            ("c_z", self.c_z),
-            ("k_y", self.k_y),
-            ("c_y", self.c_y),
-            ("k_arb", self.k_arb),
-            ("g", self.g),
-        ];
-        for (name, value) in all {
-            if !value.is_finite() {
-                return Err(AnalysisError::InvalidSetting {
-                    name,
-                    value,
-                    reason: "must be finite",
-                });
-            }
-        }
-        for (name, value) in [("m_c", self.m_c), ("j_cx", self.j_cx), ("k_z", self.k_z)] {
-            if value <= 0.0 {
-                return Err(AnalysisError::InvalidSetting {
-                    name,
-                    value,
-                    reason: "must be positive",
-                });
-            }
-        }
-        for (name, value) in [("c_z", self.c_z), ("k_y", self.k_y), ("c_y", self.c_y)] {
-            if value < 0.0 {
-                return Err(AnalysisError::InvalidSetting {
-                    name,
-                    value,
-                    reason: "must not be negative",
-                });
-            }
-        }
+        super::check_values(
+            &[
+                ("m_c", self.m_c),
+                ("j_cx", self.j_cx),
+                ("h", self.h),
+                ("b", self.b),
+                ("k_z", self.k_z),
+                ("a", self.a),
+                ("c_z", self.c_z),
+                ("k_y", self.k_y),
+                ("c_y", self.c_y),
+                ("k_arb", self.k_arb),
+                ("g", self.g),
+            ],
+            &[("m_c", self.m_c), ("j_cx", self.j_cx), ("k_z", self.k_z)],
+            &[("c_z", self.c_z), ("k_y", self.k_y), ("c_y", self.c_y)],
+        )?;
         Ok(())
     }
 
@@ -527,52 +504,29 @@ impl MmsCoefficients {
         lever_m: f64,
     ) -> Result<Self, AnalysisError> {
         let e = equations;
-        let all = [
-            ("driver_mass", e.driver_mass),
-            ("driver_damping", e.driver_damping),
-            ("driver_stiffness", e.driver_stiffness),
-            ("driver_quadratic", e.driver_quadratic),
-            ("driver_sway_quadratic", e.driver_sway_quadratic),
-            ("sway_mass", e.sway_mass),
-            ("sway_damping", e.sway_damping),
-            ("sway_stiffness", e.sway_stiffness),
-            ("sway_coupling", e.sway_coupling),
-        ];
-        for (name, value) in all {
-            if !value.is_finite() {
-                return Err(AnalysisError::InvalidSetting {
-                    name,
-                    value,
-                    reason: "must be finite",
-                });
-            }
-        }
-        for (name, value) in [
-            ("driver_mass", e.driver_mass),
-            ("driver_stiffness", e.driver_stiffness),
-            ("sway_mass", e.sway_mass),
-            ("sway_stiffness", e.sway_stiffness),
-        ] {
-            if value <= 0.0 {
-                return Err(AnalysisError::InvalidSetting {
-                    name,
-                    value,
-                    reason: "must be positive",
-                });
-            }
-        }
-        for (name, value) in [
-            ("driver_damping", e.driver_damping),
-            ("sway_damping", e.sway_damping),
-        ] {
-            if value < 0.0 {
-                return Err(AnalysisError::InvalidSetting {
-                    name,
-                    value,
-                    reason: "must not be negative",
-                });
-            }
-        }
+        super::check_values(
+            &[
+                ("driver_mass", e.driver_mass),
+                ("driver_damping", e.driver_damping),
+                ("driver_stiffness", e.driver_stiffness),
+                ("driver_quadratic", e.driver_quadratic),
+                ("driver_sway_quadratic", e.driver_sway_quadratic),
+                ("sway_mass", e.sway_mass),
+                ("sway_damping", e.sway_damping),
+                ("sway_stiffness", e.sway_stiffness),
+                ("sway_coupling", e.sway_coupling),
+            ],
+            &[
+                ("driver_mass", e.driver_mass),
+                ("driver_stiffness", e.driver_stiffness),
+                ("sway_mass", e.sway_mass),
+                ("sway_stiffness", e.sway_stiffness),
+            ],
+            &[
+                ("driver_damping", e.driver_damping),
+                ("sway_damping", e.sway_damping),
+            ],
+        )?;
         sway.check()?;
         Ok(Self {
             projection,

@@ -243,6 +243,43 @@ pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<(), Analysi
     }
 }
 
+/// A value with its name, as [`check_values`] reports it.
+pub type Named = (&'static str, f64);
+
+/// Checks named values in three passes, each in the given order: every
+/// one of `finite` is finite, every one of `positive` is above zero and
+/// every one of `non_negative` is not below zero. The first offender is
+/// the error ([`AnalysisError::InvalidSetting`] with the reason "must be
+/// finite", "must be positive" or "must not be negative").
+///
+/// # Errors
+/// [`AnalysisError::InvalidSetting`] naming the first offending value.
+pub fn check_values(
+    finite: &[Named],
+    positive: &[Named],
+    non_negative: &[Named],
+) -> Result<(), AnalysisError> {
+    pass(finite, f64::is_finite, "must be finite")?;
+    pass(positive, |v| v > 0.0, "must be positive")?;
+    pass(non_negative, |v| v >= 0.0, "must not be negative")
+}
+
+/// The first of `values` for which `holds` is false, as the error.
+fn pass(
+    values: &[Named],
+    holds: fn(f64) -> bool,
+    reason: &'static str,
+) -> Result<(), AnalysisError> {
+    match values.iter().find(|(_, v)| !holds(*v)) {
+        Some(&(name, value)) => Err(AnalysisError::InvalidSetting {
+            name,
+            value,
+            reason,
+        }),
+        None => Ok(()),
+    }
+}
+
 impl AnalysisError {
     /// True when the error means that the forced response left every
     /// neighbourhood of a periodic orbit: the integration produced a
