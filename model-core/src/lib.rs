@@ -33,6 +33,7 @@
 
 pub mod airspring;
 pub mod analysis;
+pub mod dense;
 pub mod element;
 pub mod error;
 pub mod excitation;

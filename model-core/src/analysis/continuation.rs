@@ -881,7 +881,7 @@ impl Border {
     fn at(monodromy: &DMatrix<f64>, shift: f64) -> Result<Self, Failure> {
         let d = monodromy.nrows();
         let a = monodromy + DMatrix::<f64>::identity(d, d) * shift;
-        let svd = nalgebra::SVD::try_new(a, true, true, f64::EPSILON, 1000 * d * d + 1000)
+        let svd = crate::dense::svd(a, true, true, 1000 * d * d + 1000)
             .ok_or_else(|| Failure::Other("singular value iteration did not converge".into()))?;
         let (Some(u), Some(v_t)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
             return Err(Failure::Other("no singular vectors".into()));
@@ -913,8 +913,7 @@ impl Border {
         }
         let mut rhs = DVector::<f64>::zeros(d + 1);
         rhs[d] = 1.0;
-        a.lu()
-            .solve(&rhs)
+        crate::dense::solve_vector(a, &rhs)
             .filter(|s| s.iter().all(|v| v.is_finite()))
             .map(|s| s[d])
             .ok_or_else(|| Failure::Other("singular bordered system".into()))
@@ -1364,9 +1363,7 @@ trait SystemOf<const NQ: usize, const NX: usize, const NU: usize> {
             let mut rhs = DVector::<f64>::zeros(rows + 1);
             rhs.rows_mut(0, rows).copy_from(&(-&ev.residual));
             rhs[rows] = -constraint;
-            let dy = a
-                .lu()
-                .solve(&rhs)
+            let dy = crate::dense::solve_vector(a, &rhs)
                 .filter(|s| s.iter().all(|v| v.is_finite()))
                 .ok_or_else(|| Failure::Other("singular corrector matrix".into()))?;
             y += dy;
@@ -1388,9 +1385,7 @@ trait SystemOf<const NQ: usize, const NX: usize, const NU: usize> {
         a.row_mut(rows).copy_from(&wp.transpose());
         let mut rhs = DVector::<f64>::zeros(rows + 1);
         rhs[rows] = 1.0;
-        let t = a
-            .lu()
-            .solve(&rhs)
+        let t = crate::dense::solve_vector(a, &rhs)
             .filter(|s| s.iter().all(|v| v.is_finite()))
             .ok_or_else(|| Failure::Other("singular tangent system".into()))?;
         Ok(self.normalize(t))
@@ -1402,7 +1397,7 @@ trait SystemOf<const NQ: usize, const NX: usize, const NU: usize> {
         let dim = ev.jacobian.ncols();
         let mut a = DMatrix::<f64>::zeros(dim, dim);
         a.rows_mut(0, ev.jacobian.nrows()).copy_from(&ev.jacobian);
-        let svd = nalgebra::SVD::try_new(a, false, true, f64::EPSILON, 1000 * dim * dim + 1000)
+        let svd = crate::dense::svd(a, false, true, 1000 * dim * dim + 1000)
             .ok_or_else(|| Failure::Other("singular value iteration did not converge".into()))?;
         let v_t = svd
             .v_t

@@ -554,9 +554,14 @@ impl<const NX: usize> PeriodicOrbit<NX> {
 fn inverse_minus_identity<const NX: usize>(
     m: &SMatrix<f64, NX, NX>,
 ) -> Option<SMatrix<f64, NX, NX>> {
-    to_dynamic(&(m - SMatrix::<f64, NX, NX>::identity()))
-        .try_inverse()
+    dense_inverse(to_dynamic(&(m - SMatrix::<f64, NX, NX>::identity())))
         .map(|inv| SMatrix::<f64, NX, NX>::from_column_slice(inv.as_slice()))
+}
+
+/// The inverse of a square matrix, `None` when singular (compiled once,
+/// here, not once per model).
+fn dense_inverse(m: DMatrix<f64>) -> Option<DMatrix<f64>> {
+    crate::dense::inverse(m)
 }
 
 /// The Newton step of the shooting on the level set `W^T x = level` of
@@ -579,17 +584,28 @@ fn projected_step<const NX: usize>(
     w: &DMatrix<f64>,
     q: &DMatrix<f64>,
 ) -> Option<SVector<f64, NX>> {
-    let m = to_dynamic(m);
-    let x = DMatrix::from_column_slice(NX, 1, x.as_slice());
-    let g = DMatrix::from_column_slice(NX, 1, g.as_slice());
+    projected_step_dense(&to_dynamic(m), g.as_slice(), x.as_slice(), level, w, q)
+        .map(|dx| SVector::<f64, NX>::from_column_slice(dx.as_slice()))
+}
+
+/// [`projected_step`] on dense matrices.
+fn projected_step_dense(
+    m: &DMatrix<f64>,
+    g: &[f64],
+    x: &[f64],
+    level: &[f64],
+    w: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
+    let nx = m.nrows();
+    let x = DMatrix::from_column_slice(nx, 1, x);
+    let g = DMatrix::from_column_slice(nx, 1, g);
     let z = DMatrix::from_column_slice(level.len(), 1, level) - w.transpose() * &x;
-    let reduced = q.transpose() * &m * q - DMatrix::<f64>::identity(q.ncols(), q.ncols());
-    let rhs = -(q.transpose() * &g) - q.transpose() * (&m * (w * &z));
+    let reduced = q.transpose() * m * q - DMatrix::<f64>::identity(q.ncols(), q.ncols());
+    let rhs = -(q.transpose() * &g) - q.transpose() * (m * (w * &z));
     let y = reduced.lu().solve(&rhs)?;
     let dx = q * y + w * z;
-    dx.iter()
-        .all(|v| v.is_finite())
-        .then(|| SVector::<f64, NX>::from_column_slice(dx.as_slice()))
+    dx.iter().all(|v| v.is_finite()).then_some(dx)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -624,9 +640,7 @@ where
         let step = match &projection {
             None => {
                 let newton = to_dynamic(&(mono.matrix - SMatrix::<f64, NX, NX>::identity()));
-                newton
-                    .lu()
-                    .solve(&DMatrix::from_column_slice(NX, 1, (-g).as_slice()))
+                crate::dense::solve(newton, &DMatrix::from_column_slice(NX, 1, (-g).as_slice()))
                     .filter(|s| s.iter().all(|v| v.is_finite()))
                     .map(|s| SVector::<f64, NX>::from_column_slice(s.as_slice()))
             }
@@ -1095,7 +1109,7 @@ impl<const NX: usize> LinearInvariants<NX> {
         let w = self.matrix();
         let nontrivial = by_modulus(dense_eigenvalues(&self.restrict(m), "monodromy matrix")?);
         let trivial = by_modulus(dense_eigenvalues(
-            &(w.transpose() * to_dynamic(m) * &w),
+            &super::invariants::restricted(&w, &to_dynamic(m)),
             "monodromy matrix",
         )?);
         Ok((nontrivial, trivial))

@@ -38,7 +38,7 @@
 //! (from its reduced row echelon form), each vector signed so that its
 //! largest component is positive.
 
-use nalgebra::{DMatrix, SMatrix, SVector, SymmetricEigen, SVD};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector, SymmetricEigen};
 use serde::Serialize;
 
 use super::to_dynamic;
@@ -146,34 +146,53 @@ impl<const NX: usize> LinearInvariants<NX> {
     /// subspace `{dx : w^T dx = 0}`: the eigenvectors of the projector
     /// `I - W W^T` of eigenvalue 1.
     pub fn complement(&self) -> DMatrix<f64> {
-        let w = self.matrix();
-        let projector = DMatrix::<f64>::identity(NX, NX) - &w * w.transpose();
-        let eigen = SymmetricEigen::new(projector);
-        let columns: Vec<usize> = (0..NX).filter(|&i| eigen.eigenvalues[i] > 0.5).collect();
-        DMatrix::from_fn(NX, columns.len(), |i, j| {
-            eigen.eigenvectors[(i, columns[j])]
-        })
+        complement_of(&self.matrix())
     }
 
     /// `Q^T M Q`: a monodromy matrix `M` restricted to the invariant
     /// subspace, which it maps into itself (`W^T M = W^T`). Its
     /// eigenvalues are the multipliers that decide stability.
     pub fn restrict(&self, m: &SMatrix<f64, NX, NX>) -> DMatrix<f64> {
-        let q = self.complement();
-        q.transpose() * to_dynamic(m) * q
+        restricted(&self.complement(), &to_dynamic(m))
     }
 }
 
+// The dense linear algebra below is not generic: it is compiled once,
+// here, rather than once per model in every crate that names one.
+
+/// The orthonormal basis `Q` of `{dx : W^T dx = 0}` for the orthonormal
+/// columns `W` (`nx x r`).
+fn complement_of(w: &DMatrix<f64>) -> DMatrix<f64> {
+    let nx = w.nrows();
+    let projector = DMatrix::<f64>::identity(nx, nx) - w * w.transpose();
+    let eigen = SymmetricEigen::new(projector);
+    let columns: Vec<usize> = (0..nx).filter(|&i| eigen.eigenvalues[i] > 0.5).collect();
+    DMatrix::from_fn(nx, columns.len(), |i, j| {
+        eigen.eigenvectors[(i, columns[j])]
+    })
+}
+
+/// `Q^T M Q`.
+pub(crate) fn restricted(q: &DMatrix<f64>, m: &DMatrix<f64>) -> DMatrix<f64> {
+    q.transpose() * m * q
+}
+
 /// `w` with its largest-magnitude component positive.
-fn signed<const NX: usize>(w: SVector<f64, NX>) -> SVector<f64, NX> {
+fn signed<const NX: usize>(mut w: SVector<f64, NX>) -> SVector<f64, NX> {
+    make_largest_positive(w.as_mut_slice());
+    w
+}
+
+/// Negates `w` when its largest-magnitude component is negative.
+fn make_largest_positive(w: &mut [f64]) {
     let largest = w
         .iter()
         .copied()
         .fold(0.0f64, |a, v| if v.abs() > a.abs() { v } else { a });
     if largest < 0.0 {
-        -w
-    } else {
-        w
+        for v in w.iter_mut() {
+            *v = -*v;
+        }
     }
 }
 
@@ -213,52 +232,98 @@ where
     if NX == 0 || x.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    let a = to_dynamic(&model.jacobian(x, u));
+    // Step 1: the left null space of A at the reference state.
+    let Some(Candidates { a, sigma_max, c }) = null_candidates(to_dynamic(&model.jacobian(x, u)))?
+    else {
+        return Some(LinearInvariants::none());
+    };
+    // Step 2: the part of that span on which every block vanishes.
+    let x2 = perturbed(x);
+    let b = model.input_jacobian(x, u);
+    let b2 = model.input_jacobian(&x2, u);
+    let checked = Checked {
+        a,
+        sigma_max,
+        a2: to_dynamic(&model.jacobian(&x2, u)),
+        inputs: [
+            to_dynamic(&b.value),
+            to_dynamic(&b.rate),
+            to_dynamic(&b2.value),
+            to_dynamic(&b2.rate),
+        ],
+        f2: to_dynamic(&model.rhs(&x2, u)),
+        step: DMatrix::from_column_slice(NX, 1, (x2 - x).as_slice()),
+    };
+    let vectors = verified_invariants(&c, checked)?
+        .into_iter()
+        .map(|v| SVector::from_column_slice(&v))
+        .collect();
+    Some(LinearInvariants { vectors })
+}
+
+/// The left null space of the state Jacobian `a`, before the check.
+struct Candidates {
+    a: DMatrix<f64>,
+    sigma_max: f64,
+    /// Its left singular vectors of relatively zero singular value, as
+    /// columns.
+    c: DMatrix<f64>,
+}
+
+/// `None` for a Jacobian that is not finite or whose SVD fails,
+/// `Some(None)` when it has no null space.
+fn null_candidates(a: DMatrix<f64>) -> Option<Option<Candidates>> {
+    let nx = a.nrows();
     if a.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    // Step 1: the left null space of A at the reference state.
-    let svd = SVD::try_new(a.clone(), true, false, f64::EPSILON, 100 * NX * NX + 1000)?;
+    let svd = crate::dense::svd(a.clone(), true, false, 100 * nx * nx + 1000)?;
     let sigma_max = svd.singular_values.iter().copied().fold(0.0, f64::max);
     let u_mat = svd.u.as_ref()?;
     let candidates: Vec<usize> = (0..svd.singular_values.len())
         .filter(|&i| svd.singular_values[i] <= INVARIANT_TOLERANCE * sigma_max)
         .collect();
     if candidates.is_empty() {
-        return Some(LinearInvariants::none());
+        return Some(None);
     }
-    let c = DMatrix::from_fn(NX, candidates.len(), |i, j| u_mat[(i, candidates[j])]);
+    let c = DMatrix::from_fn(nx, candidates.len(), |i, j| u_mat[(i, candidates[j])]);
+    Some(Some(Candidates { a, sigma_max, c }))
+}
 
-    // Step 2: the part of that span on which every block vanishes.
-    let x2 = perturbed(x);
-    let a2 = to_dynamic(&model.jacobian(&x2, u));
-    let b = model.input_jacobian(x, u);
-    let b2 = model.input_jacobian(&x2, u);
-    let f2 = to_dynamic(&model.rhs(&x2, u));
+/// What the candidates are checked against: the state Jacobian at both
+/// states, the input Jacobians (value and rate) at both, and the
+/// right-hand side at the second state.
+struct Checked {
+    a: DMatrix<f64>,
+    sigma_max: f64,
+    a2: DMatrix<f64>,
+    inputs: [DMatrix<f64>; 4],
+    f2: DMatrix<f64>,
+    /// `x_2 - x_ref`.
+    step: DMatrix<f64>,
+}
+
+/// The sparse orthonormal basis of the combinations of the candidates
+/// `c` on which every checked block vanishes.
+fn verified_invariants(c: &DMatrix<f64>, checked: Checked) -> Option<Vec<Vec<f64>>> {
+    let Checked {
+        a,
+        sigma_max,
+        a2,
+        inputs,
+        f2,
+        step,
+    } = checked;
     // `f(x_2)` on the scale of the flow across the move, not its own
     // norm alone: `f(x_ref)` is the equilibrium's residual, rounding.
-    let f_scale = f2.norm().max(largest_singular_value(&a2) * (x2 - x).norm());
-    let blocks = [
-        (a, sigma_max),
-        (a2.clone(), largest_singular_value(&a2)),
-        (
-            to_dynamic(&b.value),
-            largest_singular_value(&to_dynamic(&b.value)),
-        ),
-        (
-            to_dynamic(&b.rate),
-            largest_singular_value(&to_dynamic(&b.rate)),
-        ),
-        (
-            to_dynamic(&b2.value),
-            largest_singular_value(&to_dynamic(&b2.value)),
-        ),
-        (
-            to_dynamic(&b2.rate),
-            largest_singular_value(&to_dynamic(&b2.rate)),
-        ),
-        (f2, f_scale),
-    ];
+    let a2_scale = largest_singular_value(&a2);
+    let f_scale = f2.norm().max(a2_scale * step.norm());
+    let mut blocks = vec![(a, sigma_max), (a2, a2_scale)];
+    for b in inputs {
+        let s = largest_singular_value(&b);
+        blocks.push((b, s));
+    }
+    blocks.push((f2, f_scale));
     if blocks
         .iter()
         .any(|(b, s)| !s.is_finite() || b.iter().any(|v| !v.is_finite()))
@@ -271,7 +336,8 @@ where
         .map(|(b, s)| c.transpose() * b / *s)
         .collect();
     let columns: usize = scaled.iter().map(|b| b.ncols()).sum();
-    let mut projected = DMatrix::<f64>::zeros(candidates.len(), columns);
+    let k = c.ncols();
+    let mut projected = DMatrix::<f64>::zeros(k, columns);
     let mut at = 0;
     for b in &scaled {
         projected.columns_mut(at, b.ncols()).copy_from(b);
@@ -280,7 +346,6 @@ where
     // The combinations `v` of the candidates with `|v^T projected|` within
     // the tolerance: the left singular vectors of small singular values
     // (and all of them beyond the number of columns).
-    let k = candidates.len();
     let combinations: DMatrix<f64> = if columns == 0 {
         DMatrix::identity(k, k)
     } else {
@@ -288,16 +353,14 @@ where
         // `projected projected^T` (k x k, symmetric): eigenvalue
         // `sigma^2`, and 0 for the directions beyond the column count.
         let gram = &projected * projected.transpose();
-        let eigen = SymmetricEigen::try_new(gram, f64::EPSILON, 100 * k * k + 1000)?;
+        let eigen = crate::dense::symmetric_eigen(gram, 100 * k * k + 1000)?;
         let keep: Vec<usize> = (0..k)
             .filter(|&i| eigen.eigenvalues[i].max(0.0).sqrt() <= INVARIANT_TOLERANCE)
             .collect();
         DMatrix::from_fn(k, keep.len(), |i, j| eigen.eigenvectors[(i, keep[j])])
     };
-    let w = &c * combinations;
-    Some(LinearInvariants {
-        vectors: sparse_basis(&w),
-    })
+    let w = c * combinations;
+    Some(sparse_basis(&w))
 }
 
 /// An orthonormal basis of the span of the columns of `w` that is as
@@ -307,11 +370,12 @@ where
 /// modified Gram-Schmidt. Invariants on disjoint states (the gas masses
 /// of two air springs) come out one per spring, `(1, 1) / sqrt 2` on its
 /// two masses, rather than mixed by the SVD's rotation of the null space.
-fn sparse_basis<const NX: usize>(w: &DMatrix<f64>) -> Vec<SVector<f64, NX>> {
+fn sparse_basis(w: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    let nx = w.nrows();
     let mut rows = w.transpose();
     let r = rows.nrows();
     let mut pivot_row = 0;
-    for col in 0..NX {
+    for col in 0..nx {
         if pivot_row == r {
             break;
         }
@@ -323,14 +387,14 @@ fn sparse_basis<const NX: usize>(w: &DMatrix<f64>) -> Vec<SVector<f64, NX>> {
         }
         rows.swap_rows(pivot_row, best);
         let p = rows[(pivot_row, col)];
-        for j in 0..NX {
+        for j in 0..nx {
             rows[(pivot_row, j)] /= p;
         }
         for i in 0..r {
             if i != pivot_row {
                 let factor = rows[(i, col)];
                 if factor != 0.0 {
-                    for j in 0..NX {
+                    for j in 0..nx {
                         rows[(i, j)] -= factor * rows[(pivot_row, j)];
                     }
                 }
@@ -338,9 +402,9 @@ fn sparse_basis<const NX: usize>(w: &DMatrix<f64>) -> Vec<SVector<f64, NX>> {
         }
         pivot_row += 1;
     }
-    let mut out: Vec<SVector<f64, NX>> = Vec::with_capacity(r);
+    let mut out: Vec<DVector<f64>> = Vec::with_capacity(r);
     for i in 0..r {
-        let mut v: SVector<f64, NX> = SVector::from_fn(|j, _| rows[(i, j)]);
+        let mut v = DVector::from_fn(nx, |j, _| rows[(i, j)]);
         let largest = v.amax();
         v.apply(|e| {
             if e.abs() <= INVARIANT_TOLERANCE * largest {
@@ -352,10 +416,12 @@ fn sparse_basis<const NX: usize>(w: &DMatrix<f64>) -> Vec<SVector<f64, NX>> {
         }
         let n = v.norm();
         if n > 0.0 && n.is_finite() {
-            out.push(signed(v / n));
+            let mut unit = v / n;
+            make_largest_positive(unit.as_mut_slice());
+            out.push(unit);
         }
     }
-    out
+    out.into_iter().map(|v| v.as_slice().to_vec()).collect()
 }
 
 #[cfg(test)]

@@ -155,9 +155,7 @@ where
                 context: "equilibrium jacobian",
             });
         }
-        let step = newton
-            .lu()
-            .solve(&(-&r))
+        let step = crate::dense::solve_vector(newton, &(-&r))
             .filter(|s| s.iter().all(|v| v.is_finite()))
             .ok_or(AnalysisError::SingularMatrix {
                 context: "static equilibrium",

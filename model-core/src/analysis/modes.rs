@@ -383,14 +383,22 @@ pub fn undamped_modes<const NQ: usize>(
     K: &SMatrix<f64, NQ, NQ>,
     symmetry_tolerance: f64,
 ) -> Result<Vec<UndampedMode>, AnalysisError> {
+    undamped_modes_dense(&to_dynamic(M), &to_dynamic(K), symmetry_tolerance)
+}
+
+/// [`undamped_modes`] on dense matrices (compiled once, not per size).
+fn undamped_modes_dense(
+    m: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    symmetry_tolerance: f64,
+) -> Result<Vec<UndampedMode>, AnalysisError> {
     non_negative("symmetry_tolerance", symmetry_tolerance)?;
-    if M.iter().chain(K.iter()).any(|v| !v.is_finite()) {
+    if m.iter().chain(k.iter()).any(|v| !v.is_finite()) {
         return Err(AnalysisError::NonFinite {
             context: "mass or stiffness matrix",
         });
     }
-    let m = to_dynamic(M);
-    let k = to_dynamic(K);
+    let (m, k) = (m.clone(), k.clone());
     let m_asym = asymmetry(&m);
     let mut modes = if m_asym <= symmetry_tolerance && asymmetry(&k) <= symmetry_tolerance {
         symmetric_modes(&m, &k, m_asym)?
@@ -501,7 +509,12 @@ fn general_modes(m: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<Vec<UndampedMode>
 pub fn state_space_eigenvalues<const NX: usize>(
     A: &SMatrix<f64, NX, NX>,
 ) -> Result<Vec<Complex<f64>>, AnalysisError> {
-    let mut l = dense_eigenvalues(&to_dynamic(A), "state matrix")?;
+    state_space_eigenvalues_dense(&to_dynamic(A))
+}
+
+/// [`state_space_eigenvalues`] of a dense matrix.
+fn state_space_eigenvalues_dense(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, AnalysisError> {
+    let mut l = dense_eigenvalues(a, "state matrix")?;
     crate::order::sort_by(&mut l, |a, b| {
         a.norm()
             .total_cmp(&b.norm())
@@ -689,25 +702,43 @@ pub fn modal_analysis_of<const NQ: usize, const NX: usize>(
             reason: "the state must hold the coordinates and their rates",
         });
     }
-    let sway_pair = resolve_sway_pair(dof_names, &options.sway_pair)?;
-    let undamped = undamped_modes(&mck.M, &mck.K, options.symmetry_tolerance)?;
-    let m = to_dynamic(&mck.M);
-    let m_sym = (&m + m.transpose()) * 0.5;
+    modal_analysis_dense(
+        dof_names,
+        &to_dynamic(&mck.M),
+        &to_dynamic(&mck.K),
+        &to_dynamic(a),
+        options,
+    )
+}
 
-    let a_dyn = to_dynamic(a);
-    let all = state_space_eigenvalues(a)?;
+/// [`modal_analysis_of`] on dense matrices: `m`, `k` (`nq x nq`) and the
+/// state matrix `a` (`nx x nx`), compiled once rather than per size.
+fn modal_analysis_dense(
+    dof_names: &[&str],
+    m: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    a_dyn: &DMatrix<f64>,
+    options: &ModalOptions<'_>,
+) -> Result<ModalAnalysis, AnalysisError> {
+    let nq = m.nrows();
+    let nx = a_dyn.nrows();
+    let sway_pair = resolve_sway_pair(dof_names, &options.sway_pair)?;
+    let undamped = undamped_modes_dense(m, k, options.symmetry_tolerance)?;
+    let m_sym = (m + m.transpose()) * 0.5;
+
+    let all = state_space_eigenvalues_dense(a_dyn)?;
     let max_real_part = all.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
     let candidates: Vec<Complex<f64>> = all.into_iter().filter(|l| l.im >= 0.0).collect();
     let mut q_parts = Vec::with_capacity(candidates.len());
     for l in &candidates {
-        let v = null_vector(&a_dyn, *l, "state eigenvector")?;
-        q_parts.push(DVector::from_iterator(NQ, v.iter().take(NQ).copied()));
+        let v = null_vector(a_dyn, *l, "state eigenvector")?;
+        q_parts.push(DVector::from_iterator(nq, v.iter().take(nq).copied()));
     }
 
     // Mass-weighted MAC of every (undamped mode, candidate) pair.
     let mut pairs = Vec::with_capacity(undamped.len() * candidates.len());
     for (i, mode) in undamped.iter().enumerate() {
-        let phi = DVector::from_iterator(NQ, mode.shape.iter().map(|v| Complex::new(*v, 0.0)));
+        let phi = DVector::from_iterator(nq, mode.shape.iter().map(|v| Complex::new(*v, 0.0)));
         let m_c = m_sym.map(|v| Complex::new(v, 0.0));
         let mphi = &m_c * &phi;
         let phi_m_phi = phi.dotc(&mphi).re;
@@ -755,7 +786,7 @@ pub fn modal_analysis_of<const NQ: usize, const NX: usize>(
         let shape = DVector::from_column_slice(&mode.shape);
         let mshape = &m_sym * &shape;
         let total = shape.dot(&mshape);
-        let share: Vec<f64> = (0..NQ)
+        let share: Vec<f64> = (0..nq)
             .map(|i| {
                 if total != 0.0 {
                     shape[i] * mshape[i] / total
@@ -764,7 +795,7 @@ pub fn modal_analysis_of<const NQ: usize, const NX: usize>(
                 }
             })
             .collect();
-        let dominant = (0..NQ)
+        let dominant = (0..nq)
             .max_by(|p, q| share[*p].total_cmp(&share[*q]))
             .unwrap_or(0);
         let label = label_mode(dof_names, &mode.shape, &share, options);
@@ -781,7 +812,7 @@ pub fn modal_analysis_of<const NQ: usize, const NX: usize>(
         // With internal states, `K` holds them frozen (an air spring's
         // gas at constant mass and temperature): the natural frequency is
         // that of the state-space eigenvalue.
-        let (frequency_hz, frozen_frequency_hz) = if NX > 2 * NQ {
+        let (frequency_hz, frozen_frequency_hz) = if nx > 2 * nq {
             (
                 modulus / (2.0 * std::f64::consts::PI),
                 Some(mode.frequency_hz),
@@ -811,7 +842,7 @@ pub fn modal_analysis_of<const NQ: usize, const NX: usize>(
             sway,
         });
     }
-    if NX > 2 * NQ {
+    if nx > 2 * nq {
         // By increasing frequency, as for a model without internal states
         // (a stable sort: equal frequencies keep the `(M, K)` order).
         modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));

@@ -82,9 +82,7 @@ pub fn transfer_matrix<const NX: usize, const NU: usize>(
     let rhs = DMatrix::<Complex<f64>>::from_fn(NX, NU, |i, k| {
         Complex::new(ss.B[(i, k)], 0.0) + iw * ss.B_rate[(i, k)]
     });
-    let h = lhs
-        .lu()
-        .solve(&rhs)
+    let h = crate::dense::solve_complex(lhs, &rhs)
         .filter(|h| h.iter().all(|c| c.re.is_finite() && c.im.is_finite()))
         .ok_or(AnalysisError::SingularMatrix { context: SOLVE })?;
     Ok(SMatrix::from_fn(|i, k| h[(i, k)]))
