@@ -21,12 +21,8 @@ pub(super) struct BlockModuli {
 /// `1e-9` of their norm), restricted to them: the orthonormal basis of
 /// the complement within those states, `|idx| x k`, or `None` when no
 /// invariant lies there.
-fn block_complement<const NX: usize>(
-    invariants: &LinearInvariants<NX>,
-    idx: &[usize],
-) -> Option<DMatrix<f64>> {
+fn block_complement(invariants: &[&[f64]], idx: &[usize]) -> Option<DMatrix<f64>> {
     let inside: Vec<Vec<f64>> = invariants
-        .vectors()
         .iter()
         .map(|w| idx.iter().map(|&i| w[i]).collect::<Vec<f64>>())
         .filter(|w| w.iter().map(|v| v * v).sum::<f64>() >= 1.0 - 1e-9)
@@ -82,8 +78,21 @@ where
     M: Model<NQ, NX, NU>,
 {
     let sway = sway_states::<M, NQ, NX, NU>();
+    let vectors: Vec<&[f64]> = invariants.vectors().iter().map(|w| w.as_slice()).collect();
+    block_moduli_dense(&to_dense(m), &sway, &vectors)
+}
+
+/// The state matrix `m` as a dense matrix.
+fn to_dense<const NX: usize>(m: &SMatrix<f64, NX, NX>) -> DMatrix<f64> {
+    DMatrix::from_fn(NX, NX, |i, j| m[(i, j)])
+}
+
+/// [`block_moduli`] of a dense monodromy `m` with the sway states `sway`
+/// and the invariant vectors `invariants` (compiled once, not per model).
+fn block_moduli_dense(m: &DMatrix<f64>, sway: &[bool], invariants: &[&[f64]]) -> BlockModuli {
+    let nx = m.nrows();
     let largest = |keep: bool| {
-        let idx: Vec<usize> = (0..NX).filter(|&i| sway[i] == keep).collect();
+        let idx: Vec<usize> = (0..nx).filter(|&i| sway[i] == keep).collect();
         if idx.is_empty() {
             return 0.0;
         }
@@ -101,8 +110,8 @@ where
     };
     let coupling = |rows: bool| {
         let mut c = 0.0f64;
-        for i in 0..NX {
-            for j in 0..NX {
+        for i in 0..nx {
+            for j in 0..nx {
                 if sway[i] == rows && sway[j] != rows {
                     c = c.max(m[(i, j)].abs());
                 }
@@ -131,54 +140,8 @@ pub(super) fn critical_dofs<M, const NQ: usize, const NX: usize, const NU: usize
 where
     M: Model<NQ, NX, NU>,
 {
-    use model_core::nalgebra::Complex;
-    // The largest multiplier of the invariant subspace (the trivial ones
-    // of linear invariants are no instability); its eigenvector is then
-    // found in the full state.
-    let eig = if invariants.is_empty() {
-        DMatrix::from_fn(NX, NX, |i, j| m[(i, j)]).complex_eigenvalues()
-    } else {
-        invariants.restrict(m).complex_eigenvalues()
-    };
-    let Some(lambda) = eig
-        .iter()
-        .copied()
-        .max_by(|a, b| a.norm().total_cmp(&b.norm()))
-    else {
-        return Vec::new();
-    };
-    // Inverse iteration with a shift a hair off the eigenvalue.
-    let shift = lambda * Complex::new(1.0 + 1e-10, 0.0) + Complex::new(1e-14, 0.0);
-    let a = DMatrix::from_fn(NX, NX, |i, j| {
-        Complex::new(m[(i, j)], 0.0)
-            - if i == j {
-                shift
-            } else {
-                Complex::new(0.0, 0.0)
-            }
-    });
-    let lu = a.lu();
-    let mut v = model_core::nalgebra::DVector::from_element(NX, Complex::new(1.0, 0.0));
-    for _ in 0..4 {
-        let Some(w) = lu.solve(&v) else {
-            return Vec::new();
-        };
-        let n = w.norm();
-        if !(n.is_finite() && n > 0.0) {
-            return Vec::new();
-        }
-        v = w.unscale(n);
-    }
-    let share: Vec<f64> = (0..NQ)
-        .map(|i| {
-            v[i].norm_sqr()
-                + if NQ + i < NX {
-                    v[NQ + i].norm_sqr()
-                } else {
-                    0.0
-                }
-        })
-        .collect();
+    let restricted = (!invariants.is_empty()).then(|| invariants.restrict(m));
+    let share = critical_shares(&to_dense(m), restricted, NQ);
     let top = share.iter().copied().fold(0.0f64, f64::max);
     if top <= 0.0 || top.is_nan() {
         return Vec::new();
@@ -192,6 +155,61 @@ where
         .collect();
     model_core::order::sort_by(&mut out, |a, b| b.share.total_cmp(&a.share));
     out
+}
+
+/// The shares `|v_q|^2 + |v_q'|^2` of the `nq` DOFs in the critical
+/// Floquet vector of the dense monodromy `m`, whose largest multiplier is
+/// that of `restricted` (its restriction to the invariant subspace) when
+/// given; empty when the inverse iteration fails.
+fn critical_shares(m: &DMatrix<f64>, restricted: Option<DMatrix<f64>>, nq: usize) -> Vec<f64> {
+    use model_core::nalgebra::Complex;
+    let nx = m.nrows();
+    // The largest multiplier of the invariant subspace (the trivial ones
+    // of linear invariants are no instability); its eigenvector is then
+    // found in the full state.
+    let eig = match restricted {
+        None => m.clone().complex_eigenvalues(),
+        Some(r) => r.complex_eigenvalues(),
+    };
+    let Some(lambda) = eig
+        .iter()
+        .copied()
+        .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+    else {
+        return Vec::new();
+    };
+    // Inverse iteration with a shift a hair off the eigenvalue.
+    let shift = lambda * Complex::new(1.0 + 1e-10, 0.0) + Complex::new(1e-14, 0.0);
+    let a = DMatrix::from_fn(nx, nx, |i, j| {
+        Complex::new(m[(i, j)], 0.0)
+            - if i == j {
+                shift
+            } else {
+                Complex::new(0.0, 0.0)
+            }
+    });
+    let lu = a.lu();
+    let mut v = model_core::nalgebra::DVector::from_element(nx, Complex::new(1.0, 0.0));
+    for _ in 0..4 {
+        let Some(w) = lu.solve(&v) else {
+            return Vec::new();
+        };
+        let n = w.norm();
+        if !(n.is_finite() && n > 0.0) {
+            return Vec::new();
+        }
+        v = w.unscale(n);
+    }
+    (0..nq)
+        .map(|i| {
+            v[i].norm_sqr()
+                + if nq + i < nx {
+                    v[nq + i].norm_sqr()
+                } else {
+                    0.0
+                }
+        })
+        .collect()
 }
 
 /// Which block loses stability between `lower` (stable) and `upper`
