@@ -21,7 +21,7 @@ pub fn stable_order(n: usize, cmp: &dyn Fn(usize, usize) -> Ordering) -> Vec<usi
 
 /// Sorts `items` stably by `cmp`: the same order as
 /// `items.sort_by(cmp)`.
-pub fn sort_by<T, F>(items: &mut Vec<T>, cmp: F)
+pub fn sort_by<T, F>(items: &mut [T], cmp: F)
 where
     F: Fn(&T, &T) -> Ordering,
 {
@@ -29,9 +29,34 @@ where
         return;
     }
     let order = stable_order(items.len(), &|i, j| cmp(&items[i], &items[j]));
-    let mut slots: Vec<Option<T>> = items.drain(..).map(Some).collect();
-    // `order` is a permutation of `0..n`: every slot is taken once.
-    items.extend(order.into_iter().filter_map(|i| slots[i].take()));
+    for (a, b) in swaps_into(&order) {
+        items.swap(a, b);
+    }
+}
+
+/// The transpositions that move the item at `order[k]` to position `k`
+/// for every `k`, applied in sequence (`order` is a permutation of
+/// `0..n`). Not generic: the generic [`sort_by`] only swaps.
+#[inline(never)]
+fn swaps_into(order: &[usize]) -> Vec<(usize, usize)> {
+    let n = order.len();
+    // `pos[i]`: where the original item `i` is now; `at[p]`: which
+    // original item is at position `p`.
+    let mut pos: Vec<usize> = (0..n).collect();
+    let mut at: Vec<usize> = (0..n).collect();
+    let mut swaps = Vec::new();
+    for (k, &want) in order.iter().enumerate() {
+        let from = pos[want];
+        if from != k {
+            swaps.push((k, from));
+            let displaced = at[k];
+            at[from] = displaced;
+            pos[displaced] = from;
+            at[k] = want;
+            pos[want] = k;
+        }
+    }
+    swaps
 }
 
 #[cfg(test)]
@@ -54,6 +79,27 @@ mod tests {
         assert_eq!(down[0], (9, 5));
         assert_eq!(down[1], (9, 12));
         assert_eq!(down[2], (9, 14));
+    }
+
+    #[test]
+    fn the_swaps_give_the_order_for_every_permutation_tried() {
+        // Pseudo-random keys with many ties, lengths 2 to 60.
+        let mut state = 12345u64;
+        for n in 2..60 {
+            let items: Vec<(u64, usize)> = (0..n)
+                .map(|i| {
+                    state = state
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    ((state >> 33) % 7, i)
+                })
+                .collect();
+            let mut expected = items.clone();
+            expected.sort_by(|a, b| a.0.cmp(&b.0));
+            let mut ours = items;
+            sort_by(&mut ours, |a, b| a.0.cmp(&b.0));
+            assert_eq!(ours, expected, "n = {n}");
+        }
     }
 
     #[test]
