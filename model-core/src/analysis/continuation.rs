@@ -1582,21 +1582,11 @@ struct Located<const NX: usize> {
 
 /// The test functions `[psi_F, psi_PD, psi_NS]` of a monodromy matrix.
 fn test_functions<const NX: usize>(m: &SMatrix<f64, NX, NX>) -> Result<[f64; 3], Failure> {
-    let id = SMatrix::<f64, NX, NX>::identity();
-    let fold = to_dynamic(&(m - id)).determinant();
-    let pd = to_dynamic(&(m + id)).determinant();
-    let mu = dense_eigenvalues(&to_dynamic(m), "monodromy matrix")
-        .map_err(|e| Failure::Other(e.to_string()))?;
-    let mut ns = Complex::new(1.0, 0.0);
-    for i in 0..mu.len() {
-        for j in i + 1..mu.len() {
-            ns *= mu[i] * mu[j] - 1.0;
-        }
-    }
-    Ok([fold, pd, ns.re])
+    restricted_test_functions(&to_dynamic(m))
 }
 
-/// [`test_functions`] of a restricted monodromy `Q^T M Q`.
+/// [`test_functions`] of a dense monodromy, such as a restricted one
+/// `Q^T M Q`.
 fn restricted_test_functions(m: &DMatrix<f64>) -> Result<[f64; 3], Failure> {
     let d = m.nrows();
     let id = DMatrix::<f64>::identity(d, d);
@@ -2513,7 +2503,13 @@ where
 fn period_doubling_direction<const NX: usize>(
     m: &SMatrix<f64, NX, NX>,
 ) -> Result<SVector<f64, NX>, AnalysisError> {
-    let v = null_vector(&to_dynamic(m), Complex::new(-1.0, 0.0), "period doubling")?;
+    period_doubling_direction_dense(&to_dynamic(m))
+        .map(|w| SVector::<f64, NX>::from_column_slice(w.as_slice()))
+}
+
+/// [`period_doubling_direction`] of a dense monodromy.
+fn period_doubling_direction_dense(m: &DMatrix<f64>) -> Result<DVector<f64>, AnalysisError> {
+    let v = null_vector(m, Complex::new(-1.0, 0.0), "period doubling")?;
     let mut k = 0;
     for i in 0..v.len() {
         if v[i].norm() > v[k].norm() {
@@ -2525,7 +2521,7 @@ fn period_doubling_direction<const NX: usize>(
     } else {
         Complex::new(1.0, 0.0)
     };
-    let w = SVector::<f64, NX>::from_fn(|i, _| (v[i] * phase).re);
+    let w = DVector::<f64>::from_fn(v.len(), |i, _| (v[i] * phase).re);
     let norm = w.norm();
     if !(norm > 0.0 && norm.is_finite()) {
         return Err(AnalysisError::NonFinite {
