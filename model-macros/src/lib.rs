@@ -4,14 +4,14 @@
 //! freedom with their inertia, and force elements acting on deflections.
 //! The macro works in passes, each a module:
 //!
-//! 1. [`parse`]: syntax only (`syn::Parse`);
-//! 2. [`validate`]: names resolved, every mistake collected with its span;
-//! 3. [`ir`]: the resolved model, references as typed indices;
-//! 4. [`sym`] and [`equations`]: the symbolic equations of motion from
+//! 1. `parse`: syntax only (`syn::Parse`);
+//! 2. `validate`: names resolved, every mistake collected with its span;
+//! 3. `ir`: the resolved model, references as typed indices;
+//! 4. `sym` and `equations`: the symbolic equations of motion from
 //!    virtual work, simplified and differentiated, then rewritten into an
 //!    evaluation form (parameter-only coefficients grouped, like terms
 //!    combined, Horner's scheme);
-//! 5. [`codegen`]: monomorphized `impl Model` on nalgebra fixed sizes.
+//! 5. `codegen`: monomorphized `impl Model` on nalgebra fixed sizes.
 //!
 //! The macro is normally used through `carbody::vehicle_model!`, which
 //! points the generated code at carbody's re-export of the runtime; used

@@ -719,7 +719,7 @@ where
 pub struct HarmonicChart {
     /// The preset's name (for `chart.json`).
     pub preset: String,
-    /// Frequency rows [Hz] and amplitude columns [m].
+    /// Frequency rows (Hz) and amplitude columns (m).
     pub grid: Grid,
     /// Roll of the initial guess of each row's first analysis (rad).
     pub initial_roll_rad: f64,

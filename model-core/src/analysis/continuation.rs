@@ -29,7 +29,7 @@
 //! Every flow is fixed-step classical RK4 with the same `N` steps per
 //! excitation period along the whole branch, so that the discrete period
 //! map is a smooth function of the unknowns and the parameter. `N` is
-//! chosen at the first point by the rule of [`super::floquet`]
+//! chosen at the first point by the rule of [`super::floquet()`]
 //! (`N = max(steps_per_period, ceil(T rho / max_h_lambda))`, `rho` the
 //! largest eigenvalue modulus of the Jacobian at the guess), rounded up to
 //! a multiple of the segment count. With one segment the map is bit for
@@ -88,7 +88,7 @@
 //! them) and again at the first orbit's state, whose levels
 //! `c = W^T x_0` the branch keeps. In the last segment's block the rows
 //! are rotated onto `[Q W]` (`Q` an orthonormal basis of the invariant
-//! subspace, as in [`super::floquet`]): its `Q^T G_(m-1)` rows stay, its
+//! subspace, as in [`super::floquet()`]): its `Q^T G_(m-1)` rows stay, its
 //! `W^T G_(m-1)` rows, which follow from the others, are replaced by the
 //! constraints `W^T x_0 = c`. With one segment this is the projected
 //! Newton step of the Floquet shooting. The tangent then has no component

@@ -7,7 +7,7 @@
 //! on the two masses and 0 elsewhere. Each such `w` is a left eigenvector
 //! of every monodromy matrix with eigenvalue 1 (`w^T X' = w^T J X = 0`),
 //! so the shooting Jacobian `X(T) - I` is singular and a multiplier of
-//! modulus 1 is always present. [`crate::analysis::floquet`] uses the
+//! modulus 1 is always present. [`crate::analysis::floquet()`] uses the
 //! invariants found here to shoot on the level set `w^T x = w^T x_guess`
 //! and to judge stability on the invariant subspace `{w^T dx = 0}`.
 //!
