@@ -72,7 +72,7 @@
 //! sway block of `X(T)` tell whether a small sway grows. Start such
 //! analyses on the manifold; a guess off it is pulled back by Newton.
 
-use nalgebra::{DMatrix, SMatrix, SVector};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use serde::Serialize;
 
 use super::invariants::LinearInvariants;
@@ -551,11 +551,21 @@ impl<const NX: usize> PeriodicOrbit<NX> {
 }
 
 /// `(M - I)^-1`, `None` when `M` has a multiplier 1 (numerically).
-fn inverse_minus_identity<const NX: usize>(
-    m: &SMatrix<f64, NX, NX>,
-) -> Option<SMatrix<f64, NX, NX>> {
+fn inverse_minus_identity<const NX: usize>(m: &SMatrix<f64, NX, NX>) -> Option<DMatrix<f64>> {
     dense_inverse(to_dynamic(&(m - SMatrix::<f64, NX, NX>::identity())))
-        .map(|inv| SMatrix::<f64, NX, NX>::from_column_slice(inv.as_slice()))
+}
+
+/// `b g` of the quasi-Newton inverse `b` (dense, compiled once).
+fn times(b: &DMatrix<f64>, g: &[f64]) -> DVector<f64> {
+    b * DVector::from_column_slice(g)
+}
+
+/// Broyden's update of the inverse `b` so that it maps `dg` to `dx`:
+/// `b += (dx - b dg) (dx^T b) / denominator`, `b_dg = b dg`.
+fn broyden_update(b: &mut DMatrix<f64>, dx: &[f64], b_dg: &DVector<f64>, denominator: f64) {
+    let dx = DVector::from_column_slice(dx);
+    let update = (&dx - b_dg) * (dx.transpose() * &*b) / denominator;
+    *b += update;
 }
 
 /// The inverse of a square matrix, `None` when singular (compiled once,
@@ -998,7 +1008,7 @@ where
         if iterations == MAX_QUASI_NEWTON_ITERATIONS {
             return cold();
         }
-        let dx = -(b * g);
+        let dx = -SVector::<f64, NX>::from_column_slice(times(&b, g.as_slice()).as_slice());
         let trial = x + dx;
         iterations += 1;
         // When the contraction so far predicts a residual below a tenth of
@@ -1024,10 +1034,11 @@ where
             let Some(g_trial) = residual_of(&trial) else {
                 return cold();
             };
-            let b_dg = b * (g_trial - g);
+            let b_dg_dense = times(&b, (g_trial - g).as_slice());
+            let b_dg = SVector::<f64, NX>::from_column_slice(b_dg_dense.as_slice());
             let denominator = dx.dot(&b_dg);
             if denominator.is_normal() {
-                b += (dx - b_dg) * (dx.transpose() * b) / denominator;
+                broyden_update(&mut b, dx.as_slice(), &b_dg_dense, denominator);
             }
             g_trial
         };

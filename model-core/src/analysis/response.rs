@@ -25,11 +25,11 @@
 //! matrix is singular exactly at an undamped natural frequency (and at
 //! `w = 0` for a free rigid-body mode); that is an error, not an infinity.
 
-use nalgebra::{Complex, DMatrix, SMatrix, SVector};
+use nalgebra::{Complex, DMatrix, DVector, SMatrix, SVector};
 use serde::Serialize;
 
 use super::linear::{state_space, StateSpace};
-use super::{non_negative, AnalysisError};
+use super::{non_negative, to_dynamic, AnalysisError};
 use crate::model::{InputSample, Model};
 
 /// Context of the singular-matrix error of a frequency response solve.
@@ -62,30 +62,45 @@ pub fn transfer_matrix<const NX: usize, const NU: usize>(
     ss: &StateSpace<NX, NU>,
     omega: f64,
 ) -> Result<SMatrix<Complex<f64>, NX, NU>, AnalysisError> {
+    let h = transfer_dense(
+        &to_dynamic(&ss.A),
+        &to_dynamic(&ss.B),
+        &to_dynamic(&ss.B_rate),
+        omega,
+    )?;
+    Ok(SMatrix::from_fn(|i, k| h[(i, k)]))
+}
+
+/// [`transfer_matrix`] of dense state-space matrices `a` (`nx x nx`), `b`
+/// and `b_rate` (`nx x nu`): compiled once, not per model size.
+fn transfer_dense(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    b_rate: &DMatrix<f64>,
+    omega: f64,
+) -> Result<DMatrix<Complex<f64>>, AnalysisError> {
     check_omega(omega)?;
-    if ss
-        .A
-        .iter()
-        .chain(ss.B.iter())
-        .chain(ss.B_rate.iter())
+    if a.iter()
+        .chain(b.iter())
+        .chain(b_rate.iter())
         .any(|v| !v.is_finite())
     {
         return Err(AnalysisError::NonFinite {
             context: "state-space matrices",
         });
     }
+    let (nx, nu) = b.shape();
     let iw = Complex::new(0.0, omega);
-    let mut lhs = DMatrix::<Complex<f64>>::from_fn(NX, NX, |i, j| -Complex::new(ss.A[(i, j)], 0.0));
-    for i in 0..NX {
+    let mut lhs = DMatrix::<Complex<f64>>::from_fn(nx, nx, |i, j| -Complex::new(a[(i, j)], 0.0));
+    for i in 0..nx {
         lhs[(i, i)] += iw;
     }
-    let rhs = DMatrix::<Complex<f64>>::from_fn(NX, NU, |i, k| {
-        Complex::new(ss.B[(i, k)], 0.0) + iw * ss.B_rate[(i, k)]
+    let rhs = DMatrix::<Complex<f64>>::from_fn(nx, nu, |i, k| {
+        Complex::new(b[(i, k)], 0.0) + iw * b_rate[(i, k)]
     });
-    let h = crate::dense::solve_complex(lhs, &rhs)
+    crate::dense::solve_complex(lhs, &rhs)
         .filter(|h| h.iter().all(|c| c.re.is_finite() && c.im.is_finite()))
-        .ok_or(AnalysisError::SingularMatrix { context: SOLVE })?;
-    Ok(SMatrix::from_fn(|i, k| h[(i, k)]))
+        .ok_or(AnalysisError::SingularMatrix { context: SOLVE })
 }
 
 /// The steady-state complex amplitudes `X = H(i w) U` of every state
@@ -109,7 +124,19 @@ pub fn phasor_response<const NX: usize, const NU: usize>(
             context: "input phasors",
         });
     }
-    Ok(transfer_matrix(ss, omega)? * inputs)
+    let h = transfer_dense(
+        &to_dynamic(&ss.A),
+        &to_dynamic(&ss.B),
+        &to_dynamic(&ss.B_rate),
+        omega,
+    )?;
+    let x = times_phasors(&h, inputs.as_slice());
+    Ok(SVector::from_column_slice(x.as_slice()))
+}
+
+/// `h u` for the phasors `u`.
+fn times_phasors(h: &DMatrix<Complex<f64>>, u: &[Complex<f64>]) -> DVector<Complex<f64>> {
+    h * DVector::from_column_slice(u)
 }
 
 /// The frequency response of a model over a list of frequencies, from
