@@ -95,7 +95,7 @@ mod tests {
                 })
                 .collect();
             let mut expected = items.clone();
-            expected.sort_by(|a, b| a.0.cmp(&b.0));
+            expected.sort_by_key(|a| a.0);
             let mut ours = items;
             sort_by(&mut ours, |a, b| a.0.cmp(&b.0));
             assert_eq!(ours, expected, "n = {n}");
