@@ -147,7 +147,7 @@
 //! the sway) shift it by up to some 10 % for the paper's tuned car body,
 //! whose `alpha1 a1 / w1^2` is about 0.25 at the saturated bounce.
 
-use nalgebra::{Complex, SMatrix, SVector};
+use nalgebra::{Complex, DMatrix, DVector, SMatrix, SVector};
 use serde::Serialize;
 
 use super::linear::{linearize, StateSpace};
@@ -740,10 +740,13 @@ impl<const NQ: usize, const NX: usize, const NU: usize> ModalQuadratics<NQ, NX, 
         pattern: &InputPattern<NU>,
     ) -> Result<Complex<f64>, AnalysisError> {
         self.mode(r)?;
-        let phi = self.phi(r).map(|v| Complex::new(v, 0.0));
-        let b = self.input_force.map(|v| Complex::new(v, 0.0))
-            + self.input_force_rate.map(|v| Complex::new(0.0, omega * v));
-        Ok(phi.dot(&(b * pattern.weights)))
+        Ok(modal_forcing_dense(
+            self.phi(r).as_slice(),
+            &super::to_dynamic(&self.input_force),
+            &super::to_dynamic(&self.input_force_rate),
+            omega,
+            pattern.weights.as_slice(),
+        ))
     }
 
     /// `gamma_r = sum_l W_l phi_r^T (dK/du_l) phi_r` (1/s^2 per unit input
@@ -1077,6 +1080,20 @@ impl<const NQ: usize, const NX: usize, const NU: usize> ModalQuadratics<NQ, NX, 
         }
         Ok(self.table(Some(omega), pattern, options, pairs, parametric))
     }
+}
+
+/// `phi^T (B + i w B_rate) W` on dense matrices (compiled once, not per
+/// model size): [`ModalQuadratics::modal_forcing`].
+fn modal_forcing_dense(
+    phi: &[f64],
+    b: &DMatrix<f64>,
+    b_rate: &DMatrix<f64>,
+    omega: f64,
+    weights: &[Complex<f64>],
+) -> Complex<f64> {
+    let phi = DVector::from_iterator(phi.len(), phi.iter().map(|v| Complex::new(*v, 0.0)));
+    let b = b.map(|v| Complex::new(v, 0.0)) + b_rate.map(|v| Complex::new(0.0, omega * v));
+    phi.dot(&(b * DVector::from_column_slice(weights)))
 }
 
 #[cfg(test)]
