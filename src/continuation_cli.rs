@@ -175,31 +175,7 @@ pub fn run_continue<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU> + Clone,
 {
-    if input >= NU {
-        return Err(CliError::BadInput(format!(
-            "input index {input} out of range: the model has {NU} inputs"
-        )));
-    }
-    if args.max_points > MAX_POINTS {
-        return Err(CliError::BadInput(format!(
-            "--max-points {} is above the limit {MAX_POINTS}",
-            args.max_points
-        )));
-    }
-    if args.segments > MAX_SEGMENTS {
-        return Err(CliError::BadInput(format!(
-            "--segments {} is above the limit {MAX_SEGMENTS}",
-            args.segments
-        )));
-    }
-    if args.steps_per_period == 0 || args.steps_per_period > MAX_STEPS_PER_PERIOD {
-        return Err(CliError::BadInput(format!(
-            "--steps-per-period {} must be from 1 to {MAX_STEPS_PER_PERIOD}",
-            args.steps_per_period
-        )));
-    }
-    let parameter = Parameter::parse(&args.param);
-    let forcing = forcing_of(args, &parameter)?;
+    let (parameter, forcing, options) = checked(args, input, NU)?;
     let family = move |f: f64, a: f64| {
         let mut amplitude = [0.0; NU];
         amplitude[input] = a;
@@ -209,10 +185,6 @@ where
             phase: [0.0; NU],
         }
     };
-    let options = ContinuationOptions::default()
-        .max_points(args.max_points)
-        .segments(args.segments)
-        .steps_per_period(args.steps_per_period);
     let main = continue_orbits(
         model,
         family,
@@ -236,8 +208,8 @@ where
             branches.push(b);
         }
     }
-    let curve = match (&args.two_param, args.two_param_from, args.two_param_to) {
-        (Some(name), Some(lo), Some(hi)) => {
+    let curve = match two_param(args)? {
+        Some((name, lo, hi)) => {
             let main = &branches[0];
             let start = main
                 .of_kind(BifurcationKind::PeriodDoubling)
@@ -257,37 +229,165 @@ where
                     )
                     .map_err(cli_error)?,
                 ),
-                None => {
-                    return Err(CliError::Failed(format!(
-                        "no period doubling or fold on the branch to continue in `{name}`"
-                    )))
-                }
+                None => return Err(no_start(name)),
             }
         }
-        (Some(_), _, _) => {
-            return Err(CliError::BadInput(
-                "`--two-param` needs `--two-param-from` and `--two-param-to`".into(),
-            ))
-        }
-        _ => None,
+        None => None,
     };
+    let mut plain = Vec::with_capacity(branches.len());
+    for b in branches {
+        plain.push(without_nodes(b));
+    }
+    write_outputs(
+        args,
+        &parameter,
+        &plain,
+        curve.as_ref(),
+        &M::STATE_NAMES,
+        &M::DOF_NAMES,
+    )
+}
+
+/// The checks of `run_continue`'s arguments, in its order, and what they
+/// give: the parameter, the forcing and the options.
+fn checked(
+    args: &ContinueArgs,
+    input: usize,
+    inputs: usize,
+) -> Result<(Parameter, Forcing, ContinuationOptions), CliError> {
+    if input >= inputs {
+        return Err(CliError::BadInput(format!(
+            "input index {input} out of range: the model has {inputs} inputs"
+        )));
+    }
+    if args.max_points > MAX_POINTS {
+        return Err(CliError::BadInput(format!(
+            "--max-points {} is above the limit {MAX_POINTS}",
+            args.max_points
+        )));
+    }
+    if args.segments > MAX_SEGMENTS {
+        return Err(CliError::BadInput(format!(
+            "--segments {} is above the limit {MAX_SEGMENTS}",
+            args.segments
+        )));
+    }
+    if args.steps_per_period == 0 || args.steps_per_period > MAX_STEPS_PER_PERIOD {
+        return Err(CliError::BadInput(format!(
+            "--steps-per-period {} must be from 1 to {MAX_STEPS_PER_PERIOD}",
+            args.steps_per_period
+        )));
+    }
+    let parameter = Parameter::parse(&args.param);
+    let forcing = forcing_of(args, &parameter)?;
+    let options = ContinuationOptions::default()
+        .max_points(args.max_points)
+        .segments(args.segments)
+        .steps_per_period(args.steps_per_period);
+    Ok((parameter, forcing, options))
+}
+
+/// The second parameter and its range, when `--two-param` asks for one.
+fn two_param(args: &ContinueArgs) -> Result<Option<(&str, f64, f64)>, CliError> {
+    match (&args.two_param, args.two_param_from, args.two_param_to) {
+        (Some(name), Some(lo), Some(hi)) => Ok(Some((name, lo, hi))),
+        (Some(_), _, _) => Err(CliError::BadInput(
+            "`--two-param` needs `--two-param-from` and `--two-param-to`".into(),
+        )),
+        _ => Ok(None),
+    }
+}
+
+fn no_start(name: &str) -> CliError {
+    CliError::Failed(format!(
+        "no period doubling or fold on the branch to continue in `{name}`"
+    ))
+}
+
+/// `branch` without its shooting nodes, the only part of it that depends
+/// on the state size: every output of `continue` is written from these,
+/// by code compiled once rather than once per model.
+fn without_nodes<const NX: usize>(branch: Branch<NX>) -> Branch<0> {
+    let mut points = Vec::with_capacity(branch.points.len());
+    for p in branch.points {
+        points.push(ContinuationPoint {
+            parameter: p.parameter,
+            frequency_hz: p.frequency_hz,
+            amplitude: p.amplitude,
+            period_s: p.period_s,
+            state: p.state,
+            multipliers: p.multipliers,
+            trivial_multipliers: p.trivial_multipliers,
+            max_modulus: p.max_modulus,
+            stable: p.stable,
+            measures: p.measures,
+            arclength: p.arclength,
+            iterations: p.iterations,
+            residual: p.residual,
+            relative_residual: p.relative_residual,
+            nodes: Vec::new(),
+        });
+    }
+    let mut bifurcations = Vec::with_capacity(branch.bifurcations.len());
+    for b in branch.bifurcations {
+        bifurcations.push(Bifurcation {
+            kind: b.kind,
+            parameter: b.parameter,
+            frequency_hz: b.frequency_hz,
+            amplitude: b.amplitude,
+            state: b.state,
+            multipliers: b.multipliers,
+            trivial_multipliers: b.trivial_multipliers,
+            critical: b.critical,
+            measures: b.measures,
+            after_point: b.after_point,
+            located: b.located,
+            iterations: b.iterations,
+            nodes: Vec::new(),
+        });
+    }
+    Branch {
+        parameter: branch.parameter,
+        from: branch.from,
+        to: branch.to,
+        forcing: branch.forcing,
+        period_multiple: branch.period_multiple,
+        steps_per_period: branch.steps_per_period,
+        segments: branch.segments,
+        parameter_scale: branch.parameter_scale,
+        state_scale: branch.state_scale,
+        points,
+        bifurcations,
+        stop: branch.stop,
+    }
+}
+
+/// The files and the printout of `continue` (module docs).
+fn write_outputs(
+    args: &ContinueArgs,
+    parameter: &Parameter,
+    branches: &[Branch<0>],
+    curve: Option<&BifurcationCurve>,
+    state_names: &[&str],
+    dof_names: &[&str],
+) -> Result<(), CliError> {
     let dir = &args.output;
     write(
         &dir.join("points.csv"),
-        points_csv::<M, NQ, NX, NU>(&branches).as_bytes(),
+        points_csv_named(state_names, branches).as_bytes(),
     )?;
-    let document = continuation_report(&parameter, &branches, curve.as_ref());
+    let document = continuation_report(parameter, branches, curve);
     let text = serde_json::to_string_pretty(&document)
         .map_err(|e| CliError::Failed(format!("cannot encode the JSON: {e}")))?;
     write(&dir.join("continuation.json"), text.as_bytes())?;
-    for (q, dof) in M::DOF_NAMES.iter().enumerate() {
-        let plot = diagram(&parameter, &branches, q, dof);
+    for (q, dof) in dof_names.iter().enumerate() {
+        let plot = diagram(parameter, branches, q, dof);
         plot.write(&dir.join(format!("diagram_{dof}")))
             .map_err(|e| CliError::Failed(e.to_string()))?;
     }
     match args.format {
         ContinueFormat::Json => emit(&format!("{text}\n"), None),
-        ContinueFormat::Text => emit(&summary(&parameter, &branches, curve.as_ref()), None),
+        ContinueFormat::Text => emit(&summary(parameter, branches, curve), None),
     }
 }
 
@@ -298,8 +398,13 @@ pub fn points_csv<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU>,
 {
+    points_csv_named(&M::STATE_NAMES, branches)
+}
+
+/// [`points_csv`] with the state names given.
+fn points_csv_named<const NX: usize>(state_names: &[&str], branches: &[Branch<NX>]) -> String {
     let mut out = String::from(POINTS_CSV_COLUMNS);
-    for name in M::STATE_NAMES {
+    for name in state_names {
         let _ = write!(
             out,
             ",{name}_mean,{name}_peak_to_peak,{name}_first_harmonic,{name}_half_harmonic"
