@@ -595,16 +595,7 @@ where
 {
     let (over, vs, fixed) = sweep_values(a)?;
     let input = input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
-    let input_name = M::INPUT_NAMES[input];
-    let settings = SweepSettings {
-        dt_s: a.dt_s,
-        max_time_s: a.max_time_s,
-        min_time_s: a.min_time_s,
-        rel_tol: a.rel_tol,
-        initial_roll_rad: a.initial_roll_rad,
-        ..SweepSettings::default()
-    };
-    settings.validate()?;
+    let settings = generic_settings(a)?;
     let directions = directions(a.direction);
     let model = &b.model;
     let kind: SwayKind = a.sway.into();
@@ -614,45 +605,24 @@ where
         match (M::ROLES.sway_pair(), sway::sway_mode(model, kind)) {
             (Some((iy, it)), Ok(s)) => {
                 let x0 = sway::seeded_rest_state(model, &s, seed)?;
-                let reseed = Reseed::new(vec![(it, seed), (iy, s.rho_m * seed)])
-                    .below(seed.abs() * s.rho_m.abs().max(1.0));
-                (
-                    x0,
-                    Some(reseed),
-                    format!(
-                        "rest with the roll {} = initial_roll_rad and the lateral {} = rho \
-                     initial_roll_rad (rho = {} m, the {} sway mode); re-seeded when both \
-                     fall to at most initial_roll_rad max(1, |rho|)",
-                        M::STATE_NAMES[it],
-                        M::STATE_NAMES[iy],
-                        Shortest(s.rho_m),
-                        kind_name(kind)
-                    ),
-                    Some(seed),
-                )
+                let (reseed, text) = seeded_start(
+                    seed,
+                    (iy, M::STATE_NAMES[iy]),
+                    (it, M::STATE_NAMES[it]),
+                    s.rho_m,
+                    kind,
+                );
+                (x0, Some(reseed), text, Some(seed))
             }
-            _ => (
-                model.rest_state(),
-                None,
-                "the model's rest state (no lateral and roll roles: no initial sway)".to_owned(),
-                None,
-            ),
+            _ => (model.rest_state(), None, rest_start(), None),
         };
-    let probes: Vec<Probe> = (0..NQ).map(|i| Probe::state(i).with_floor(1e-12)).collect();
-    let options = SteadyOptions::default()
-        .rk4(settings.dt_s)
-        .rel_tol(settings.rel_tol)
-        .consecutive(settings.consecutive)
-        .min_time(settings.min_time_s)
-        .max_time(settings.max_time_s);
+    let probes = dof_probes(NQ);
+    let options = steady_options(&settings);
     let family = move |v: f64| {
         let (f, amp) = over.point(v, fixed);
         PeriodicForcing::new(Harmonic::from_hz(amp, f).on_input::<NU>(input), 1.0 / f)
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(count_in("--threads", a.threads, 0, MAX_THREADS)?)
-        .build()
-        .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
+    let pool = worker_pool(a.threads)?;
     let branches = model_core::parallel::install(&pool, || {
         steady_sweep(
             model,
@@ -665,46 +635,177 @@ where
             reseed.as_ref(),
         )
     })
-    .map_err(|e| CliError::Failed(e.to_string()))?;
-    let mut rows = Vec::new();
+    .map_err(failed)?;
+    let params = sway::param_values(model)?;
+    let mut points = Vec::new();
     for branch in &branches {
         for p in &branch.points {
-            let (f, amp) = over.point(p.value, fixed);
-            let r = &p.response;
-            let dofs = (0..NQ)
-                .map(|i| {
-                    let w = r.last.get(i).copied().unwrap_or_default();
-                    DofAmplitudes {
-                        dof: M::DOF_NAMES[i],
-                        first_harmonic: w.first_harmonic,
-                        half_harmonic: w.half_harmonic,
-                        half_peak_to_peak: w.half_peak_to_peak,
-                    }
-                })
-                .collect();
-            rows.push(GenericSweepRow {
-                direction: sway::direction_name(branch.direction),
-                frequency_hz: f,
-                amplitude: amp,
-                dofs,
-                converged: r.is_converged(),
+            points.push(Swept {
+                direction: branch.direction,
+                value: p.value,
                 reseeded: p.reseeded,
-                t_end_s: r.t_end,
+                last: &p.response.last,
+                converged: p.response.is_converged(),
+                t_end_s: p.response.t_end,
             });
         }
+    }
+    write_generic(GenericSweep {
+        args: a,
+        name: &b.name,
+        preset: &b.preset,
+        dofs: &M::DOF_NAMES,
+        input: M::INPUT_NAMES[input],
+        params,
+        over,
+        values: &vs,
+        fixed,
+        directions: &directions,
+        initial_state,
+        initial_roll,
+        settings: &settings,
+        points: &points,
+    })
+}
+
+fn failed(e: model_core::analysis::AnalysisError) -> CliError {
+    CliError::Failed(e.to_string())
+}
+
+/// The settings of a generic sweep, checked.
+fn generic_settings(a: &SweepArgs) -> Result<SweepSettings, CliError> {
+    let settings = SweepSettings {
+        dt_s: a.dt_s,
+        max_time_s: a.max_time_s,
+        min_time_s: a.min_time_s,
+        rel_tol: a.rel_tol,
+        initial_roll_rad: a.initial_roll_rad,
+        ..SweepSettings::default()
+    };
+    settings.validate()?;
+    Ok(settings)
+}
+
+/// The re-seeding of a collapsed sway and the description of the seeded
+/// start, for the lateral state `(index, name)` and the roll state
+/// `(index, name)` of a sway mode of radius `rho`.
+fn seeded_start(
+    seed: f64,
+    (iy, lateral): (usize, &str),
+    (it, roll): (usize, &str),
+    rho: f64,
+    kind: SwayKind,
+) -> (Reseed, String) {
+    let reseed =
+        Reseed::new(vec![(it, seed), (iy, rho * seed)]).below(seed.abs() * rho.abs().max(1.0));
+    let text = format!(
+        "rest with the roll {} = initial_roll_rad and the lateral {} = rho \
+                     initial_roll_rad (rho = {} m, the {} sway mode); re-seeded when both \
+                     fall to at most initial_roll_rad max(1, |rho|)",
+        roll,
+        lateral,
+        Shortest(rho),
+        kind_name(kind)
+    );
+    (reseed, text)
+}
+
+/// The description of a start at rest.
+fn rest_start() -> String {
+    "the model's rest state (no lateral and roll roles: no initial sway)".to_owned()
+}
+
+/// One probe per DOF, with the floor of a generic sweep.
+fn dof_probes(nq: usize) -> Vec<Probe> {
+    (0..nq).map(|i| Probe::state(i).with_floor(1e-12)).collect()
+}
+
+/// The steady-state options of `settings`.
+fn steady_options(settings: &SweepSettings) -> SteadyOptions {
+    SteadyOptions::default()
+        .rk4(settings.dt_s)
+        .rel_tol(settings.rel_tol)
+        .consecutive(settings.consecutive)
+        .min_time(settings.min_time_s)
+        .max_time(settings.max_time_s)
+}
+
+/// The worker threads of `--threads`.
+fn worker_pool(threads: usize) -> Result<rayon::ThreadPool, CliError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(count_in("--threads", threads, 0, MAX_THREADS)?)
+        .build()
+        .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))
+}
+
+/// What a generic sweep found at one point, apart from the state size.
+struct Swept<'a> {
+    direction: SweepDirection,
+    value: f64,
+    reseeded: bool,
+    last: &'a [model_core::analysis::WindowAmplitude],
+    converged: bool,
+    t_end_s: f64,
+}
+
+/// Everything the files of a generic sweep are written from.
+struct GenericSweep<'a> {
+    args: &'a SweepArgs,
+    name: &'a str,
+    preset: &'a str,
+    dofs: &'a [&'static str],
+    input: &'a str,
+    params: NamedValues,
+    over: SweepOver,
+    values: &'a [f64],
+    fixed: f64,
+    directions: &'a [SweepDirection],
+    initial_state: String,
+    initial_roll: Option<f64>,
+    settings: &'a SweepSettings,
+    points: &'a [Swept<'a>],
+}
+
+/// The files and the report of a generic sweep (`sweep.csv`,
+/// `sweep.json`, one figure per DOF).
+fn write_generic(g: GenericSweep<'_>) -> Result<(), CliError> {
+    let (a, over, fixed, directions) = (g.args, g.over, g.fixed, g.directions);
+    let mut rows = Vec::new();
+    for p in g.points {
+        let (f, amp) = over.point(p.value, fixed);
+        let dofs = (0..g.dofs.len())
+            .map(|i| {
+                let w = p.last.get(i).copied().unwrap_or_default();
+                DofAmplitudes {
+                    dof: g.dofs[i],
+                    first_harmonic: w.first_harmonic,
+                    half_harmonic: w.half_harmonic,
+                    half_peak_to_peak: w.half_peak_to_peak,
+                }
+            })
+            .collect();
+        rows.push(GenericSweepRow {
+            direction: sway::direction_name(p.direction),
+            frequency_hz: f,
+            amplitude: amp,
+            dofs,
+            converged: p.converged,
+            reseeded: p.reseeded,
+            t_end_s: p.t_end_s,
+        });
     }
     let converged = rows.iter().filter(|r| r.converged).count();
     let reseeded = rows.iter().filter(|r| r.reseeded).count();
     let meta = GenericSweepMeta {
-        model: &b.name,
-        preset: &b.preset,
-        params: sway::param_values(model)?,
-        excitation: Excited::of(input_name),
+        model: g.name,
+        preset: g.preset,
+        params: g.params,
+        excitation: Excited::of(g.input),
         over: match over {
             SweepOver::Frequency => "frequency",
             _ => "amplitude",
         },
-        values: &vs,
+        values: g.values,
         fixed: match over {
             SweepOver::Frequency => Fixed::Amplitude { amplitude: fixed },
             _ => Fixed::Frequency {
@@ -715,9 +816,9 @@ where
             .iter()
             .map(|d| sway::direction_name(*d))
             .collect(),
-        initial_state,
-        initial_roll_rad: initial_roll,
-        settings: &settings,
+        initial_state: g.initial_state,
+        initial_roll_rad: g.initial_roll,
+        settings: g.settings,
         points: rows.len(),
         converged_points: converged,
         reseeded_points: reseeded,
@@ -726,15 +827,15 @@ where
         SweepOver::Frequency => "excitation frequency f [Hz]",
         _ => "excitation amplitude A",
     };
-    let plots: Vec<(String, LinePlot)> = (0..NQ)
+    let plots: Vec<(String, LinePlot)> = (0..g.dofs.len())
         .map(|i| {
-            let dof = M::DOF_NAMES[i];
+            let dof = g.dofs[i];
             let mut plot = LinePlot::new(
-                format!("{} (preset {}): {dof}, half peak-to-peak", b.name, b.preset),
+                format!("{} (preset {}): {dof}, half peak-to-peak", g.name, g.preset),
                 x_label,
                 format!("{dof} amplitude [SI]"),
             );
-            for d in &directions {
+            for d in directions {
                 let name = sway::direction_name(*d);
                 let pts: Vec<(f64, f64)> = rows
                     .iter()
@@ -755,7 +856,7 @@ where
     for (_, plot) in &plots {
         plot.to_svg().map_err(|e| CliError::Failed(e.to_string()))?;
     }
-    let table = generic_sweep_csv(&M::DOF_NAMES, &rows)?;
+    let table = generic_sweep_csv(g.dofs, &rows)?;
     let mut written = Vec::new();
     for (name, text) in [("sweep.csv", table), ("sweep.json", json_text(&meta)?)] {
         let path = a.output.join(name);
