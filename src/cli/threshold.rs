@@ -214,9 +214,14 @@ where
     let request = request(a, positive("--frequency-hz", f)?)?;
     let report = sway::generic_threshold(&b.model, input, &request)?;
     let output = sway::generic_threshold_output(&b.model, &b.preset, input, &request, &report)?;
-    let text = match a.format {
-        ThresholdFormat::Json => json_text(&output)?,
-        ThresholdFormat::Text => summary(&output),
+    print_output(a.format, &output)
+}
+
+/// Prints `output` in `format`.
+fn print_output(format: ThresholdFormat, output: &ThresholdOutput) -> Result<(), CliError> {
+    let text = match format {
+        ThresholdFormat::Json => json_text(output)?,
+        ThresholdFormat::Text => summary(output),
     };
     emit(&text, None)
 }

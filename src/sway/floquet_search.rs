@@ -287,25 +287,8 @@ where
         &r.floquet,
     )?;
     let o = &r.floquet;
-    let mut d = FloquetDetails {
-        max_multiplier_below: None,
-        max_multiplier_above: None,
-        escape_amplitude_m: None,
-        last_stable_amplitude_m: None,
-        evaluations: None,
-        unstable_block: None,
-        sway_multipliers: None,
-        bounce_multipliers: None,
-        critical_dofs: None,
-        orbit_residual: None,
-        orbit_relative_residual: None,
-        steps_per_period: o.floquet.steps_per_period,
-        max_h_lambda: o.floquet.max_h_lambda,
-        shooting_tolerance: o.floquet.tolerance,
-        scan_points: o.scan_points,
-        relative_tolerance: o.relative_tolerance,
-    };
-    let (threshold, outcome, reason, bracket) = match t {
+    let mut d = floquet_details(o);
+    let outcome = match t {
         Threshold::Found {
             amplitude,
             lower,
@@ -338,49 +321,101 @@ where
                 None
             };
             match classified {
-                // Blocks that do not separate classify nothing: the loss
-                // of stability as found, with its critical DOFs.
-                Some((below, above, monodromy, residual, invariants))
-                    if !(below.decoupled && above.decoupled) =>
-                {
-                    d.evaluations = Some(evaluations + 2);
-                    d.orbit_residual = Some(residual.absolute);
-                    d.orbit_relative_residual = Some(residual.relative);
-                    d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&monodromy, &invariants));
-                    (Some(amplitude), Outcome::Found, None, Some([lower, upper]))
-                }
                 Some((below, above, monodromy, residual, invariants)) => {
-                    d.evaluations = Some(evaluations + 2);
-                    d.orbit_residual = Some(residual.absolute);
-                    d.orbit_relative_residual = Some(residual.relative);
-                    d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&monodromy, &invariants));
-                    d.sway_multipliers = Some([below.sway, above.sway]);
-                    d.bounce_multipliers = Some([below.bounce, above.bounce]);
-                    if above.sway > 1.0 || above.sway >= above.bounce {
-                        d.unstable_block = Some("sway");
-                        (Some(amplitude), Outcome::Found, None, Some([lower, upper]))
-                    } else {
-                        d.unstable_block = Some("bounce");
-                        (
-                            None,
-                            Outcome::BounceUnstable,
-                            Some(format!(
-                                "the forced bounce response loses stability at {} mm \
-                                 (bounce |multiplier| {}, sway {}) before the sway does: \
-                                 no sway threshold below it",
-                                sig(1e3 * amplitude, 4),
-                                Shortest(above.bounce),
-                                Shortest(above.sway)
-                            )),
-                            Some([lower, upper]),
-                        )
-                    }
+                    let critical = critical_dofs::<M, NQ, NX, NU>(&monodromy, &invariants);
+                    by_blocks(
+                        &mut d,
+                        evaluations,
+                        amplitude,
+                        [lower, upper],
+                        (below, above),
+                        residual,
+                        critical,
+                    )
                 }
                 // Not classified (the orbit could not be found again): the
                 // loss of stability as found.
                 None => (Some(amplitude), Outcome::Found, None, Some([lower, upper])),
             }
         }
+        other => not_found(other, &mut d),
+    };
+    Ok(floquet_report(r.frequency_hz, sway, d, outcome))
+}
+
+/// The threshold, the outcome, the reason and the bracket of a report.
+type Found = (Option<f64>, Outcome, Option<String>, Option<[f64; 2]>);
+
+/// The details of a Floquet search with options `o`, before the search
+/// fills them in.
+fn floquet_details(o: &model_core::analysis::ThresholdOptions) -> FloquetDetails {
+    FloquetDetails {
+        max_multiplier_below: None,
+        max_multiplier_above: None,
+        escape_amplitude_m: None,
+        last_stable_amplitude_m: None,
+        evaluations: None,
+        unstable_block: None,
+        sway_multipliers: None,
+        bounce_multipliers: None,
+        critical_dofs: None,
+        orbit_residual: None,
+        orbit_relative_residual: None,
+        steps_per_period: o.floquet.steps_per_period,
+        max_h_lambda: o.floquet.max_h_lambda,
+        shooting_tolerance: o.floquet.tolerance,
+        scan_points: o.scan_points,
+        relative_tolerance: o.relative_tolerance,
+    }
+}
+
+/// A threshold found between the amplitudes `bracket` after
+/// `evaluations` analyses, classified by the block moduli below and
+/// above it, with the residual and the critical DOFs of the orbit above.
+fn by_blocks(
+    d: &mut FloquetDetails,
+    evaluations: usize,
+    amplitude: f64,
+    bracket: [f64; 2],
+    (below, above): (BlockModuli, BlockModuli),
+    residual: OrbitResidual,
+    critical: Vec<CriticalDof>,
+) -> Found {
+    d.evaluations = Some(evaluations + 2);
+    d.orbit_residual = Some(residual.absolute);
+    d.orbit_relative_residual = Some(residual.relative);
+    d.critical_dofs = Some(critical);
+    // Blocks that do not separate classify nothing: the loss of stability
+    // as found, with its critical DOFs.
+    if !(below.decoupled && above.decoupled) {
+        return (Some(amplitude), Outcome::Found, None, Some(bracket));
+    }
+    d.sway_multipliers = Some([below.sway, above.sway]);
+    d.bounce_multipliers = Some([below.bounce, above.bounce]);
+    if above.sway > 1.0 || above.sway >= above.bounce {
+        d.unstable_block = Some("sway");
+        (Some(amplitude), Outcome::Found, None, Some(bracket))
+    } else {
+        d.unstable_block = Some("bounce");
+        (
+            None,
+            Outcome::BounceUnstable,
+            Some(format!(
+                "the forced bounce response loses stability at {} mm \
+                 (bounce |multiplier| {}, sway {}) before the sway does: \
+                 no sway threshold below it",
+                sig(1e3 * amplitude, 4),
+                Shortest(above.bounce),
+                Shortest(above.sway)
+            )),
+            Some(bracket),
+        )
+    }
+}
+
+/// What a search that found no threshold reports.
+fn not_found(t: Threshold, d: &mut FloquetDetails) -> Found {
+    match t {
         Threshold::NoneBelow {
             max_amplitude,
             max_modulus,
@@ -439,15 +474,24 @@ where
             Some(format!("unrecognised outcome {other:?}")),
             None,
         ),
-    };
-    Ok(ThresholdReport {
+    }
+}
+
+/// The report of a Floquet search.
+fn floquet_report(
+    frequency_hz: f64,
+    sway: SwayMode,
+    d: FloquetDetails,
+    (threshold, outcome, reason, bracket): Found,
+) -> ThresholdReport {
+    ThresholdReport {
         method: ThresholdMethod::Floquet,
-        frequency_hz: r.frequency_hz,
+        frequency_hz,
         threshold_amplitude_m: threshold,
         outcome,
         reason,
         bracket_m: bracket,
         sway,
         details: ThresholdDetails::Floquet(d),
-    })
+    }
 }

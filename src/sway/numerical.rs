@@ -181,6 +181,23 @@ where
     E: Excitation<NU>,
     F: Fn(f64) -> E + Sync,
 {
+    check_windows(r, period)?;
+    let x0 = seeded_rest_state(model, &sway, r.initial_roll_rad)?;
+    let roll = M::state_index("theta_c").ok_or_else(|| no_roll(sway.kind))?;
+    let drive = Drive {
+        model,
+        family,
+        period,
+        x0,
+        roll,
+    };
+    let sample = |amplitudes: &[f64]| growth_samples(&drive, r, amplitudes);
+    search_growth(r, sway, &sample)
+}
+
+/// The windows of `r.numerical` after the fit start: at least 3 of two
+/// periods `period` (s).
+fn check_windows(r: &ThresholdRequest, period: f64) -> Result<(), SwayError> {
     let s = r.numerical;
     let window = 2.0 * period;
     if s.duration_s - s.fit_from_s < 3.0 * window {
@@ -194,20 +211,26 @@ where
             ),
         ));
     }
-    let x0 = seeded_rest_state(model, &sway, r.initial_roll_rad)?;
-    let roll = M::state_index("theta_c").ok_or_else(|| SwayError::NoSwayMode {
-        kind: kind_name(sway.kind),
+    Ok(())
+}
+
+fn no_roll(kind: SwayKind) -> SwayError {
+    SwayError::NoSwayMode {
+        kind: kind_name(kind),
         detail: ": the model lacks `theta_c`".into(),
-    })?;
-    let drive = Drive {
-        model,
-        family,
-        period,
-        x0,
-        roll,
-    };
+    }
+}
+
+/// The scan and the refinement of a numerical search (module docs),
+/// `sample` running the model at the amplitudes it is given.
+fn search_growth(
+    r: &ThresholdRequest,
+    sway: SwayMode,
+    sample: &dyn Fn(&[f64]) -> Result<Vec<GrowthSample>, SwayError>,
+) -> Result<ThresholdReport, SwayError> {
+    let s = r.numerical;
     let scan = linspace(r.amplitude_min_m, r.amplitude_max_m, s.scan_points);
-    let mut all = growth_samples(&drive, r, &scan)?;
+    let mut all = sample(&scan)?;
     let mut current = all.clone();
     let mut details = NumericalDetails {
         settings: s,
@@ -299,7 +322,7 @@ where
                     + (hi.amplitude_m - lo.amplitude_m) * j as f64 / (s.refine_points + 1) as f64
             })
             .collect();
-        let fresh = growth_samples(&drive, r, &inner)?;
+        let fresh = sample(&inner)?;
         all.extend(fresh.iter().cloned());
         current = std::iter::once(lo.clone())
             .chain(fresh)

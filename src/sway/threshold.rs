@@ -506,6 +506,15 @@ where
     )?;
     let pattern = InputPattern::single(input)?;
     let table = mq.resonances_at_hz(f, &pattern, &ResonanceOptions::default())?;
+    Ok(pair_report(f, &table, sway))
+}
+
+/// The report of [`pair_threshold`] from the resonances at `f` (Hz).
+fn pair_report(
+    f: f64,
+    table: &model_core::analysis::ResonanceTable,
+    sway: SwayMode,
+) -> ThresholdReport {
     let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
     let roles_pair = table.pairs.iter().find(|p| {
         same(p.parametric.frequency_hz, sway.frequency_hz)
@@ -546,7 +555,7 @@ where
         Some(_) => Outcome::Found,
         None => Outcome::NoCoupling,
     };
-    Ok(ThresholdReport {
+    ThresholdReport {
         method: ThresholdMethod::Mms,
         frequency_hz: f,
         threshold_amplitude_m: threshold,
@@ -563,7 +572,7 @@ where
             pair: pair.filter(|_| parametric.is_none()),
             parametric,
         })),
-    })
+    }
 }
 
 /// The threshold JSON of [`generic_threshold`] (the contract of
