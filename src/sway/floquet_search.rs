@@ -21,12 +21,8 @@ pub(super) struct BlockModuli {
 /// `1e-9` of their norm), restricted to them: the orthonormal basis of
 /// the complement within those states, `|idx| x k`, or `None` when no
 /// invariant lies there.
-fn block_complement<const NX: usize>(
-    invariants: &LinearInvariants<NX>,
-    idx: &[usize],
-) -> Option<DMatrix<f64>> {
+fn block_complement(invariants: &[&[f64]], idx: &[usize]) -> Option<DMatrix<f64>> {
     let inside: Vec<Vec<f64>> = invariants
-        .vectors()
         .iter()
         .map(|w| idx.iter().map(|&i| w[i]).collect::<Vec<f64>>())
         .filter(|w| w.iter().map(|v| v * v).sum::<f64>() >= 1.0 - 1e-9)
@@ -82,8 +78,20 @@ where
     M: Model<NQ, NX, NU>,
 {
     let sway = sway_states::<M, NQ, NX, NU>();
+    let vectors: Vec<&[f64]> = invariants.vectors().iter().map(|w| w.as_slice()).collect();
+    block_moduli_of(
+        &DMatrix::from_column_slice(NX, NX, m.as_slice()),
+        &vectors,
+        &sway,
+    )
+}
+
+/// [`block_moduli`] of the monodromy matrix `m`, the invariants
+/// `invariants` (vectors of the state) and the sway states `sway`.
+fn block_moduli_of(m: &DMatrix<f64>, invariants: &[&[f64]], sway: &[bool]) -> BlockModuli {
+    let n = sway.len();
     let largest = |keep: bool| {
-        let idx: Vec<usize> = (0..NX).filter(|&i| sway[i] == keep).collect();
+        let idx: Vec<usize> = (0..n).filter(|&i| sway[i] == keep).collect();
         if idx.is_empty() {
             return 0.0;
         }
@@ -101,8 +109,8 @@ where
     };
     let coupling = |rows: bool| {
         let mut c = 0.0f64;
-        for i in 0..NX {
-            for j in 0..NX {
+        for i in 0..n {
+            for j in 0..n {
                 if sway[i] == rows && sway[j] != rows {
                     c = c.max(m[(i, j)].abs());
                 }
@@ -131,14 +139,30 @@ pub(super) fn critical_dofs<M, const NQ: usize, const NX: usize, const NU: usize
 where
     M: Model<NQ, NX, NU>,
 {
+    let restricted = (!invariants.is_empty()).then(|| invariants.restrict(m));
+    critical_dofs_of(
+        &DMatrix::from_column_slice(NX, NX, m.as_slice()),
+        restricted,
+        &M::DOF_NAMES,
+    )
+}
+
+/// [`critical_dofs`] of the monodromy matrix `m`, restricted to the
+/// invariant subspace (`restricted`, when the model has invariants), of
+/// a model with the DOFs `dofs`.
+fn critical_dofs_of(
+    m: &DMatrix<f64>,
+    restricted: Option<DMatrix<f64>>,
+    dofs: &[&'static str],
+) -> Vec<CriticalDof> {
     use model_core::nalgebra::Complex;
+    let (nq, nx) = (dofs.len(), m.nrows());
     // The largest multiplier of the invariant subspace (the trivial ones
     // of linear invariants are no instability); its eigenvector is then
     // found in the full state.
-    let eig = if invariants.is_empty() {
-        DMatrix::from_fn(NX, NX, |i, j| m[(i, j)]).complex_eigenvalues()
-    } else {
-        invariants.restrict(m).complex_eigenvalues()
+    let eig = match restricted {
+        None => m.clone().complex_eigenvalues(),
+        Some(r) => r.complex_eigenvalues(),
     };
     let Some(lambda) = eig
         .iter()
@@ -149,7 +173,7 @@ where
     };
     // Inverse iteration with a shift a hair off the eigenvalue.
     let shift = lambda * Complex::new(1.0 + 1e-10, 0.0) + Complex::new(1e-14, 0.0);
-    let a = DMatrix::from_fn(NX, NX, |i, j| {
+    let a = DMatrix::from_fn(nx, nx, |i, j| {
         Complex::new(m[(i, j)], 0.0)
             - if i == j {
                 shift
@@ -158,7 +182,7 @@ where
             }
     });
     let lu = a.lu();
-    let mut v = model_core::nalgebra::DVector::from_element(NX, Complex::new(1.0, 0.0));
+    let mut v = model_core::nalgebra::DVector::from_element(nx, Complex::new(1.0, 0.0));
     for _ in 0..4 {
         let Some(w) = lu.solve(&v) else {
             return Vec::new();
@@ -169,11 +193,11 @@ where
         }
         v = w.unscale(n);
     }
-    let share: Vec<f64> = (0..NQ)
+    let share: Vec<f64> = (0..nq)
         .map(|i| {
             v[i].norm_sqr()
-                + if NQ + i < NX {
-                    v[NQ + i].norm_sqr()
+                + if nq + i < nx {
+                    v[nq + i].norm_sqr()
                 } else {
                     0.0
                 }
@@ -183,10 +207,10 @@ where
     if top <= 0.0 || top.is_nan() {
         return Vec::new();
     }
-    let mut out: Vec<CriticalDof> = (0..NQ)
+    let mut out: Vec<CriticalDof> = (0..nq)
         .filter(|&i| share[i] >= 1e-6 * top)
         .map(|i| CriticalDof {
-            dof: M::DOF_NAMES[i],
+            dof: dofs[i],
             share: share[i] / top,
         })
         .collect();
