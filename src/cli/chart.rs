@@ -353,8 +353,12 @@ where
         retry,
         &|| progress.inc(1),
     )?;
-    Ok(rows
-        .iter()
+    Ok(chart_rows(rows, computed))
+}
+
+/// The rows `rows` of a chart from their cells' outcomes.
+fn chart_rows(rows: &[usize], computed: Vec<Vec<GridOutcome>>) -> Vec<ChartRow> {
+    rows.iter()
         .zip(computed)
         .map(|(&index, cells)| ChartRow {
             index,
@@ -372,7 +376,7 @@ where
                 })
                 .collect(),
         })
-        .collect())
+        .collect()
 }
 
 /// The CSV text of `rows` (each with all its columns), header first.
@@ -791,20 +795,16 @@ where
 {
     let model = &b.model;
     let guess = rolled_equilibrium(model, a.initial_roll_rad)?;
-    let name = M::INPUT_NAMES[input];
-    let meta = ChartMeta {
-        format: FORMAT.into(),
-        model: M::NAME.into(),
-        preset: b.preset.clone(),
-        params: param_values(model)?.to_json_value(),
-        excitation: format!(
-            "{name} = A cos(2 pi f t), other inputs at rest, period 1 / f; f from the rows, A from the columns"
-        ),
+    let meta = input_meta(
+        M::NAME,
+        &b.preset,
+        param_values(model)?,
+        M::INPUT_NAMES[input],
         grid,
-        initial_roll_rad: a.initial_roll_rad,
-        floquet: FloquetMeta::from(options),
+        a,
+        options,
         shard,
-    };
+    );
     run_chart(model, &meta, &a.output, &guess, options, |f, amp| {
         (Harmonic::from_hz(amp, f).on_input::<NU>(input), 1.0 / f)
     })
@@ -824,20 +824,69 @@ where
     E: Excitation<NU>,
     F: Fn(f64, f64) -> (E, f64) + Sync,
 {
-    let grid = &meta.grid;
-    let rows: Vec<usize> = (0..grid.rows.values.len())
+    let rows = shard_rows(meta);
+    let cells = rows.len() * meta.grid.columns.values.len();
+    let progress = cell_progress(cells);
+    let computed = compute_rows(model, &meta.grid, &rows, case, guess, options, &progress);
+    progress.finish_and_clear();
+    report_chart(meta, dir, &rows, computed?)
+}
+
+/// The chart's meta of any model (`name`, with `preset`) under
+/// `u = A cos(2 pi f t)` on the input `input`.
+#[allow(clippy::too_many_arguments)]
+fn input_meta(
+    name: &str,
+    preset: &str,
+    params: crate::sway::NamedValues,
+    input: &str,
+    grid: Grid,
+    a: &ChartArgs,
+    options: &ChartOptions,
+    shard: Option<Shard>,
+) -> ChartMeta {
+    ChartMeta {
+        format: FORMAT.into(),
+        model: name.into(),
+        preset: preset.to_owned(),
+        params: params.to_json_value(),
+        excitation: format!(
+            "{input} = A cos(2 pi f t), other inputs at rest, period 1 / f; f from the rows, A from the columns"
+        ),
+        grid,
+        initial_roll_rad: a.initial_roll_rad,
+        floquet: FloquetMeta::from(options),
+        shard,
+    }
+}
+
+/// The grid rows of `meta`'s shard (all rows without one).
+fn shard_rows(meta: &ChartMeta) -> Vec<usize> {
+    (0..meta.grid.rows.values.len())
         .filter(|r| meta.shard.map_or(true, |s| s.has_row(*r)))
-        .collect();
-    let cells = rows.len() * grid.columns.values.len();
+        .collect()
+}
+
+/// The progress bar of `cells` cells on stderr.
+fn cell_progress(cells: usize) -> ProgressBar {
     let progress = ProgressBar::with_draw_target(Some(cells as u64), ProgressDrawTarget::stderr());
     if let Ok(style) =
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} cells, eta {eta}")
     {
         progress.set_style(style.progress_chars("=> "));
     }
-    let computed = compute_rows(model, grid, &rows, case, guess, options, &progress);
-    progress.finish_and_clear();
-    let computed = computed?;
+    progress
+}
+
+/// The files and the report of a chart whose rows `rows` are `computed`.
+fn report_chart(
+    meta: &ChartMeta,
+    dir: &Path,
+    rows: &[usize],
+    computed: Vec<ChartRow>,
+) -> Result<Vec<ChartRow>, CliError> {
+    let grid = &meta.grid;
+    let cells = rows.len() * grid.columns.values.len();
     let (unstable, escaped) = computed
         .iter()
         .flat_map(|r| &r.cells)
