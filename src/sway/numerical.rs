@@ -221,12 +221,15 @@ fn no_roll(kind: SwayKind) -> SwayError {
     }
 }
 
+/// Runs the model at the amplitudes it is given.
+type Sampler<'a> = dyn Fn(&[f64]) -> Result<Vec<GrowthSample>, SwayError> + 'a;
+
 /// The scan and the refinement of a numerical search (module docs),
 /// `sample` running the model at the amplitudes it is given.
 fn search_growth(
     r: &ThresholdRequest,
     sway: SwayMode,
-    sample: &dyn Fn(&[f64]) -> Result<Vec<GrowthSample>, SwayError>,
+    sample: &Sampler<'_>,
 ) -> Result<ThresholdReport, SwayError> {
     let s = r.numerical;
     let scan = linspace(r.amplitude_min_m, r.amplitude_max_m, s.scan_points);
