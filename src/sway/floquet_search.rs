@@ -79,20 +79,19 @@ where
 {
     let sway = sway_states::<M, NQ, NX, NU>();
     let vectors: Vec<&[f64]> = invariants.vectors().iter().map(|w| w.as_slice()).collect();
-    block_moduli_dense(&to_dense(m), &sway, &vectors)
+    block_moduli_of(
+        &DMatrix::from_column_slice(NX, NX, m.as_slice()),
+        &vectors,
+        &sway,
+    )
 }
 
-/// The state matrix `m` as a dense matrix.
-fn to_dense<const NX: usize>(m: &SMatrix<f64, NX, NX>) -> DMatrix<f64> {
-    DMatrix::from_fn(NX, NX, |i, j| m[(i, j)])
-}
-
-/// [`block_moduli`] of a dense monodromy `m` with the sway states `sway`
-/// and the invariant vectors `invariants` (compiled once, not per model).
-fn block_moduli_dense(m: &DMatrix<f64>, sway: &[bool], invariants: &[&[f64]]) -> BlockModuli {
-    let nx = m.nrows();
+/// [`block_moduli`] of the monodromy matrix `m`, the invariants
+/// `invariants` (vectors of the state) and the sway states `sway`.
+fn block_moduli_of(m: &DMatrix<f64>, invariants: &[&[f64]], sway: &[bool]) -> BlockModuli {
+    let n = sway.len();
     let largest = |keep: bool| {
-        let idx: Vec<usize> = (0..nx).filter(|&i| sway[i] == keep).collect();
+        let idx: Vec<usize> = (0..n).filter(|&i| sway[i] == keep).collect();
         if idx.is_empty() {
             return 0.0;
         }
@@ -110,8 +109,8 @@ fn block_moduli_dense(m: &DMatrix<f64>, sway: &[bool], invariants: &[&[f64]]) ->
     };
     let coupling = |rows: bool| {
         let mut c = 0.0f64;
-        for i in 0..nx {
-            for j in 0..nx {
+        for i in 0..n {
+            for j in 0..n {
                 if sway[i] == rows && sway[j] != rows {
                     c = c.max(m[(i, j)].abs());
                 }
@@ -141,29 +140,23 @@ where
     M: Model<NQ, NX, NU>,
 {
     let restricted = (!invariants.is_empty()).then(|| invariants.restrict(m));
-    let share = critical_shares(&to_dense(m), restricted, NQ);
-    let top = share.iter().copied().fold(0.0f64, f64::max);
-    if top <= 0.0 || top.is_nan() {
-        return Vec::new();
-    }
-    let mut out: Vec<CriticalDof> = (0..NQ)
-        .filter(|&i| share[i] >= 1e-6 * top)
-        .map(|i| CriticalDof {
-            dof: M::DOF_NAMES[i],
-            share: share[i] / top,
-        })
-        .collect();
-    model_core::order::sort_by(&mut out, |a, b| b.share.total_cmp(&a.share));
-    out
+    critical_dofs_of(
+        &DMatrix::from_column_slice(NX, NX, m.as_slice()),
+        restricted,
+        &M::DOF_NAMES,
+    )
 }
 
-/// The shares `|v_q|^2 + |v_q'|^2` of the `nq` DOFs in the critical
-/// Floquet vector of the dense monodromy `m`, whose largest multiplier is
-/// that of `restricted` (its restriction to the invariant subspace) when
-/// given; empty when the inverse iteration fails.
-fn critical_shares(m: &DMatrix<f64>, restricted: Option<DMatrix<f64>>, nq: usize) -> Vec<f64> {
+/// [`critical_dofs`] of the monodromy matrix `m`, restricted to the
+/// invariant subspace (`restricted`, when the model has invariants), of
+/// a model with the DOFs `dofs`.
+fn critical_dofs_of(
+    m: &DMatrix<f64>,
+    restricted: Option<DMatrix<f64>>,
+    dofs: &[&'static str],
+) -> Vec<CriticalDof> {
     use model_core::nalgebra::Complex;
-    let nx = m.nrows();
+    let (nq, nx) = (dofs.len(), m.nrows());
     // The largest multiplier of the invariant subspace (the trivial ones
     // of linear invariants are no instability); its eigenvector is then
     // found in the full state.
@@ -200,7 +193,7 @@ fn critical_shares(m: &DMatrix<f64>, restricted: Option<DMatrix<f64>>, nq: usize
         }
         v = w.unscale(n);
     }
-    (0..nq)
+    let share: Vec<f64> = (0..nq)
         .map(|i| {
             v[i].norm_sqr()
                 + if nq + i < nx {
@@ -209,7 +202,20 @@ fn critical_shares(m: &DMatrix<f64>, restricted: Option<DMatrix<f64>>, nq: usize
                     0.0
                 }
         })
-        .collect()
+        .collect();
+    let top = share.iter().copied().fold(0.0f64, f64::max);
+    if top <= 0.0 || top.is_nan() {
+        return Vec::new();
+    }
+    let mut out: Vec<CriticalDof> = (0..nq)
+        .filter(|&i| share[i] >= 1e-6 * top)
+        .map(|i| CriticalDof {
+            dof: dofs[i],
+            share: share[i] / top,
+        })
+        .collect();
+    model_core::order::sort_by(&mut out, |a, b| b.share.total_cmp(&a.share));
+    out
 }
 
 /// Which block loses stability between `lower` (stable) and `upper`
@@ -305,25 +311,8 @@ where
         &r.floquet,
     )?;
     let o = &r.floquet;
-    let mut d = FloquetDetails {
-        max_multiplier_below: None,
-        max_multiplier_above: None,
-        escape_amplitude_m: None,
-        last_stable_amplitude_m: None,
-        evaluations: None,
-        unstable_block: None,
-        sway_multipliers: None,
-        bounce_multipliers: None,
-        critical_dofs: None,
-        orbit_residual: None,
-        orbit_relative_residual: None,
-        steps_per_period: o.floquet.steps_per_period,
-        max_h_lambda: o.floquet.max_h_lambda,
-        shooting_tolerance: o.floquet.tolerance,
-        scan_points: o.scan_points,
-        relative_tolerance: o.relative_tolerance,
-    };
-    let (threshold, outcome, reason, bracket) = match t {
+    let mut d = floquet_details(o);
+    let outcome = match t {
         Threshold::Found {
             amplitude,
             lower,
@@ -356,49 +345,101 @@ where
                 None
             };
             match classified {
-                // Blocks that do not separate classify nothing: the loss
-                // of stability as found, with its critical DOFs.
-                Some((below, above, monodromy, residual, invariants))
-                    if !(below.decoupled && above.decoupled) =>
-                {
-                    d.evaluations = Some(evaluations + 2);
-                    d.orbit_residual = Some(residual.absolute);
-                    d.orbit_relative_residual = Some(residual.relative);
-                    d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&monodromy, &invariants));
-                    (Some(amplitude), Outcome::Found, None, Some([lower, upper]))
-                }
                 Some((below, above, monodromy, residual, invariants)) => {
-                    d.evaluations = Some(evaluations + 2);
-                    d.orbit_residual = Some(residual.absolute);
-                    d.orbit_relative_residual = Some(residual.relative);
-                    d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&monodromy, &invariants));
-                    d.sway_multipliers = Some([below.sway, above.sway]);
-                    d.bounce_multipliers = Some([below.bounce, above.bounce]);
-                    if above.sway > 1.0 || above.sway >= above.bounce {
-                        d.unstable_block = Some("sway");
-                        (Some(amplitude), Outcome::Found, None, Some([lower, upper]))
-                    } else {
-                        d.unstable_block = Some("bounce");
-                        (
-                            None,
-                            Outcome::BounceUnstable,
-                            Some(format!(
-                                "the forced bounce response loses stability at {} mm \
-                                 (bounce |multiplier| {}, sway {}) before the sway does: \
-                                 no sway threshold below it",
-                                sig(1e3 * amplitude, 4),
-                                Shortest(above.bounce),
-                                Shortest(above.sway)
-                            )),
-                            Some([lower, upper]),
-                        )
-                    }
+                    let critical = critical_dofs::<M, NQ, NX, NU>(&monodromy, &invariants);
+                    by_blocks(
+                        &mut d,
+                        evaluations,
+                        amplitude,
+                        [lower, upper],
+                        (below, above),
+                        residual,
+                        critical,
+                    )
                 }
                 // Not classified (the orbit could not be found again): the
                 // loss of stability as found.
                 None => (Some(amplitude), Outcome::Found, None, Some([lower, upper])),
             }
         }
+        other => not_found(other, &mut d),
+    };
+    Ok(floquet_report(r.frequency_hz, sway, d, outcome))
+}
+
+/// The threshold, the outcome, the reason and the bracket of a report.
+type Found = (Option<f64>, Outcome, Option<String>, Option<[f64; 2]>);
+
+/// The details of a Floquet search with options `o`, before the search
+/// fills them in.
+fn floquet_details(o: &model_core::analysis::ThresholdOptions) -> FloquetDetails {
+    FloquetDetails {
+        max_multiplier_below: None,
+        max_multiplier_above: None,
+        escape_amplitude_m: None,
+        last_stable_amplitude_m: None,
+        evaluations: None,
+        unstable_block: None,
+        sway_multipliers: None,
+        bounce_multipliers: None,
+        critical_dofs: None,
+        orbit_residual: None,
+        orbit_relative_residual: None,
+        steps_per_period: o.floquet.steps_per_period,
+        max_h_lambda: o.floquet.max_h_lambda,
+        shooting_tolerance: o.floquet.tolerance,
+        scan_points: o.scan_points,
+        relative_tolerance: o.relative_tolerance,
+    }
+}
+
+/// A threshold found between the amplitudes `bracket` after
+/// `evaluations` analyses, classified by the block moduli below and
+/// above it, with the residual and the critical DOFs of the orbit above.
+fn by_blocks(
+    d: &mut FloquetDetails,
+    evaluations: usize,
+    amplitude: f64,
+    bracket: [f64; 2],
+    (below, above): (BlockModuli, BlockModuli),
+    residual: OrbitResidual,
+    critical: Vec<CriticalDof>,
+) -> Found {
+    d.evaluations = Some(evaluations + 2);
+    d.orbit_residual = Some(residual.absolute);
+    d.orbit_relative_residual = Some(residual.relative);
+    d.critical_dofs = Some(critical);
+    // Blocks that do not separate classify nothing: the loss of stability
+    // as found, with its critical DOFs.
+    if !(below.decoupled && above.decoupled) {
+        return (Some(amplitude), Outcome::Found, None, Some(bracket));
+    }
+    d.sway_multipliers = Some([below.sway, above.sway]);
+    d.bounce_multipliers = Some([below.bounce, above.bounce]);
+    if above.sway > 1.0 || above.sway >= above.bounce {
+        d.unstable_block = Some("sway");
+        (Some(amplitude), Outcome::Found, None, Some(bracket))
+    } else {
+        d.unstable_block = Some("bounce");
+        (
+            None,
+            Outcome::BounceUnstable,
+            Some(format!(
+                "the forced bounce response loses stability at {} mm \
+                 (bounce |multiplier| {}, sway {}) before the sway does: \
+                 no sway threshold below it",
+                sig(1e3 * amplitude, 4),
+                Shortest(above.bounce),
+                Shortest(above.sway)
+            )),
+            Some(bracket),
+        )
+    }
+}
+
+/// What a search that found no threshold reports.
+fn not_found(t: Threshold, d: &mut FloquetDetails) -> Found {
+    match t {
         Threshold::NoneBelow {
             max_amplitude,
             max_modulus,
@@ -457,15 +498,24 @@ where
             Some(format!("unrecognised outcome {other:?}")),
             None,
         ),
-    };
-    Ok(ThresholdReport {
+    }
+}
+
+/// The report of a Floquet search.
+fn floquet_report(
+    frequency_hz: f64,
+    sway: SwayMode,
+    d: FloquetDetails,
+    (threshold, outcome, reason, bracket): Found,
+) -> ThresholdReport {
+    ThresholdReport {
         method: ThresholdMethod::Floquet,
-        frequency_hz: r.frequency_hz,
+        frequency_hz,
         threshold_amplitude_m: threshold,
         outcome,
         reason,
         bracket_m: bracket,
         sway,
         details: ThresholdDetails::Floquet(d),
-    })
+    }
 }
