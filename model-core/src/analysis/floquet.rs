@@ -363,6 +363,20 @@ pub trait PeriodStepper<const NX: usize>: Sync {
     where
         Mo: Model<NQ, NX, NU>,
         E: Excitation<NU>;
+
+    /// The same method on a grid twice as fine, for an analysis run again
+    /// after its shooting failed; `None` when there is none.
+    /// [`SpectralRk4`] doubles its minimum steps per period and halves its
+    /// `max_h_lambda` (twice the steps whichever of the two sets them;
+    /// `None` when that minimum would exceed its step limit), [`Rk4`]
+    /// halves its step; the default, for the adaptive methods, is `None`
+    /// (their steps already follow the error).
+    fn refined(&self) -> Option<Self>
+    where
+        Self: Sized,
+    {
+        None
+    }
 }
 
 /// The default period stepper: classic RK4 with `N` equal steps per
@@ -397,6 +411,15 @@ impl<const NX: usize> PeriodStepper<NX> for SpectralRk4 {
         let steps = steps_per_period(model, excitation, period, x0, self)?;
         Ok(Rk4::new(period / steps as f64))
     }
+
+    fn refined(&self) -> Option<Self> {
+        let steps_per_period = self.steps_per_period.checked_mul(2)?;
+        (steps_per_period <= self.max_steps_per_period).then_some(Self {
+            steps_per_period,
+            max_h_lambda: 0.5 * self.max_h_lambda,
+            max_steps_per_period: self.max_steps_per_period,
+        })
+    }
 }
 
 impl<const NX: usize> PeriodStepper<NX> for Rk4 {
@@ -425,6 +448,14 @@ impl<const NX: usize> PeriodStepper<NX> for Rk4 {
             });
         }
         Ok(Rk4::new(period / n))
+    }
+
+    /// Half the step.
+    fn refined(&self) -> Option<Self> {
+        Some(Self {
+            dt: 0.5 * self.dt,
+            ..*self
+        })
     }
 }
 
@@ -2230,6 +2261,45 @@ mod tests {
         assert!(fl.orbit.x0[1].abs() < 1e-15 && fl.orbit.x0[2].abs() < 1e-15);
         assert!(fl.is_stable());
         assert!(fl.orbit.iterations <= 2);
+    }
+
+    #[test]
+    fn refined_period_steppers_take_twice_the_steps() {
+        let model = ThreeDof::paper();
+        let x0 = SVector::<f64, 6>::zeros();
+        let steps = |p: &SpectralRk4, f: f64| {
+            ok(steps_per_period(
+                &model,
+                &Harmonic::from_hz(0.01, f),
+                1.0 / f,
+                &x0,
+                p,
+            ))
+        };
+        let coarse = FloquetOptions::default().spectral_rk4();
+        let Some(fine) = PeriodStepper::<6>::refined(&coarse) else {
+            panic!("no refinement of {coarse:?}");
+        };
+        assert_eq!((fine.steps_per_period, fine.max_h_lambda), (512, 0.25));
+        // Set by the minimum at 1 Hz, by the spectral radius at 0.01 Hz:
+        // twice as many either way (to the rounding up of the latter).
+        assert_eq!((steps(&coarse, 1.0), steps(&fine, 1.0)), (256, 512));
+        let (n, n2) = (steps(&coarse, 0.01), steps(&fine, 0.01));
+        assert!(n > 256 && (n2 == 2 * n || n2 + 1 == 2 * n), "{n} -> {n2}");
+        // No refinement beyond the step limit.
+        let limited = SpectralRk4 {
+            steps_per_period: 200,
+            max_steps_per_period: 300,
+            ..coarse
+        };
+        assert_eq!(PeriodStepper::<6>::refined(&limited), None);
+        let rk4 = Rk4::new(0.01).with_every(7);
+        assert_eq!(
+            PeriodStepper::<6>::refined(&rk4),
+            Some(Rk4::new(0.005).with_every(7))
+        );
+        let dopri = Dopri5::new(Tolerances::default());
+        assert!(PeriodStepper::<6>::refined(&dopri).is_none());
     }
 
     #[test]
