@@ -93,6 +93,10 @@ pub const MAX_CHART_CELLS: usize = 10_000_000;
 /// The most scan points of a [`threshold_amplitude`] search: 10^6.
 pub const MAX_SCAN_POINTS: usize = 1_000_000;
 
+/// The most [`ThresholdOptions::retry_refinements`]: 16 (each one
+/// doubles the steps of the analysis run again).
+pub const MAX_RETRY_REFINEMENTS: usize = 16;
+
 /// Context of the errors of the shooting iteration (see
 /// [`AnalysisError::is_escape`]).
 pub(crate) const SHOOTING: &str = "shooting";
@@ -365,12 +369,13 @@ pub trait PeriodStepper<const NX: usize>: Sync {
         E: Excitation<NU>;
 
     /// The same method on a grid twice as fine, for an analysis run again
-    /// after its shooting failed; `None` when there is none.
-    /// [`SpectralRk4`] doubles its minimum steps per period and halves its
-    /// `max_h_lambda` (twice the steps whichever of the two sets them;
-    /// `None` when that minimum would exceed its step limit), [`Rk4`]
-    /// halves its step; the default, for the adaptive methods, is `None`
-    /// (their steps already follow the error).
+    /// after its shooting failed ([`ThresholdOptions::retry_refinements`]);
+    /// `None` when there is none. [`SpectralRk4`] doubles its minimum
+    /// steps per period and halves its `max_h_lambda` (twice the steps
+    /// whichever of the two sets them; `None` when that minimum would
+    /// exceed its step limit), [`Rk4`] halves its step; the default, for
+    /// the adaptive methods, is `None` (their steps already follow the
+    /// error).
     fn refined(&self) -> Option<Self>
     where
         Self: Sized,
@@ -1261,6 +1266,18 @@ pub struct ThresholdOptions {
     pub relative_tolerance: f64,
     /// Limit on bisection steps (default 100).
     pub max_bisections: usize,
+    /// Times an analysis whose response escapes is run again, from the
+    /// same start, each time on a grid twice as fine as the one before
+    /// ([`PeriodStepper::refined`]; the default RK4: twice the steps per
+    /// period), until one finds the periodic response (default 1; 0 runs
+    /// none; at most [`MAX_RETRY_REFINEMENTS`]). A fixed grid can fail to
+    /// resolve a feature much shorter than its steps, such as the flow
+    /// reversal of an orifice with a regularised kink: its period map
+    /// then has no fixed point near the orbit, and the shooting stalls
+    /// where a finer grid converges. An escape that survives every retry
+    /// is [`Threshold::ResponseEscapes`]; each retry is reported
+    /// ([`ThresholdSearch::retries`]).
+    pub retry_refinements: usize,
 }
 
 impl Default for ThresholdOptions {
@@ -1270,6 +1287,7 @@ impl Default for ThresholdOptions {
             scan_points: 9,
             relative_tolerance: 1e-4,
             max_bisections: 100,
+            retry_refinements: 1,
         }
     }
 }
@@ -1302,6 +1320,13 @@ impl ThresholdOptions {
         self.max_bisections = n;
         self
     }
+
+    /// Sets [`Self::retry_refinements`].
+    #[must_use]
+    pub fn retry_refinements(mut self, n: usize) -> Self {
+        self.retry_refinements = n;
+        self
+    }
 }
 
 /// Outcome of [`threshold_amplitude`]. Every variant is a measured fact;
@@ -1322,7 +1347,8 @@ pub enum Threshold {
         max_modulus_lower: f64,
         /// Largest multiplier modulus at `upper`.
         max_modulus_upper: f64,
-        /// Floquet analyses performed.
+        /// Floquet analyses performed, those run again after an escape
+        /// ([`ThresholdOptions::retry_refinements`]) included.
         evaluations: usize,
     },
     /// Already unstable at the smallest amplitude.
@@ -1341,15 +1367,56 @@ pub enum Threshold {
     },
     /// The forced response itself escapes (the integration diverges or no
     /// periodic orbit is found) at `amplitude`, before any loss of
-    /// stability was seen.
+    /// stability was seen, on every grid it was tried on
+    /// ([`ThresholdOptions::retry_refinements`]).
     ResponseEscapes {
         /// The amplitude at which it escaped.
         amplitude: f64,
         /// Largest amplitude found stable below it, if any.
         last_stable: Option<f64>,
-        /// The failure, as text.
+        /// The failure of the first analysis there, as text.
         reason: String,
     },
+}
+
+/// An analysis of a threshold search whose response escaped and that was
+/// run again on finer grids ([`ThresholdOptions::retry_refinements`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
+pub struct EscapeRetry {
+    /// The amplitude analysed.
+    pub amplitude: f64,
+    /// The failure of the first analysis, as text.
+    pub reason: String,
+    /// Analyses run again, each on a grid twice as fine as the one before.
+    pub attempts: usize,
+    /// [`PeriodicOrbit::steps_per_period`] of the orbit that the last of
+    /// them found; `None` when none found one (the escape stands).
+    pub recovered_steps_per_period: Option<usize>,
+    /// The failure of the last analysis run again, as text, when none
+    /// found the orbit.
+    pub retry_reason: Option<String>,
+}
+
+impl EscapeRetry {
+    /// True when an analysis run again found the periodic response.
+    pub fn recovered(&self) -> bool {
+        self.recovered_steps_per_period.is_some()
+    }
+}
+
+/// What a [`threshold_search`] found, and how.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[non_exhaustive]
+pub struct ThresholdSearch {
+    /// The outcome.
+    pub threshold: Threshold,
+    /// Floquet analyses performed, those run again included.
+    pub evaluations: usize,
+    /// The analyses whose response escaped and that were run again, in
+    /// the order of the search; empty when none escaped (or
+    /// [`ThresholdOptions::retry_refinements`] is 0).
+    pub retries: Vec<EscapeRetry>,
 }
 
 enum Evaluation<const NX: usize> {
@@ -1358,6 +1425,82 @@ enum Evaluation<const NX: usize> {
         x0: SVector<f64, NX>,
     },
     Escaped(String),
+}
+
+/// [`evaluate`], and when the response escapes, again from `guess` on up
+/// to `refinements` grids, each twice as fine as the one before, until
+/// one finds the orbit. Counts every analysis in `evaluations`; records
+/// the retries, if any ran, in `retries`. A retry that fails with an
+/// error that is no escape (e.g. more steps than allowed) ends the
+/// retries: the escape stands.
+#[allow(clippy::too_many_arguments)]
+fn evaluate_retrying<Mo, E, P, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    period: f64,
+    guess: &SVector<f64, NX>,
+    options: &FloquetOptions,
+    method: &P,
+    refinements: usize,
+    amplitude: f64,
+    evaluations: &mut usize,
+    retries: &mut Vec<EscapeRetry>,
+) -> Result<Evaluation<NX>, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    P: PeriodStepper<NX>,
+{
+    *evaluations += 1;
+    let reason = match evaluate(model, excitation, period, guess, options, method)? {
+        Evaluation::Escaped(reason) => reason,
+        done => return Ok(done),
+    };
+    let mut attempts = 0;
+    let mut retry_reason = None;
+    let mut finer = if refinements > 0 {
+        method.refined()
+    } else {
+        None
+    };
+    while let Some(m) = finer {
+        attempts += 1;
+        *evaluations += 1;
+        match floquet_with(model, excitation, period, guess, options, &m) {
+            Ok(f) => {
+                retries.push(EscapeRetry {
+                    amplitude,
+                    reason,
+                    attempts,
+                    recovered_steps_per_period: Some(f.orbit.steps_per_period),
+                    retry_reason: None,
+                });
+                return Ok(Evaluation::Done {
+                    max_modulus: f.max_modulus,
+                    x0: f.orbit.x0,
+                });
+            }
+            Err(e) => {
+                let go_on = e.is_escape();
+                retry_reason = Some(e.to_string());
+                finer = if go_on && attempts < refinements {
+                    m.refined()
+                } else {
+                    None
+                };
+            }
+        }
+    }
+    if attempts > 0 {
+        retries.push(EscapeRetry {
+            amplitude,
+            reason: reason.clone(),
+            attempts,
+            recovered_steps_per_period: None,
+            retry_reason,
+        });
+    }
+    Ok(Evaluation::Escaped(reason))
 }
 
 fn evaluate<Mo, E, P, const NQ: usize, const NX: usize, const NU: usize>(
@@ -1395,7 +1538,9 @@ where
 /// the orbit of the last stable amplitude (`guess` for the first), so the
 /// search follows one branch of periodic responses. The first crossing
 /// found by the scan is reported: a narrower unstable window between two
-/// scan points can be missed.
+/// scan points can be missed. An analysis whose response escapes is run
+/// again on finer grids ([`ThresholdOptions::retry_refinements`]) before
+/// the escape is reported; [`threshold_search`] tells which were.
 ///
 /// Uses the default RK4 ([`FloquetOptions::spectral_rk4`]);
 /// [`threshold_amplitude_with`] takes any [`PeriodStepper`].
@@ -1403,8 +1548,9 @@ where
 /// # Errors
 /// [`AnalysisError::InvalidSetting`] for bounds that are not
 /// `0 <= min < max` and finite, fewer than 2 or more than
-/// [`MAX_SCAN_POINTS`] scan points or a non-positive tolerance; the errors of [`floquet`] that do not mean an
-/// escaping response (those are [`Threshold::ResponseEscapes`]).
+/// [`MAX_SCAN_POINTS`] scan points, more than [`MAX_RETRY_REFINEMENTS`]
+/// retries or a non-positive tolerance; the errors of [`floquet`] that do
+/// not mean an escaping response (those are [`Threshold::ResponseEscapes`]).
 #[allow(clippy::too_many_arguments)]
 pub fn threshold_amplitude<Mo, E, F, const NQ: usize, const NX: usize, const NU: usize>(
     model: &Mo,
@@ -1420,7 +1566,7 @@ where
     E: Excitation<NU>,
     F: Fn(f64) -> E,
 {
-    threshold_amplitude_with(
+    Ok(threshold_search(
         model,
         family,
         period,
@@ -1428,12 +1574,14 @@ where
         min_amplitude,
         max_amplitude,
         options,
-        &options.floquet.spectral_rk4(),
-    )
+    )?
+    .threshold)
 }
 
 /// [`threshold_amplitude`] with the stepper `method` chooses for each
-/// Floquet analysis (e.g. [`Rodas4`] for a stiff model).
+/// Floquet analysis (e.g. [`Rodas4`] for a stiff model); the retries
+/// after an escape use [`PeriodStepper::refined`] of `method` (none for
+/// the adaptive methods).
 ///
 /// # Errors
 /// As [`threshold_amplitude`], with the errors of [`floquet_with`].
@@ -1448,6 +1596,73 @@ pub fn threshold_amplitude_with<Mo, E, F, P, const NQ: usize, const NX: usize, c
     options: &ThresholdOptions,
     method: &P,
 ) -> Result<Threshold, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64) -> E,
+    P: PeriodStepper<NX>,
+{
+    Ok(threshold_search_with(
+        model,
+        family,
+        period,
+        guess,
+        min_amplitude,
+        max_amplitude,
+        options,
+        method,
+    )?
+    .threshold)
+}
+
+/// [`threshold_amplitude`], with the count of the analyses and the
+/// retries of those whose response escaped ([`ThresholdSearch`]).
+///
+/// # Errors
+/// As [`threshold_amplitude`].
+#[allow(clippy::too_many_arguments)]
+pub fn threshold_search<Mo, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    family: F,
+    period: f64,
+    guess: &SVector<f64, NX>,
+    min_amplitude: f64,
+    max_amplitude: f64,
+    options: &ThresholdOptions,
+) -> Result<ThresholdSearch, AnalysisError>
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64) -> E,
+{
+    threshold_search_with(
+        model,
+        family,
+        period,
+        guess,
+        min_amplitude,
+        max_amplitude,
+        options,
+        &options.floquet.spectral_rk4(),
+    )
+}
+
+/// [`threshold_amplitude_with`], with the count of the analyses and the
+/// retries of those whose response escaped ([`ThresholdSearch`]).
+///
+/// # Errors
+/// As [`threshold_amplitude_with`].
+#[allow(clippy::too_many_arguments)]
+pub fn threshold_search_with<Mo, E, F, P, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    family: F,
+    period: f64,
+    guess: &SVector<f64, NX>,
+    min_amplitude: f64,
+    max_amplitude: f64,
+    options: &ThresholdOptions,
+    method: &P,
+) -> Result<ThresholdSearch, AnalysisError>
 where
     Mo: Model<NQ, NX, NU>,
     E: Excitation<NU>,
@@ -1476,11 +1691,34 @@ where
             reason: "must be finite and positive",
         });
     }
+    if options.retry_refinements > MAX_RETRY_REFINEMENTS {
+        return Err(AnalysisError::InvalidSetting {
+            name: "retry_refinements",
+            value: options.retry_refinements as f64,
+            reason: "must be at most MAX_RETRY_REFINEMENTS = 16",
+        });
+    }
     let fo = &options.floquet;
     let mut evaluations = 0;
+    let mut retries = Vec::new();
+    let mut analyse = |a: f64, warm: &SVector<f64, NX>, evaluations: &mut usize| {
+        evaluate_retrying(
+            model,
+            &family(a),
+            period,
+            warm,
+            fo,
+            method,
+            options.retry_refinements,
+            a,
+            evaluations,
+            &mut retries,
+        )
+    };
     let mut warm = *guess;
     let mut stable: Option<(f64, f64)> = None;
     let mut unstable: Option<(f64, f64)> = None;
+    let mut escape = None;
     let n = options.scan_points;
     for k in 0..n {
         let a = if k + 1 == n {
@@ -1488,14 +1726,14 @@ where
         } else {
             min_amplitude + (max_amplitude - min_amplitude) * k as f64 / (n - 1) as f64
         };
-        evaluations += 1;
-        match evaluate(model, &family(a), period, &warm, fo, method)? {
+        match analyse(a, &warm, &mut evaluations)? {
             Evaluation::Escaped(reason) => {
-                return Ok(Threshold::ResponseEscapes {
+                escape = Some(Threshold::ResponseEscapes {
                     amplitude: a,
                     last_stable: stable.map(|s| s.0),
                     reason,
-                })
+                });
+                break;
             }
             Evaluation::Done { max_modulus, x0 } => {
                 if max_modulus > 1.0 {
@@ -1507,55 +1745,64 @@ where
             }
         }
     }
-    let (mut hi, mut mod_hi) = match unstable {
-        Some(u) => u,
-        None => {
-            let max_modulus = stable.map_or(f64::NAN, |s| s.1);
-            return Ok(Threshold::NoneBelow {
-                max_amplitude,
-                max_modulus,
-            });
+    let threshold = 'search: {
+        if let Some(escape) = escape {
+            break 'search escape;
         }
-    };
-    let Some((mut lo, mut mod_lo)) = stable else {
-        return Ok(Threshold::UnstableAtMin {
-            amplitude: hi,
-            max_modulus: mod_hi,
-        });
-    };
-    for _ in 0..options.max_bisections {
-        if hi - lo <= options.relative_tolerance * hi {
-            break;
-        }
-        let mid = 0.5 * (lo + hi);
-        evaluations += 1;
-        match evaluate(model, &family(mid), period, &warm, fo, method)? {
-            Evaluation::Escaped(reason) => {
-                return Ok(Threshold::ResponseEscapes {
-                    amplitude: mid,
-                    last_stable: Some(lo),
-                    reason,
-                })
+        let (mut hi, mut mod_hi) = match unstable {
+            Some(u) => u,
+            None => {
+                let max_modulus = stable.map_or(f64::NAN, |s| s.1);
+                break 'search Threshold::NoneBelow {
+                    max_amplitude,
+                    max_modulus,
+                };
             }
-            Evaluation::Done { max_modulus, x0 } => {
-                if max_modulus > 1.0 {
-                    hi = mid;
-                    mod_hi = max_modulus;
-                } else {
-                    lo = mid;
-                    mod_lo = max_modulus;
-                    warm = x0;
+        };
+        let Some((mut lo, mut mod_lo)) = stable else {
+            break 'search Threshold::UnstableAtMin {
+                amplitude: hi,
+                max_modulus: mod_hi,
+            };
+        };
+        for _ in 0..options.max_bisections {
+            if hi - lo <= options.relative_tolerance * hi {
+                break;
+            }
+            let mid = 0.5 * (lo + hi);
+            match analyse(mid, &warm, &mut evaluations)? {
+                Evaluation::Escaped(reason) => {
+                    break 'search Threshold::ResponseEscapes {
+                        amplitude: mid,
+                        last_stable: Some(lo),
+                        reason,
+                    };
+                }
+                Evaluation::Done { max_modulus, x0 } => {
+                    if max_modulus > 1.0 {
+                        hi = mid;
+                        mod_hi = max_modulus;
+                    } else {
+                        lo = mid;
+                        mod_lo = max_modulus;
+                        warm = x0;
+                    }
                 }
             }
         }
-    }
-    Ok(Threshold::Found {
-        amplitude: 0.5 * (lo + hi),
-        lower: lo,
-        upper: hi,
-        max_modulus_lower: mod_lo,
-        max_modulus_upper: mod_hi,
+        Threshold::Found {
+            amplitude: 0.5 * (lo + hi),
+            lower: lo,
+            upper: hi,
+            max_modulus_lower: mod_lo,
+            max_modulus_upper: mod_hi,
+            evaluations,
+        }
+    };
+    Ok(ThresholdSearch {
+        threshold,
         evaluations,
+        retries,
     })
 }
 

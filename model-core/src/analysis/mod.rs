@@ -70,10 +70,11 @@ pub use continuation::{
 pub use floquet::{
     floquet, floquet_from_neighbour, floquet_grid_rows, floquet_multipliers, floquet_with,
     monodromy, monodromy_with, periodic_orbit, periodic_orbit_with, stability_chart,
-    stability_chart_with, threshold_amplitude, threshold_amplitude_with, CellOutcome, ChartCell,
-    FloquetAnalysis, FloquetOptions, GridOutcome, Monodromy, Multiplier, Neighbour, PeriodStepper,
-    PeriodicOrbit, SpectralRk4, StabilityChart, Threshold, ThresholdOptions, MAX_CHART_CELLS,
-    MAX_SCAN_POINTS,
+    stability_chart_with, threshold_amplitude, threshold_amplitude_with, threshold_search,
+    threshold_search_with, CellOutcome, ChartCell, EscapeRetry, FloquetAnalysis, FloquetOptions,
+    GridOutcome, Monodromy, Multiplier, Neighbour, PeriodStepper, PeriodicOrbit, SpectralRk4,
+    StabilityChart, Threshold, ThresholdOptions, ThresholdSearch, MAX_CHART_CELLS,
+    MAX_RETRY_REFINEMENTS, MAX_SCAN_POINTS,
 };
 pub use invariants::{LinearInvariants, INVARIANT_TOLERANCE};
 pub use linear::{

@@ -11,3 +11,4 @@ mod mms;
 mod neighbour;
 mod recurrence;
 mod resonance;
+mod threshold;
