@@ -5,7 +5,8 @@
 
 use clap::{Args, ValueEnum};
 use model_core::analysis::{
-    Detuning, FloquetOptions, Projection, SwayKind, ThresholdOptions, MAX_SCAN_POINTS,
+    Detuning, FloquetOptions, Projection, SwayKind, ThresholdOptions, MAX_RETRY_REFINEMENTS,
+    MAX_SCAN_POINTS,
 };
 
 use super::common::{bounded_steps, count_in, non_negative, positive, time_steps, MAX_STEPS};
@@ -218,6 +219,10 @@ pub struct SearchArgs {
     /// Bisection stops when the bracket is below this fraction of the amplitude (floquet).
     #[arg(long, value_name = "TOL", default_value_t = 1e-4)]
     pub relative_tolerance: f64,
+    /// Times an analysis whose periodic response is not found is run again, each time with
+    /// twice the steps per period (floquet), from 0 (none) to 16.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub retry_refinements: usize,
 }
 
 impl SearchArgs {
@@ -247,13 +252,20 @@ impl SearchArgs {
         )?;
         count_in("--scan-points", self.scan_points, 2, MAX_SCAN_POINTS)?;
         positive("--relative-tolerance", self.relative_tolerance)?;
+        count_in(
+            "--retry-refinements",
+            self.retry_refinements,
+            0,
+            MAX_RETRY_REFINEMENTS,
+        )?;
         request.amplitude_min_m = amplitude_min_m;
         request.amplitude_max_m = amplitude_max_m;
         request.initial_roll_rad = self.initial_roll_rad;
         request.floquet = ThresholdOptions::default()
             .floquet(FloquetOptions::default().steps_per_period(self.steps_per_period))
             .scan_points(self.scan_points)
-            .relative_tolerance(self.relative_tolerance);
+            .relative_tolerance(self.relative_tolerance)
+            .retry_refinements(self.retry_refinements);
         Ok(())
     }
 }

@@ -24,7 +24,9 @@
 //!   "settings": {..}: every key for every method, null where it does not apply,
 //!   "sway": {"kind", "rho_m", "radius_m", "frequency_hz", "bounce_frequency_hz", "frequency_ratio"},
 //!   "floquet": {"unstable_block", "sway_multipliers", "bounce_multipliers", "critical_dofs",
-//!               "orbit_residual", "orbit_relative_residual"} or null,
+//!               "orbit_residual", "orbit_relative_residual",
+//!               "retries": [{"amplitude_m", "reason", "attempts", "recovered_steps_per_period",
+//!                            "retry_reason"}] only when an analysis was run again} or null,
 //!   "mms": {"threshold_forcing_m_s2", "saturated_relative_bounce_m", "fold_amplitude_m",
 //!           "sigma1_rad_s", "sigma2_rad_s", "detuning_sum_rad_s", "coefficients",
 //!           "readings": [{projection, detuning, threshold_amplitude_m, reason}; 4]} or null,
@@ -40,6 +42,16 @@
 //! of the periodic orbit at the smallest unstable amplitude (state units),
 //! `orbit_relative_residual` the same over `|x(0)|max`: at most
 //! `settings.shooting_tolerance` (relative `1e-12` by default).
+//! `floquet.retries` lists the analyses whose periodic response was not
+//! found (an escape) and that were run again from the same start, each
+//! time with twice the steps per period (`--retry-refinements N` times at
+//! most, 1 by default, 0 for none; the search's and the classification's
+//! analyses alike): the amplitude, why the first failed, the analyses run
+//! again, the steps per period of the one that found the orbit (`null`
+//! when none did) and why the last failed (`null` when one found it). An
+//! escape that no retry cures is `"response-escapes"`. The key is absent
+//! when no analysis escaped, so such a search prints what it printed
+//! before the retries; `"evaluations"` counts the analyses run again.
 //! Methods `floquet` and `numerical` only: `mms` is the 3-DOF's
 //! one-mode-pair theory (exit code 2).
 //!
@@ -222,6 +234,34 @@ where
 }
 
 fn summary(r: &ThresholdOutput) -> String {
+    let mut text = outcome_summary(r);
+    text.push_str(&retry_lines(r));
+    text
+}
+
+/// One line per Floquet analysis that escaped and was found again with
+/// more steps per period (those that were not are in the reason).
+fn retry_lines(r: &ThresholdOutput) -> String {
+    let Some(floquet) = &r.floquet else {
+        return String::new();
+    };
+    floquet
+        .retries
+        .iter()
+        .filter_map(|q| {
+            q.recovered_steps_per_period.map(|n| {
+                format!(
+                    "  the analysis at {} m escaped ({}); run again with {n} steps per period, \
+                     it found the periodic response\n",
+                    Shortest(q.amplitude_m),
+                    q.reason
+                )
+            })
+        })
+        .collect()
+}
+
+fn outcome_summary(r: &ThresholdOutput) -> String {
     let f = Shortest(r.frequency_hz);
     let track = match &r.track {
         Some(t) => format!(

@@ -1,7 +1,9 @@
 //! The Floquet threshold search: the largest multiplier of the periodic response, classified by the block that leaves the unit circle.
 
 use super::*;
-use model_core::analysis::LinearInvariants;
+use model_core::analysis::{
+    floquet_with, threshold_search, FloquetAnalysis, LinearInvariants, PeriodStepper,
+};
 use model_core::number::Shortest;
 
 /// Largest multiplier moduli of the bounce and sway blocks.
@@ -194,11 +196,6 @@ where
     out
 }
 
-/// Which block loses stability between `lower` (stable) and `upper`
-/// (unstable) under `family`: the periodic orbit is found again at
-/// `lower` from `guess` and at `upper` from it, whose monodromy matrix
-/// and shooting residuals are returned too. `None` when either shooting
-/// escapes.
 /// The block moduli below and above a loss of stability, the monodromy
 /// matrix above it and the residuals of that orbit.
 pub(super) type Classified<const NX: usize> = (
@@ -209,6 +206,81 @@ pub(super) type Classified<const NX: usize> = (
     LinearInvariants<NX>,
 );
 
+/// The Floquet analysis of `family(a)` from `guess` with the default RK4
+/// of `options`, run again like the search's analyses when the response
+/// escapes (up to [`ThresholdOptions::retry_refinements`] times, each
+/// with twice the steps per period; a retry that cannot run ends them).
+/// `None` when it escapes on every grid. Every analysis is counted in
+/// `evaluations`, every retry recorded in `retries`.
+#[allow(clippy::too_many_arguments)]
+fn floquet_retrying<M, E, F, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &M,
+    family: &F,
+    period: f64,
+    a: f64,
+    guess: &SVector<f64, NX>,
+    options: &ThresholdOptions,
+    evaluations: &mut usize,
+    retries: &mut Vec<AnalysisRetry>,
+) -> Result<Option<FloquetAnalysis<NX>>, SwayError>
+where
+    M: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    F: Fn(f64) -> E,
+{
+    let mut method = options.floquet.spectral_rk4();
+    *evaluations += 1;
+    let reason = match floquet_with(model, &family(a), period, guess, &options.floquet, &method) {
+        Ok(fl) => return Ok(Some(fl)),
+        Err(e) if e.is_escape() => e.to_string(),
+        Err(e) => return Err(SwayError::from(e)),
+    };
+    let mut retry = AnalysisRetry {
+        amplitude_m: a,
+        reason,
+        attempts: 0,
+        recovered_steps_per_period: None,
+        retry_reason: None,
+    };
+    let mut found = None;
+    while retry.attempts < options.retry_refinements {
+        let Some(finer) = PeriodStepper::<NX>::refined(&method) else {
+            break;
+        };
+        method = finer;
+        retry.attempts += 1;
+        *evaluations += 1;
+        match floquet_with(model, &family(a), period, guess, &options.floquet, &method) {
+            Ok(fl) => {
+                retry.recovered_steps_per_period = Some(fl.orbit.steps_per_period);
+                found = Some(fl);
+                break;
+            }
+            Err(e) => {
+                let go_on = e.is_escape();
+                retry.retry_reason = Some(e.to_string());
+                if !go_on {
+                    break;
+                }
+            }
+        }
+    }
+    if retry.attempts > 0 {
+        if found.is_some() {
+            retry.retry_reason = None;
+        }
+        retries.push(retry);
+    }
+    Ok(found)
+}
+
+/// Which block loses stability between `lower` (stable) and `upper`
+/// (unstable) under `family`: the periodic orbit is found again at
+/// `lower` from `guess` and at `upper` from it, whose monodromy matrix
+/// and shooting residuals are returned too. `None` when either shooting
+/// escapes on every grid it is run on ([`floquet_retrying`]). The
+/// analyses are counted in `evaluations`, their retries recorded in
+/// `retries`.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn classify_instability<M, E, F, const NQ: usize, const NX: usize, const NU: usize>(
     model: &M,
@@ -217,17 +289,17 @@ pub(super) fn classify_instability<M, E, F, const NQ: usize, const NX: usize, co
     lower: f64,
     upper: f64,
     guess: &SVector<f64, NX>,
-    options: &model_core::analysis::FloquetOptions,
+    options: &ThresholdOptions,
+    evaluations: &mut usize,
+    retries: &mut Vec<AnalysisRetry>,
 ) -> Result<Option<Classified<NX>>, SwayError>
 where
     M: Model<NQ, NX, NU>,
     E: Excitation<NU>,
     F: Fn(f64) -> E,
 {
-    let run = |a: f64, g: &SVector<f64, NX>| match floquet(model, &family(a), period, g, options) {
-        Ok(fl) => Ok(Some(fl)),
-        Err(e) if e.is_escape() => Ok(None),
-        Err(e) => Err(SwayError::from(e)),
+    let mut run = |a: f64, g: &SVector<f64, NX>| {
+        floquet_retrying(model, family, period, a, g, options, evaluations, retries)
     };
     let Some(lo) = run(lower, guess)? else {
         return Ok(None);
@@ -277,7 +349,7 @@ where
     F: Fn(f64) -> E,
 {
     let guess = rolled_equilibrium(model, r.initial_roll_rad)?;
-    let t = threshold_amplitude(
+    let search = threshold_search(
         model,
         &family,
         period,
@@ -286,6 +358,8 @@ where
         r.amplitude_max_m,
         &r.floquet,
     )?;
+    let mut retries: Vec<AnalysisRetry> = search.retries.iter().map(AnalysisRetry::from).collect();
+    let t = search.threshold;
     let o = &r.floquet;
     let mut d = FloquetDetails {
         max_multiplier_below: None,
@@ -304,6 +378,7 @@ where
         shooting_tolerance: o.floquet.tolerance,
         scan_points: o.scan_points,
         relative_tolerance: o.relative_tolerance,
+        retries: Vec::new(),
     };
     let (threshold, outcome, reason, bracket) = match t {
         Threshold::Found {
@@ -316,41 +391,56 @@ where
         } => {
             d.max_multiplier_below = Some(max_modulus_lower);
             d.max_multiplier_above = Some(max_modulus_upper);
-            d.evaluations = Some(evaluations);
+            // The analyses of the classification are counted too.
+            let mut evaluations = evaluations;
             // A model without sway states has no blocks to tell apart: its
             // instability is told by the DOFs of the critical vector.
             let classified = if sway_states::<M, NQ, NX, NU>().contains(&true) {
-                classify_instability(model, &family, period, lower, upper, &guess, &o.floquet)?
+                classify_instability(
+                    model,
+                    &family,
+                    period,
+                    lower,
+                    upper,
+                    &guess,
+                    o,
+                    &mut evaluations,
+                    &mut retries,
+                )?
             } else {
-                match floquet(model, &family(upper), period, &guess, &o.floquet) {
-                    Ok(fl) => {
-                        d.evaluations = Some(evaluations + 1);
-                        d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(
-                            &fl.orbit.monodromy,
-                            &fl.invariants,
-                        ));
-                        d.orbit_residual = Some(fl.orbit.residual);
-                        d.orbit_relative_residual = Some(fl.orbit.relative_residual);
-                    }
-                    Err(e) if e.is_escape() => {}
-                    Err(e) => return Err(SwayError::from(e)),
+                let fl = floquet_retrying(
+                    model,
+                    &family,
+                    period,
+                    upper,
+                    &guess,
+                    o,
+                    &mut evaluations,
+                    &mut retries,
+                )?;
+                if let Some(fl) = fl {
+                    d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(
+                        &fl.orbit.monodromy,
+                        &fl.invariants,
+                    ));
+                    d.orbit_residual = Some(fl.orbit.residual);
+                    d.orbit_relative_residual = Some(fl.orbit.relative_residual);
                 }
                 None
             };
+            d.evaluations = Some(evaluations);
             match classified {
                 // Blocks that do not separate classify nothing: the loss
                 // of stability as found, with its critical DOFs.
                 Some((below, above, monodromy, residual, invariants))
                     if !(below.decoupled && above.decoupled) =>
                 {
-                    d.evaluations = Some(evaluations + 2);
                     d.orbit_residual = Some(residual.absolute);
                     d.orbit_relative_residual = Some(residual.relative);
                     d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&monodromy, &invariants));
                     (Some(amplitude), Outcome::Found, None, Some([lower, upper]))
                 }
                 Some((below, above, monodromy, residual, invariants)) => {
-                    d.evaluations = Some(evaluations + 2);
                     d.orbit_residual = Some(residual.absolute);
                     d.orbit_relative_residual = Some(residual.relative);
                     d.critical_dofs = Some(critical_dofs::<M, NQ, NX, NU>(&monodromy, &invariants));
@@ -422,12 +512,32 @@ where
         } => {
             d.escape_amplitude_m = Some(amplitude);
             d.last_stable_amplitude_m = last_stable;
+            // The retries there, which did not find the orbit either.
+            let retried = retries
+                .iter()
+                .rev()
+                .find(|q| q.amplitude_m == amplitude && q.recovered_steps_per_period.is_none())
+                .map_or(String::new(), |q| {
+                    format!(
+                        "; run again {}: {}",
+                        if q.attempts == 1 {
+                            "with twice the steps per period".to_owned()
+                        } else {
+                            format!(
+                                "{} times, each with twice the steps per period of the one \
+                                 before",
+                                q.attempts
+                            )
+                        },
+                        q.retry_reason.as_deref().unwrap_or("?")
+                    )
+                });
             (
                 None,
                 Outcome::ResponseEscapes,
                 Some(format!(
                     "the forced response escapes at {} m before any loss of \
-                     stability was seen: {reason}",
+                     stability was seen: {reason}{retried}",
                     Shortest(amplitude)
                 )),
                 None,
@@ -440,6 +550,7 @@ where
             None,
         ),
     };
+    d.retries = retries;
     Ok(ThresholdReport {
         method: ThresholdMethod::Floquet,
         frequency_hz: r.frequency_hz,

@@ -357,6 +357,11 @@ pub struct FloquetJson {
     /// The same relative to the orbit's scale: at most
     /// `settings.shooting_tolerance`.
     pub orbit_relative_residual: Option<f64>,
+    /// The analyses whose response escaped and that were run again with
+    /// twice the steps per period; absent when none escaped, so that a
+    /// search without escapes prints what it printed before the retries.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub retries: Vec<AnalysisRetry>,
 }
 
 /// The coefficients of Eq. 16 in the threshold JSON (physical units).
@@ -544,6 +549,7 @@ impl ThresholdOutput {
                     critical_dofs: d.critical_dofs.clone(),
                     orbit_residual: d.orbit_residual,
                     orbit_relative_residual: d.orbit_relative_residual,
+                    retries: d.retries.clone(),
                 });
             }
             ThresholdDetails::Numerical(d) => {

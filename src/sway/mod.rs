@@ -79,12 +79,12 @@
 use std::f64::consts::PI;
 
 use model_core::analysis::{
-    floquet, mms_steady_states, mms_threshold, modal_analysis, modal_quadratics,
-    static_equilibrium, steady_response, threshold_amplitude, AnalysisError, CoupledExistence,
-    Detuning, EquilibriumOptions, InputPattern, LabelRule, MmsCoefficients, MmsSteadyState,
-    ModalOptions, Motion, PairEquations, ParametricResonance, PeriodicForcing, Probe, Projection,
-    RailwayNames, ResonanceOptions, ResonancePair, SteadyOptions, SwayKind, SwayShape,
-    SweepDirection, Threshold, ThresholdOptions,
+    mms_steady_states, mms_threshold, modal_analysis, modal_quadratics, static_equilibrium,
+    steady_response, AnalysisError, CoupledExistence, Detuning, EquilibriumOptions, InputPattern,
+    LabelRule, MmsCoefficients, MmsSteadyState, ModalOptions, Motion, PairEquations,
+    ParametricResonance, PeriodicForcing, Probe, Projection, RailwayNames, ResonanceOptions,
+    ResonancePair, SteadyOptions, SwayKind, SwayShape, SweepDirection, Threshold, ThresholdOptions,
+    MAX_RETRY_REFINEMENTS,
 };
 use model_core::integrate::rk4_step_inplace;
 use model_core::nalgebra::{DMatrix, SMatrix, SVector};

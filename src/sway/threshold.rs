@@ -210,6 +210,13 @@ impl ThresholdRequest {
                     ));
                 }
                 check_positive("--relative-tolerance", self.floquet.relative_tolerance)?;
+                if self.floquet.retry_refinements > MAX_RETRY_REFINEMENTS {
+                    return Err(invalid(
+                        "--retry-refinements",
+                        self.floquet.retry_refinements as f64,
+                        format!("must be at most {MAX_RETRY_REFINEMENTS}"),
+                    ));
+                }
             }
             ThresholdMethod::Mms => {}
         }
@@ -318,6 +325,40 @@ pub struct FloquetDetails {
     pub scan_points: usize,
     /// Bisection tolerance (relative).
     pub relative_tolerance: f64,
+    /// The analyses whose response escaped and that were run again on
+    /// finer grids, in the order run; empty when none escaped.
+    pub retries: Vec<AnalysisRetry>,
+}
+
+/// An analysis whose response escaped and that was run again on finer
+/// grids ([`ThresholdOptions::retry_refinements`]), by the search or by
+/// the classification of the instability it found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AnalysisRetry {
+    /// The amplitude analysed (m, or the unit of the input).
+    pub amplitude_m: f64,
+    /// Why the first analysis failed.
+    pub reason: String,
+    /// Analyses run again, each with twice the steps per period of the
+    /// one before.
+    pub attempts: usize,
+    /// RK4 steps per period of the orbit that the last of them found;
+    /// `None` when none found it (the escape stands).
+    pub recovered_steps_per_period: Option<usize>,
+    /// Why the last of them failed, when none found the orbit.
+    pub retry_reason: Option<String>,
+}
+
+impl From<&model_core::analysis::EscapeRetry> for AnalysisRetry {
+    fn from(r: &model_core::analysis::EscapeRetry) -> Self {
+        Self {
+            amplitude_m: r.amplitude,
+            reason: r.reason.clone(),
+            attempts: r.attempts,
+            recovered_steps_per_period: r.recovered_steps_per_period,
+            retry_reason: r.retry_reason.clone(),
+        }
+    }
 }
 
 /// One numerical run of [`ThresholdMethod::Numerical`].

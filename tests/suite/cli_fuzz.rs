@@ -147,6 +147,7 @@ const SUBS: &[Sub] = &[
             "--set",
             "--input",
             "--initial-roll-rad",
+            "--retry-refinements",
             "--sway",
             "--projection",
             "--detuning",

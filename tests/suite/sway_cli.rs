@@ -432,6 +432,10 @@ fn bad_inputs_exit_2_and_write_nothing() {
         ("--method numerical --fit-from-s 2000", "`--fit-from-s`"),
         ("--method numerical --refine-points 0", "`--refine-points`"),
         ("--method mms --amplitude-max-m -1", "`--amplitude-max-m`"),
+        (
+            "--method floquet --retry-refinements 17",
+            "`--retry-refinements` 17 is above the limit of 16",
+        ),
     ] {
         let line = format!("threshold --preset tuned --frequency-hz {f} {flags} --format json");
         let (stdout, err) = run_refused(&argv(&line), want);

@@ -115,3 +115,58 @@ fn the_zero_input_equilibrium_is_found_from_the_rest_state() {
     let n = modes["modes"].as_array().map_or(0, Vec::len);
     assert!(n >= 3, "{modes}");
 }
+
+/// At 1.0202 Hz the default scan of `threshold --method floquet` ends at
+/// 50 mm, above the threshold, where the shooting on the default 256
+/// steps per period stalls at a residual of 2e-6 (the flow reversal of
+/// the orifice, a feature much shorter than a step, falls on a stage of
+/// the grid, and the discrete period map has no fixed point there). The
+/// analysis is run again with 512 steps, finds the unstable response, and
+/// the search the threshold. The reference is the search with 512 steps
+/// throughout: the two grids discretise the orifice's kink differently,
+/// and near the threshold the largest multiplier wavers by a few 1e-4
+/// within 0.1 mm, so the crossings agree to 0.1 mm (measured: 46.33 mm
+/// and 46.37 mm).
+#[test]
+fn the_default_threshold_at_1_0202_hz_runs_the_escape_at_50_mm_again() {
+    use crate::cli_support::{argv, json, num, run_ok};
+    let line = "threshold --model three-dof-air --frequency-hz 1.0202 --method floquet";
+    let threshold = |extra: &str| json(&argv(&format!("{line} --format json {extra}")));
+    let default = threshold("");
+    assert_eq!(default["outcome"], "found", "{default}");
+    let fine = threshold("--steps-per-period 512");
+    assert_eq!(fine["outcome"], "found", "{fine}");
+    let (a, a512) = (
+        num(&default["threshold_amplitude_m"]),
+        num(&fine["threshold_amplitude_m"]),
+    );
+    println!("threshold {a} m (256 steps, one retry), {a512} m (512 steps)");
+    assert!((a - a512).abs() < 1e-4, "{a} vs {a512}");
+    // The one retry, where the scan ended.
+    let retries = default["floquet"]["retries"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no retries: {default}"));
+    assert_eq!(retries.len(), 1, "{retries:?}");
+    let r = &retries[0];
+    assert_eq!(num(&r["amplitude_m"]), 0.05);
+    assert_eq!(r["attempts"], 1);
+    assert_eq!(r["recovered_steps_per_period"], 512);
+    assert!(r["retry_reason"].is_null(), "{r}");
+    let reason = r["reason"].as_str().unwrap_or("");
+    assert!(reason.contains("not found"), "{reason}");
+    assert_eq!(default["settings"]["steps_per_period"], 256);
+    // Nothing escaped with 512 steps: no retries, no key.
+    assert!(fine["floquet"].get("retries").is_none(), "{fine}");
+    // Without the retry, the escape at 50 mm as before.
+    let off = threshold("--retry-refinements 0");
+    assert_eq!(off["outcome"], "response-escapes", "{off}");
+    assert_eq!(num(&off["escape_amplitude_m"]), 0.05);
+    assert!(off["floquet"].get("retries").is_none(), "{off}");
+    // The text says what was run again.
+    let (text, _) = run_ok(&argv(line));
+    assert!(
+        text.contains("the analysis at 0.05 m escaped")
+            && text.contains("run again with 512 steps per period"),
+        "{text}"
+    );
+}
