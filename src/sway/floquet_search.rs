@@ -196,6 +196,11 @@ where
     out
 }
 
+/// Which block loses stability between `lower` (stable) and `upper`
+/// (unstable) under `family`: the periodic orbit is found again at
+/// `lower` from `guess` and at `upper` from it, whose monodromy matrix
+/// and shooting residuals are returned too. `None` when either shooting
+/// escapes.
 /// The block moduli below and above a loss of stability, the monodromy
 /// matrix above it and the residuals of that orbit.
 pub(super) type Classified<const NX: usize> = (
@@ -274,11 +279,9 @@ where
     Ok(found)
 }
 
-/// Which block loses stability between `lower` (stable) and `upper`
-/// (unstable) under `family`: the periodic orbit is found again at
-/// `lower` from `guess` and at `upper` from it, whose monodromy matrix
-/// and shooting residuals are returned too. `None` when either shooting
-/// escapes on every grid it is run on ([`floquet_retrying`]). The
+/// The classification of a loss of stability told above [`Classified`],
+/// each analysis run again like the search's after an escape
+/// ([`floquet_retrying`]): `None` when either escapes on every grid. The
 /// analyses are counted in `evaluations`, their retries recorded in
 /// `retries`.
 #[allow(clippy::too_many_arguments)]
