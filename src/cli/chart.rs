@@ -525,8 +525,9 @@ pub struct ChartArgs {
     #[arg(long, value_name = "N", default_value_t = 256)]
     steps_per_period: usize,
     /// Periods integrated from the initial guess before shooting again
-    /// where no periodic orbit is found from the previous amplitude's (0: no retry; at
-    /// most 100 000).
+    /// where no periodic orbit is found from the previous amplitude's; if
+    /// that fails too, once more with twice the steps per period (0: no
+    /// retry; at most 100 000).
     #[arg(long, value_name = "N", default_value_t = 40)]
     retry_transient_periods: usize,
     /// Worker threads (0: rayon's default, all cores or RAYON_NUM_THREADS), at most 1024.

@@ -170,3 +170,40 @@ fn the_default_threshold_at_1_0202_hz_runs_the_escape_at_50_mm_again() {
         "{text}"
     );
 }
+
+/// The chart meets the same stall: its cell at (1.0202 Hz, 50 mm) is run
+/// again from the guess with the longer transient (which stalls the
+/// same way), then on a grid twice as fine, which finds the unstable
+/// response. Its largest multiplier is that of the chart on 512 steps
+/// per period throughout (whose cell is continued from the one before:
+/// the same orbit by another Newton path), to 1e-9. Without retries the
+/// cell has no periodic response, as before.
+#[test]
+fn the_chart_cell_at_50_mm_is_run_again_on_a_finer_grid() {
+    use crate::cli_support::{argv_with, read, run_ok, tempdir, utf8};
+    let tmp = tempdir();
+    let cells = |name: &str, extra: &[&str]| -> Vec<(f64, bool)> {
+        let dir = tmp.path().join(name);
+        let mut tail = vec!["--output", utf8(&dir)];
+        tail.extend_from_slice(extra);
+        let line = "chart --model three-dof-air --frequency-hz 1.0202:1.0202:1 \
+                    --amplitude-m 0.04375:0.05:2";
+        let _ = run_ok(&argv_with(line, &tail));
+        read(&dir.join("chart.csv"))
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                (f[2].parse().unwrap_or(f64::NAN), f[4] == "true")
+            })
+            .collect()
+    };
+    let default = cells("default", &[]);
+    let fine = cells("fine", &["--steps-per-period", "512"]);
+    assert_eq!(default.len(), 2);
+    assert!(default[0].1 && !default[1].1, "{default:?}");
+    let (m, m512) = (default[1].0, fine[1].0);
+    assert!(m > 1.0 && (m - m512).abs() < 1e-9 * m512, "{m} vs {m512}");
+    let off = cells("off", &["--retry-transient-periods", "0"]);
+    assert!(off[1].0.is_nan(), "{off:?}");
+}

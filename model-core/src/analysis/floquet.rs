@@ -2080,6 +2080,9 @@ impl GridOutcome {
 /// [`floquet_with`] is run again from `guess` with the options `retry`
 /// (e.g. a longer transient, [`FloquetOptions::transient_periods`]) and
 /// the same `method`; its result replaces the escape when it succeeds.
+/// When that escapes too, it is run once more with the options `retry` on
+/// the method's grid twice as fine ([`PeriodStepper::refined`], where the
+/// method has one), and its result replaces the escape when it succeeds.
 /// `progress` is called once per cell, from the worker threads, after
 /// the cell is done.
 ///
@@ -2142,8 +2145,21 @@ where
             if let (Some(retry), Err(e)) = (retry, &result) {
                 if e.is_escape() {
                     let again = floquet_with(model, &excitation, period, guess, retry, method);
+                    let escapes_again = matches!(&again, Err(e) if e.is_escape());
                     if again.is_ok() {
                         result = again;
+                    } else if escapes_again {
+                        // The shooting of a discretised orbit can stall
+                        // where the grid meets a kink of the flow (an
+                        // orifice's flow reversal): once more on a grid
+                        // twice as fine.
+                        if let Some(finer) = method.refined() {
+                            let fine =
+                                floquet_with(model, &excitation, period, guess, retry, &finer);
+                            if fine.is_ok() {
+                                result = fine;
+                            }
+                        }
                     }
                 }
             }
