@@ -62,13 +62,21 @@ pub fn transfer_matrix<const NX: usize, const NU: usize>(
     ss: &StateSpace<NX, NU>,
     omega: f64,
 ) -> Result<SMatrix<Complex<f64>, NX, NU>, AnalysisError> {
-    let h = transfer_dense(
+    let h = transfer_of(ss, omega)?;
+    Ok(SMatrix::from_fn(|i, k| h[(i, k)]))
+}
+
+/// `H(i w)` of `ss` as a dense matrix.
+fn transfer_of<const NX: usize, const NU: usize>(
+    ss: &StateSpace<NX, NU>,
+    omega: f64,
+) -> Result<DMatrix<Complex<f64>>, AnalysisError> {
+    transfer_dense(
         &to_dynamic(&ss.A),
         &to_dynamic(&ss.B),
         &to_dynamic(&ss.B_rate),
         omega,
-    )?;
-    Ok(SMatrix::from_fn(|i, k| h[(i, k)]))
+    )
 }
 
 /// [`transfer_matrix`] of dense state-space matrices `a` (`nx x nx`), `b`
@@ -124,12 +132,7 @@ pub fn phasor_response<const NX: usize, const NU: usize>(
             context: "input phasors",
         });
     }
-    let h = transfer_dense(
-        &to_dynamic(&ss.A),
-        &to_dynamic(&ss.B),
-        &to_dynamic(&ss.B_rate),
-        omega,
-    )?;
+    let h = transfer_of(ss, omega)?;
     let x = times_phasors(&h, inputs.as_slice());
     Ok(SVector::from_column_slice(x.as_slice()))
 }
