@@ -31,7 +31,7 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 use model_core::number::Shortest;
-use model_core::Model;
+use model_core::{Model, ParamInfo};
 use serde::Serialize;
 
 use super::common::{
@@ -371,9 +371,54 @@ pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU> + Clone + Sync,
 {
+    let setup = generic_study_setup(a, M::PARAMS, &b.name)?;
+    let input = input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
+    let (template, pool) = generic_study_request(a, setup.method)?;
+    let points = model_core::parallel::install(&pool, || {
+        sway::generic_study(
+            &b.model,
+            input,
+            &setup.name,
+            &setup.values,
+            setup.frequency,
+            &template,
+        )
+    })?;
+    let params = match a.format {
+        StudyFormat::Json => Some(sway::param_values(&b.model)?),
+        StudyFormat::Csv => None,
+    };
+    write_generic_study(
+        a,
+        &b.name,
+        &b.preset,
+        &setup,
+        M::INPUT_NAMES[input],
+        &template,
+        params,
+        &points,
+    )
+}
+
+/// What a generic study reads from its arguments before the model runs.
+struct GenericStudySetup {
+    name: String,
+    values: Vec<f64>,
+    unit: &'static str,
+    method: ThresholdMethod,
+    frequency: StudyFrequency,
+}
+
+/// `--vary` against the model's declared parameters, `--hold-kz`,
+/// `--method` and the frequency flags of a generic study.
+fn generic_study_setup(
+    a: &StudyArgs,
+    params: &'static [ParamInfo],
+    model: &str,
+) -> Result<GenericStudySetup, CliError> {
     let (name, values) = parse_vary(&a.vary)?;
-    let Some(info) = M::PARAMS.iter().find(|p| p.name == name) else {
-        let valid: Vec<String> = M::PARAMS.iter().map(|p| format!("`{}`", p.name)).collect();
+    let Some(info) = params.iter().find(|p| p.name == name) else {
+        let valid: Vec<String> = params.iter().map(|p| format!("`{}`", p.name)).collect();
         return Err(CliError::BadInput(format!(
             "unknown parameter `{name}` in `--vary`; declared: {}",
             valid.join(", ")
@@ -381,9 +426,8 @@ where
     };
     if a.hold_kz {
         return Err(CliError::BadInput(format!(
-            "`--hold-kz` is for the built-in `three-dof` `tuned` preset; `{}` is never re-tuned \
-             along a study (use `tune` to solve a parameter first)",
-            b.name
+            "`--hold-kz` is for the built-in `three-dof` `tuned` preset; `{model}` is never \
+             re-tuned along a study (use `tune` to solve a parameter first)"
         )));
     }
     let method: ThresholdMethod = a.method.into();
@@ -396,8 +440,20 @@ where
             ))
         }
     };
-    let input = input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
-    let input_name = M::INPUT_NAMES[input];
+    Ok(GenericStudySetup {
+        name,
+        values,
+        unit: info.unit,
+        method,
+        frequency,
+    })
+}
+
+/// The search settings and the worker threads of a generic study.
+fn generic_study_request(
+    a: &StudyArgs,
+    method: ThresholdMethod,
+) -> Result<(ThresholdRequest, rayon::ThreadPool), CliError> {
     let mut template = ThresholdRequest::new(method, 1.0);
     a.search.apply(&mut template)?;
     a.sway.apply(&mut template, a.search.scan_points)?;
@@ -405,40 +461,54 @@ where
         .num_threads(count_in("--threads", a.threads, 0, MAX_THREADS)?)
         .build()
         .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
-    let points = model_core::parallel::install(&pool, || {
-        sway::generic_study(&b.model, input, &name, &values, frequency, &template)
-    })?;
-    let table = match a.format {
-        StudyFormat::Json => {
+    Ok((template, pool))
+}
+
+/// The table, the figure and the report of a generic study.
+#[allow(clippy::too_many_arguments)]
+fn write_generic_study(
+    a: &StudyArgs,
+    model: &str,
+    preset: &str,
+    setup: &GenericStudySetup,
+    input_name: &str,
+    template: &ThresholdRequest,
+    params: Option<NamedValues>,
+    points: &[GenericStudyPoint],
+) -> Result<(), CliError> {
+    let GenericStudySetup {
+        name,
+        values,
+        unit,
+        method,
+        frequency,
+    } = setup;
+    let (name, unit, method, frequency) = (name.as_str(), *unit, *method, *frequency);
+    let table = match params {
+        Some(params) => {
             let v = GenericStudy {
-                model: &b.name,
-                preset: &b.preset,
-                params: sway::param_values(&b.model)?,
+                model,
+                preset,
+                params,
                 excitation: Excited::of(input_name),
-                vary: Vary {
-                    name: &name,
-                    unit: info.unit,
-                    values: &values,
-                },
+                vary: Vary { name, unit, values },
                 method: method.name(),
                 frequency: StudyFrequencyJson::of(frequency),
                 sway: kind_name(template.sway),
-                settings: ThresholdSettings::from(&template),
-                points: &points,
+                settings: ThresholdSettings::from(template),
+                points,
             };
             ("study.json", json_text(&v)?)
         }
-        StudyFormat::Csv => ("study.csv", generic_study_csv(&name, &points)?),
+        None => ("study.csv", generic_study_csv(name, points)?),
     };
-    let unit = if info.unit.is_empty() {
+    let unit = if unit.is_empty() {
         String::new()
     } else {
-        format!(" [{}]", info.unit)
+        format!(" [{unit}]")
     };
     let title = format!(
-        "{} (preset {}): {} threshold against {name}{}",
-        b.name,
-        b.preset,
+        "{model} (preset {preset}): {} threshold against {name}{}",
         method.name(),
         match frequency {
             StudyFrequency::Fixed(f) => format!(", f = {} Hz", Shortest(f)),
