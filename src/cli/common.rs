@@ -70,18 +70,22 @@ pub fn input_index<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU>,
 {
-    if NU == 0 {
+    input_index_in(M::NAME, &M::INPUT_NAMES, name)
+}
+
+/// [`input_index`] on a model's name and input names.
+pub fn input_index_in(model: &str, inputs: &[&str], name: Option<&str>) -> Result<usize, CliError> {
+    if inputs.is_empty() {
         return Err(CliError::BadInput(format!(
-            "model `{}` has no inputs to excite",
-            M::NAME
+            "model `{model}` has no inputs to excite"
         )));
     }
     match name {
         None => Ok(0),
-        Some(n) => M::INPUT_NAMES.iter().position(|i| *i == n).ok_or_else(|| {
+        Some(n) => inputs.iter().position(|i| *i == n).ok_or_else(|| {
             CliError::BadInput(format!(
                 "unknown input `{n}` in --input; declared: {}",
-                M::INPUT_NAMES.join(", ")
+                inputs.join(", ")
             ))
         }),
     }

@@ -329,17 +329,28 @@ fn initial_state<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU>,
 {
+    initial_state_of(a, &M::STATE_NAMES, M::state_index, x0.as_mut_slice(), note)
+}
+
+/// [`initial_state`] on a model's state names and its lookup by name.
+fn initial_state_of(
+    a: &SimulateArgs,
+    names: &[&str],
+    state_index: fn(&str) -> Option<usize>,
+    x0: &mut [f64],
+    note: Option<&str>,
+) -> Result<(), CliError> {
     for s in &a.init {
         let (name, v) = parse_assignment(s, "--init")?;
-        let i = M::state_index(&name).ok_or_else(|| {
+        let i = state_index(&name).ok_or_else(|| {
             CliError::BadInput(format!(
                 "unknown state `{name}` in --init; valid: {}",
-                M::STATE_NAMES.join(", ")
+                names.join(", ")
             ))
         })?;
         x0[i] = v;
     }
-    let init: Vec<String> = M::STATE_NAMES
+    let init: Vec<String> = names
         .iter()
         .zip(x0.iter())
         .filter(|(_, v)| **v != 0.0)
@@ -437,13 +448,34 @@ impl EnsembleSetup {
                 excs.push(excitations(f, amp)?);
             }
         }
+        let params =
+            crate::sway::param_values(model).map_err(|e| CliError::Failed(e.to_string()))?;
+        let (meta, pool) = self.meta(
+            names,
+            params,
+            excitation,
+            amplitude_column,
+            &M::STATE_NAMES,
+            x0.as_slice(),
+        );
+        super::ensemble::run(model, &meta, x0, &excs, &pool, output)
+    }
+
+    /// The `meta.json` of an ensemble and its worker threads.
+    fn meta(
+        self,
+        names: (&str, &str),
+        params: crate::sway::NamedValues,
+        excitation: String,
+        amplitude_column: &str,
+        states: &[&str],
+        x0: &[f64],
+    ) -> (super::ensemble::EnsembleMeta, rayon::ThreadPool) {
         let meta = super::ensemble::EnsembleMeta {
             format: super::ensemble::FORMAT.into(),
             model: names.0.into(),
             preset: names.1.into(),
-            params: crate::sway::param_values(model)
-                .map_err(|e| CliError::Failed(e.to_string()))?
-                .to_json_value(),
+            params: params.to_json_value(),
             excitation,
             amplitude_column: amplitude_column.into(),
             frequencies_hz: self.frequencies,
@@ -451,11 +483,11 @@ impl EnsembleSetup {
             duration_s: self.duration,
             dt_s: self.dt,
             window: self.window,
-            states: M::STATE_NAMES.iter().map(|s| (*s).to_owned()).collect(),
-            initial_state: x0.iter().copied().collect(),
+            states: states.iter().map(|s| (*s).to_owned()).collect(),
+            initial_state: x0.to_vec(),
             shard: self.shard,
         };
-        super::ensemble::run(model, &meta, x0, &excs, &self.pool, output)
+        (meta, self.pool)
     }
 }
 
@@ -650,8 +682,45 @@ where
     M: Model<NQ, NX, NU>,
     Const<NX>: DimMin<Const<NX>, Output = Const<NX>>,
 {
-    let Some(one) = single(a)? else {
+    let Some(run) = single_run(a, M::NAME, &M::INPUT_NAMES)? else {
         return run_model_ensemble(b, a);
+    };
+    let mut x0 = b.model.rest_state();
+    if let Some(roll) = crate::sway::roles_of::<M, NQ, NX, NU>().roll {
+        x0[roll] += 1e-4;
+    }
+    let exc = Harmonic::from_hz(run.amplitude, run.frequency).on_input::<NU>(run.input);
+    let traj = run_model_with(
+        &b.model,
+        a,
+        x0,
+        &Recurrent(exc),
+        Some(&run.note),
+        run.duration,
+        run.dt,
+    )?;
+    write_trajectory(&traj, &a.output)
+}
+
+/// The checked settings of a single generic run.
+struct SingleRun {
+    duration: f64,
+    dt: f64,
+    input: usize,
+    amplitude: f64,
+    frequency: f64,
+    note: String,
+}
+
+/// The checks of a single generic run on the model's name and inputs;
+/// `None` for an ensemble.
+fn single_run(
+    a: &SimulateArgs,
+    model: &str,
+    inputs: &[&str],
+) -> Result<Option<SingleRun>, CliError> {
+    let Some(one) = single(a)? else {
+        return Ok(None);
     };
     if a.shard.is_some() {
         return Err(CliError::BadInput(
@@ -673,7 +742,7 @@ where
         (a.in_phase, "--in-phase"),
         (a.track_profile.is_some(), "--track-profile"),
     ])?;
-    let input = super::common::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
+    let input = super::common::input_index_in(model, inputs, a.input.as_deref())?;
     let amplitude = required(one.amplitude_m, "--amplitude")?;
     if !amplitude.is_finite() {
         return Err(CliError::BadInput(format!(
@@ -684,15 +753,16 @@ where
         "--frequency-hz",
         required(one.track.frequency_hz, "--frequency-hz")?,
     )?;
-    let mut x0 = b.model.rest_state();
-    if let Some(roll) = crate::sway::roles_of::<M, NQ, NX, NU>().roll {
-        x0[roll] += 1e-4;
-    }
-    let exc = Harmonic::from_hz(amplitude, frequency).on_input::<NU>(input);
     let note = format!(
         "excitation: {} = {amplitude} cos(2 pi {frequency} t), other inputs at rest",
-        M::INPUT_NAMES[input]
+        inputs[input]
     );
-    let traj = run_model_with(&b.model, a, x0, &Recurrent(exc), Some(&note), duration, dt)?;
-    write_trajectory(&traj, &a.output)
+    Ok(Some(SingleRun {
+        duration,
+        dt,
+        input,
+        amplitude,
+        frequency,
+        note,
+    }))
 }
