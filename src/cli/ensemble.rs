@@ -248,16 +248,7 @@ where
     M: Model<NQ, NX, NU>,
     E: Excitation<NU>,
 {
-    let runs: Vec<usize> = (0..meta.runs())
-        .filter(|r| meta.shard.map_or(true, |s| s.has_row(*r)))
-        .collect();
-    let progress =
-        ProgressBar::with_draw_target(Some(runs.len() as u64), ProgressDrawTarget::stderr());
-    if let Ok(style) =
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs, eta {eta}")
-    {
-        progress.set_style(style.progress_chars("=> "));
-    }
+    let (runs, progress) = ensemble_runs(meta);
     let rows: Vec<(usize, Summary, Option<String>)> = model_core::parallel::install(pool, || {
         model_core::parallel::map_slice(&runs, |&r| {
             let result = summarize(
@@ -275,6 +266,31 @@ where
             }
         })
     });
+    finish_ensemble(meta, rows, &progress, output)
+}
+
+/// The runs of `meta`'s shard and their progress bar.
+fn ensemble_runs(meta: &EnsembleMeta) -> (Vec<usize>, ProgressBar) {
+    let runs: Vec<usize> = (0..meta.runs())
+        .filter(|r| meta.shard.map_or(true, |s| s.has_row(*r)))
+        .collect();
+    let progress =
+        ProgressBar::with_draw_target(Some(runs.len() as u64), ProgressDrawTarget::stderr());
+    if let Ok(style) =
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs, eta {eta}")
+    {
+        progress.set_style(style.progress_chars("=> "));
+    }
+    (runs, progress)
+}
+
+/// The note on diverged runs, the files and the report of an ensemble.
+fn finish_ensemble(
+    meta: &EnsembleMeta,
+    rows: Vec<(usize, Summary, Option<String>)>,
+    progress: &ProgressBar,
+    output: &Path,
+) -> Result<(), CliError> {
     progress.finish_and_clear();
     let failed = rows.iter().filter(|(_, _, e)| e.is_some()).count();
     if let Some((r, _, Some(e))) = rows.iter().find(|(_, _, e)| e.is_some()) {
