@@ -20,6 +20,7 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use model_core::analysis::{frequency_response, FrequencyResponse};
+use model_core::nalgebra::Complex;
 use model_core::number::Shortest;
 use model_core::{InputSample, Model};
 use serde::Serialize;
@@ -86,14 +87,42 @@ where
     M: Model<NQ, NX, NU>,
 {
     let r = compute(model, freqs)?;
-    match format {
-        ResponseFormat::Csv => {
+    let params = match format {
+        ResponseFormat::Csv => None,
+        ResponseFormat::Json => Some(param_values(model)?),
+    };
+    response_text_of(
+        (M::NAME, preset),
+        (&M::INPUT_NAMES, &M::DOF_NAMES),
+        freqs,
+        params,
+        &|n, i, k| r.entry(n, i, k),
+        &|i, k| ResponseEntry {
+            magnitude: r.magnitude(i, k),
+            phase_rad: r.phase(i, k),
+        },
+    )
+}
+
+/// [`response_text`] on the model's names, its parameters (`None` for
+/// the CSV) and the entries of its response: `entry(n, dof, input)` at
+/// frequency `n`, `series(dof, input)` over all frequencies.
+fn response_text_of(
+    (model, preset): (&str, &str),
+    (inputs, dofs): (&[&str], &[&str]),
+    freqs: &[f64],
+    params: Option<NamedValues>,
+    entry: &dyn Fn(usize, usize, usize) -> Option<Complex<f64>>,
+    series: &dyn Fn(usize, usize) -> ResponseEntry,
+) -> Result<String, CliError> {
+    match params {
+        None => {
             use std::fmt::Write;
             let mut s = String::from("frequency_hz,input,dof,magnitude,phase_rad,re,im\n");
             for (n, f) in freqs.iter().enumerate() {
-                for (k, input) in M::INPUT_NAMES.iter().enumerate() {
-                    for (i, dof) in M::DOF_NAMES.iter().enumerate() {
-                        let h = r.entry(n, i, k).unwrap_or_default();
+                for (k, input) in inputs.iter().enumerate() {
+                    for (i, dof) in dofs.iter().enumerate() {
+                        let h = entry(n, i, k).unwrap_or_default();
                         let _ = writeln!(
                             s,
                             "{},{input},{dof},{},{},{},{}",
@@ -108,33 +137,27 @@ where
             }
             Ok(s)
         }
-        ResponseFormat::Json => {
+        Some(params) => {
             let response = Ordered(
-                M::INPUT_NAMES
+                inputs
                     .iter()
                     .enumerate()
                     .map(|(k, input)| {
-                        let by_dof = M::DOF_NAMES
+                        let by_dof = dofs
                             .iter()
                             .enumerate()
-                            .map(|(i, dof)| {
-                                let entry = ResponseEntry {
-                                    magnitude: r.magnitude(i, k),
-                                    phase_rad: r.phase(i, k),
-                                };
-                                (*dof, entry)
-                            })
+                            .map(|(i, dof)| (*dof, series(i, k)))
                             .collect();
                         (*input, Ordered(by_dof))
                     })
                     .collect(),
             );
             json_text(&ResponseReport {
-                model: M::NAME,
+                model,
                 preset,
-                params: param_values(model)?,
-                inputs: M::INPUT_NAMES.as_slice(),
-                dofs: M::DOF_NAMES.as_slice(),
+                params,
+                inputs,
+                dofs,
                 frequency_hz: freqs,
                 response,
             })
