@@ -74,9 +74,14 @@ where
     M: Model<NQ, NX, NU>,
 {
     let report = modes_report(model, &a.model.preset)?;
+    print_report(&report, a)
+}
+
+/// Prints `report` as `--format` asks.
+fn print_report(report: &ModesReport, a: &ModesArgs) -> Result<(), CliError> {
     let text = match a.format {
-        ModesFormat::Json => json_text(&report)?,
-        ModesFormat::Table => table(&report),
+        ModesFormat::Json => json_text(report)?,
+        ModesFormat::Table => table(report),
     };
     emit(&text, None)
 }
@@ -175,6 +180,25 @@ where
     M: Model<NQ, NX, NU>,
 {
     let (x, modal) = analyse(model)?;
+    let params = param_values(model)?;
+    Ok(modes_report_of(
+        (M::NAME, preset),
+        params,
+        (&M::STATE_NAMES, x.as_slice()),
+        &M::INPUT_NAMES,
+        &modal,
+    ))
+}
+
+/// [`modes_report`] on the model's names, its parameters, the
+/// equilibrium state and the modal analysis about it.
+fn modes_report_of(
+    (model, preset): (&'static str, &str),
+    params: NamedValues,
+    (state_names, x): (&[&str], &[f64]),
+    input_names: &[&str],
+    modal: &ModalAnalysis,
+) -> ModesReport {
     let dofs = &modal.dof_names;
     let modes = modal
         .modes
@@ -193,20 +217,20 @@ where
             energy_share: NamedValues::zip(dofs, &m.energy_share),
         })
         .collect();
-    Ok(ModesReport {
-        model: M::NAME,
+    ModesReport {
+        model,
         preset: preset.to_owned(),
-        params: param_values(model)?,
+        params,
         linearized_about: LinearizedAbout {
-            state: NamedValues::zip(&M::STATE_NAMES, x.as_slice()),
-            inputs: NamedValues::zip(&M::INPUT_NAMES, &[0.0; NU]),
+            state: NamedValues::zip(state_names, x),
+            inputs: NamedValues::zip(input_names, &vec![0.0; input_names.len()]),
         },
         dof_names: dofs.clone(),
-        two_to_one: two_to_one(&modal),
+        two_to_one: two_to_one(modal),
         modes,
         max_real_part_per_s: modal.max_real_part,
         unmatched_eigenvalues_per_s: modal.unmatched_eigenvalues.clone(),
-    })
+    }
 }
 
 fn table(report: &ModesReport) -> String {
