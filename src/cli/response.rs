@@ -208,8 +208,14 @@ pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU>,
 {
-    let freqs = parse_range(&a.frequency_hz, "--frequency-hz")?;
-    each(&freqs, |f| non_negative("--frequency-hz", f))?;
+    let freqs = frequencies(a)?;
     let text = response_text(&b.model, &b.preset, &freqs, a.format)?;
     emit(&text, a.output.as_deref())
+}
+
+/// `--frequency-hz`, checked.
+fn frequencies(a: &ResponseArgs) -> Result<Vec<f64>, CliError> {
+    let freqs = parse_range(&a.frequency_hz, "--frequency-hz")?;
+    each(&freqs, |f| non_negative("--frequency-hz", f))?;
+    Ok(freqs)
 }
