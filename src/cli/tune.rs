@@ -16,9 +16,11 @@
 //! ```
 
 use clap::{Args, ValueEnum};
-use model_core::analysis::{tune_frequency_ratio, ModeSelector, TuneOptions};
+use model_core::analysis::{
+    tune_frequency_ratio, AnalysisError, ModeSelector, TuneOptions, Tuning,
+};
 use model_core::number::Shortest;
-use model_core::Model;
+use model_core::{Model, ParamInfo};
 use serde::Serialize;
 
 use super::common::Built;
@@ -96,6 +98,23 @@ pub(super) fn run_model<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU> + Clone,
 {
+    let (ma, mb, options, unit) = tune_setup(a, M::PARAMS)?;
+    let mut model = b.model.clone();
+    let t = tune_frequency_ratio(&mut model, &a.param, a.ratio, &ma, &mb, &options)
+        .map_err(tune_error)?;
+    let params = match a.format {
+        TuneFormat::Json => Some(param_values(&model)?),
+        TuneFormat::Text => None,
+    };
+    print_tuning(&b.name, &b.preset, unit, &t, params)
+}
+
+/// The checked `--ratio`, `--mode` pair, `--range-factor` and the unit of
+/// `--param` among the model's declared parameters.
+fn tune_setup(
+    a: &TuneArgs,
+    params: &'static [ParamInfo],
+) -> Result<(ModeSelector, ModeSelector, TuneOptions, &'static str), CliError> {
     positive("--ratio", a.ratio)?;
     let [ma, mb] = a.modes.as_slice() else {
         return Err(CliError::BadInput(format!(
@@ -107,7 +126,7 @@ where
         range_factor: range(&a.range_factor)?,
         ..TuneOptions::default()
     };
-    let unit = M::PARAMS
+    let unit = params
         .iter()
         .find(|p| p.name == a.param)
         .map(|p| p.unit)
@@ -115,32 +134,37 @@ where
             CliError::BadInput(format!(
                 "unknown parameter `{}`; declared: {}",
                 a.param,
-                M::PARAMS
-                    .iter()
-                    .map(|p| p.name)
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                params.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
             ))
         })?;
-    let mut model = b.model.clone();
-    let t = tune_frequency_ratio(
-        &mut model,
-        &a.param,
-        a.ratio,
-        &ModeSelector::parse(ma),
-        &ModeSelector::parse(mb),
-        &options,
-    )
-    .map_err(|e| match e {
-        model_core::analysis::AnalysisError::ModeNotFound { .. } => {
-            CliError::BadInput(e.to_string())
-        }
+    Ok((
+        ModeSelector::parse(ma),
+        ModeSelector::parse(mb),
+        options,
+        unit,
+    ))
+}
+
+/// A mode that is not found is bad input.
+fn tune_error(e: AnalysisError) -> CliError {
+    match e {
+        AnalysisError::ModeNotFound { .. } => CliError::BadInput(e.to_string()),
         other => CliError::from(other),
-    })?;
-    let text = match a.format {
-        TuneFormat::Json => json_text(&TuneReport {
-            model: &b.name,
-            preset: &b.preset,
+    }
+}
+
+/// The JSON (with the tuned parameters) or the line of a tuning.
+fn print_tuning(
+    name: &str,
+    preset: &str,
+    unit: &str,
+    t: &Tuning,
+    params: Option<NamedValues>,
+) -> Result<(), CliError> {
+    let text = match params {
+        Some(params) => json_text(&TuneReport {
+            model: name,
+            preset,
             param: &t.param,
             unit,
             initial_value: t.initial_value,
@@ -149,12 +173,12 @@ where
             ratio: t.ratio,
             modes: &t.modes,
             evaluations: t.evaluations,
-            params: param_values(&model)?,
+            params,
         })?,
-        TuneFormat::Text => format!(
+        None => format!(
             "{} (preset `{}`): {} = {} {unit} (was {}) gives {} / {} = {} / {} Hz = {} (target {})\n",
-            b.name,
-            b.preset,
+            name,
+            preset,
             t.param,
             Shortest(t.value),
             Shortest(t.initial_value),
