@@ -265,33 +265,14 @@ pub fn generic_study<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU> + Clone + Sync,
 {
-    if values.is_empty() {
-        return Err(invalid("--vary", 0.0, "a study needs at least one value"));
-    }
-    if let StudyFrequency::Fixed(f) = frequency {
-        check_positive("--frequency-hz", f)?;
-    }
+    check_generic_values(values, frequency)?;
     let mut probe = base.clone();
     for &v in values {
         probe.set_param(name, v)?;
     }
-    let mut check = *template;
-    check.frequency_hz = 1.0;
-    check.validate()?;
+    check_generic_template(template)?;
     Ok(model_core::parallel::map_slice(values, |&value| {
-        let mut point = GenericStudyPoint {
-            value,
-            frequency_hz: None,
-            bounce_frequency_hz: None,
-            sway_frequency_hz: None,
-            sway_radius_m: None,
-            threshold_amplitude: None,
-            no_threshold_below: None,
-            outcome: "failed".into(),
-            reason: None,
-            orbit_residual: None,
-            orbit_relative_residual: None,
-        };
+        let mut point = GenericStudyPoint::unfinished(value);
         let result = (|| -> Result<ThresholdReport, SwayError> {
             let mut model = base.clone();
             model.set_param(name, value)?;
@@ -310,12 +291,56 @@ where
             request.frequency_hz = f;
             generic_threshold(&model, input, &request)
         })();
-        let o = PointOutcome::of(result, template);
-        point.threshold_amplitude = o.threshold;
-        point.no_threshold_below = o.no_threshold_below;
-        point.outcome = o.outcome;
-        point.reason = o.reason;
-        (point.orbit_residual, point.orbit_relative_residual) = o.residuals;
+        point.finish(result, template);
         point
     }))
+}
+
+/// The checks of a generic study's values and frequency before the model
+/// takes the values.
+fn check_generic_values(values: &[f64], frequency: StudyFrequency) -> Result<(), SwayError> {
+    if values.is_empty() {
+        return Err(invalid("--vary", 0.0, "a study needs at least one value"));
+    }
+    if let StudyFrequency::Fixed(f) = frequency {
+        check_positive("--frequency-hz", f)?;
+    }
+    Ok(())
+}
+
+/// The check of a generic study's search settings.
+fn check_generic_template(template: &ThresholdRequest) -> Result<(), SwayError> {
+    let mut check = *template;
+    check.frequency_hz = 1.0;
+    check.validate()
+}
+
+impl GenericStudyPoint {
+    /// The point at `value` before its analysis: outcome `failed`,
+    /// nothing known.
+    fn unfinished(value: f64) -> Self {
+        Self {
+            value,
+            frequency_hz: None,
+            bounce_frequency_hz: None,
+            sway_frequency_hz: None,
+            sway_radius_m: None,
+            threshold_amplitude: None,
+            no_threshold_below: None,
+            outcome: "failed".into(),
+            reason: None,
+            orbit_residual: None,
+            orbit_relative_residual: None,
+        }
+    }
+
+    /// Records the outcome of the point's threshold analysis.
+    fn finish(&mut self, result: Result<ThresholdReport, SwayError>, template: &ThresholdRequest) {
+        let o = PointOutcome::of(result, template);
+        self.threshold_amplitude = o.threshold;
+        self.no_threshold_below = o.no_threshold_below;
+        self.outcome = o.outcome;
+        self.reason = o.reason;
+        (self.orbit_residual, self.orbit_relative_residual) = o.residuals;
+    }
 }
