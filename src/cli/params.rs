@@ -1,7 +1,7 @@
 //! `carbody params`: the resolved parameters of a model and preset.
 
 use clap::{Args, ValueEnum};
-use model_core::Model;
+use model_core::{Model, ParamInfo};
 
 use super::common::{emit, json_text, ten_dof, three_dof, ModelArgs, ModelName};
 use super::error::CliError;
@@ -44,26 +44,36 @@ where
     M: Model<NQ, NX, NU>,
 {
     match format {
-        ParamsFormat::Json => {
-            let values = crate::sway::param_values(model)?;
-            emit(&json_text(&values)?, None)
-        }
+        ParamsFormat::Json => print_json(crate::sway::param_values(model)?),
         ParamsFormat::Toml => {
-            let mut s = format!(
-                "# Parameters of {} (preset `{preset}`), SI units.\n\
-                 # Pass with --params FILE.toml; keys may be left out.\n",
-                M::NAME
-            );
+            let mut values = Vec::with_capacity(M::PARAMS.len());
             for p in M::PARAMS {
-                let v = model.param(p.name)?;
-                s.push_str(&format!(
-                    "\n# {} [{}]\n{} = {:?}\n",
-                    p.doc, p.unit, p.name, v
-                ));
+                values.push(model.param(p.name)?);
             }
-            emit(&s, None)
+            emit(&params_toml(M::NAME, preset, M::PARAMS, &values), None)
         }
     }
+}
+
+/// Prints the parameters as a JSON object.
+fn print_json(values: crate::sway::NamedValues) -> Result<(), CliError> {
+    emit(&json_text(&values)?, None)
+}
+
+/// The TOML of a model's parameters `params` at `values`, each with its
+/// doc and unit.
+fn params_toml(model: &str, preset: &str, params: &[ParamInfo], values: &[f64]) -> String {
+    let mut s = format!(
+        "# Parameters of {model} (preset `{preset}`), SI units.\n\
+         # Pass with --params FILE.toml; keys may be left out.\n",
+    );
+    for (p, v) in params.iter().zip(values) {
+        s.push_str(&format!(
+            "\n# {} [{}]\n{} = {:?}\n",
+            p.doc, p.unit, p.name, v
+        ));
+    }
+    s
 }
 
 /// `params` for any registered model.
