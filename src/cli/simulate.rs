@@ -574,14 +574,7 @@ fn run_model_ensemble<M, const NQ: usize, const NX: usize, const NU: usize>(
 where
     M: Model<NQ, NX, NU>,
 {
-    super::common::no_track_flags(&[
-        (a.track.speed_kmh.is_some(), "--speed-kmh"),
-        (a.track.wavelength_m.is_some(), "--wavelength-m"),
-        (a.in_phase, "--in-phase"),
-        (a.track_profile.is_some(), "--track-profile"),
-    ])?;
-    let setup = ensemble_setup(a, "--amplitude")?;
-    let input = super::common::input_index::<M, NQ, NX, NU>(a.input.as_deref())?;
+    let (setup, input, excitation) = generic_ensemble_setup(a, M::NAME, &M::INPUT_NAMES)?;
     let mut x0 = b.model.rest_state();
     if let Some(roll) = crate::sway::roles_of::<M, NQ, NX, NU>().roll {
         x0[roll] += 1e-4;
@@ -590,15 +583,31 @@ where
     setup.run(
         &b.model,
         (&b.name, &b.preset),
-        format!(
-            "{} = A cos(2 pi f t), other inputs at rest",
-            M::INPUT_NAMES[input]
-        ),
+        excitation,
         "amplitude",
         x0,
         |f, amp| Ok(Recurrent(Harmonic::from_hz(amp, f).on_input::<NU>(input))),
         &a.output,
     )
+}
+
+/// The checks and settings of a generic ensemble on the model's name and
+/// inputs: the settings, the excited input and the excitation in words.
+fn generic_ensemble_setup(
+    a: &SimulateArgs,
+    model: &str,
+    inputs: &[&str],
+) -> Result<(EnsembleSetup, usize, String), CliError> {
+    super::common::no_track_flags(&[
+        (a.track.speed_kmh.is_some(), "--speed-kmh"),
+        (a.track.wavelength_m.is_some(), "--wavelength-m"),
+        (a.in_phase, "--in-phase"),
+        (a.track_profile.is_some(), "--track-profile"),
+    ])?;
+    let setup = ensemble_setup(a, "--amplitude")?;
+    let input = super::common::input_index_in(model, inputs, a.input.as_deref())?;
+    let excitation = format!("{} = A cos(2 pi f t), other inputs at rest", inputs[input]);
+    Ok((setup, input, excitation))
 }
 
 /// An excitation without its recurrence: sampled at every stage time.
