@@ -1,9 +1,7 @@
 //! The Floquet threshold search: the largest multiplier of the periodic response, classified by the block that leaves the unit circle.
 
 use super::*;
-use model_core::analysis::{
-    floquet_with, threshold_search, FloquetAnalysis, LinearInvariants, PeriodStepper,
-};
+use model_core::analysis::{floquet_refining, threshold_search, FloquetAnalysis, LinearInvariants};
 use model_core::number::Shortest;
 
 /// Largest multiplier moduli of the bounce and sway blocks.
@@ -237,8 +235,8 @@ pub(super) type Classified<const NX: usize> = (
 
 /// The Floquet analysis of `family(a)` from `guess` with the default RK4
 /// of `options`, run again like the search's analyses when the response
-/// escapes (up to [`ThresholdOptions::retry_refinements`] times, each
-/// with twice the steps per period; a retry that cannot run ends them).
+/// escapes ([`floquet_refining`], up to
+/// [`ThresholdOptions::retry_refinements`] times).
 /// `None` when it escapes on every grid. Every analysis is counted in
 /// `evaluations`, every retry recorded in `retries`.
 #[allow(clippy::too_many_arguments)]
@@ -257,50 +255,25 @@ where
     E: Excitation<NU>,
     F: Fn(f64) -> E,
 {
-    let mut method = options.floquet.spectral_rk4();
-    *evaluations += 1;
-    let reason = match floquet_with(model, &family(a), period, guess, &options.floquet, &method) {
-        Ok(fl) => return Ok(Some(fl)),
-        Err(e) if e.is_escape() => e.to_string(),
-        Err(e) => return Err(SwayError::from(e)),
-    };
-    let mut retry = AnalysisRetry {
-        amplitude_m: a,
-        reason,
-        attempts: 0,
-        recovered_steps_per_period: None,
-        retry_reason: None,
-    };
-    let mut found = None;
-    while retry.attempts < options.retry_refinements {
-        let Some(finer) = PeriodStepper::<NX>::refined(&method) else {
-            break;
-        };
-        method = finer;
-        retry.attempts += 1;
-        *evaluations += 1;
-        match floquet_with(model, &family(a), period, guess, &options.floquet, &method) {
-            Ok(fl) => {
-                retry.recovered_steps_per_period = Some(fl.orbit.steps_per_period);
-                found = Some(fl);
-                break;
-            }
-            Err(e) => {
-                let go_on = e.is_escape();
-                retry.retry_reason = Some(e.to_string());
-                if !go_on {
-                    break;
-                }
-            }
-        }
+    let mut found = Vec::new();
+    let (result, analyses) = floquet_refining(
+        model,
+        &family(a),
+        period,
+        guess,
+        &options.floquet,
+        &options.floquet.spectral_rk4(),
+        options.retry_refinements,
+        a,
+        &mut found,
+    );
+    *evaluations += analyses;
+    retries.extend(found.iter().map(AnalysisRetry::from));
+    match result {
+        Ok(fl) => Ok(Some(fl)),
+        Err(e) if e.is_escape() => Ok(None),
+        Err(e) => Err(SwayError::from(e)),
     }
-    if retry.attempts > 0 {
-        if found.is_some() {
-            retry.retry_reason = None;
-        }
-        retries.push(retry);
-    }
-    Ok(found)
 }
 
 /// The classification of a loss of stability told above [`Classified`],

@@ -1452,12 +1452,75 @@ enum Evaluation<const NX: usize> {
     Escaped(String),
 }
 
-/// [`evaluate`], and when the response escapes, again from `guess` on up
-/// to `refinements` grids, each twice as fine as the one before, until
-/// one finds the orbit. Counts every analysis in `evaluations`; records
-/// the retries, if any ran, in `retries`. A retry that fails with an
-/// error that is no escape (e.g. more steps than allowed) ends the
-/// retries: the escape stands.
+/// [`floquet_with`] from `guess` on `method` and, when the response
+/// escapes, again from `guess` on up to `refinements` grids, each twice
+/// as fine as the one before ([`PeriodStepper::refined`]), until one
+/// finds the orbit. A retry that fails with an error that is no escape
+/// (e.g. more steps than allowed) ends the retries: the first escape
+/// stands. Returns the result (the first analysis's error when no retry
+/// found the orbit) and the number of analyses run; the retries, if any
+/// ran, are recorded in `retries` under `amplitude`.
+#[allow(clippy::too_many_arguments)]
+pub fn floquet_refining<Mo, E, P, const NQ: usize, const NX: usize, const NU: usize>(
+    model: &Mo,
+    excitation: &E,
+    period: f64,
+    guess: &SVector<f64, NX>,
+    options: &FloquetOptions,
+    method: &P,
+    refinements: usize,
+    amplitude: f64,
+    retries: &mut Vec<EscapeRetry>,
+) -> (Result<FloquetAnalysis<NX>, AnalysisError>, usize)
+where
+    Mo: Model<NQ, NX, NU>,
+    E: Excitation<NU>,
+    P: PeriodStepper<NX>,
+{
+    let first = match floquet_with(model, excitation, period, guess, options, method) {
+        Err(e) if e.is_escape() => e,
+        done => return (done, 1),
+    };
+    let mut attempts = 0;
+    let mut retry_reason = None;
+    let mut finer = if refinements > 0 {
+        method.refined()
+    } else {
+        None
+    };
+    let mut found = None;
+    while let Some(m) = finer {
+        attempts += 1;
+        match floquet_with(model, excitation, period, guess, options, &m) {
+            Ok(f) => {
+                found = Some(f);
+                break;
+            }
+            Err(e) => {
+                let go_on = e.is_escape();
+                retry_reason = Some(e.to_string());
+                finer = if go_on && attempts < refinements {
+                    m.refined()
+                } else {
+                    None
+                };
+            }
+        }
+    }
+    if attempts > 0 {
+        retries.push(EscapeRetry {
+            amplitude,
+            reason: first.to_string(),
+            attempts,
+            recovered_steps_per_period: found.as_ref().map(|f| f.orbit.steps_per_period),
+            retry_reason: if found.is_some() { None } else { retry_reason },
+        });
+    }
+    (found.ok_or(first), 1 + attempts)
+}
+
+/// One analysis of a threshold search ([`floquet_refining`]), counted in
+/// `evaluations`.
 #[allow(clippy::too_many_arguments)]
 fn evaluate_retrying<Mo, E, P, const NQ: usize, const NX: usize, const NU: usize>(
     model: &Mo,
@@ -1476,72 +1539,19 @@ where
     E: Excitation<NU>,
     P: PeriodStepper<NX>,
 {
-    *evaluations += 1;
-    let reason = match evaluate(model, excitation, period, guess, options, method)? {
-        Evaluation::Escaped(reason) => reason,
-        done => return Ok(done),
-    };
-    let mut attempts = 0;
-    let mut retry_reason = None;
-    let mut finer = if refinements > 0 {
-        method.refined()
-    } else {
-        None
-    };
-    while let Some(m) = finer {
-        attempts += 1;
-        *evaluations += 1;
-        match floquet_with(model, excitation, period, guess, options, &m) {
-            Ok(f) => {
-                retries.push(EscapeRetry {
-                    amplitude,
-                    reason,
-                    attempts,
-                    recovered_steps_per_period: Some(f.orbit.steps_per_period),
-                    retry_reason: None,
-                });
-                return Ok(Evaluation::Done {
-                    max_modulus: f.max_modulus,
-                    x0: f.orbit.x0,
-                });
-            }
-            Err(e) => {
-                let go_on = e.is_escape();
-                retry_reason = Some(e.to_string());
-                finer = if go_on && attempts < refinements {
-                    m.refined()
-                } else {
-                    None
-                };
-            }
-        }
-    }
-    if attempts > 0 {
-        retries.push(EscapeRetry {
-            amplitude,
-            reason: reason.clone(),
-            attempts,
-            recovered_steps_per_period: None,
-            retry_reason,
-        });
-    }
-    Ok(Evaluation::Escaped(reason))
-}
-
-fn evaluate<Mo, E, P, const NQ: usize, const NX: usize, const NU: usize>(
-    model: &Mo,
-    excitation: &E,
-    period: f64,
-    guess: &SVector<f64, NX>,
-    options: &FloquetOptions,
-    method: &P,
-) -> Result<Evaluation<NX>, AnalysisError>
-where
-    Mo: Model<NQ, NX, NU>,
-    E: Excitation<NU>,
-    P: PeriodStepper<NX>,
-{
-    match floquet_with(model, excitation, period, guess, options, method) {
+    let (result, analyses) = floquet_refining(
+        model,
+        excitation,
+        period,
+        guess,
+        options,
+        method,
+        refinements,
+        amplitude,
+        retries,
+    );
+    *evaluations += analyses;
+    match result {
         Ok(f) => Ok(Evaluation::Done {
             max_modulus: f.max_modulus,
             x0: f.orbit.x0,
@@ -2144,22 +2154,23 @@ where
             };
             if let (Some(retry), Err(e)) = (retry, &result) {
                 if e.is_escape() {
-                    let again = floquet_with(model, &excitation, period, guess, retry, method);
-                    let escapes_again = matches!(&again, Err(e) if e.is_escape());
+                    // The longer transient, then (the shooting of a
+                    // discretised orbit can stall where the grid meets a
+                    // kink of the flow, an orifice's flow reversal) once
+                    // more on a grid twice as fine.
+                    let (again, _) = floquet_refining(
+                        model,
+                        &excitation,
+                        period,
+                        guess,
+                        retry,
+                        method,
+                        1,
+                        c,
+                        &mut Vec::new(),
+                    );
                     if again.is_ok() {
                         result = again;
-                    } else if escapes_again {
-                        // The shooting of a discretised orbit can stall
-                        // where the grid meets a kink of the flow (an
-                        // orifice's flow reversal): once more on a grid
-                        // twice as fine.
-                        if let Some(finer) = method.refined() {
-                            let fine =
-                                floquet_with(model, &excitation, period, guess, retry, &finer);
-                            if fine.is_ok() {
-                                result = fine;
-                            }
-                        }
                     }
                 }
             }

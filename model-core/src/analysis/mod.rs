@@ -68,8 +68,8 @@ pub use continuation::{
     ContinuationPoint, CurvePoint, Detect, Forcing, Parameter, StateMeasure, StopReason,
 };
 pub use floquet::{
-    floquet, floquet_from_neighbour, floquet_grid_rows, floquet_multipliers, floquet_with,
-    monodromy, monodromy_with, periodic_orbit, periodic_orbit_with, stability_chart,
+    floquet, floquet_from_neighbour, floquet_grid_rows, floquet_multipliers, floquet_refining,
+    floquet_with, monodromy, monodromy_with, periodic_orbit, periodic_orbit_with, stability_chart,
     stability_chart_with, threshold_amplitude, threshold_amplitude_with, threshold_search,
     threshold_search_with, CellOutcome, ChartCell, EscapeRetry, FloquetAnalysis, FloquetOptions,
     GridOutcome, Monodromy, Multiplier, Neighbour, PeriodStepper, PeriodicOrbit, SpectralRk4,
