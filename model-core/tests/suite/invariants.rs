@@ -35,6 +35,7 @@
 use std::f64::consts::PI;
 
 use crate::common::hill::hill_boundary;
+use crate::common::mathieu::LoadedMathieu;
 use model_core::analysis::{
     continue_bifurcation, continue_orbits, floquet, stability_chart, threshold_amplitude,
     BifurcationKind, ContinuationOptions, FloquetAnalysis, FloquetOptions, Forcing,
@@ -46,14 +47,6 @@ use model_core::{Harmonic, InputJacobian, InputSample, LinearMck, Model, ParamEr
 // ---------------------------------------------------------------------------
 // Test models, written by hand
 // ---------------------------------------------------------------------------
-
-/// `x'' + 2 zeta w0 x' + w0^2 (1 + u) x = w0^2 load`.
-#[derive(Debug, Clone, Copy)]
-struct LoadedMathieu {
-    w0: f64,
-    zeta: f64,
-    load: f64,
-}
 
 /// [`LoadedMathieu`] with the exchanging states `s1, s2` (module docs).
 #[derive(Debug, Clone, Copy)]
@@ -67,67 +60,6 @@ struct Exchange {
 
 fn no_param(name: &str) -> ParamError {
     ParamError::unknown(name, &[])
-}
-
-impl LoadedMathieu {
-    fn acceleration(&self, x: f64, v: f64, u: f64) -> f64 {
-        let w2 = self.w0 * self.w0;
-        w2 * self.load - 2.0 * self.zeta * self.w0 * v - w2 * (1.0 + u) * x
-    }
-}
-
-impl Model<1, 2, 1> for LoadedMathieu {
-    type Params = Self;
-    const NAME: &'static str = "LoadedMathieu";
-    const DOF_NAMES: [&'static str; 1] = ["x"];
-    const STATE_NAMES: [&'static str; 2] = ["x", "x_dot"];
-    const INPUT_NAMES: [&'static str; 1] = ["u"];
-    const PARAMS: &'static [ParamInfo] = &[];
-
-    fn params(&self) -> &Self {
-        self
-    }
-    fn params_mut(&mut self) -> &mut Self {
-        self
-    }
-    fn param(&self, name: &str) -> Result<f64, ParamError> {
-        Err(no_param(name))
-    }
-    fn set_param(&mut self, name: &str, _value: f64) -> Result<(), ParamError> {
-        Err(no_param(name))
-    }
-    fn rhs(&self, x: &SVector<f64, 2>, u: &InputSample<1>) -> SVector<f64, 2> {
-        SVector::from([x[1], self.acceleration(x[0], x[1], u.value[0])])
-    }
-    fn jacobian(&self, _x: &SVector<f64, 2>, u: &InputSample<1>) -> SMatrix<f64, 2, 2> {
-        let w2 = self.w0 * self.w0;
-        SMatrix::from_row_slice(&[
-            0.0,
-            1.0,
-            -w2 * (1.0 + u.value[0]),
-            -2.0 * self.zeta * self.w0,
-        ])
-    }
-    fn input_jacobian(&self, x: &SVector<f64, 2>, _u: &InputSample<1>) -> InputJacobian<2, 1> {
-        InputJacobian {
-            value: SMatrix::from([[0.0, -self.w0 * self.w0 * x[0]]]),
-            rate: SMatrix::zeros(),
-        }
-    }
-    fn mass_matrix(&self, _x: &SVector<f64, 2>) -> SMatrix<f64, 1, 1> {
-        SMatrix::identity()
-    }
-    #[allow(non_snake_case)]
-    fn linear_mck(&self, _x: &SVector<f64, 2>, u: &InputSample<1>) -> LinearMck<1> {
-        LinearMck {
-            M: SMatrix::identity(),
-            C: SMatrix::from([[2.0 * self.zeta * self.w0]]),
-            K: SMatrix::from([[self.w0 * self.w0 * (1.0 + u.value[0])]]),
-        }
-    }
-    fn energy(&self, x: &SVector<f64, 2>, _u: &InputSample<1>) -> f64 {
-        0.5 * x[1] * x[1] + 0.5 * self.w0 * self.w0 * x[0] * x[0]
-    }
 }
 
 impl Model<1, 4, 1> for Exchange {
@@ -298,6 +230,7 @@ fn oscillator() -> LoadedMathieu {
         w0: 2.0 * PI * F0,
         zeta: 0.02,
         load: 0.01,
+        u_max: f64::INFINITY,
     }
 }
 

@@ -23,91 +23,18 @@
 use std::f64::consts::PI;
 
 use crate::common::hill::hill_boundary;
+use crate::common::mathieu::LoadedMathieu;
 use model_core::analysis::{
     threshold_amplitude_with, threshold_search, threshold_search_with, AnalysisError,
     PeriodStepper, Threshold, ThresholdOptions, ThresholdSearch, MAX_RETRY_REFINEMENTS,
 };
 use model_core::integrate::Rk4;
-use model_core::nalgebra::{SMatrix, SVector};
-use model_core::{
-    Excitation, Harmonic, InputJacobian, InputSample, LinearMck, Model, ParamError, ParamInfo,
-};
+use model_core::nalgebra::SVector;
+use model_core::{Excitation, Harmonic, Model};
 
 // ---------------------------------------------------------------------------
-// The model and the stepper, written by hand
+// The stepper, written by hand (the model: `common::mathieu`)
 // ---------------------------------------------------------------------------
-
-/// `x'' + 2 zeta w0 x' + w0^2 (1 + u) x = w0^2 load`, defined for
-/// `|u| <= u_max` (NaN beyond).
-#[derive(Debug, Clone, Copy)]
-struct LoadedMathieu {
-    w0: f64,
-    zeta: f64,
-    load: f64,
-    u_max: f64,
-}
-
-impl Model<1, 2, 1> for LoadedMathieu {
-    type Params = Self;
-    const NAME: &'static str = "LoadedMathieu";
-    const DOF_NAMES: [&'static str; 1] = ["x"];
-    const STATE_NAMES: [&'static str; 2] = ["x", "x_dot"];
-    const INPUT_NAMES: [&'static str; 1] = ["u"];
-    const PARAMS: &'static [ParamInfo] = &[];
-
-    fn params(&self) -> &Self {
-        self
-    }
-    fn params_mut(&mut self) -> &mut Self {
-        self
-    }
-    fn param(&self, name: &str) -> Result<f64, ParamError> {
-        Err(ParamError::unknown(name, &[]))
-    }
-    fn set_param(&mut self, name: &str, _value: f64) -> Result<(), ParamError> {
-        Err(ParamError::unknown(name, &[]))
-    }
-    fn rhs(&self, x: &SVector<f64, 2>, u: &InputSample<1>) -> SVector<f64, 2> {
-        let u = u.value[0];
-        if u.abs() > self.u_max {
-            return SVector::from([f64::NAN, f64::NAN]);
-        }
-        let w2 = self.w0 * self.w0;
-        SVector::from([
-            x[1],
-            w2 * self.load - 2.0 * self.zeta * self.w0 * x[1] - w2 * (1.0 + u) * x[0],
-        ])
-    }
-    fn jacobian(&self, _x: &SVector<f64, 2>, u: &InputSample<1>) -> SMatrix<f64, 2, 2> {
-        let w2 = self.w0 * self.w0;
-        SMatrix::from_row_slice(&[
-            0.0,
-            1.0,
-            -w2 * (1.0 + u.value[0]),
-            -2.0 * self.zeta * self.w0,
-        ])
-    }
-    fn input_jacobian(&self, x: &SVector<f64, 2>, _u: &InputSample<1>) -> InputJacobian<2, 1> {
-        InputJacobian {
-            value: SMatrix::from([[0.0, -self.w0 * self.w0 * x[0]]]),
-            rate: SMatrix::zeros(),
-        }
-    }
-    fn mass_matrix(&self, _x: &SVector<f64, 2>) -> SMatrix<f64, 1, 1> {
-        SMatrix::identity()
-    }
-    #[allow(non_snake_case)]
-    fn linear_mck(&self, _x: &SVector<f64, 2>, u: &InputSample<1>) -> LinearMck<1> {
-        LinearMck {
-            M: SMatrix::identity(),
-            C: SMatrix::from([[2.0 * self.zeta * self.w0]]),
-            K: SMatrix::from([[self.w0 * self.w0 * (1.0 + u.value[0])]]),
-        }
-    }
-    fn energy(&self, x: &SVector<f64, 2>, _u: &InputSample<1>) -> f64 {
-        0.5 * x[1] * x[1] + 0.5 * self.w0 * self.w0 * x[0] * x[0]
-    }
-}
 
 /// RK4 on `steps` equal steps per period; while `coarse`, the shooting
 /// fails at the amplitudes `eps = u(0)` of `fails` (ends included) as a

@@ -7,6 +7,7 @@
 #![allow(dead_code)]
 
 pub mod hill;
+pub mod mathieu;
 
 use model_core::analysis::{
     AnalysisError, MmsCoefficients, PairEquations, Projection, SwayKind, SwayShape,
