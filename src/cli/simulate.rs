@@ -496,12 +496,11 @@ impl EnsembleSetup {
 fn run_ensemble(a: &SimulateArgs) -> Result<(), CliError> {
     match a.model.builtin()? {
         ModelName::ThreeDof => {
-            super::common::no_track_flags(&[
-                (a.track.speed_kmh.is_some(), "--speed-kmh"),
-                (a.track.wavelength_m.is_some(), "--wavelength-m"),
-                (a.in_phase, "--in-phase"),
-                (a.track_profile.is_some(), "--track-profile"),
-            ])?;
+            refuse_track_flags(
+                a,
+                a.track.speed_kmh.is_some(),
+                a.track.wavelength_m.is_some(),
+            )?;
             let setup = ensemble_setup(a, "--amplitude-m")?;
             let model = three_dof(&a.model)?;
             let mut x0 = SVector::<f64, 6>::zeros();
@@ -598,12 +597,11 @@ fn generic_ensemble_setup(
     model: &str,
     inputs: &[&str],
 ) -> Result<(EnsembleSetup, usize, String), CliError> {
-    super::common::no_track_flags(&[
-        (a.track.speed_kmh.is_some(), "--speed-kmh"),
-        (a.track.wavelength_m.is_some(), "--wavelength-m"),
-        (a.in_phase, "--in-phase"),
-        (a.track_profile.is_some(), "--track-profile"),
-    ])?;
+    refuse_track_flags(
+        a,
+        a.track.speed_kmh.is_some(),
+        a.track.wavelength_m.is_some(),
+    )?;
     let setup = ensemble_setup(a, "--amplitude")?;
     let input = super::common::input_index_in(model, inputs, a.input.as_deref())?;
     let excitation = format!("{} = A cos(2 pi f t), other inputs at rest", inputs[input]);
@@ -745,12 +743,11 @@ fn single_run(
         positive("--rtol", a.rtol)?;
         positive("--atol", a.atol)?;
     }
-    super::common::no_track_flags(&[
-        (one.track.speed_kmh.is_some(), "--speed-kmh"),
-        (one.track.wavelength_m.is_some(), "--wavelength-m"),
-        (a.in_phase, "--in-phase"),
-        (a.track_profile.is_some(), "--track-profile"),
-    ])?;
+    refuse_track_flags(
+        a,
+        one.track.speed_kmh.is_some(),
+        one.track.wavelength_m.is_some(),
+    )?;
     let input = super::common::input_index_in(model, inputs, a.input.as_deref())?;
     let amplitude = required(one.amplitude_m, "--amplitude")?;
     if !amplitude.is_finite() {
@@ -774,4 +771,15 @@ fn single_run(
         frequency,
         note,
     }))
+}
+
+/// Refuses the track flags (speed, wavelength, `--in-phase`,
+/// `--track-profile`) for a model without the 10-DOF's track.
+fn refuse_track_flags(a: &SimulateArgs, speed: bool, wavelength: bool) -> Result<(), CliError> {
+    super::common::no_track_flags(&[
+        (speed, "--speed-kmh"),
+        (wavelength, "--wavelength-m"),
+        (a.in_phase, "--in-phase"),
+        (a.track_profile.is_some(), "--track-profile"),
+    ])
 }

@@ -274,14 +274,7 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
                 .into(),
         ));
     }
-    let settings = SweepSettings {
-        dt_s: a.dt_s,
-        max_time_s: a.max_time_s,
-        min_time_s: a.min_time_s,
-        rel_tol: a.rel_tol,
-        initial_roll_rad: a.initial_roll_rad,
-        ..SweepSettings::default()
-    };
+    let settings = settings_of(a);
     if a.input.is_some() {
         return Err(CliError::BadInput(
             "`--input` names the excited input of a model other than the paper's; the 3-DOF \
@@ -672,16 +665,21 @@ fn failed(e: model_core::analysis::AnalysisError) -> CliError {
     CliError::Failed(e.to_string())
 }
 
-/// The settings of a generic sweep, checked.
-fn generic_settings(a: &SweepArgs) -> Result<SweepSettings, CliError> {
-    let settings = SweepSettings {
+/// The sweep settings the flags give.
+fn settings_of(a: &SweepArgs) -> SweepSettings {
+    SweepSettings {
         dt_s: a.dt_s,
         max_time_s: a.max_time_s,
         min_time_s: a.min_time_s,
         rel_tol: a.rel_tol,
         initial_roll_rad: a.initial_roll_rad,
         ..SweepSettings::default()
-    };
+    }
+}
+
+/// The settings of a generic sweep, checked.
+fn generic_settings(a: &SweepArgs) -> Result<SweepSettings, CliError> {
+    let settings = settings_of(a);
     settings.validate()?;
     Ok(settings)
 }
