@@ -236,7 +236,7 @@ where
     };
     let mut plain = Vec::with_capacity(branches.len());
     for b in branches {
-        plain.push(without_nodes(b));
+        plain.push(b.without_nodes());
     }
     write_outputs(
         args,
@@ -302,64 +302,6 @@ fn no_start(name: &str) -> CliError {
     CliError::Failed(format!(
         "no period doubling or fold on the branch to continue in `{name}`"
     ))
-}
-
-/// `branch` without its shooting nodes, the only part of it that depends
-/// on the state size: every output of `continue` is written from these,
-/// by code compiled once rather than once per model.
-fn without_nodes<const NX: usize>(branch: Branch<NX>) -> Branch<0> {
-    let mut points = Vec::with_capacity(branch.points.len());
-    for p in branch.points {
-        points.push(ContinuationPoint {
-            parameter: p.parameter,
-            frequency_hz: p.frequency_hz,
-            amplitude: p.amplitude,
-            period_s: p.period_s,
-            state: p.state,
-            multipliers: p.multipliers,
-            trivial_multipliers: p.trivial_multipliers,
-            max_modulus: p.max_modulus,
-            stable: p.stable,
-            measures: p.measures,
-            arclength: p.arclength,
-            iterations: p.iterations,
-            residual: p.residual,
-            relative_residual: p.relative_residual,
-            nodes: Vec::new(),
-        });
-    }
-    let mut bifurcations = Vec::with_capacity(branch.bifurcations.len());
-    for b in branch.bifurcations {
-        bifurcations.push(Bifurcation {
-            kind: b.kind,
-            parameter: b.parameter,
-            frequency_hz: b.frequency_hz,
-            amplitude: b.amplitude,
-            state: b.state,
-            multipliers: b.multipliers,
-            trivial_multipliers: b.trivial_multipliers,
-            critical: b.critical,
-            measures: b.measures,
-            after_point: b.after_point,
-            located: b.located,
-            iterations: b.iterations,
-            nodes: Vec::new(),
-        });
-    }
-    Branch {
-        parameter: branch.parameter,
-        from: branch.from,
-        to: branch.to,
-        forcing: branch.forcing,
-        period_multiple: branch.period_multiple,
-        steps_per_period: branch.steps_per_period,
-        segments: branch.segments,
-        parameter_scale: branch.parameter_scale,
-        state_scale: branch.state_scale,
-        points,
-        bifurcations,
-        stop: branch.stop,
-    }
 }
 
 /// The files and the printout of `continue` (module docs).

@@ -766,6 +766,64 @@ pub struct Branch<const NX: usize> {
 }
 
 impl<const NX: usize> Branch<NX> {
+    /// The branch without its shooting nodes, the only part of it that
+    /// depends on the state size (so that its outputs can be written by code
+    /// that is not generic over it).
+    pub fn without_nodes(self) -> Branch<0> {
+        let mut points = Vec::with_capacity(self.points.len());
+        for p in self.points {
+            points.push(ContinuationPoint {
+                parameter: p.parameter,
+                frequency_hz: p.frequency_hz,
+                amplitude: p.amplitude,
+                period_s: p.period_s,
+                state: p.state,
+                multipliers: p.multipliers,
+                trivial_multipliers: p.trivial_multipliers,
+                max_modulus: p.max_modulus,
+                stable: p.stable,
+                measures: p.measures,
+                arclength: p.arclength,
+                iterations: p.iterations,
+                residual: p.residual,
+                relative_residual: p.relative_residual,
+                nodes: Vec::new(),
+            });
+        }
+        let mut bifurcations = Vec::with_capacity(self.bifurcations.len());
+        for b in self.bifurcations {
+            bifurcations.push(Bifurcation {
+                kind: b.kind,
+                parameter: b.parameter,
+                frequency_hz: b.frequency_hz,
+                amplitude: b.amplitude,
+                state: b.state,
+                multipliers: b.multipliers,
+                trivial_multipliers: b.trivial_multipliers,
+                critical: b.critical,
+                measures: b.measures,
+                after_point: b.after_point,
+                located: b.located,
+                iterations: b.iterations,
+                nodes: Vec::new(),
+            });
+        }
+        Branch {
+            parameter: self.parameter,
+            from: self.from,
+            to: self.to,
+            forcing: self.forcing,
+            period_multiple: self.period_multiple,
+            steps_per_period: self.steps_per_period,
+            segments: self.segments,
+            parameter_scale: self.parameter_scale,
+            state_scale: self.state_scale,
+            points,
+            bifurcations,
+            stop: self.stop,
+        }
+    }
+
     /// The bifurcations of one kind.
     pub fn of_kind(&self, kind: BifurcationKind) -> impl Iterator<Item = &Bifurcation<NX>> {
         self.bifurcations.iter().filter(move |b| b.kind == kind)
